@@ -1,0 +1,53 @@
+"""Contract between :func:`geardyn.simulate` and the solver back ends.
+
+Each back end (``exact.run``, ``rk.run``) has the signature::
+
+    run(core: CoreArrays, job: Job) -> KernelOutput
+
+and never validates: :func:`geardyn.simulate` has done that.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..model.core import CoreArrays  # noqa: F401  (re-exported for back ends)
+
+# integer status codes, mirrored by result.Status
+SUCCESS, MAX_EVENTS, CHATTER, RUNAWAY, STEP_TOO_SMALL, MAX_STEPS = range(6)
+#: state magnitude treated as divergence
+RUNAWAY_LIMIT = 1e12
+
+
+class Job(NamedTuple):
+    omega_h: float  # internal excitation frequency
+    omega_T: float  # external excitation frequency
+    T: float  # sampling (forcing) period
+    x0: np.ndarray  # (2n,) initial state at t = 0
+    n_transient: int  # periods integrated and discarded
+    n_periods: int  # periods kept
+    n_dense: int  # dense samples per kept period
+    max_events: int  # total switch budget
+    max_log: int  # logged switches cap (kept window)
+    chatter: int  # max switches within one forcing period before CHATTER
+    tangent: bool  # integrate the variational equations
+    rtol: float  # RK only
+    atol: float  # RK only
+    h0: float  # RK only: initial step (0 = automatic)
+    max_steps: int  # RK only
+
+
+class KernelOutput(NamedTuple):
+    status: int
+    poincare: np.ndarray  # (n_periods, 2n) states at t = (n_transient + k) T
+    dense: np.ndarray  # (n_periods * n_dense, 2n)
+    final: np.ndarray  # (2n,) state at t = (n_transient + n_periods) T
+    ev_t: np.ndarray  # (n_log,) switch times (kept window only)
+    ev_el: np.ndarray  # (n_log,) int element index
+    ev_from: np.ndarray  # (n_log,) int zone before (-1, 0, 1)
+    ev_to: np.ndarray  # (n_log,) int zone after
+    counters: np.ndarray  # int64 [steps, rejected, events, grazings, events_kept]
+    jac: np.ndarray  # (n_periods, 2n, 2n) per-period map Jacobians (or (0, 2n, 2n))
+    periods_done: int  # kept periods completed (< n_periods when stopped early)

@@ -1,0 +1,245 @@
+"""Result objects of :func:`geardyn.simulate`."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import GeardynError, check_int
+from ..model.system import GearRotorSystem
+
+__all__ = ["Status", "SaveAt", "Trajectory", "SimulationError", "ZONE_NAMES"]
+
+ZONE_NAMES = {-1: "negative contact", 0: "free (inside clearance)", 1: "positive contact"}
+
+
+class Status(enum.IntEnum):
+    """Outcome of a simulation; the value is the kernels' integer status code."""
+
+    SUCCESS = 0
+    MAX_EVENTS = 1  # more contact switches than `max_events`
+    CHATTER = 2  # switches accumulate (Zeno): too many events in one forcing period
+    RUNAWAY = 3  # the state left any physical range (|x| > 1e12 or NaN)
+    STEP_TOO_SMALL = 4  # adaptive step size underflow (RK)
+    MAX_STEPS = 5  # step budget exhausted (RK)
+
+    @property
+    def message(self) -> str:
+        return _MESSAGES[self]
+
+
+_MESSAGES = {
+    Status.SUCCESS: "The simulation finished.",
+    Status.MAX_EVENTS: "Stopped: the number of contact switches reached `max_events`.",
+    Status.CHATTER: "Stopped: contact switches accumulate (chatter) within one forcing period.",
+    Status.RUNAWAY: "Stopped: the state diverged (non-finite or larger than 1e12).",
+    Status.STEP_TOO_SMALL: "Stopped: the step size fell below round-off (RK).",
+    Status.MAX_STEPS: "Stopped: the step budget was exhausted (RK).",
+}
+
+
+class SimulationError(GeardynError, RuntimeError):
+    """A simulation ended with a status other than SUCCESS (raised when ``throw=True``)."""
+
+    def __init__(self, trajectory: "Trajectory"):
+        super().__init__(trajectory.message)
+        self.trajectory = trajectory
+
+
+@dataclass(frozen=True)
+class SaveAt:
+    """What to keep besides the Poincare samples.
+
+    Parameters
+    ----------
+    per_period : int
+        Dense samples per forcing period in the kept window (0 = none). Sample j of period
+        k is at t = (transient + k + j / per_period) * T.
+    events : bool
+        Keep the log of contact switches of the kept window.
+    max_log : int
+        Cap on the number of logged switches (the count in ``stats`` is never capped).
+    """
+
+    per_period: int = 0
+    events: bool = True
+    max_log: int = 100_000
+
+    def __post_init__(self):
+        check_int("per_period", self.per_period, minimum=0)
+        check_int("max_log", self.max_log, minimum=0)
+
+
+@dataclass
+class Trajectory:
+    """Result of :func:`geardyn.simulate` over the kept window.
+
+    Attributes
+    ----------
+    system : GearRotorSystem
+    omega, omega_T : float
+        Internal and external excitation frequencies (dimensionless).
+    period : float
+        Forcing period T used for sampling (2 pi / omega, or 2 pi / omega_T with torque
+        excitation only).
+    t0 : float
+        Time of the first kept sample, ``transient * period``.
+    poincare : ndarray, shape (periods, n_state)
+        State once per forcing period at t = t0 + k T (phase 0 of the internal excitation),
+        columns named by ``system.state_names``.
+    t, dense : ndarray, shapes (periods * n,) and (periods * n, n_state)
+        Dense samples (empty when not requested).
+    final_state : ndarray, shape (n_state,)
+        State at the end of the kept window (warm start for the next sweep point).
+    events : ndarray, structured, fields ``t``, ``element``, ``from_zone``, ``to_zone``
+        Contact switches of the kept window (``element`` indexes ``system.dofs``).
+    stats : dict
+        ``steps``, ``rejected``, ``events`` (all, transient included), ``events_kept``,
+        ``grazings``, and ``compile_s`` / ``run_s``.
+    status : Status
+    jacobians : ndarray, shape (periods, n_state, n_state), optional
+        Jacobian of the stroboscopic map over each kept period (``tangent=True``).
+    monodromy : ndarray, shape (n_state, n_state), optional
+        Product of ``jacobians``: d x(t_end) / d x(t0).
+    method : str
+        ``"exact"`` or ``"rk"``.
+    """
+
+    system: GearRotorSystem
+    omega: float
+    omega_T: float
+    period: float
+    t0: float
+    poincare: np.ndarray
+    t: np.ndarray
+    dense: np.ndarray
+    final_state: np.ndarray
+    events: np.ndarray
+    stats: dict
+    status: Status
+    method: str
+    jacobians: np.ndarray | None = None
+    monodromy: np.ndarray | None = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == Status.SUCCESS
+
+    @property
+    def message(self) -> str:
+        return self.status.message
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.system.state_names
+
+    @property
+    def n_periods(self) -> int:
+        return self.poincare.shape[0]
+
+    @property
+    def map_jacobian(self) -> np.ndarray | None:
+        """Jacobian of the stroboscopic map over the last kept period."""
+        return None if self.jacobians is None or len(self.jacobians) == 0 else self.jacobians[-1]
+
+    # -- observables -------------------------------------------------------------------------
+    def _col(self, name: str, data: np.ndarray) -> np.ndarray:
+        if name in self.system.clamp:
+            return np.zeros(data.shape[0])
+        try:
+            return data[:, self.state_names.index(name)]
+        except ValueError:
+            raise GeardynError(
+                f"unknown observable `{name}`; available: {', '.join(self.state_names)}"
+            ) from None
+
+    def _dense_or_fail(self) -> np.ndarray:
+        if self.dense.shape[0] == 0:
+            raise GeardynError(
+                "this trajectory has no dense samples; simulate with save=SaveAt(per_period=N)."
+            )
+        return self.dense
+
+    def coordinate(self, name: str) -> np.ndarray:
+        """Dense samples of one state component ("y_g1", "p_dot", ...); clamped -> zeros."""
+        return self._col(name, self._dense_or_fail())
+
+    @property
+    def p(self) -> np.ndarray:
+        return self.coordinate("p")
+
+    @property
+    def y_g1(self) -> np.ndarray:
+        return self.coordinate("y_g1")
+
+    @property
+    def y_g2(self) -> np.ndarray:
+        return self.coordinate("y_g2")
+
+    @property
+    def static_te(self) -> np.ndarray:
+        """e(t) = F_ah sin(Omega_h t + phi_h) at the dense sample times."""
+        return self.system.static_te(self.t, self.omega)
+
+    @property
+    def dte(self) -> np.ndarray:
+        """Dynamic transmission error p + e (dimensionless), dense samples."""
+        return self.p + self.static_te
+
+    def _element_force(self, coord: str) -> np.ndarray:
+        i = self.system.dofs.index(coord)
+        return self.system.elements[i].force(self.coordinate(coord))
+
+    @property
+    def mesh_force(self) -> np.ndarray:
+        """Dimensionless mesh force f_h(p) + 2 zeta_33 p' (row 3 of eq. 3a), dense samples."""
+        return self._element_force("p") + 2.0 * self.system.zeta33 * self.coordinate("p_dot")
+
+    def bearing_force(self, i: int) -> np.ndarray:
+        """Dimensionless bearing force kappa_ii f_bi(y) + 2 zeta_ii y' of bearing i (1 or 2)."""
+        coord = f"y_g{i}"
+        if coord in self.system.clamp:
+            raise GeardynError(f"bearing {i} is clamped; it has no bearing force.")
+        s = self.system
+        k, z = getattr(s, f"kappa{i}{i}"), getattr(s, f"zeta{i}{i}")
+        return k * self._element_force(coord) + 2.0 * z * self.coordinate(f"{coord}_dot")
+
+    def mesh_force_N(self) -> np.ndarray:
+        """Dynamic mesh force in newtons (needs the system's physical scale)."""
+        sc = self._scale()
+        return sc.mesh_force(self._element_force("p"), self.coordinate("p_dot"))
+
+    def bearing_force_N(self, i: int) -> np.ndarray:
+        """Bearing i force in newtons (needs the system's physical scale)."""
+        sc = self._scale()
+        coord = f"y_g{i}"
+        return sc.bearing_force(i, self._element_force(coord), self.coordinate(f"{coord}_dot"))
+
+    def dte_um(self) -> np.ndarray:
+        """Dynamic transmission error in micrometres."""
+        return self._scale().length_um(self.dte)
+
+    def dynamic_factor(self) -> float:
+        """Peak mesh force / mean mesh force (physical units not needed: uses F_m)."""
+        if self.system.Fm == 0:
+            raise GeardynError("the dynamic factor needs a mean load F_m != 0.")
+        return float(np.max(self.mesh_force) / self.system.Fm)
+
+    def _scale(self):
+        from ..model.scale import MissingScaleError
+
+        if self.system.scale is None:
+            raise MissingScaleError(
+                "this system has no physical scale; build it with "
+                "GearRotorSystem.from_physical(...) or pass scale=PhysicalScale(...)."
+            )
+        return self.system.scale
+
+    def __repr__(self):
+        return (
+            f"Trajectory({self.system}, omega={self.omega:g}, periods={self.n_periods}, "
+            f"method={self.method!r}, status={self.status.name}, events={self.stats.get('events')})"
+        )

@@ -1,0 +1,199 @@
+"""Linear analysis of section 3: natural frequencies, modes and forced response, eqs. (8)-(10).
+
+The corresponding linear model replaces every element force by f(q) = q (eq. 8a). M and K
+are asymmetric (third row of eq. 8a), so the eigenproblem K psi = omega^2 M psi has distinct
+left and right eigenvectors; we solve it with :func:`scipy.linalg.eig`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .._validate import GeardynError, check_choice
+from ..model.system import GearRotorSystem
+
+__all__ = ["LinearModes", "LinearResponse", "linear_modes", "linear_response"]
+
+
+@dataclass(frozen=True)
+class LinearModes:
+    """Undamped modes of the corresponding linear system (eq. 9).
+
+    Attributes
+    ----------
+    frequencies : ndarray, shape (n,)
+        Natural frequencies omega_r / omega_n, ascending.
+    shapes : ndarray, shape (n, n)
+        Right eigenvectors (columns), each scaled so its largest component is +1.
+    left : ndarray, shape (n, n)
+        Left eigenvectors phi_r with phi_r^T M psi_s = delta_rs.
+    modal_damping : ndarray, shape (n,)
+        c_r = phi_r^T C psi_r (eq. 10b, with the left vectors the asymmetry requires).
+    damped : ndarray, shape (2n,)
+        Eigenvalues of the damped first-order system (complex, decay rate = -real part).
+    dofs : tuple of str
+    """
+
+    frequencies: np.ndarray
+    shapes: np.ndarray
+    left: np.ndarray
+    modal_damping: np.ndarray
+    damped: np.ndarray
+    dofs: tuple
+
+    @property
+    def damping_ratios(self) -> np.ndarray:
+        """Equivalent modal damping ratios c_r / (2 omega_r)."""
+        return self.modal_damping / (2.0 * self.frequencies)
+
+    @property
+    def least_damped_rate(self) -> float:
+        """Smallest decay rate -Re(lambda) of the damped linear system."""
+        return float(np.min(-self.damped.real))
+
+    def to_dict(self) -> dict:
+        return {
+            "dofs": list(self.dofs),
+            "frequencies": self.frequencies.tolist(),
+            "shapes": self.shapes.T.tolist(),
+            "damping_ratios": self.damping_ratios.tolist(),
+        }
+
+
+def state_matrix(system: GearRotorSystem) -> np.ndarray:
+    """First-order matrix A of the linear system, x' = A x + b(t), x = (q, q')."""
+    M, C, K = system.matrices()
+    n = system.n_dof
+    Mi = np.linalg.inv(M)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -Mi @ K
+    A[n:, n:] = -Mi @ C
+    return A
+
+
+def linear_modes(system: GearRotorSystem) -> LinearModes:
+    """Natural frequencies and modes of the corresponding linear model (section 3, eq. 9).
+
+    Works for any clamping: the 3-DOF model, the 2-DOF model (11) and the SDOF gear pair.
+    """
+    M, C, K = system.matrices()
+    w2, vl, vr = sla.eig(K, M, left=True, right=True)
+    if np.max(np.abs(w2.imag)) > 1e-9 * np.max(np.abs(w2)) or np.min(w2.real) <= 0:
+        raise GeardynError(f"the linear model has non-positive or complex eigenvalues {w2}.")
+    order = np.argsort(w2.real)
+    w2, vl, vr = w2.real[order], vl[:, order].real, vr[:, order].real
+    # scale right vectors to max component +1, left so that phi^T M psi = 1
+    for r in range(len(w2)):
+        j = np.argmax(np.abs(vr[:, r]))
+        vr[:, r] /= vr[j, r]
+        vl[:, r] /= vl[:, r] @ M @ vr[:, r]
+    c_r = np.array([vl[:, r] @ C @ vr[:, r] for r in range(len(w2))])
+    lam = np.linalg.eigvals(state_matrix(system))
+    return LinearModes(
+        frequencies=np.sqrt(w2), shapes=vr, left=vl, modal_damping=c_r,
+        damped=lam[np.argsort(-lam.real)], dofs=system.dofs,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LinearResponse:
+    """Steady forced response of the linear model at each frequency.
+
+    ``complex[k, i]`` is X_i with q_i(t) = q_mean_i + Im(X_i exp(j (Omega t + phi))), so
+    ``amplitude = |X|`` is the alternating amplitude (p_a, y_g1a, ... of the paper) and
+    ``mean`` the static deflection K^-1 F0.
+    """
+
+    omega: np.ndarray
+    complex: np.ndarray  # (n_omega, n)
+    mean: np.ndarray  # (n,)
+    dofs: tuple
+    excitation: str
+    method: str
+    dte_complex: np.ndarray  # (n_omega,) complex amplitude of p + e
+
+    @property
+    def amplitude(self) -> np.ndarray:
+        return np.abs(self.complex)
+
+    @property
+    def phase(self) -> np.ndarray:
+        return np.angle(self.complex)
+
+    def of(self, name: str) -> np.ndarray:
+        """Amplitude of one coordinate, or ``"dte"`` for p + e."""
+        if name == "dte":
+            return np.abs(self.dte_complex)
+        return self.amplitude[:, self.dofs.index(name)]
+
+
+EXCITATIONS = ("internal", "external", "both")
+METHODS = ("direct", "modal", "paper")
+
+
+def linear_response(
+    system: GearRotorSystem, omega, *, excitation: str = "internal", method: str = "direct"
+) -> LinearResponse:
+    """Forced harmonic response of the corresponding linear model, eqs. (9)-(10).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Excitation frequencies (Omega_T = Omega_h = omega for ``"both"``, as in Fig. 10).
+    excitation : {"internal", "external", "both"}
+        F_ah Omega^2 sin (static transmission error), F_aT sin (torque), or their sum.
+    method : {"direct", "modal", "paper"}
+        ``"direct"``: complex solve of (K - Omega^2 M + j Omega C) X = F.
+        ``"modal"``: expansion over the damped complex modes of the first-order system
+        (exact; agrees with direct to round-off).
+        ``"paper"``: eq. (10), undamped modes with modal damping c_r (eq. 10b); exact only
+        when C is diagonalised by the modes, otherwise an approximation.
+    """
+    check_choice("excitation", excitation, EXCITATIONS)
+    check_choice("method", method, METHODS)
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    if np.any(~np.isfinite(omega)) or np.any(omega <= 0):
+        raise GeardynError(f"`omega` must be finite and > 0 (got {omega}).")
+    M, C, K = system.matrices()
+    F0, Fh, FT = system.forcing()
+
+    def force(w):
+        f = np.zeros(system.n_dof, dtype=complex)
+        if excitation in ("internal", "both"):
+            f += Fh * w**2 * np.exp(1j * system.phi_h) * np.exp(-1j * system.phi_h)
+        if excitation in ("external", "both"):
+            f += FT * np.exp(1j * (system.phi_T - system.phi_h))
+        return f
+
+    X = np.empty((omega.size, system.n_dof), dtype=complex)
+    if method == "direct":
+        for k, w in enumerate(omega):
+            X[k] = np.linalg.solve(K - w**2 * M + 1j * w * C, force(w))
+    elif method == "modal":
+        A = state_matrix(system)
+        lam, V = np.linalg.eig(A)
+        W = np.linalg.inv(V)
+        n = system.n_dof
+        Mi = np.linalg.inv(M)
+        for k, w in enumerate(omega):
+            b = np.concatenate([np.zeros(n), Mi @ force(w)])
+            X[k] = (V @ ((W @ b) / (1j * w - lam)))[:n]
+    else:
+        modes = linear_modes(system)
+        psi, phi, wr, cr = modes.shapes, modes.left, modes.frequencies, modes.modal_damping
+        for k, w in enumerate(omega):
+            X[k] = sum(
+                psi[:, r] * (phi[:, r] @ force(w)) / (wr[r] ** 2 - w**2 + 1j * w * cr[r])
+                for r in range(system.n_dof)
+            )
+    mean = np.linalg.solve(K, F0)
+    ip = system.dofs.index("p")
+    e = system.Fah if excitation in ("internal", "both") else 0.0
+    return LinearResponse(
+        omega=omega, complex=X, mean=mean, dofs=system.dofs, excitation=excitation,
+        method=method, dte_complex=X[:, ip] + e,
+    )  # fmt: skip

@@ -1,0 +1,11 @@
+"""Physics only: parameters, nonlinear elements, excitation, presets."""
+
+from .core import CoreArrays, core_arrays
+from .elements import BALL, ROLLER, Element, RollingBearing
+from .scale import MissingScaleError, PhysicalScale
+from .system import COORDINATES, DIMENSIONLESS_PARAMETERS, GearRotorSystem
+
+__all__ = [
+    "BALL", "ROLLER", "COORDINATES", "DIMENSIONLESS_PARAMETERS", "CoreArrays", "Element",
+    "GearRotorSystem", "MissingScaleError", "PhysicalScale", "RollingBearing", "core_arrays",
+]  # fmt: skip

@@ -1,0 +1,107 @@
+"""Physical scale of a dimensionless system: what is needed to convert results back to SI.
+
+The dimensionless model (3a) uses the characteristic length b_c, the mesh natural frequency
+omega_n = sqrt(k_h / m_c1) and time t = omega_n * t_bar. A :class:`PhysicalScale` stores those
+and the stiffnesses and dampings needed for forces; any field may be unknown (``None``), and a
+conversion that needs an unknown field raises :class:`MissingScaleError` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .._validate import GeardynError, check_int, check_nonneg, check_positive
+
+__all__ = ["PhysicalScale", "MissingScaleError"]
+
+
+class MissingScaleError(GeardynError, ValueError):
+    """A physical conversion needs a quantity the system was not given."""
+
+
+@dataclass(frozen=True)
+class PhysicalScale:
+    """SI quantities behind a dimensionless system (``None`` = unknown).
+
+    Attributes
+    ----------
+    b_c : characteristic length [m]
+    k_h : mesh stiffness [N/m]
+    omega_n : mesh natural frequency sqrt(k_h / m_c1) [rad/s]
+    m_c1 : equivalent gear-pair mass, eq. (1e) [kg]
+    m_g1, m_g2 : gear masses [kg]
+    k_b1, k_b2 : bearing stiffnesses [N/m]
+    c_h, c_b1, c_b2 : viscous damping coefficients [N s/m]
+    F_mean : mean mesh force F_m bar = 2 T_g1m / d_g1 [N]
+    teeth : tooth count z_1 of gear 1 (mesh frequency = z_1 * shaft speed)
+    """
+
+    b_c: float | None = None
+    k_h: float | None = None
+    omega_n: float | None = None
+    m_c1: float | None = None
+    m_g1: float | None = None
+    m_g2: float | None = None
+    k_b1: float | None = None
+    k_b2: float | None = None
+    c_h: float | None = None
+    c_b1: float | None = None
+    c_b2: float | None = None
+    F_mean: float | None = None
+    teeth: int | None = None
+
+    def __post_init__(self):
+        for name, value in asdict(self).items():
+            if value is None:
+                continue
+            if name == "teeth":
+                check_int("teeth", value, minimum=1)
+            elif name.startswith("c_") or name == "F_mean":
+                check_nonneg(name, value)
+            else:
+                check_positive(name, value)
+
+    def need(self, *names: str):
+        """Return the named fields, raising :class:`MissingScaleError` if one is unknown."""
+        values = []
+        for name in names:
+            value = getattr(self, name)
+            if value is None:
+                raise MissingScaleError(
+                    f"this conversion needs the physical quantity `{name}`, which the system "
+                    "does not have; build it with GearRotorSystem.from_physical(...) or pass "
+                    "scale=PhysicalScale(...)."
+                )
+            values.append(value)
+        return values[0] if len(values) == 1 else tuple(values)
+
+    # -- conversions -----------------------------------------------------------------------
+    def length_um(self, x):
+        """Dimensionless length -> micrometres."""
+        return x * self.need("b_c") * 1e6
+
+    def frequency_hz(self, omega):
+        """Dimensionless frequency Omega -> Hz (Omega * omega_n / 2 pi)."""
+        return omega * self.need("omega_n") / (2.0 * math.pi)
+
+    def rpm(self, omega):
+        """Dimensionless mesh frequency Omega_h -> speed of gear 1 in rpm (needs ``teeth``)."""
+        return 60.0 * self.frequency_hz(omega) / self.need("teeth")
+
+    def time_s(self, t):
+        """Dimensionless time -> seconds."""
+        return t / self.need("omega_n")
+
+    def mesh_force(self, f, fdot_velocity):
+        """Mesh force [N] from f_h(p) and dp/dt (dimensionless): k_h b_c f + c_h b_c omega_n p'."""
+        b_c, k_h, w = self.need("b_c", "k_h", "omega_n")
+        c_h = self.c_h or 0.0
+        return k_h * b_c * f + c_h * b_c * w * fdot_velocity
+
+    def bearing_force(self, i: int, f, velocity):
+        """Bearing i force [N] from f_bi(y) and dy/dt (dimensionless)."""
+        b_c, w = self.need("b_c", "omega_n")
+        k = self.need(f"k_b{i}")
+        c = getattr(self, f"c_b{i}") or 0.0
+        return k * b_c * f + c * b_c * w * velocity

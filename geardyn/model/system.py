@@ -1,0 +1,399 @@
+"""The geared rotor-bearing model of Kahraman & Singh (1991), eq. (3a).
+
+One class, :class:`GearRotorSystem`, for the 3-DOF transverse-torsional model; the 2-DOF
+model of eq. (11) is the same model with ``clamp=("y_g1",)``, the torsional gear pair (SDOF)
+with ``clamp=("y_g1", "y_g2")``. Clamping removes rows and columns; there is no separate code
+path per DOF count.
+
+Dimensionless equations (3a)-(3b), q = (y_g1, y_g2, p)::
+
+    [ 1 0 0]       [z11  0   z13]       [k11  0   k13] [f_b1(y_g1)]
+    [ 0 1 0] q'' + 2[ 0  z22 -z23] q' + [ 0  k22 -k23] [f_b2(y_g2)] = F(t)
+    [-1 1 1]       [ 0   0   z33]       [ 0   0   1  ] [f_h(p)    ]
+
+    F(t) = (-F_b1, F_b2, F_m) + (0, 0, F_ah Omega_h^2) sin(Omega_h t + phi_h)
+                              + (0, 0, F_aT) sin(Omega_T t + phi_T)
+
+with p = x + y_g1 - y_g2 - e (eq. 2a), the dynamic minus the static transmission error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._validate import ParameterError, check_finite, check_nonneg, check_positive
+from .elements import RollingBearing, bearing_element, mesh_element
+from .scale import PhysicalScale
+
+__all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
+
+#: the three coordinates of eq. (3a), in order
+COORDINATES = ("y_g1", "y_g2", "p")
+
+#: every dimensionless parameter of eq. (3a), in the paper's names
+DIMENSIONLESS_PARAMETERS = (
+    "kappa11", "kappa22", "kappa13", "kappa23",
+    "zeta11", "zeta22", "zeta13", "zeta23", "zeta33",
+    "Fm", "Fah", "FaT", "Fb1", "Fb2",
+    "bh", "bb1", "bb2", "phi_h", "phi_T",
+)  # fmt: skip
+
+_POSITIVE = ("kappa11", "kappa22", "kappa13", "kappa23")
+_NONNEG = ("zeta11", "zeta22", "zeta13", "zeta23", "zeta33", "Fah", "FaT", "bh", "bb1", "bb2")
+_FINITE = ("Fm", "Fb1", "Fb2", "phi_h", "phi_T")
+
+
+@dataclass(frozen=True)
+class GearRotorSystem:
+    """Dimensionless 3-DOF geared rotor-bearing system with clearances, eq. (3a).
+
+    Build it with :meth:`from_dimensionless` (the paper's names) or :meth:`from_physical`
+    (SI units, converted by eqs. 1d-g and 3c-k), or take a paper set with
+    :func:`geardyn.preset`.
+
+    Parameters
+    ----------
+    kappa11, kappa22 : float
+        Bearing-to-mesh frequency ratios squared, omega_bi^2 / omega_n^2 (eq. 3f). > 0.
+    kappa13, kappa23 : float
+        Mass ratios m_c1 / m_gi (eq. 3g). > 0.
+    zeta11, zeta22, zeta13, zeta23, zeta33 : float
+        Damping ratios of eqs. (3c-e). >= 0.
+    Fm : float
+        Mean mesh force (eq. 3i).
+    Fah : float
+        Static transmission error amplitude e / b_c (eq. 3j); the internal excitation is
+        F_ah Omega_h^2 sin(Omega_h t + phi_h). >= 0.
+    FaT : float
+        External torque-fluctuation force amplitude (eq. 3k). >= 0.
+    Fb1, Fb2 : float
+        Radial bearing preloads (eq. 3h).
+    bh : float
+        Half backlash b_h / b_c (eq. 4); 0 is a linear mesh. >= 0.
+    bb1, bb2 : float
+        Half radial bearing clearances b_bi / b_c; 0 is a linear bearing (laws A, B). >= 0.
+    bearing : {"A", "B", "roller", "ball"} or RollingBearing
+        Bearing law: eq. (7) with clearance b_b (A) or 1.63 b_b (B), or the exact law (6).
+    clamp : tuple of str
+        Coordinates held at zero: ``()`` 3-DOF, ``("y_g1",)`` the 2-DOF model (11),
+        ``("y_g1", "y_g2")`` the torsional gear pair. The parameters of a clamped
+        coordinate (its kappa and zeta) are ignored; a preload or clearance on it is refused.
+    phi_h, phi_T : float
+        Excitation phases [rad].
+    scale : PhysicalScale, optional
+        SI quantities to convert results back (lengths, forces, Hz, rpm).
+    name, description, statement : str
+        Labels (presets fill them with the paper's caption and statement).
+
+    Notes
+    -----
+    The velocity coupling in the third row follows (2b): the mesh damping acts on p'.
+    References: A. Kahraman, R. Singh, J. Sound Vib. 144(3) (1991) 469-506.
+    """
+
+    kappa11: float = 0.25
+    kappa22: float = 0.25
+    kappa13: float = 0.25
+    kappa23: float = 0.25
+    zeta11: float = 0.01
+    zeta22: float = 0.01
+    zeta13: float = 0.0125
+    zeta23: float = 0.0125
+    zeta33: float = 0.05
+    Fm: float = 0.0
+    Fah: float = 0.0
+    FaT: float = 0.0
+    Fb1: float = 0.0
+    Fb2: float = 0.0
+    bh: float = 0.0
+    bb1: float = 0.0
+    bb2: float = 0.0
+    bearing: Any = "A"
+    clamp: tuple = ()
+    phi_h: float = 0.0
+    phi_T: float = 0.0
+    scale: PhysicalScale | None = field(default=None, compare=False)
+    name: str = field(default="", compare=False)
+    description: str = field(default="", compare=False)
+    statement: str = field(default="", compare=False)
+
+    # -- validation --------------------------------------------------------------------------
+    def __post_init__(self):
+        hints = {
+            "bh": "use 0 for a linear mesh",
+            "bb1": "use 0 for a linear bearing",
+            "bb2": "use 0 for a linear bearing",
+        }
+        for name in _POSITIVE:
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        for name in _NONNEG:
+            object.__setattr__(self, name, check_nonneg(name, getattr(self, name), hints.get(name, "")))
+        for name in _FINITE:
+            object.__setattr__(self, name, check_finite(name, getattr(self, name)))
+        clamp = self.clamp
+        if isinstance(clamp, str):
+            clamp = (clamp,)
+        clamp = tuple(clamp)
+        for c in clamp:
+            if c not in ("y_g1", "y_g2"):
+                raise ParameterError(
+                    f"`clamp` may contain only 'y_g1' and 'y_g2' (got {c!r}); p cannot be clamped."
+                )
+        clamp = tuple(c for c in ("y_g1", "y_g2") if c in clamp)
+        object.__setattr__(self, "clamp", clamp)
+        for i, coord in ((1, "y_g1"), (2, "y_g2")):
+            if coord in clamp:
+                if getattr(self, f"Fb{i}") != 0:
+                    raise ParameterError(
+                        f"`Fb{i}` must be 0 when {coord} is clamped (got {getattr(self, f'Fb{i}')}); "
+                        "a clamped gear centre carries no bearing preload."
+                    )
+                if getattr(self, f"bb{i}") != 0:
+                    raise ParameterError(
+                        f"`bb{i}` must be 0 when {coord} is clamped (got {getattr(self, f'bb{i}')}); "
+                        "a clamped gear centre has no bearing clearance."
+                    )
+        if not (isinstance(self.bearing, (str, RollingBearing))):
+            raise ParameterError(
+                "`bearing` must be one of 'A', 'B', 'roller', 'ball' or a RollingBearing "
+                f"(got {self.bearing!r})."
+            )
+        bearing_element(0.0, self.bearing)  # validates the name
+        if self.scale is not None and not isinstance(self.scale, PhysicalScale):
+            raise ParameterError(f"`scale` must be a PhysicalScale or None (got {self.scale!r}).")
+
+    # -- constructors ------------------------------------------------------------------------
+    @classmethod
+    def from_dimensionless(cls, **params) -> "GearRotorSystem":
+        """Build from the paper's dimensionless parameters (eq. 3a-k).
+
+        Unknown keywords are refused with the list of accepted ones. Defaults are the
+        paper's section 5.3 system with k-hat = 1 and no load: kappa_ii = kappa_i3 = 0.25,
+        zeta_ii = 0.01, zeta_i3 = 0.0125, zeta_33 = 0.05.
+        """
+        allowed = {f.name for f in dataclasses.fields(cls)}
+        for key in params:
+            if key not in allowed:
+                raise ParameterError(
+                    f"unknown parameter `{key}`; accepted: {', '.join(sorted(allowed))}."
+                )
+        return cls(**params)
+
+    @classmethod
+    def from_physical(
+        cls,
+        *,
+        m_g1: float,
+        m_g2: float,
+        I_g1: float,
+        I_g2: float,
+        d_g1: float,
+        d_g2: float,
+        k_h: float,
+        k_b1: float | None = None,
+        k_b2: float | None = None,
+        k_hat: float | None = None,
+        c_h: float | None = None,
+        c_b1: float | None = None,
+        c_b2: float | None = None,
+        zeta_h: float | None = None,
+        zeta_b1: float | None = None,
+        zeta_b2: float | None = None,
+        backlash: float = 0.0,
+        clearance1: float = 0.0,
+        clearance2: float = 0.0,
+        T_mean: float = 0.0,
+        T_alt: float = 0.0,
+        F_b1: float = 0.0,
+        F_b2: float = 0.0,
+        e_amp: float = 0.0,
+        b_c: float | None = None,
+        teeth: int | None = None,
+        **kwargs,
+    ) -> "GearRotorSystem":
+        """Build from SI quantities, converted by eqs. (1d-g) and (3c-k).
+
+        Parameters
+        ----------
+        m_g1, m_g2 : gear masses [kg]
+        I_g1, I_g2 : gear polar inertias [kg m^2]
+        d_g1, d_g2 : base-circle diameters [m]
+        k_h : mesh stiffness [N/m]
+        k_b1, k_b2 : bearing (shaft + bearing) stiffnesses [N/m]; or ``k_hat`` = k_bi / k_h
+        c_h, c_b1, c_b2 : viscous damping [N s/m]; or the ratios ``zeta_h`` = c_h/(2 m_c1 omega_n)
+            (the paper's zeta_33) and ``zeta_b1``, ``zeta_b2`` = c_bi/(2 m_gi omega_n)
+        backlash : total backlash 2 b_h [m]
+        clearance1, clearance2 : total radial bearing clearances 2 b_bi [m]
+        T_mean : mean input torque T_g1m [N m]; F_m bar = 2 T_g1m / d_g1 (eq. 1f)
+        T_alt : amplitude of the input torque fluctuation T_g1a [N m]
+        F_b1, F_b2 : radial bearing preloads [N]
+        e_amp : static transmission error amplitude e bar [m]
+        b_c : characteristic length [m]; default b_h, else the larger b_bi
+        teeth : tooth count of gear 1, for speeds in rpm
+        **kwargs : ``bearing``, ``clamp``, ``phi_h``, ``phi_T``, ``name``, ``description``
+
+        Notes
+        -----
+        Eq. (1g) as printed, F_aT = m_c1 T_g1a / (2 I_g1), is not a force; the torsional
+        equation gives F_aT = m_c1 d_g1 T_g1a / (2 I_g1), which is used here.
+        """
+        m1, m2 = check_positive("m_g1", m_g1), check_positive("m_g2", m_g2)
+        I1, I2 = check_positive("I_g1", I_g1), check_positive("I_g2", I_g2)
+        d1, d2 = check_positive("d_g1", d_g1), check_positive("d_g2", d_g2)
+        k_h = check_positive("k_h", k_h)
+        if k_hat is not None:
+            if k_b1 is not None or k_b2 is not None:
+                raise ParameterError("give either `k_hat` or `k_b1`/`k_b2`, not both.")
+            k_b1 = k_b2 = check_positive("k_hat", k_hat) * k_h
+        if k_b1 is None or k_b2 is None:
+            raise ParameterError("`k_b1` and `k_b2` (or `k_hat`) are required [N/m].")
+        k_b1, k_b2 = check_positive("k_b1", k_b1), check_positive("k_b2", k_b2)
+        m_c1 = 1.0 / (d1**2 / (4.0 * I1) + d2**2 / (4.0 * I2))  # eq. (1e)
+        w_n = math.sqrt(k_h / m_c1)
+        c_h = _damping("c_h", c_h, "zeta_h", zeta_h, 2.0 * m_c1 * w_n)
+        c_b1 = _damping("c_b1", c_b1, "zeta_b1", zeta_b1, 2.0 * m1 * w_n)
+        c_b2 = _damping("c_b2", c_b2, "zeta_b2", zeta_b2, 2.0 * m2 * w_n)
+        b_h = check_nonneg("backlash", backlash, "use 0 for a linear mesh") / 2.0
+        b_b1 = check_nonneg("clearance1", clearance1, "use 0 for a linear bearing") / 2.0
+        b_b2 = check_nonneg("clearance2", clearance2, "use 0 for a linear bearing") / 2.0
+        if b_c is None:
+            b_c = b_h if b_h > 0 else max(b_b1, b_b2)
+            if b_c == 0:
+                raise ParameterError(
+                    "`b_c` (characteristic length [m]) is required when there is no backlash "
+                    "and no bearing clearance."
+                )
+        b_c = check_positive("b_c", b_c)
+        F_mean = 2.0 * check_finite("T_mean", T_mean) / d1  # eq. (1f)
+        F_alt = m_c1 * d1 * check_nonneg("T_alt", T_alt) / (2.0 * I1)  # eq. (1g), see Notes
+        u = b_c * w_n**2
+        scale = PhysicalScale(
+            b_c=b_c, k_h=k_h, omega_n=w_n, m_c1=m_c1, m_g1=m1, m_g2=m2, k_b1=k_b1, k_b2=k_b2,
+            c_h=c_h, c_b1=c_b1, c_b2=c_b2, F_mean=abs(F_mean), teeth=teeth,
+        )  # fmt: skip
+        return cls(
+            kappa11=k_b1 / (m1 * w_n**2),
+            kappa22=k_b2 / (m2 * w_n**2),
+            kappa13=m_c1 / m1,
+            kappa23=m_c1 / m2,
+            zeta11=c_b1 / (2 * m1 * w_n),
+            zeta22=c_b2 / (2 * m2 * w_n),
+            zeta13=c_h / (2 * m1 * w_n),
+            zeta23=c_h / (2 * m2 * w_n),
+            zeta33=c_h / (2 * m_c1 * w_n),
+            Fm=F_mean / (m_c1 * u),
+            Fah=check_nonneg("e_amp", e_amp) / b_c,
+            FaT=F_alt / (m_c1 * u),
+            Fb1=check_finite("F_b1", F_b1) / (m1 * u),
+            Fb2=check_finite("F_b2", F_b2) / (m2 * u),
+            bh=b_h / b_c,
+            bb1=b_b1 / b_c,
+            bb2=b_b2 / b_c,
+            scale=scale,
+            **kwargs,
+        )
+
+    def replace(self, **changes) -> "GearRotorSystem":
+        """A copy with some parameters changed (validated again)."""
+        allowed = {f.name for f in dataclasses.fields(self)}
+        for key in changes:
+            if key not in allowed:
+                raise ParameterError(
+                    f"unknown parameter `{key}`; accepted: {', '.join(sorted(allowed))}."
+                )
+        return dataclasses.replace(self, **changes)
+
+    # -- derived views -----------------------------------------------------------------------
+    @property
+    def dofs(self) -> tuple[str, ...]:
+        """Active coordinates, in the order of eq. (3a)."""
+        return tuple(c for c in COORDINATES if c not in self.clamp)
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.dofs)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the first-order state: displacements, then velocities."""
+        return self.dofs + tuple(f"{c}_dot" for c in self.dofs)
+
+    @property
+    def _index(self) -> list[int]:
+        return [COORDINATES.index(c) for c in self.dofs]
+
+    def matrices(self):
+        """(M, C, K) of the active coordinates; K multiplies the element forces f(q)."""
+        z = self
+        M = np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 1.0, 1.0]])
+        C = 2.0 * np.array(
+            [[z.zeta11, 0, z.zeta13], [0, z.zeta22, -z.zeta23], [0, 0, z.zeta33]]
+        )
+        K = np.array([[z.kappa11, 0, z.kappa13], [0, z.kappa22, -z.kappa23], [0, 0, 1.0]])
+        ix = np.ix_(self._index, self._index)
+        return M[ix].copy(), C[ix].copy(), K[ix].copy()
+
+    def forcing(self):
+        """(F0, Fh, FT): mean force, internal amplitude per Omega_h^2, external amplitude."""
+        F0 = np.array([-self.Fb1, self.Fb2, self.Fm])[self._index]
+        Fh = np.array([0.0, 0.0, self.Fah])[self._index]
+        FT = np.array([0.0, 0.0, self.FaT])[self._index]
+        return F0, Fh, FT
+
+    @property
+    def elements(self):
+        """One :class:`~geardyn.model.elements.Element` per active coordinate."""
+        law = {
+            "y_g1": lambda: bearing_element(self.bb1, self.bearing),
+            "y_g2": lambda: bearing_element(self.bb2, self.bearing),
+            "p": lambda: mesh_element(self.bh),
+        }
+        return tuple(law[c]() for c in self.dofs)
+
+    @property
+    def is_piecewise_linear(self) -> bool:
+        """True when every element is linear or a dead zone (the exact solver applies)."""
+        return all(e.is_piecewise_linear for e in self.elements)
+
+    @property
+    def is_linear(self) -> bool:
+        return not any(e.switches for e in self.elements)
+
+    @property
+    def has_internal(self) -> bool:
+        return self.Fah > 0
+
+    @property
+    def has_external(self) -> bool:
+        return self.FaT > 0
+
+    def parameters(self) -> dict:
+        """Every dimensionless parameter, plus bearing law and clamping, as plain values."""
+        out = {k: getattr(self, k) for k in DIMENSIONLESS_PARAMETERS}
+        b = self.bearing
+        out["bearing"] = b if isinstance(b, str) else f"RollingBearing({b.exponent}, {b.elements})"
+        out["clamp"] = ",".join(self.clamp)
+        return out
+
+    def static_te(self, t, omega):
+        """Dimensionless static transmission error e(t) = F_ah sin(Omega_h t + phi_h)."""
+        return self.Fah * np.sin(omega * np.asarray(t) + self.phi_h)
+
+    def __str__(self):
+        label = self.name or "GearRotorSystem"
+        return f"{label} ({self.n_dof}-DOF: {', '.join(self.dofs)})"
+
+
+def _damping(cname, c, zname, zeta, factor):
+    if c is not None and zeta is not None:
+        raise ParameterError(f"give either `{cname}` or `{zname}`, not both.")
+    if c is not None:
+        return check_nonneg(cname, c)
+    if zeta is not None:
+        return check_nonneg(zname, zeta) * factor
+    return 0.0

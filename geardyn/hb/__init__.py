@@ -1,0 +1,25 @@
+"""Harmonic balance: the paper's describing-function HBM (section 4.2) and multi-harmonic AFT."""
+
+from .aft import HBError, HBModel, HBSolution, HBStatus, solve_hb
+from .describing import (
+    DescribingFunctionResult,
+    DFSolution,
+    deadzone_df,
+    describing_function,
+    impact_regime,
+)
+from .floquet import hb_monodromy
+
+__all__ = [
+    "DFSolution",
+    "DescribingFunctionResult",
+    "HBError",
+    "HBModel",
+    "HBSolution",
+    "HBStatus",
+    "deadzone_df",
+    "describing_function",
+    "hb_monodromy",
+    "impact_regime",
+    "solve_hb",
+]

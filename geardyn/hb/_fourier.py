@@ -1,0 +1,201 @@
+"""Fourier machinery of the harmonic balance: the real basis, exact dead-zone integrals, AFT.
+
+Basis over one period T = 2 pi / w of the fundamental w:
+phi_0 = 1, phi_{2k-1} = cos(k w t), phi_{2k} = sin(k w t), k = 1..H; a coordinate is
+q(t) = phi(t) . Q with Q of length 2H + 1 and its Fourier coefficients are
+Q_j = W_j int_0^T f phi_j dt with W = (1/T, 2/T, 2/T, ...).
+
+Dead zones are integrated *exactly*: the crossings of q(t) = +-b are located to round-off
+(vectorised safeguarded Newton on a bracketing grid, with the extrema checked so that a
+double crossing inside one grid cell, a near-grazing contact, is not missed) and the
+integrals of (q -+ b) phi_j over the contact intervals are closed forms of products of
+trigonometric functions. The Jacobian d Fhat / d Q is the Gram matrix of the contact set
+(the boundary terms vanish because the force is continuous). So the dead-zone harmonic
+balance has no aliasing error, unlike sampled AFT. Laws that are not piecewise linear (the
+exact rolling-element bearing) use sampled AFT: f and df/dq at N time points, projected back.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model.elements import element_force, element_stiffness
+
+
+class Basis:
+    """Real trigonometric basis with H harmonics of the fundamental ``w``."""
+
+    def __init__(self, H: int, w: float, n_grid: int | None = None):
+        self.H, self.w = int(H), float(w)
+        self.m = 2 * self.H + 1
+        self.T = 2.0 * math.pi / self.w
+        k = np.zeros(self.m, dtype=np.int64)
+        typ = np.zeros(self.m, dtype=np.int64)  # 0 = cos, 1 = sin
+        k[1::2] = np.arange(1, self.H + 1)
+        k[2::2] = np.arange(1, self.H + 1)
+        typ[2::2] = 1
+        self.k, self.typ = k, typ
+        self.W = np.full(self.m, 2.0 / self.T)
+        self.W[0] = 1.0 / self.T
+        # derivative operator: d/dt (a cos + b sin) = k w (b cos - a sin)
+        D = np.zeros((self.m, self.m))
+        for h in range(1, self.H + 1):
+            c, s = 2 * h - 1, 2 * h
+            D[c, s] = h * self.w
+            D[s, c] = -h * self.w
+        self.D = D
+        self.n_grid = n_grid or max(256, 16 * self.m)
+        self.t_grid = np.arange(self.n_grid) * (self.T / self.n_grid)
+        self.E = self.matrix(self.t_grid)
+        self.Ed = self.E @ D
+        kj, kl = np.meshgrid(k, k, indexing="ij")
+        self._mp = kj + kl
+        self._mm = np.abs(kj - kl)
+        self._sg = np.sign(kj - kl)
+        tj, tl = np.meshgrid(typ, typ, indexing="ij")
+        self._tj, self._tl = tj, tl
+
+    def matrix(self, t) -> np.ndarray:
+        """phi(t) for each t: shape (len(t), 2H + 1)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        ang = np.outer(t, self.k * self.w)
+        return np.where(self.typ[None, :] == 0, np.cos(ang), np.sin(ang))
+
+    def dmatrix(self, t) -> np.ndarray:
+        """phi'(t): shape (len(t), 2H + 1)."""
+        return self.matrix(t) @ self.D
+
+    # -- exact integrals -------------------------------------------------------------------
+    def _trig_integrals(self, t1, t2):
+        """Sums over intervals of int cos(m w t), int sin(m w t), m = 0..2H."""
+        m = np.arange(2 * self.H + 1)
+        if len(t1) == 0:
+            return np.zeros(m.size), np.zeros(m.size)
+        mw = np.maximum(m, 1)[:, None] * self.w
+        a1, a2 = np.outer(m * self.w, t1), np.outer(m * self.w, t2)
+        Ic = ((np.sin(a2) - np.sin(a1)) / mw).sum(axis=1)
+        Is = (-(np.cos(a2) - np.cos(a1)) / mw).sum(axis=1)
+        Ic[0] = float(np.sum(np.asarray(t2) - np.asarray(t1)))
+        Is[0] = 0.0
+        return Ic, Is
+
+    def gram(self, t1, t2) -> np.ndarray:
+        """G[j, l] = sum over intervals of int phi_j phi_l dt, shape (2H+1, 2H+1)."""
+        Ic, Is = self._trig_integrals(np.asarray(t1), np.asarray(t2))
+        mp, mm, sg, tj, tl = self._mp, self._mm, self._sg, self._tj, self._tl
+        cc = 0.5 * (Ic[mm] + Ic[mp])
+        ss = 0.5 * (Ic[mm] - Ic[mp])
+        sc = 0.5 * (Is[mp] + sg * Is[mm])  # phi_j = sin, phi_l = cos
+        cs = 0.5 * (Is[mp] - sg * Is[mm])  # phi_j = cos, phi_l = sin
+        return np.where(tj == 0, np.where(tl == 0, cc, cs), np.where(tl == 0, sc, ss))
+
+    # -- crossings -------------------------------------------------------------------------
+    def crossings(self, Q, level: float) -> np.ndarray:
+        """Sorted times in [0, T) where q(t) = phi(t).Q crosses ``level``."""
+        g = self.E @ Q - level
+        gd = self.Ed @ Q
+        t = self.t_grid
+        ta = t
+        tb = np.append(t[1:], self.T)
+        ga, gb = g, np.roll(g, -1)
+        da, db = gd, np.roll(gd, -1)
+        lo, hi = [], []
+        sc = ga * gb < 0
+        lo.append(ta[sc])
+        hi.append(tb[sc])
+        # exact zeros on the grid
+        z = ga == 0
+        # cells without a sign change but with an extremum: a double crossing may hide there
+        ext = (~sc) & (da * db < 0)
+        if np.any(ext):
+            te = self._solve(Q, ta[ext], tb[ext], deriv=True, level=0.0)
+            ge = self.matrix(te) @ Q - level
+            two = ge * ga[ext] < 0
+            if np.any(two):
+                lo += [ta[ext][two], te[two]]
+                hi += [te[two], tb[ext][two]]
+        lo, hi = np.concatenate(lo), np.concatenate(hi)
+        roots = self._solve(Q, lo, hi, deriv=False, level=level) if lo.size else lo
+        roots = np.concatenate([roots, t[z]])
+        return np.sort(np.mod(roots, self.T))
+
+    def _solve(self, Q, lo, hi, deriv, level, iters=80):
+        """Vectorised safeguarded Newton-bisection for q(t) = level (or q'(t) = 0)."""
+        lo, hi = lo.astype(float).copy(), hi.astype(float).copy()
+
+        def fun(t):
+            B = self.matrix(t)
+            if deriv:
+                return B @ (self.D @ Q), B @ (self.D @ (self.D @ Q))
+            return B @ Q - level, B @ (self.D @ Q)
+
+        flo, _ = fun(lo)
+        x = 0.5 * (lo + hi)
+        for _ in range(iters):
+            f, d = fun(x)
+            same = np.sign(f) == np.sign(flo)
+            lo = np.where(same, x, lo)
+            flo = np.where(same, f, flo)
+            hi = np.where(same, hi, x)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xn = x - f / d
+            bad = ~np.isfinite(xn) | (xn <= lo) | (xn >= hi)
+            xn = np.where(bad, 0.5 * (lo + hi), xn)
+            done = (np.abs(xn - x) <= 4e-16 * self.T) | (f == 0)
+            x = np.where(f == 0, x, xn)
+            if np.all(done):
+                break
+        return x
+
+
+def deadzone_hb(basis: Basis, Q, gap: float):
+    """Exact Fourier coefficients and Jacobian of a dead zone of half width ``gap``.
+
+    Returns
+    -------
+    F : ndarray (2H+1,)   coefficients of f(q(t))
+    J : ndarray (2H+1, 2H+1)   dF/dQ
+    times : ndarray   the crossing times (switches), sorted
+    """
+    T = basis.T
+    times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+    edges = np.concatenate([[0.0], times, [T]])
+    t1, t2 = edges[:-1], edges[1:]
+    keep = t2 > t1
+    t1, t2 = t1[keep], t2[keep]
+    qm = basis.matrix(0.5 * (t1 + t2)) @ Q
+    pos, neg = qm > gap, qm < -gap
+    Gp, Gn = basis.gram(t1[pos], t2[pos]), basis.gram(t1[neg], t2[neg])
+    G = Gp + Gn
+    rhs = G @ Q - gap * Gp[:, 0] + gap * Gn[:, 0]
+    return basis.W * rhs, basis.W[:, None] * G, times
+
+
+@njit(cache=True)
+def _sample_law(kind, gap, n, scale, Z, u):
+    f = np.empty(u.size)
+    k = np.empty(u.size)
+    for i in range(u.size):
+        f[i] = element_force(kind, gap, n, scale, Z, u[i])
+        k[i] = element_stiffness(kind, gap, n, scale, Z, u[i])
+    return f, k
+
+
+def sampled_hb(basis: Basis, Q, element, E, Ep):
+    """Sampled AFT: f and df/dq at the N points of ``E``, projected back by ``Ep``."""
+    q = E @ Q
+    f, k = _sample_law(
+        element.kind, element.gap, element.exponent, element.scale, element.elements, q
+    )
+    return Ep @ f, (Ep * k[None, :]) @ E
+
+
+def sampling(basis: Basis, n_time: int):
+    """Time matrix E (N, 2H+1) and its exact discrete inverse Ep (2H+1, N)."""
+    t = np.arange(n_time) * (basis.T / n_time)
+    E = basis.matrix(t)
+    Ep = (basis.W * basis.T / n_time)[:, None] * E.T
+    return E, Ep, t

@@ -1,0 +1,435 @@
+"""Multi-harmonic balance of eq. (3a) by alternating frequency-time (AFT): :func:`solve_hb`.
+
+Ansatz (any clamping, any element law), with the fundamental w = Omega_h / nu::
+
+    q(t) = Q_0 + sum_{k=1}^{H} Q_{2k-1} cos(k w t) + Q_{2k} sin(k w t)
+
+(nu = 1 harmonic/period-one; nu > 1 the subharmonic ansatz Omega/nu). Substituted into the
+first-order-in-M^-1 form of eq. (3a), q'' + Ci q' + Ki f(q) = F0i + Fhi Omega_h^2
+sin(Omega_h t + phi_h) + FTi sin(Omega_T t + phi_T), and projected on the basis:
+
+    R(Q) = (I (x) D^2 + Ci (x) D) Q + (Ki (x) 1) Fhat(Q) - Fext = 0,
+
+with D the derivative operator on the coefficients and Fhat the Fourier coefficients of the
+element forces: exact closed-form integrals for dead zones (see :mod:`._fourier`), sampled
+AFT for the exact bearing law. Newton uses the analytic Jacobian
+dR/dQ = I (x) D^2 + Ci (x) D + [Ki_ij dFhat_j/dQ_j]. The excitations must be harmonics of w:
+Omega_h = nu w, Omega_T = r Omega_h with r nu an integer.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import GeardynError, ParameterError, check_choice, check_int, check_positive
+from ..model.core import core_arrays
+from ..model.elements import DEADZONE, HERTZ, LINEAR
+from ..model.system import GearRotorSystem
+from ._fourier import Basis, deadzone_hb, sampled_hb, sampling
+
+__all__ = ["HBModel", "HBSolution", "HBStatus", "HBError", "solve_hb"]
+
+MEASURES = ("half-pp", "rms", "first-harmonic", "mean")
+
+
+class HBStatus(enum.IntEnum):
+    """Outcome of a harmonic-balance solve."""
+
+    SUCCESS = 0
+    MAX_ITER = 1
+    SINGULAR = 2
+    DIVERGED = 3
+
+    @property
+    def message(self) -> str:
+        return {
+            0: "Harmonic balance converged.",
+            1: "Harmonic balance: Newton did not converge within `max_iter` iterations.",
+            2: "Harmonic balance: singular Jacobian.",
+            3: "Harmonic balance: Newton diverged (non-finite residual).",
+        }[int(self)]
+
+
+class HBError(GeardynError, RuntimeError):
+    """A harmonic-balance solve failed (raised when ``throw=True``)."""
+
+
+class HBModel:
+    """The discretised residual of eq. (3a) for one system, H harmonics and nu.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+    harmonics : int
+        H >= 1, harmonics of the fundamental w = Omega_h / nu.
+    subharmonic : int
+        nu >= 1.
+    ratio_T : float
+        Omega_T / Omega_h (1 by default); r nu must be an integer.
+    n_time : int, optional
+        Time samples of sampled AFT (default max(256, 32 (2H+1)), rounded to a power of 2).
+    aft : {"auto", "exact", "sampled"}
+        "exact" (dead zones integrated in closed form) needs piecewise-linear elements;
+        "auto" picks exact where it applies.
+    """
+
+    def __init__(self, system, harmonics=5, subharmonic=1, ratio_T=1.0, n_time=None, aft="auto"):
+        self.system = system
+        self.H = check_int("harmonics", harmonics, minimum=1)
+        self.nu = check_int("subharmonic", subharmonic, minimum=1)
+        check_choice("aft", aft, ("auto", "exact", "sampled"))
+        if aft == "exact" and not system.is_piecewise_linear:
+            raise ParameterError(
+                "`aft`='exact' needs piecewise-linear elements (dead zones), but the bearing law "
+                f"{system.bearing!r} is the exact rolling-element law; use aft='sampled'."
+            )
+        self.aft = ("exact" if system.is_piecewise_linear else "sampled") if aft == "auto" else aft
+        self.ratio_T = check_positive("omega_T / omega", ratio_T)
+        mT = self.ratio_T * self.nu
+        if system.has_external and abs(mT - round(mT)) > 1e-9:
+            raise ParameterError(
+                f"`omega_T` / `omega` times `subharmonic` must be an integer (got {mT:g}); "
+                "both excitations must be harmonics of the fundamental omega / nu."
+            )
+        self.mT = int(round(mT))
+        if system.has_internal and self.nu > self.H:
+            raise ParameterError(
+                f"`harmonics` must be >= `subharmonic` (got H={self.H}, nu={self.nu}) so that "
+                "the excitation harmonic is in the ansatz."
+            )
+        if system.has_external and self.mT > self.H:
+            raise ParameterError(
+                f"`harmonics` must be >= {self.mT} to hold the torque excitation harmonic "
+                f"(got {self.H})."
+            )
+        if n_time is None:
+            n_time = 2 ** int(math.ceil(math.log2(max(256, 32 * (2 * self.H + 1)))))
+        self.n_time = check_int("n_time", n_time, minimum=2 * (2 * self.H + 1))
+        self.n = system.n_dof
+        self.m = 2 * self.H + 1
+        self.size = self.n * self.m
+        self.core = core_arrays(system)
+        self.elements = system.elements
+        self._basis_cache = {}
+
+    def basis(self, omega: float) -> Basis:
+        w = omega / self.nu
+        b = self._basis_cache.get(w)
+        if b is None:
+            b = Basis(self.H, w)
+            E, Ep, _ = sampling(b, self.n_time)
+            b.Es, b.Eps = E, Ep
+            self._basis_cache = {w: b}
+        return b
+
+    def excitation(self, omega: float) -> np.ndarray:
+        """Fext of shape (n, 2H+1)."""
+        c = self.core
+        F = np.zeros((self.n, self.m))
+        F[:, 0] = c.F0i
+        if self.system.has_internal:
+            F[:, 2 * self.nu - 1] += c.Fhi * omega**2 * math.sin(c.phi_h)
+            F[:, 2 * self.nu] += c.Fhi * omega**2 * math.cos(c.phi_h)
+        if self.system.has_external:
+            F[:, 2 * self.mT - 1] += c.FTi * math.sin(c.phi_T)
+            F[:, 2 * self.mT] += c.FTi * math.cos(c.phi_T)
+        return F
+
+    def element_terms(self, U, basis):
+        """Fhat (n, 2H+1), dFhat/dQ (n, 2H+1, 2H+1) and the switch times of each element."""
+        F = np.empty_like(U)
+        J = np.empty((self.n, self.m, self.m))
+        times = []
+        for i, el in enumerate(self.elements):
+            if el.kind == LINEAR:
+                F[i], J[i], ti = U[i], np.eye(self.m), np.empty(0)
+            elif el.kind == DEADZONE and self.aft == "exact":
+                F[i], J[i], ti = deadzone_hb(basis, U[i], el.gap)
+            else:
+                F[i], J[i] = sampled_hb(basis, U[i], el, basis.Es, basis.Eps)
+                ti = np.empty(0)
+                if el.gap > 0:  # zone boundaries |q| = gap
+                    ti = np.concatenate([basis.crossings(U[i], el.gap),
+                                         basis.crossings(U[i], -el.gap)])
+                ti = np.sort(ti)
+            times.append(ti)
+        return F, J, times
+
+    def residual(self, u, omega: float, jacobian: bool = True):
+        """R(u) (size n(2H+1)) and dR/du at ``omega``."""
+        b = self.basis(omega)
+        U = np.asarray(u, dtype=float).reshape(self.n, self.m)
+        D = b.D
+        D2 = D @ D
+        Fh, Jh, _ = self.element_terms(U, b)
+        c = self.core
+        R = U @ D2.T + c.Ci @ (U @ D.T) + c.Ki @ Fh - self.excitation(omega)
+        if not jacobian:
+            return R.reshape(-1), None
+        n, m = self.n, self.m
+        Jac = np.kron(np.eye(n), D2) + np.kron(c.Ci, D)
+        for i in range(n):
+            for j in range(n):
+                if c.Ki[i, j] != 0.0:
+                    Jac[i * m:(i + 1) * m, j * m:(j + 1) * m] += c.Ki[i, j] * Jh[j]
+        return R.reshape(-1), Jac
+
+    # -- initial guess ---------------------------------------------------------------------
+    def linear_guess(self, omega: float) -> np.ndarray:
+        """Harmonic solution of the model with every element linear; the mean inverted
+        through the element laws (a dead zone's mean sits beyond the clearance)."""
+        b = self.basis(omega)
+        c = self.core
+        n, m = self.n, self.m
+        Jac = np.kron(np.eye(n), b.D @ b.D) + np.kron(c.Ci, b.D) + np.kron(c.Ki, np.eye(m))
+        U = np.linalg.solve(Jac, self.excitation(omega).reshape(-1)).reshape(n, m)
+        for i, el in enumerate(self.elements):
+            if el.kind != LINEAR and el.gap > 0 and U[i, 0] != 0:
+                U[i, 0] += math.copysign(el.gap, U[i, 0])
+        return U.reshape(-1)
+
+
+def newton(fun, u0, *, tol=1e-10, max_iter=50):
+    """Damped Newton with backtracking on ||R||; returns (u, R-norm, iterations, status)."""
+    u = np.array(u0, dtype=float)
+    R, J = fun(u)
+    nr = float(np.linalg.norm(R))
+    for it in range(1, max_iter + 1):
+        if not np.isfinite(nr):
+            return u, nr, it, HBStatus.DIVERGED
+        try:
+            du = np.linalg.solve(J, -R)
+        except np.linalg.LinAlgError:
+            return u, nr, it, HBStatus.SINGULAR
+        lam = 1.0
+        for _ in range(12):
+            un = u + lam * du
+            Rn, Jn = fun(un)
+            nn = float(np.linalg.norm(Rn))
+            if np.isfinite(nn) and nn < max(nr, 1e-300) * (1 - 1e-4 * lam) or nn <= tol:
+                break
+            lam *= 0.5
+        u, R, J, nr = un, Rn, Jn, nn
+        if nr <= tol and lam * float(np.linalg.norm(du)) <= 1e-6 * (1 + np.linalg.norm(u)):
+            return u, nr, it, HBStatus.SUCCESS
+        if nr <= tol * 1e-3:
+            return u, nr, it, HBStatus.SUCCESS
+    return u, nr, max_iter, HBStatus.SUCCESS if nr <= tol else HBStatus.MAX_ITER
+
+
+@dataclass
+class HBSolution:
+    """A harmonic-balance periodic solution of eq. (3a).
+
+    Attributes
+    ----------
+    system : GearRotorSystem
+    omega : float
+        Omega_h; the solution has period nu 2 pi / omega.
+    harmonics, subharmonic : int
+        H and nu.
+    coefficients : ndarray, shape (n_dof, 2H + 1)
+        Per coordinate: mean, then (cos, sin) of each harmonic k w, w = omega / nu.
+    residual_norm : float
+    iterations : int
+    status : HBStatus
+    multipliers : ndarray (2 n_dof,) complex or None
+        Floquet multipliers of the linearisation along the HB orbit over its period
+        (see :func:`geardyn.hb.floquet.hb_monodromy`).
+    """
+
+    system: GearRotorSystem
+    omega: float
+    harmonics: int
+    subharmonic: int
+    coefficients: np.ndarray
+    residual_norm: float
+    iterations: int
+    status: HBStatus
+    omega_T: float
+    multipliers: np.ndarray | None = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == HBStatus.SUCCESS
+
+    @property
+    def message(self) -> str:
+        return self.status.message
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi * self.subharmonic / self.omega
+
+    @property
+    def stable(self) -> bool | None:
+        if self.multipliers is None:
+            return None
+        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+
+    @property
+    def vector(self) -> np.ndarray:
+        return self.coefficients.reshape(-1)
+
+    def _basis(self):
+        return Basis(self.harmonics, self.omega / self.subharmonic)
+
+    def evaluate(self, t) -> np.ndarray:
+        """State (q, q') at times t: shape (len(t), 2 n_dof), ``system.state_names``."""
+        b = self._basis()
+        B = b.matrix(t)
+        return np.hstack([B @ self.coefficients.T, b.dmatrix(t) @ self.coefficients.T])
+
+    @property
+    def state0(self) -> np.ndarray:
+        """State at t = 0 (the Poincare phase of :func:`geardyn.simulate`)."""
+        return self.evaluate([0.0])[0]
+
+    def samples(self, per_period: int = 512) -> tuple[np.ndarray, np.ndarray]:
+        """(t, states) at ``per_period`` points per forcing period over one HB period."""
+        n = per_period * self.subharmonic
+        t = np.arange(n) * (self.period / n)
+        return t, self.evaluate(t)
+
+    def coordinate(self, name: str, t) -> np.ndarray:
+        """One coordinate (or "dte" = p + e, or a state name like "p_dot") at times t."""
+        s = self.system
+        if name == "dte":
+            return self.coordinate("p", t) + s.static_te(t, self.omega)
+        if name in s.clamp:
+            return np.zeros(np.size(t))
+        if name not in s.state_names:
+            raise ParameterError(
+                f"unknown observable `{name}`; available: {', '.join(s.state_names)}, dte."
+            )
+        return self.evaluate(t)[:, s.state_names.index(name)]
+
+    def amplitude(self, name: str = "p", measure: str = "half-pp", per_period: int = 1024):
+        """Response measure of one coordinate.
+
+        ``"half-pp"``: half the peak-to-peak value (the paper's alternating amplitude);
+        ``"rms"``: RMS of the alternating part; ``"first-harmonic"``: amplitude of the
+        harmonic at Omega_h; ``"mean"``: the mean.
+        """
+        check_choice("measure", measure, MEASURES)
+        if name in self.system.dofs and measure in ("first-harmonic", "mean"):
+            Q = self.coefficients[self.system.dofs.index(name)]
+            if measure == "mean":
+                return float(Q[0])
+            nu = self.subharmonic
+            return float(math.hypot(Q[2 * nu - 1], Q[2 * nu]))
+        t = np.arange(per_period * self.subharmonic) * (self.period / (per_period * self.subharmonic))
+        x = self.coordinate(name, t)
+        if measure == "half-pp":
+            return float(0.5 * (x.max() - x.min()))
+        if measure == "rms":
+            return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+        if measure == "mean":
+            return float(x.mean())
+        X = np.fft.rfft(x) / x.size
+        return float(2 * abs(X[self.subharmonic]))
+
+    def __repr__(self):
+        st = "" if self.multipliers is None else f", stable={self.stable}"
+        return (
+            f"HBSolution({self.system}, omega={self.omega:g}, H={self.harmonics}, "
+            f"nu={self.subharmonic}, status={self.status.name}{st})"
+        )
+
+
+def _initial(model, omega, x0):
+    if x0 is None:
+        return model.linear_guess(omega)
+    if isinstance(x0, HBSolution):
+        C = x0.coefficients
+    else:
+        C = np.asarray(x0, dtype=float)
+        if C.ndim == 1:
+            if C.size != model.size:
+                raise ParameterError(
+                    f"`x0` must have shape ({model.n}, {model.m}) or size {model.size} "
+                    f"(got shape {C.shape})."
+                )
+            C = C.reshape(model.n, model.m)
+    if C.shape[0] != model.n:
+        raise ParameterError(f"`x0` has {C.shape[0]} coordinates; the system has {model.n}.")
+    out = np.zeros((model.n, model.m))
+    k = min(out.shape[1], C.shape[1])
+    out[:, :k] = C[:, :k]
+    return out.reshape(-1)
+
+
+def solve_hb(
+    system: GearRotorSystem,
+    omega: float,
+    *,
+    harmonics: int = 9,
+    subharmonic: int = 1,
+    x0=None,
+    omega_T: float | None = None,
+    n_time: int | None = None,
+    aft: str = "auto",
+    tol: float = 1e-10,
+    max_iter: int = 60,
+    stability: bool = True,
+    throw: bool = True,
+) -> HBSolution:
+    """Periodic solution of eq. (3a) by multi-harmonic balance (AFT) and Newton.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+        Any clamping, any element law.
+    omega : float
+        Omega_h (> 0).
+    harmonics : int
+        H: harmonics of omega / nu kept (>= nu). For the dead-zone cases of the paper the
+        response amplitude converges to about 1e-3 relative with H = 9-15 (see the report of
+        ``tests/test_hb.py::test_convergence_in_H``).
+    subharmonic : int
+        nu: the ansatz has period nu 2 pi / omega (1 = period-one).
+    x0 : HBSolution or array_like (n_dof, 2H' + 1), optional
+        Initial coefficients (truncated or padded to H); default the linear solution with
+        its mean pushed beyond the clearances.
+    omega_T : float, optional
+        Torque excitation frequency; Omega_T nu / Omega_h must be an integer.
+    n_time : int, optional
+        Samples of sampled AFT (exact bearing law only).
+    aft : {"auto", "exact", "sampled"}
+    tol : float
+        Newton tolerance on ||R||_2.
+    stability : bool
+        Compute Floquet multipliers of the HB orbit.
+    throw : bool
+        Raise :class:`HBError` when Newton fails (default).
+
+    Returns
+    -------
+    HBSolution
+    """
+    omega = check_positive("omega", omega)
+    ratio = 1.0 if omega_T is None else check_positive("omega_T", omega_T) / omega
+    model = HBModel(system, harmonics, subharmonic, ratio, n_time, aft)
+    u0 = _initial(model, omega, x0)
+    u, nr, it, status = newton(lambda v: model.residual(v, omega), u0, tol=tol, max_iter=max_iter)
+    sol = HBSolution(
+        system=system, omega=omega, harmonics=model.H, subharmonic=model.nu,
+        coefficients=u.reshape(model.n, model.m), residual_norm=nr, iterations=it,
+        status=status, omega_T=omega * ratio,
+        settings={"aft": model.aft, "n_time": model.n_time, "tol": tol},
+    )  # fmt: skip
+    if throw and not sol.ok:
+        raise HBError(f"{status.message} (omega={omega:g}, ||R||={nr:.3g}, iterations={it})")
+    if stability and sol.ok:
+        from .floquet import hb_monodromy
+
+        sol.multipliers = np.linalg.eigvals(hb_monodromy(model, u, omega))
+    return sol
+
+
+_ = HERTZ  # the HERTZ law goes through sampled AFT

@@ -1,0 +1,326 @@
+"""The paper's single-harmonic balance of the 2-DOF model (11), section 4.2, eqs. (12)-(14).
+
+With no backlash (f_h(p) = p) and a dead-zone bearing of half clearance b, the ansatz (12)
+
+    p(t) = p_m + Im(P e^{j theta}),  y_g2(t) = y_m + Im(Y e^{j theta}),  theta = Omega_h t + phi_h,
+
+and the describing functions of eq. (13), f_b2(y_g2) ~ N_m y_m + N_a Im(Y e^{j theta}), turn
+eq. (11) into one mean balance and one complex 2x2 linear system:
+
+    mean:       p_m = F_m,     kappa22 N_m y_m = F_b2 + kappa23 p_m            (14e, 14g)
+    harmonic:   [-Om^2 + 2j zeta22 Om + kappa22 N_a,  -2j zeta23 Om - kappa23] [Y]   [    0     ]
+                [-Om^2,                     1 - Om^2 + 2j zeta33 Om       ] [P] = [F_ah Om^2]
+
+Everything depends on the unknown alternating amplitude y_a = |Y| through N_a(y_m, y_a) and
+on y_m(y_a) through the mean balance, so the frequency response reduces to one scalar
+equation r(y_a) = |Y(N_a(y_m(y_a), y_a))| - y_a = 0. It is solved by scanning y_a over
+[0, max over N_a in [0, 1] of |Y(N_a)|] (N_a of a dead zone lies in [0, 1], so no solution is
+outside) and bracketing every sign change, which finds *all* coexisting solutions inside the
+jump region. Eq. (14) as extracted is garbled (see ERRATA); this is the balance re-derived.
+
+Describing functions of the dead zone (derived here; ref. [9] of the paper is not included)
+----------------------------------------------------------------------------------------
+For f(x) = (x - b)_+ - (-x - b)_+ and x = y_m + y_a sin(theta), write
+s_1 = (b - y_m)/y_a and s_2 = (b + y_m)/y_a. With, for |s| < 1,
+
+    M(s) = [sqrt(1 - s^2) - s (pi/2 - asin s)] / pi,    A(s) = [pi/2 - asin s - s sqrt(1 - s^2)] / pi
+
+(and M = 0, A = 0 for s >= 1; M = -s, A = 1 for s <= -1), the mean and first harmonic are
+
+    <f> = y_a [M(s_1) - M(s_2)] = N_m y_m,        N_a = A(s_1) + A(s_2).
+
+The regimes: no impact (permanent contact, |y_m| - y_a >= b: N_m = 1 - b/|y_m|, N_a = 1),
+single-sided impact (one boundary crossed), double-sided impact (both crossed), and no
+contact (|y_m| + y_a <= b: N_m = N_a = 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .._validate import ParameterError, check_int
+from ..model.elements import DEADZONE
+from ..model.system import GearRotorSystem
+
+__all__ = [
+    "DFSolution",
+    "DescribingFunctionResult",
+    "deadzone_df",
+    "describing_function",
+    "impact_regime",
+]
+
+REGIMES = ("no-contact", "no-impact", "single-sided", "double-sided")
+
+
+def _M(s):
+    s = np.asarray(s, dtype=float)
+    sc = np.clip(s, -1.0, 1.0)
+    inner = (np.sqrt(1.0 - sc**2) - sc * (0.5 * np.pi - np.arcsin(sc))) / np.pi
+    return np.where(s >= 1.0, 0.0, np.where(s <= -1.0, -s, inner))
+
+
+def _A(s):
+    s = np.asarray(s, dtype=float)
+    sc = np.clip(s, -1.0, 1.0)
+    inner = (0.5 * np.pi - np.arcsin(sc) - sc * np.sqrt(1.0 - sc**2)) / np.pi
+    return np.where(s >= 1.0, 0.0, np.where(s <= -1.0, 1.0, inner))
+
+
+def deadzone_df(ym, ya, b):
+    """Mean output and first-harmonic gain of the dead zone for y_m + y_a sin(theta).
+
+    Parameters
+    ----------
+    ym, ya : float or array_like
+        Mean and alternating amplitude of the input (ya >= 0).
+    b : float
+        Half clearance (> 0).
+
+    Returns
+    -------
+    mean : ndarray
+        <f> = N_m y_m, the mean of the output (finite also where y_m = 0).
+    Na : ndarray
+        First-harmonic describing function N_a in [0, 1].
+
+    Notes
+    -----
+    Closed forms in the module docstring; with ya = 0 the static law f(ym) and its slope.
+    """
+    ym = np.asarray(ym, dtype=float)
+    ya = np.asarray(ya, dtype=float)
+    tiny = ya <= 0.0
+    yas = np.where(tiny, 1.0, ya)
+    s1, s2 = (b - ym) / yas, (b + ym) / yas
+    mean = yas * (_M(s1) - _M(s2))
+    Na = _A(s1) + _A(s2)
+    static = np.where(ym > b, ym - b, np.where(ym < -b, ym + b, 0.0))
+    slope = np.where(np.abs(ym) > b, 1.0, 0.0)
+    return np.where(tiny, static, mean), np.where(tiny, slope, Na)
+
+
+def impact_regime(ym: float, ya: float, b: float) -> str:
+    """Impact regime of the input y_m + y_a sin(theta) against the dead zone [-b, b]."""
+    hi, lo = ym + ya, ym - ya
+    if hi <= b and lo >= -b:
+        return "no-contact"
+    if lo >= b or hi <= -b:
+        return "no-impact"
+    if hi > b and lo < -b:
+        return "double-sided"
+    return "single-sided"
+
+
+@dataclass(frozen=True)
+class DFSolution:
+    """One single-harmonic solution of eq. (11) at one frequency.
+
+    ``Y``, ``P`` are complex amplitudes with q = q_m + Im(X exp(j(Omega t + phi_h))), so
+    ``ya = |Y|`` and ``pa = |P|`` are the alternating amplitudes y_g2a, p_a of Fig. 4.
+    """
+
+    omega: float
+    ym: float
+    ya: float
+    pm: float
+    pa: float
+    Y: complex
+    P: complex
+    Nm: float
+    Na: float
+    regime: str
+
+
+@dataclass
+class DescribingFunctionResult:
+    """All single-harmonic solutions at each frequency (several inside the jump region)."""
+
+    omega: np.ndarray
+    solutions: list  # list (per omega) of lists of DFSolution, ordered by ya
+    system: GearRotorSystem
+    settings: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return len(self.omega)
+
+    def __getitem__(self, k) -> list:
+        return self.solutions[k]
+
+    @property
+    def n_solutions(self) -> np.ndarray:
+        return np.array([len(s) for s in self.solutions])
+
+    def points(self) -> dict:
+        """Flat arrays over every solution: omega, ya, pa, ym, Na, regime."""
+        flat = [s for sols in self.solutions for s in sols]
+        out = {k: np.array([getattr(s, k) for s in flat]) for k in
+               ("omega", "ya", "pa", "ym", "pm", "Na", "Nm")}  # fmt: skip
+        out["regime"] = np.array([s.regime for s in flat])
+        return out
+
+    def to_xarray(self):
+        """Flat ``xarray.Dataset`` over the dimension ``solution``."""
+        import xarray as xr
+
+        pts = self.points()
+        ds = xr.Dataset(
+            {k: ("solution", v) for k, v in pts.items() if k != "omega"},
+            coords={"omega": ("solution", pts["omega"])},
+        )
+        ds.attrs.update({f"system_{k}": str(v) for k, v in self.system.parameters().items()})
+        ds.attrs["method"] = "describing-function harmonic balance (Kahraman & Singh 1991, 4.2)"
+        return ds
+
+
+def _check_system(system):
+    if not isinstance(system, GearRotorSystem):
+        raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")
+    if system.clamp != ("y_g1",):
+        raise ParameterError(
+            f"describing_function needs the 2-DOF model (11), clamp=('y_g1',) (got "
+            f"clamp={system.clamp!r}); use geardyn.solve_hb for other clampings."
+        )
+    if system.bh != 0:
+        raise ParameterError(
+            f"describing_function needs no backlash, `bh` = 0 (got {system.bh}); the paper's "
+            "section 4.2 balances the bearing dead zone only. Use geardyn.solve_hb."
+        )
+    el = system.elements[0]
+    if el.kind != DEADZONE:
+        raise ParameterError(
+            f"describing_function needs a dead-zone bearing, `bb2` > 0 with bearing 'A' or 'B' "
+            f"(got bb2={system.bb2}, bearing={system.bearing!r})."
+        )
+    if system.FaT != 0:
+        raise ParameterError(
+            f"describing_function balances the internal excitation only; `FaT` must be 0 "
+            f"(got {system.FaT}). Use geardyn.solve_hb."
+        )
+    return el.gap
+
+
+def _harmonic(system, omega, Na):
+    """Complex (Y, P) of the harmonic balance for gains Na (array), eq. (11)."""
+    s, w = system, omega
+    a11 = -(w**2) + 2j * s.zeta22 * w + s.kappa22 * np.asarray(Na, dtype=float)
+    a12 = -2j * s.zeta23 * w - s.kappa23
+    a21 = -(w**2)
+    a22 = 1.0 - w**2 + 2j * s.zeta33 * w
+    f2 = s.Fah * w**2
+    det = a11 * a22 - a12 * a21
+    return -a12 * f2 / det, a11 * f2 / det
+
+
+def _mean_of(c, ya, b):
+    """Vectorised y_m with <f>(y_m, y_a) = c (bisection; <f> is nondecreasing in y_m)."""
+    ya = np.asarray(ya, dtype=float)
+    if c == 0.0:
+        return np.zeros_like(ya)  # odd law: the symmetric solution
+    lo = np.full_like(ya, -(b + np.max(ya) + abs(c)) - 1.0)
+    hi = -lo
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        m, _ = deadzone_df(mid, ya, b)
+        up = m > c
+        hi = np.where(up, mid, hi)
+        lo = np.where(up, lo, mid)
+        if np.all(hi - lo <= 4e-16 * np.maximum(1.0, np.abs(mid))):
+            break
+    return 0.5 * (lo + hi)
+
+
+def _mean_scalar(c, ya, b):
+    if c == 0.0:
+        return 0.0
+    if ya < abs(c):  # permanent contact: <f> = y_m - b sign(c)  (no-impact regime)
+        return c + math.copysign(b, c)
+    lim = b + ya + abs(c) + 1.0
+    return brentq(lambda y: float(deadzone_df(y, ya, b)[0]) - c, -lim, lim, xtol=1e-15, rtol=1e-15)
+
+
+def describing_function(
+    system: GearRotorSystem, omega, *, n_scan: int = 2000, xtol: float = 1e-13
+) -> DescribingFunctionResult:
+    """Single-harmonic balance of the 2-DOF model (11) with a bearing dead zone, section 4.2.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+        The 2-DOF model: ``clamp=("y_g1",)``, ``bh = 0``, ``bb2 > 0`` (bearing law A or B),
+        ``FaT = 0``.
+    omega : float or array_like
+        Excitation frequencies Omega_h.
+    n_scan : int
+        Grid points in y_a used to bracket the roots of the amplitude equation (>= 50).
+    xtol : float
+        Absolute tolerance of the root in y_a.
+
+    Returns
+    -------
+    DescribingFunctionResult
+        ``result[k]`` is the list of every solution at ``omega[k]`` (ordered by y_a), each a
+        :class:`DFSolution` with its impact regime.
+
+    Raises
+    ------
+    ParameterError
+        If the system is not the paper's section 4.2 case.
+
+    Notes
+    -----
+    Derivation in the module docstring (eqs. 12-14 re-derived; the mean balance is eq. 14g,
+    p_m = F_m eq. 14e). The scan covers y_a in (0, 1.02 max_{N_a in [0,1]} |Y(N_a)|], which
+    holds every solution since any solution has N_a in [0, 1].
+    """
+    b = _check_system(system)
+    n_scan = check_int("n_scan", n_scan, minimum=50)
+    omegas = np.atleast_1d(np.asarray(omega, dtype=float))
+    if np.any(~np.isfinite(omegas)) or np.any(omegas <= 0):
+        raise ParameterError(f"`omega` must be finite and > 0 (got {omega}).")
+    c = (system.Fb2 + system.kappa23 * system.Fm) / system.kappa22
+    sols = [_solve_one(system, w, b, c, n_scan, xtol) for w in omegas]
+    return DescribingFunctionResult(
+        omegas, sols, system, {"n_scan": n_scan, "xtol": xtol, "gap": b}
+    )
+
+
+def _solve_one(system, w, b, c, n_scan, xtol):
+    Na_grid = np.linspace(0.0, 1.0, 401)
+    ymax = 1.02 * float(np.max(np.abs(_harmonic(system, w, Na_grid)[0]))) + 1e-12
+    # denser near 0 and everywhere: union of a linear and a geometric grid
+    ya = np.unique(np.concatenate([
+        np.linspace(0.0, ymax, n_scan), ymax * np.geomspace(1e-6, 1.0, n_scan // 4)
+    ]))  # fmt: skip
+    ym = _mean_of(c, ya, b)
+    _, Na = deadzone_df(ym, ya, b)
+    r = np.abs(_harmonic(system, w, Na)[0]) - ya
+
+    def resid(a):
+        m = _mean_scalar(c, a, b)
+        n = float(deadzone_df(m, a, b)[1])
+        return float(abs(_harmonic(system, w, n)[0])) - a
+
+    out = []
+    for k in np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]:
+        a = brentq(resid, ya[k], ya[k + 1], xtol=xtol, rtol=1e-15)
+        out.append(_solution(system, w, a, c, b))
+    for k in np.nonzero(r == 0)[0]:
+        out.append(_solution(system, w, ya[k], c, b))
+    out.sort(key=lambda s: s.ya)
+    return out
+
+
+def _solution(system, w, a, c, b):
+    m = _mean_scalar(c, a, b)
+    mean, Na = (float(v) for v in deadzone_df(m, a, b))
+    Y, P = _harmonic(system, w, Na)
+    Nm = mean / m if m != 0 else float("nan")
+    return DFSolution(
+        omega=float(w), ym=m, ya=float(abs(Y)), pm=system.Fm, pa=float(abs(P)),
+        Y=complex(Y), P=complex(P), Nm=Nm, Na=Na, regime=impact_regime(m, a, b),
+    )  # fmt: skip

@@ -1,0 +1,46 @@
+"""Steady-state analysis: Poincare sections, spectra, Lyapunov exponents, contact regimes,
+amplitude measures and the classification of section 5.1 of Kahraman & Singh (1991)."""
+
+from .classify import (
+    CLASSES,
+    SteadyState,
+    classify,
+    classify_samples,
+    distinct_points,
+    poincare_period,
+)
+from .lyapunov import LyapunovResult, lyapunov, lyapunov_from_jacobians
+from .measures import MEASURE_NAMES, measures
+from .regimes import REGIMES, ContactRegime, contact_regimes, regimes_from_events
+from .spectrum import (
+    Spectrum,
+    amplitude_spectrum,
+    harmonic_coefficients,
+    harmonic_distortion,
+    line_content,
+    spectrum,
+)
+
+__all__ = [
+    "CLASSES",
+    "MEASURE_NAMES",
+    "REGIMES",
+    "ContactRegime",
+    "LyapunovResult",
+    "Spectrum",
+    "SteadyState",
+    "amplitude_spectrum",
+    "classify",
+    "classify_samples",
+    "contact_regimes",
+    "distinct_points",
+    "harmonic_coefficients",
+    "harmonic_distortion",
+    "line_content",
+    "lyapunov",
+    "lyapunov_from_jacobians",
+    "measures",
+    "poincare_period",
+    "regimes_from_events",
+    "spectrum",
+]

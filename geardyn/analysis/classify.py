@@ -1,0 +1,418 @@
+"""Automatic classification of steady states into the five classes of section 5.1.
+
+The paper classifies by eye from time histories, phase planes, Poincare maps and spectra:
+(i) harmonic, (ii) period-one non-harmonic, (iii) subharmonic of period n t_p, (iv)
+quasi-periodic, (v) chaotic. :func:`classify_samples` turns those criteria into tests on
+arrays, and :func:`classify` applies it to a :class:`~geardyn.integrate.Trajectory`:
+
+1. **Period** from the Poincare samples x_k = x(t0 + k T): the smallest n with
+   |x_{k+n} - x_k| <= tol * s for every k of the window (s: per-component size of the motion,
+   its peak-to-peak range over the dense samples). At least three repetitions (N >= 3 n) and
+   eight periods are needed; otherwise the answer is ``"undetermined"``. A period that recurs
+   only in the second half of the window means the transient has not decayed:
+   ``"undetermined"`` too, never a silent guess.
+2. **Period one**: harmonic when no contact switch happens in the window (the motion stays
+   in one linear regime, so it is exactly harmonic), otherwise harmonic when the harmonic
+   distortion D (energy outside the fundamental, :func:`harmonic_distortion`) of every
+   displacement is below ``distortion_tol`` = 0.05. Justification: a second harmonic of
+   relative size D moves the phase-plane orbit off its ellipse by about D of its size; 5 %
+   is about a line width on a figure like Fig. 11 (the paper's "nearly harmonic"), and it is
+   the usual limit of total harmonic distortion for a signal still called sinusoidal (e.g.
+   IEEE 519 for supply voltages).
+3. **Not periodic**: the largest Lyapunov exponent lambda per forcing period decides.
+   Chaotic when lambda > z, quasi-periodic when |lambda| <= z, with the zero band
+   z = max(lyapunov_tol, 2 ln(N) / N, 3 stderr): on a torus a tangent vector grows at most
+   polynomially (linearly for a twist), so a finite-window estimate of a zero exponent is of
+   order ln(N) / N. A clearly negative exponent without recurrence means the window holds an
+   undecayed transient or a period above ``max_period``: ``"undetermined"``. The spectrum
+   backs the decision (discrete lines vs broadband energy, :func:`line_content`) and decides
+   alone when no Jacobians are given.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import ParameterError, check_int, check_positive
+from .lyapunov import lyapunov_from_jacobians
+from .spectrum import harmonic_distortion, line_content
+
+__all__ = ["CLASSES", "SteadyState", "classify", "classify_samples", "poincare_period",
+           "distinct_points"]  # fmt: skip
+
+#: the paper's classes (i)-(v), plus "undetermined"
+CLASSES = (
+    "harmonic", "period-one-nonharmonic", "subharmonic", "quasi-periodic", "chaotic",
+    "undetermined",
+)  # fmt: skip
+_ROMAN = dict(zip(CLASSES, ("(i)", "(ii)", "(iii)", "(iv)", "(v)", "(?)")))
+
+#: broadband fraction above which a spectrum is called broadband / below which discrete
+BROADBAND_CHAOTIC, BROADBAND_DISCRETE = 0.05, 0.01
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Class of a steady state with its evidence.
+
+    Attributes
+    ----------
+    kind : str
+        One of ``CLASSES``.
+    period : int or None
+        n for periodic motion (1 for classes i-ii), None otherwise.
+    reason : str
+        Which evidence decided.
+    distortion : float
+        Harmonic distortion (max over the displacements; NaN when not computed).
+    lyapunov : float
+        Largest Lyapunov exponent per forcing period (NaN without Jacobians).
+    lyapunov_stderr : float
+    poincare_points : int
+        Distinct Poincare points within the tolerance (n for period-n motion).
+    spectral_lines : int
+        Discrete lines in the Hann spectrum of the dense samples (-1 when not computed).
+    broadband : float
+        Fraction of alternating energy outside the lines (NaN when not computed).
+    switches : int or None
+        Contact switches in the window (None when unknown).
+    regimes : dict
+        ``{element: ContactRegime}`` (from :func:`classify` on a trajectory).
+    n_periods : int
+    tol : float
+    """
+
+    kind: str
+    period: int | None
+    reason: str
+    distortion: float = math.nan
+    lyapunov: float = math.nan
+    lyapunov_stderr: float = math.nan
+    poincare_points: int = 0
+    spectral_lines: int = -1
+    broadband: float = math.nan
+    switches: int | None = None
+    regimes: dict = field(default_factory=dict)
+    n_periods: int = 0
+    tol: float = math.nan
+
+    @property
+    def label(self) -> str:
+        """Readable class, e.g. ``"(iii) subharmonic, period 4"``."""
+        s = f"{_ROMAN[self.kind]} {self.kind}"
+        return s + (f", period {self.period}" if self.kind == "subharmonic" else "")
+
+    def evidence(self) -> str:
+        """One line of evidence for titles and the CLI."""
+        parts = [f"Poincare points {self.poincare_points}/{self.n_periods}"]
+        if not math.isnan(self.distortion):
+            parts.append(f"distortion {self.distortion:.3g}")
+        if not math.isnan(self.lyapunov):
+            parts.append(f"lambda {self.lyapunov:+.4f}/period")
+        if self.spectral_lines >= 0:
+            parts.append(f"lines {self.spectral_lines}, broadband {self.broadband:.2g}")
+        for name, r in self.regimes.items():
+            parts.append(f"{name}: {r.regime}")
+        return "; ".join(parts)
+
+    def to_dict(self) -> dict:
+        """Plain values (regimes flattened to ``regime_<element>`` etc.), for tables/files."""
+        out = {k: v for k, v in self.__dict__.items() if k != "regimes"}
+        out["period"] = -1 if self.period is None else self.period
+        out["switches"] = -1 if self.switches is None else self.switches
+        for name, r in self.regimes.items():
+            out[f"regime_{name}"] = r.regime
+            out[f"impacts_per_period_{name}"] = r.impacts_per_period
+        return out
+
+
+def _scales(poincare, dense):
+    src = dense if dense is not None and len(dense) else poincare
+    s = np.ptp(src, axis=0)
+    if dense is None or not len(dense):
+        s = np.maximum(s, np.max(np.abs(poincare), axis=0))
+    top = float(s.max()) if s.size else 0.0
+    if top == 0.0:
+        return np.ones(poincare.shape[1])
+    return np.maximum(s, 1e-3 * top)
+
+
+def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int | None = None):
+    """Smallest n with |x_{k+n} - x_k| <= tol * scale for every k (None if none <= max_period).
+
+    Parameters
+    ----------
+    poincare : array_like, shape (N, d)
+    tol : float
+        Relative tolerance.
+    scale : array_like, shape (d,), optional
+        Size of each component (default: its range over the samples, floored).
+    max_period : int, optional
+        Largest n tried; default N // 3 (three repetitions).
+    """
+    x = np.asarray(poincare, dtype=float)
+    N = x.shape[0]
+    s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
+    nmax = N // 3 if max_period is None else min(max_period, N - 1)
+    for n in range(1, nmax + 1):
+        if np.all(np.abs(x[n:] - x[:-n]) <= tol * s):
+            return n
+    return None
+
+
+def distinct_points(poincare, *, tol: float = 1e-5, scale=None, cap: int = 2000) -> int:
+    """Number of Poincare points that differ by more than tol * scale (greedy clusters)."""
+    x = np.asarray(poincare, dtype=float)[-cap:]
+    s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
+    y = x / s
+    reps = np.empty((0, x.shape[1]))
+    for p in y:
+        if reps.shape[0] == 0 or np.min(np.max(np.abs(reps - p), axis=1)) > tol:
+            reps = np.vstack([reps, p])
+    return int(reps.shape[0])
+
+
+def classify_samples(
+    poincare,
+    *,
+    dense=None,
+    per_period: int = 0,
+    columns=None,
+    jacobians=None,
+    lyapunov_exponent=None,
+    switches: int | None = None,
+    tol: float = 1e-5,
+    distortion_tol: float = 0.05,
+    lyapunov_tol: float = 0.01,
+    max_period: int = 64,
+    regimes=None,
+) -> SteadyState:
+    """Classify a steady state from arrays (the core of :func:`classify`).
+
+    Parameters
+    ----------
+    poincare : array_like, shape (N, d)
+        States once per forcing period.
+    dense : array_like, shape (N * per_period, d), optional
+        Dense samples of the same window and components.
+    per_period : int
+        Dense samples per forcing period.
+    columns : sequence of int, optional
+        Components whose harmonic distortion and spectrum are tested (default all; the
+        trajectory path passes the displacements).
+    jacobians : array_like, shape (N, d, d), optional
+        Per-period map Jacobians (Lyapunov exponent by :func:`lyapunov_from_jacobians`).
+    lyapunov_exponent : float or LyapunovResult, optional
+        A precomputed exponent per period instead of ``jacobians``.
+    switches : int, optional
+        Contact switches in the window; 0 makes period-one motion harmonic by construction.
+    tol : float
+        Recurrence tolerance relative to the motion's size.
+    distortion_tol : float
+        Harmonic / non-harmonic threshold on the distortion (see the module notes).
+    lyapunov_tol : float
+        Minimum half-width of the zero band of the exponent (per forcing period).
+    max_period : int
+        Largest period n searched.
+    regimes : dict, optional
+        Contact regimes, carried as evidence.
+
+    Returns
+    -------
+    SteadyState
+    """
+    x = np.asarray(poincare, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 1:
+        raise ParameterError(f"`poincare` must have shape (N >= 1, d) (got {np.shape(poincare)}).")
+    tol = check_positive("tol", tol)
+    distortion_tol = check_positive("distortion_tol", distortion_tol)
+    lyapunov_tol = check_positive("lyapunov_tol", lyapunov_tol)
+    max_period = check_int("max_period", max_period, minimum=1)
+    N, d = x.shape
+    D = None
+    if dense is not None and len(dense):
+        D = np.asarray(dense, dtype=float)
+        per_period = check_int("per_period", per_period, minimum=1)
+        if D.shape != (N * per_period, d):
+            raise ParameterError(
+                f"`dense` must have shape ({N * per_period}, {d}) = (N * per_period, d) "
+                f"(got {D.shape})."
+            )
+    cols = list(range(d)) if columns is None else list(columns)
+    s = _scales(x, D)
+    ev = dict(n_periods=N, tol=tol, switches=switches, regimes=dict(regimes or {}))
+    ev["poincare_points"] = distinct_points(x, tol=tol, scale=s)
+    ev.update(_spectral(x, D, per_period, cols, s))
+    lam, lam_err = _exponent(jacobians, lyapunov_exponent)
+    ev.update(lyapunov=lam, lyapunov_stderr=lam_err)
+    if N < 8:
+        return SteadyState("undetermined", None, f"window too short ({N} periods < 8)", **ev)
+    nmax = min(max_period, N // 3)
+    n = poincare_period(x, tol=tol, scale=s, max_period=nmax)
+    if n is not None:
+        return _periodic(n, D, per_period, cols, switches, distortion_tol, ev)
+    half = x[N // 2 :]
+    n_late = poincare_period(half, tol=tol, scale=s, max_period=min(nmax, len(half) // 3))
+    if n_late is not None:
+        return SteadyState(
+            "undetermined", None,
+            f"period {n_late} recurs only in the second half of the window: the transient "
+            "has not decayed (increase `transient`)", **ev,
+        )  # fmt: skip
+    return _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev)
+
+
+def _exponent(jacobians, given):
+    if given is not None:
+        if hasattr(given, "exponent"):
+            return float(given.exponent), float(given.stderr)
+        return float(given), math.nan
+    if jacobians is not None and len(jacobians):
+        r = lyapunov_from_jacobians(jacobians)
+        return r.exponent, r.stderr
+    return math.nan, math.nan
+
+
+def _spectral(x, D, per_period, cols, s):
+    """Line count and broadband fraction, from dense samples (else the Poincare sequence)."""
+    src, n = (D, per_period) if D is not None else (x, 1)
+    if src.shape[0] < 16:
+        return {}
+    results = [line_content(src[:, c], n) for c in cols if np.ptp(src[:, c]) > 1e-3 * s[c]]
+    if not results:
+        return {"spectral_lines": 0, "broadband": 0.0}
+    return {
+        "spectral_lines": max(r[0] for r in results),
+        "broadband": max(r[1] for r in results),
+    }
+
+
+def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
+    if n > 1:
+        return SteadyState("subharmonic", n, f"{n} distinct Poincare points recur (period {n})",
+                           **ev)  # fmt: skip
+    if switches == 0:
+        reason = "period one with no contact switch: one linear regime, harmonic by construction"
+        dist = _distortion(D, per_period, cols) if D is not None else math.nan
+        return SteadyState("harmonic", 1, reason, **{**ev, "distortion": dist})
+    if D is None:
+        return SteadyState(
+            "undetermined", 1,
+            "period one with contact switches, but no dense samples to measure the distortion",
+            **ev,
+        )  # fmt: skip
+    dist = _distortion(D, per_period, cols)
+    if dist <= distortion_tol:
+        kind, cmp = "harmonic", "<="
+    else:
+        kind, cmp = "period-one-nonharmonic", ">"
+    reason = f"period one, harmonic distortion {dist:.3g} {cmp} {distortion_tol:g}"
+    return SteadyState(kind, 1, reason, **{**ev, "distortion": dist})
+
+
+def _distortion(D, per_period, cols):
+    """Largest distortion over the tested components that move."""
+    amp = np.ptp(D[:, cols], axis=0)
+    top = amp.max()
+    if top == 0.0:
+        return 0.0
+    return max(harmonic_distortion(D[:, c], per_period) for c, a in zip(cols, amp)
+               if a > 1e-3 * top)  # fmt: skip
+
+
+def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):
+    bb = ev.get("broadband", math.nan)
+    spec = ""
+    if not math.isnan(bb):
+        kind = "broadband" if bb > BROADBAND_CHAOTIC else "discrete" if bb < BROADBAND_DISCRETE \
+            else "mixed"  # fmt: skip
+        spec = f"; spectrum {kind} (broadband fraction {bb:.2g}, {ev['spectral_lines']} lines)"
+    head = f"no period <= {nmax} recurs"
+    if not math.isnan(lam):
+        z = max(lyapunov_tol, 2.0 * math.log(N) / N, 3.0 * lam_err if lam_err == lam_err else 0)
+        if lam > z:
+            return SteadyState("chaotic", None,
+                               f"{head}; largest Lyapunov exponent {lam:.4g} > {z:.3g}{spec}",
+                               **ev)  # fmt: skip
+        if lam >= -z:
+            return SteadyState("quasi-periodic", None,
+                               f"{head}; largest Lyapunov exponent {lam:.3g} within +-{z:.3g}"
+                               f" of 0{spec}", **ev)  # fmt: skip
+        return SteadyState(
+            "undetermined", None,
+            f"{head}, but the exponent {lam:.3g} < -{z:.3g} is contracting: an undecayed "
+            "transient or a longer period (increase `transient`, `periods` or `max_period`)"
+            f"{spec}", **ev,
+        )  # fmt: skip
+    if math.isnan(bb):
+        return SteadyState("undetermined", None,
+                           f"{head}; no Jacobians and no spectrum to tell quasi-periodic from "
+                           "chaotic", **ev)  # fmt: skip
+    if bb > BROADBAND_CHAOTIC:
+        return SteadyState("chaotic", None, f"{head}{spec} (no Jacobians)", **ev)
+    if bb < BROADBAND_DISCRETE:
+        return SteadyState("quasi-periodic", None, f"{head}{spec} (no Jacobians)", **ev)
+    return SteadyState("undetermined", None,
+                       f"{head}{spec}: neither discrete nor broadband, and no Jacobians "
+                       "(simulate with tangent=True)", **ev)  # fmt: skip
+
+
+def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
+             lyapunov_tol: float = 0.01, max_period: int = 64) -> SteadyState:  # fmt: skip
+    """Classify a trajectory's kept window into the paper's five classes (section 5.1).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Best with dense samples (distortion, spectrum) and ``tangent=True`` (Lyapunov
+        exponent). Without dense samples a period-one motion with contact switches is
+        re-simulated over one period from its Poincare point to measure the distortion.
+    tol, distortion_tol, lyapunov_tol, max_period
+        See :func:`classify_samples`.
+
+    Returns
+    -------
+    SteadyState
+        ``kind``, ``period``, ``reason`` and the evidence, including the contact regime of
+        every clearance element (:func:`contact_regimes`).
+    """
+    from .regimes import contact_regimes
+
+    tr = trajectory
+    if not tr.ok:
+        return SteadyState("undetermined", None, f"simulation did not finish: {tr.message}",
+                           n_periods=tr.n_periods, tol=tol)  # fmt: skip
+    regimes = contact_regimes(tr)
+    # the stats count every switch of the kept window even when the log is off or capped
+    switches = max(int(sum(r.switches for r in regimes.values())),
+                   int(tr.stats.get("events_kept", 0)))  # fmt: skip
+    dense, n = tr.dense, (tr.dense.shape[0] // tr.n_periods if tr.n_periods else 0)
+    kw = dict(tol=tol, distortion_tol=distortion_tol, lyapunov_tol=lyapunov_tol,
+              max_period=max_period, regimes=regimes, switches=switches,
+              columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
+    res = classify_samples(tr.poincare, dense=dense if n else None, per_period=n, **kw)
+    if res.kind == "undetermined" and res.period == 1 and not n and _restartable(tr):
+        d = _distortion(_one_period(tr), 256, list(range(tr.system.n_dof)))
+        kind = "harmonic" if d <= distortion_tol else "period-one-nonharmonic"
+        cmp = "<=" if kind == "harmonic" else ">"
+        reason = (f"period one, harmonic distortion {d:.3g} {cmp} {distortion_tol:g} "
+                  "(one period re-simulated for dense samples)")  # fmt: skip
+        return SteadyState(**{**res.__dict__, "kind": kind, "reason": reason, "distortion": d})
+    return res
+
+
+def _restartable(tr) -> bool:
+    """Restarting at t = 0 from a Poincare point keeps the excitation phases."""
+    return tr.omega_T == tr.omega or not tr.system.has_external
+
+
+def _one_period(tr, per_period: int = 256):
+    """Dense samples of one period from the last Poincare point (exact continuation)."""
+    from ..integrate import simulate
+
+    t = simulate(tr.system, tr.omega, periods=1, transient=0, y0=tr.poincare[-1],
+                 omega_T=tr.omega_T, method=tr.method, save=per_period)  # fmt: skip
+    return t.dense

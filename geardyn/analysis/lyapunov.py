@@ -1,0 +1,290 @@
+"""Lyapunov exponents of the stroboscopic map from the tangent dynamics (Benettin / QR).
+
+The stroboscopic (Poincare) map P advances the state by one forcing period T = 2 pi / Omega_h.
+:func:`geardyn.simulate` with ``tangent=True`` returns its Jacobians J_k = dP/dx along the
+kept window. The Lyapunov exponents of the map are the growth rates of the products
+
+    J_N ... J_2 J_1 Q_0 = Q_N R_N ... R_1        (QR, positive diagonals)
+
+    lambda_i = (1/N) sum_k log (R_k)_ii           [per forcing period]
+
+(Benettin, Galgani, Giorgilli, Strelcyn, Meccanica 15 (1980) 9-30; Eckmann & Ruelle,
+Rev. Mod. Phys. 57 (1985) 617). Dividing by T gives the exponents of the flow per unit of
+dimensionless time t = omega_n t_bar of eq. (3a). The clearance forces are continuous, so the
+tangent flow needs no saltation at contact switches and the per-period Jacobians are exact
+(the exact solver) or accurate to the RK tolerance.
+
+The QR factorisation of a product is unique, so the result does not depend on how often one
+re-orthonormalises (``renormalize``), except for overflow when the interval is too long; the
+tests check this independence to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .._validate import GeardynError, ParameterError, check_int
+
+__all__ = ["LyapunovResult", "lyapunov", "lyapunov_from_jacobians"]
+
+
+@dataclass(frozen=True)
+class LyapunovResult:
+    """Lyapunov exponents of the stroboscopic map.
+
+    Attributes
+    ----------
+    exponent : float
+        Largest exponent per forcing period (natural log of the growth factor per period).
+    exponents : ndarray, shape (k,)
+        The ``k`` leading exponents per forcing period, descending (k = 1 unless the spectrum
+        was requested).
+    period : float
+        Forcing period T (dimensionless time); NaN for a map given without a period.
+    stderr : float
+        Convergence estimate of ``exponent``: standard error of the mean over 10 consecutive
+        blocks of the window (NaN for fewer than 10 renormalisations).
+    running : ndarray, shape (n_renorm,)
+        Running estimate of the largest exponent after each renormalisation.
+    periods : int
+        Number of forcing periods (map iterations) used.
+    renormalize : int
+        Periods between re-orthonormalisations.
+    trajectory : Trajectory or None
+        The simulation behind it (from :func:`lyapunov`), for reuse by :func:`classify`.
+    """
+
+    exponent: float
+    exponents: np.ndarray
+    period: float
+    stderr: float
+    running: np.ndarray
+    periods: int
+    renormalize: int
+    trajectory: object = None
+
+    @property
+    def per_time(self) -> float:
+        """Largest exponent per unit of dimensionless time (``exponent / period``)."""
+        return self.exponent / self.period
+
+    @property
+    def exponents_per_time(self) -> np.ndarray:
+        """All computed exponents per unit of dimensionless time."""
+        return self.exponents / self.period
+
+    @property
+    def drift(self) -> float:
+        """|estimate over the whole window - estimate over its first half| (convergence)."""
+        n = len(self.running)
+        if n < 2:
+            return math.nan
+        return float(abs(self.running[-1] - self.running[n // 2 - 1]))
+
+    def __repr__(self):
+        return (
+            f"LyapunovResult(exponent={self.exponent:.6g}/period "
+            f"({self.exponent / self.period:.6g}/time), stderr={self.stderr:.2g}, "
+            f"periods={self.periods})"
+        )
+
+
+@njit(cache=True)
+def _benettin(jac, Q0, r, logs):
+    """QR iteration over ``jac`` (N, d, d) with ``k`` vectors; fills logs (n_blocks, k).
+
+    Modified Gram-Schmidt, applied twice ("twice is enough", Giraud et al. 2005), gives an
+    orthonormal Q to round-off for the small dimensions here, without a LAPACK call per step.
+    """
+    N, d = jac.shape[0], jac.shape[1]
+    k = Q0.shape[1]
+    Q = Q0.copy()
+    Z = np.empty((d, k))
+    W = np.empty((d, k))
+    b = 0
+    i = 0
+    while i < N:
+        m = min(r, N - i)
+        Z[:, :] = Q
+        for j in range(i, i + m):
+            for a in range(d):
+                for c in range(k):
+                    s = 0.0
+                    for e in range(d):
+                        s += jac[j, a, e] * Z[e, c]
+                    W[a, c] = s
+            Z[:, :] = W
+        for c in range(k):
+            nrm_total = 0.0
+            for rep in range(2):
+                for p in range(c):
+                    s = 0.0
+                    for a in range(d):
+                        s += Q[a, p] * Z[a, c]
+                    for a in range(d):
+                        Z[a, c] -= s * Q[a, p]
+                s = 0.0
+                for a in range(d):
+                    s += Z[a, c] * Z[a, c]
+                nrm = math.sqrt(s)
+                if rep == 0:
+                    nrm_total = nrm
+                if nrm == 0.0 or not math.isfinite(nrm):
+                    break
+                for a in range(d):
+                    Z[a, c] /= nrm
+                if rep == 1:
+                    nrm_total *= nrm  # second pass norm is 1 to round-off
+            logs[b, c] = math.log(nrm_total) if nrm_total > 0.0 else -math.inf
+            for a in range(d):
+                Q[a, c] = Z[a, c]
+        b += 1
+        i += m
+    return Q
+
+
+def lyapunov_from_jacobians(
+    jacobians,
+    *,
+    period: float = math.nan,
+    renormalize: int = 1,
+    spectrum: bool = False,
+    k: int | None = None,
+    seed: int = 0,
+) -> LyapunovResult:
+    """Lyapunov exponents of a map from its Jacobians along an orbit (Benettin / QR).
+
+    Parameters
+    ----------
+    jacobians : array_like, shape (N, d, d)
+        Jacobians J_k of the map at the successive points of the orbit (for a flow sampled
+        every forcing period: ``trajectory.jacobians``).
+    period : float
+        Time per map iteration (the forcing period T), used only for the per-time values.
+    renormalize : int
+        Iterations between QR re-orthonormalisations (>= 1).
+    spectrum : bool
+        Return all d exponents (else only the largest, ``k = 1``).
+    k : int, optional
+        Number of leading exponents (overrides ``spectrum``).
+    seed : int
+        Seed of the random orthonormal initial frame (a coordinate axis may lie in an
+        invariant subspace, e.g. the symmetric transverse mode of a 1:1 gear pair).
+
+    Returns
+    -------
+    LyapunovResult
+        Exponents per iteration; ``per_time`` divides by ``period``.
+
+    Raises
+    ------
+    ParameterError
+        Bad shapes, non-finite entries, ``renormalize`` < 1 or ``k`` out of range.
+    """
+    J = np.ascontiguousarray(np.asarray(jacobians, dtype=float))
+    if J.ndim != 3 or J.shape[1] != J.shape[2] or J.shape[0] < 1:
+        raise ParameterError(
+            f"`jacobians` must have shape (N >= 1, d, d) (got {np.shape(jacobians)})."
+        )
+    if not np.all(np.isfinite(J)):
+        raise ParameterError("`jacobians` must be finite (got NaN or infinite entries).")
+    r = check_int("renormalize", renormalize, minimum=1)
+    d = J.shape[1]
+    if k is None:
+        k = d if spectrum else 1
+    k = check_int("k", k, minimum=1)
+    if k > d:
+        raise ParameterError(f"`k` must be <= the state dimension {d} (got {k}).")
+    rng = np.random.default_rng(seed)
+    Q0, _ = np.linalg.qr(rng.standard_normal((d, d)))
+    Q0 = np.ascontiguousarray(Q0[:, :k])
+    n_blocks = -(-J.shape[0] // r)
+    logs = np.zeros((n_blocks, k))
+    _benettin(J, Q0, r, logs)
+    N = J.shape[0]
+    exps = logs.sum(axis=0) / N
+    iters = np.minimum(np.arange(1, n_blocks + 1) * r, N)
+    running = np.cumsum(logs[:, 0]) / iters
+    return LyapunovResult(
+        exponent=float(exps[0]), exponents=exps, period=float(period),
+        stderr=_block_stderr(logs[:, 0], iters), running=running, periods=N, renormalize=r,
+    )  # fmt: skip
+
+
+def _block_stderr(logs, iters, n_blocks=10) -> float:
+    """Standard error of the exponent from the spread of 10 block estimates."""
+    if len(logs) < n_blocks:
+        return math.nan
+    edges = np.linspace(0, len(logs), n_blocks + 1).astype(int)
+    lengths = np.diff(np.concatenate([[0], iters]))
+    est = [logs[a:b].sum() / lengths[a:b].sum() for a, b in zip(edges[:-1], edges[1:])]
+    return float(np.std(est, ddof=1) / math.sqrt(n_blocks))
+
+
+def lyapunov(
+    system,
+    omega: float,
+    *,
+    periods: int = 500,
+    transient: int = 500,
+    renormalize: int = 1,
+    spectrum: bool = False,
+    y0=None,
+    method: str = "auto",
+    **simulate_kwargs,
+) -> LyapunovResult:
+    """Lyapunov exponent(s) of the steady state of eq. (3a) at excitation frequency ``omega``.
+
+    Runs ``simulate(system, omega, tangent=True, ...)`` and applies
+    :func:`lyapunov_from_jacobians` to the per-period Jacobians of the kept window.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+    omega : float
+        Excitation frequency Omega_h.
+    periods, transient : int
+        Forcing periods kept (averaged over) and discarded first.
+    renormalize : int
+        Periods between QR re-orthonormalisations.
+    spectrum : bool
+        All 2n exponents instead of the largest only.
+    y0 : array_like, optional
+        Initial state (zeros by default, as in the paper).
+    method : {"auto", "exact", "rk"}
+        Solver, see :func:`geardyn.simulate`.
+    **simulate_kwargs
+        Passed to :func:`geardyn.simulate` (``save``, ``rtol``, ``omega_T``, ...).
+
+    Returns
+    -------
+    LyapunovResult
+        ``exponent`` per forcing period (growth factor per period is exp(exponent)) and
+        ``per_time`` per unit of dimensionless time t (divide by omega_n for seconds);
+        ``stderr`` and ``drift`` estimate convergence; ``trajectory`` is the simulation.
+
+    Notes
+    -----
+    A stable periodic motion of period n has exponent log|mu|/n < 0 (mu: largest Floquet
+    multiplier of the n-period map); a quasi-periodic motion has exponent 0; a chaotic one a
+    positive exponent. For a linear system all exponents are Re(lambda_i) T, the least
+    negative being -``linear_modes(system).least_damped_rate`` * T.
+    """
+    from ..integrate import simulate
+
+    if "tangent" in simulate_kwargs:
+        raise ParameterError("`tangent` is always True for lyapunov(); do not pass it.")
+    traj = simulate(
+        system, omega, periods=periods, transient=transient, y0=y0, method=method,
+        tangent=True, **simulate_kwargs,
+    )  # fmt: skip
+    if traj.jacobians is None or len(traj.jacobians) == 0:
+        raise GeardynError("the simulation returned no Jacobians; cannot compute exponents.")
+    res = lyapunov_from_jacobians(
+        traj.jacobians, period=traj.period, renormalize=renormalize, spectrum=spectrum
+    )
+    return LyapunovResult(**{**res.__dict__, "trajectory": traj})

@@ -1,0 +1,110 @@
+"""Amplitude measures of a steady state: what the frequency-response plots of the paper show.
+
+The paper plots p_a, y_g1a, y_g2a (Figs 4-10, 19-26) without saying how they were taken for
+non-harmonic motion. Following ERRATA.md ("Quantities the text leaves to the reader"), the
+headline measure is **half the peak-to-peak value over the kept window**,
+
+    q_a = (max q - min q) / 2,
+
+which for a harmonic response is the amplitude of the sine and for any other motion the
+half-range of the oscillation. It is offered alongside the RMS of the alternating part and the
+first-harmonic amplitude and phase (an exact DFT over the whole number of periods of the
+window, at Omega_h), so a reader can compare with whatever the paper used.
+
+The extrema are taken over the dense samples, so q_a underestimates the true half range by a
+relative amount of at most 1 - cos(pi / n) ~ (pi / n)^2 / 2 for n samples per period (harmonic
+motion; 7.5e-5 for n = 256).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._validate import GeardynError
+from .spectrum import _per_period, harmonic_coefficients
+
+__all__ = ["measures", "MEASURE_NAMES"]
+
+#: keys of :func:`measures`, in order
+MEASURE_NAMES = (
+    "p_a", "y_g1a", "y_g2a", "dte_a",
+    "p_mean", "y_g1_mean", "y_g2_mean",
+    "p_rms", "y_g1_rms", "y_g2_rms", "dte_rms",
+    "p_h1", "p_h1_phase", "y_g1_h1", "y_g1_h1_phase", "y_g2_h1", "y_g2_h1_phase",
+    "dte_h1", "dte_h1_phase",
+    "mesh_force_peak", "mesh_force_min", "dynamic_factor",
+    "p_a_um", "y_g1a_um", "y_g2a_um", "dte_a_um", "mesh_force_peak_N",
+)  # fmt: skip
+
+
+def _stats(prefix, x, n, t_first, omega, phi_h, a_key):
+    c = harmonic_coefficients(x, n, 1)
+    # phase in the convention of LinearResponse: x = mean + |X| sin(Omega t + phi_h + arg X)
+    X = 1j * c[1] * np.exp(-1j * (omega * t_first + phi_h))
+    alt = x - x.mean()
+    return {
+        a_key: 0.5 * float(x.max() - x.min()),
+        f"{prefix}_mean": float(x.mean()),
+        f"{prefix}_rms": float(math.sqrt(np.mean(alt * alt))),
+        f"{prefix}_h1": float(abs(X)),
+        f"{prefix}_h1_phase": float(np.angle(X)),
+    }
+
+
+def measures(trajectory) -> dict[str, float]:
+    """Amplitude measures of a trajectory's kept window, as plain floats.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        With dense samples over the kept window (``save=SaveAt(per_period=n)``, n >= 4).
+
+    Returns
+    -------
+    dict
+        Keys ``MEASURE_NAMES``:
+
+        * ``p_a``, ``y_g1a``, ``y_g2a``, ``dte_a``: half peak-to-peak (the paper's
+          amplitudes; ``dte`` = p + e, the dynamic transmission error); a clamped coordinate
+          gives 0;
+        * ``*_mean``, ``*_rms``: time mean and RMS of the alternating part;
+        * ``*_h1``, ``*_h1_phase``: first harmonic at Omega_h, q ~ mean + h1 sin(Omega_h t +
+          phi_h + phase), the convention of :func:`geardyn.linear_response`;
+        * ``mesh_force_peak``, ``mesh_force_min``: extremes of the dimensionless mesh force
+          f_h(p) + 2 zeta_33 p' (row 3 of eq. 3a); ``mesh_force_min`` < 0 means a back-side
+          force, 0 tooth separation;
+        * ``dynamic_factor``: ``mesh_force_peak / F_m`` (NaN when F_m = 0);
+        * ``*_um``, ``mesh_force_peak_N``: the same in micrometres and newtons when the
+          system has a physical scale, else NaN.
+
+    Raises
+    ------
+    GeardynError
+        No dense samples.
+    """
+    tr = trajectory
+    n = _per_period(tr)
+    if n < 4:
+        raise GeardynError(f"measures need >= 4 dense samples per period (got {n}).")
+    s = tr.system
+    t_first = float(tr.t[0])
+    out = {}
+    for name, key in (("p", "p_a"), ("y_g1", "y_g1a"), ("y_g2", "y_g2a"), ("dte", "dte_a")):
+        x = tr.dte if name == "dte" else tr.coordinate(name)
+        out.update(_stats(name, x, n, t_first, tr.omega, s.phi_h, key))
+    del out["dte_mean"]
+    f = tr.mesh_force
+    out["mesh_force_peak"] = float(f.max())
+    out["mesh_force_min"] = float(f.min())
+    out["dynamic_factor"] = out["mesh_force_peak"] / s.Fm if s.Fm != 0 else math.nan
+    sc = s.scale
+    b_c = getattr(sc, "b_c", None)
+    for key in ("p_a", "y_g1a", "y_g2a", "dte_a"):
+        out[f"{key}_um"] = out[key] * b_c * 1e6 if b_c else math.nan
+    if sc is not None and None not in (sc.b_c, sc.k_h, sc.omega_n):
+        out["mesh_force_peak_N"] = float(np.max(tr.mesh_force_N()))
+    else:
+        out["mesh_force_peak_N"] = math.nan
+    return {k: out[k] for k in MEASURE_NAMES}

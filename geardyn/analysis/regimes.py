@@ -1,0 +1,200 @@
+"""Contact-regime diagnostics of the clearance elements (section 4.2 and 5 of the paper).
+
+Each clearance element (the mesh dead zone of eq. 4, a bearing clearance of eqs. 6-7) is in
+one of three zones: -1 (contact on the negative side), 0 (free, inside the clearance), +1
+(contact on the positive side). The *drive side* is the zone of the mean load: the sign of the
+static deflection of the corresponding linear model, K^-1 F0 (for the mesh with F_m > 0 it is
++1; for bearing i it is the sign of the static deflection of gear centre i). The paper's
+impact regimes are then
+
+* ``"no impact"``: always on the drive side (never loses contact),
+* ``"single-sided impact"``: loses contact (free flight) but never touches the back side,
+* ``"double-sided impact"``: touches the back side (tooth separation and back collision),
+* ``"no contact"``: always free (an unloaded element that never closes its clearance).
+
+Time fractions are exact: they come from the switch times of the event log of the solver,
+not from dense samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import ParameterError
+
+__all__ = ["ContactRegime", "contact_regimes", "regimes_from_events", "zone_of"]
+
+REGIMES = ("no impact", "single-sided impact", "double-sided impact", "no contact")
+
+
+@dataclass(frozen=True)
+class ContactRegime:
+    """Contact regime of one clearance element over a window.
+
+    Attributes
+    ----------
+    element : str
+        The coordinate of the element ("p" for the mesh, "y_g1"/"y_g2" for the bearings).
+    regime : str
+        One of ``REGIMES``.
+    drive_side : int
+        +1 or -1, the zone of the mean load.
+    drive, free, back : float
+        Fractions of the window in drive-side contact, free flight and back-side contact.
+    impacts_per_period : float
+        Entries into contact (either side) per forcing period.
+    back_impacts_per_period : float
+        Entries into back-side contact per forcing period.
+    switches : int
+        Zone changes in the window.
+    complete : bool
+        False when the event log was capped, so the fractions cover only part of the window.
+    """
+
+    element: str
+    regime: str
+    drive_side: int
+    drive: float
+    free: float
+    back: float
+    impacts_per_period: float
+    back_impacts_per_period: float
+    switches: int
+    complete: bool = True
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def zone_of(u: float, gap: float) -> int:
+    """Zone of coordinate ``u`` for an element of half-clearance ``gap`` (-1, 0 or +1)."""
+    if u > gap:
+        return 1
+    if u < -gap:
+        return -1
+    return 0
+
+
+def regimes_from_events(events, *, n_elements: int, t0: float, t1: float, zone0, drive,
+                        periods: float, names=None) -> list[ContactRegime]:  # fmt: skip
+    """Regimes from an event log (fields ``t``, ``element``, ``from_zone``, ``to_zone``).
+
+    Parameters
+    ----------
+    events : structured ndarray
+        Switches within [t0, t1], any order.
+    n_elements : int
+    t0, t1 : float
+        The window.
+    zone0 : sequence of int
+        Zone of each element at t0.
+    drive : sequence of int
+        Drive side (+1/-1) of each element.
+    periods : float
+        Forcing periods in the window (for the per-period rates).
+    names : sequence of str, optional
+        Element names (default "0", "1", ...).
+
+    Returns
+    -------
+    list of ContactRegime, one per element.
+    """
+    if not t1 > t0:
+        raise ParameterError(f"the window must have t1 > t0 (got t0={t0}, t1={t1}).")
+    names = [str(i) for i in range(n_elements)] if names is None else list(names)
+    ev = np.sort(np.asarray(events), order="t") if len(events) else events
+    out = []
+    for i in range(n_elements):
+        e = ev[ev["element"] == i] if len(ev) else ev
+        out.append(_one(names[i], e, t0, t1, int(zone0[i]), int(drive[i]), periods))
+    return out
+
+
+def _one(name, e, t0, t1, z, drive, periods):
+    if len(e):
+        # the log is authoritative: a Poincare sample within round-off of a boundary may
+        # give the wrong initial zone
+        z = int(e["from_zone"][0])
+    span = {-1: 0.0, 0: 0.0, 1: 0.0}
+    visited = {z}
+    t = t0
+    impacts = back = 0
+    for k in range(len(e)):
+        tk = min(max(float(e["t"][k]), t0), t1)
+        span[z] += tk - t
+        t = tk
+        z = int(e["to_zone"][k])
+        visited.add(z)
+        if z != 0:
+            impacts += 1
+            back += z == -drive
+    span[z] += t1 - t
+    T = t1 - t0
+    if visited == {drive}:
+        regime = "no impact"
+    elif -drive in visited:
+        regime = "double-sided impact"
+    elif drive in visited:
+        regime = "single-sided impact"
+    else:
+        regime = "no contact"
+    return ContactRegime(
+        element=name, regime=regime, drive_side=drive, drive=span[drive] / T, free=span[0] / T,
+        back=span[-drive] / T, impacts_per_period=impacts / periods,
+        back_impacts_per_period=back / periods, switches=len(e),
+    )  # fmt: skip
+
+
+def drive_sides(system, poincare=None) -> list[int]:
+    """Drive side of each element: sign of the static deflection K^-1 F0 of the linear model.
+
+    With no mean load on an element, the sign of the time-mean of its coordinate over the
+    Poincare samples is used, and +1 when that is zero too.
+    """
+    M, C, K = system.matrices()
+    F0, _, _ = system.forcing()
+    static = np.linalg.solve(K, F0)
+    out = []
+    for i in range(system.n_dof):
+        s = math.copysign(1, static[i]) if abs(static[i]) > 1e-14 else 0
+        if s == 0 and poincare is not None and len(poincare):
+            m = float(np.mean(poincare[:, i]))
+            s = 1 if m >= 0 else -1
+        out.append(int(s) if s else 1)
+    return out
+
+
+def contact_regimes(trajectory) -> dict[str, ContactRegime]:
+    """Contact regime of every clearance element of a trajectory's kept window.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        Simulated with the event log on (``SaveAt(events=True)``, the default).
+
+    Returns
+    -------
+    dict
+        ``{coordinate: ContactRegime}`` for the elements that have a clearance (linear
+        elements never switch and are left out).
+    """
+    sys_ = trajectory.system
+    els = sys_.elements
+    t0 = trajectory.t0
+    t1 = t0 + trajectory.n_periods * trajectory.period
+    pc = trajectory.poincare
+    zone0 = [zone_of(pc[0, i], els[i].gap) if len(pc) else 0 for i in range(sys_.n_dof)]
+    regs = regimes_from_events(
+        trajectory.events, n_elements=sys_.n_dof, t0=t0, t1=t1, zone0=zone0,
+        drive=drive_sides(sys_, pc), periods=trajectory.n_periods, names=sys_.dofs,
+    )  # fmt: skip
+    kept = trajectory.stats.get("events_kept", len(trajectory.events))
+    complete = len(trajectory.events) >= kept
+    out = {}
+    for i, r in enumerate(regs):
+        if els[i].switches:
+            out[r.element] = r if complete else ContactRegime(**{**r.__dict__, "complete": False})
+    return out

@@ -1,0 +1,223 @@
+"""Spectra of steady-state signals: amplitude spectra, harmonic coefficients, line content.
+
+Windows span an integer number of forcing periods, so the harmonics m Omega_h and the
+subharmonics m Omega_h / n (when n divides the number of periods) fall exactly on FFT bins and
+a rectangular window measures them without leakage (section 5.1, Fig. 16 of the paper:
+period-n spectra have lines at m Omega_h / n). Lines at incommensurate frequencies (the
+quasi-periodic case) do leak; :func:`line_content` therefore uses a Hann window, whose main
+lobe is +-2 bins and whose side lobes decay as 1/k^3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import GeardynError, ParameterError, check_int
+
+__all__ = [
+    "Spectrum",
+    "amplitude_spectrum",
+    "harmonic_coefficients",
+    "harmonic_distortion",
+    "line_content",
+    "spectrum",
+]
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """Single-sided amplitude spectrum.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (m,)
+        Frequencies in units of the excitation frequency Omega_h (1 = the fundamental).
+    amplitude : ndarray, shape (m,)
+        Amplitude of each line (a sine of amplitude A gives A at its bin; bin 0 = mean).
+    observable : str
+    periods : int
+        Forcing periods in the window (frequency resolution 1 / periods).
+    """
+
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    observable: str
+    periods: int
+
+
+def _as_signal(x, per_period):
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ParameterError(f"the signal must be one-dimensional (got shape {x.shape}).")
+    per_period = check_int("per_period", per_period, minimum=1)
+    if x.size < per_period or x.size % per_period:
+        raise ParameterError(
+            f"the signal length ({x.size}) must be a positive multiple of `per_period` "
+            f"({per_period}): whole forcing periods only."
+        )
+    if not np.all(np.isfinite(x)):
+        raise ParameterError("the signal must be finite.")
+    return x, per_period
+
+
+def amplitude_spectrum(x, per_period: int, *, window: str = "rect") -> tuple:
+    """Amplitude spectrum of ``x`` sampled ``per_period`` times per forcing period.
+
+    Parameters
+    ----------
+    x : array_like, shape (K * per_period,)
+        Samples over K whole forcing periods.
+    per_period : int
+    window : {"rect", "hann"}
+        Rectangular (exact for lines on bins) or Hann (amplitude-corrected, little leakage).
+
+    Returns
+    -------
+    frequency : ndarray
+        In units of Omega_h, bin j at j / K.
+    amplitude : ndarray
+    """
+    x, per_period = _as_signal(x, per_period)
+    M = x.size
+    if window == "rect":
+        w = np.ones(M)
+    elif window == "hann":
+        w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(M) / M)
+    else:
+        raise ParameterError(f"`window` must be 'rect' or 'hann' (got {window!r}).")
+    X = np.fft.rfft(x * w) / w.sum()
+    amp = 2.0 * np.abs(X)
+    amp[0] /= 2.0
+    if M % 2 == 0:
+        amp[-1] /= 2.0
+    freq = np.arange(amp.size) * per_period / M
+    return freq, amp
+
+
+def harmonic_coefficients(x, per_period: int, harmonics: int | None = None) -> np.ndarray:
+    """Complex Fourier coefficients c_m of ``x`` at m Omega_h, m = 0..harmonics (exact DFT).
+
+    ``x(t) = c_0 + sum_m Re(c_m exp(j m Omega_h (t - t_first)))``: c_m is taken over the whole
+    window of K periods (bin m K), so a periodic signal's harmonics are exact to round-off.
+    """
+    x, per_period = _as_signal(x, per_period)
+    K = x.size // per_period
+    X = np.fft.rfft(x) / x.size
+    mmax = per_period // 2 - 1 if harmonics is None else harmonics
+    if mmax * K >= X.size:
+        raise ParameterError(
+            f"`harmonics` ({mmax}) must be below the Nyquist order {per_period // 2}."
+        )
+    c = X[np.arange(mmax + 1) * K].copy()
+    c[1:] *= 2.0
+    return c
+
+
+def harmonic_distortion(x, per_period: int) -> float:
+    """Energy of ``x`` outside the fundamental line, relative to its alternating energy.
+
+    D = sqrt(1 - |c_1|^2 / 2 / var(x)): 0 for a pure sine at Omega_h, 1 when the
+    fundamental carries no energy. Every bin except the fundamental counts (harmonics,
+    subharmonics, broadband), so D is the usual total harmonic distortion
+    sqrt(sum_{m>=2} |c_m|^2) / sqrt(sum_{m>=1} |c_m|^2) for a period-one signal.
+    """
+    x, per_period = _as_signal(x, per_period)
+    var = float(np.mean((x - x.mean()) ** 2))
+    if var == 0.0:
+        return 0.0
+    c1 = harmonic_coefficients(x, per_period, 1)[1]
+    return math.sqrt(max(0.0, 1.0 - 0.5 * abs(c1) ** 2 / var))
+
+
+def line_content(
+    x, per_period: int = 1, *, contrast: float = 1e3, floor: float = 1e-6, halfwidth: int = 16
+) -> tuple[int, float]:
+    """Discrete lines versus broadband energy in the Hann power spectrum of ``x``.
+
+    A bin is a *line* when it is a local maximum that exceeds ``contrast`` times the median
+    power of the ``halfwidth`` bins on each side, and ``floor`` times the largest power (so the
+    round-off floor of an exactly periodic signal is not counted). A stationary discrete
+    spectrum (periodic or quasi-periodic motion) then has all its energy within the +-2-bin
+    main lobes of its lines; a chaotic one spreads it between them.
+
+    Returns
+    -------
+    lines : int
+        Number of lines above ``floor``.
+    broadband : float
+        Fraction of the alternating energy outside the main lobes of the lines (0..1).
+    """
+    x, per_period = _as_signal(x, per_period)
+    x = x - x.mean()
+    M = x.size
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(M) / M)
+    P = np.abs(np.fft.rfft(x * w)) ** 2
+    P[0] = 0.0
+    total = P.sum()
+    if total == 0.0 or M < 8:
+        return 0, 0.0
+    n = P.size
+    pad = np.pad(P, halfwidth, mode="reflect")
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    med = np.median(sliding_window_view(pad, 2 * halfwidth + 1), axis=1)
+    left = np.concatenate([[0.0], P[:-1]])
+    right = np.concatenate([P[1:], [0.0]])
+    is_line = (P >= left) & (P >= right) & (P > contrast * med) & (P > floor * P.max())
+    idx = np.flatnonzero(is_line)
+    covered = np.zeros(n, dtype=bool)
+    for j in idx:
+        covered[max(0, j - 2) : j + 3] = True
+    return int(idx.size), float(P[~covered].sum() / total)
+
+
+def spectrum(trajectory, observable: str = "p", *, window: str = "rect", periods=None) -> Spectrum:
+    """FFT amplitude spectrum of one observable of a trajectory's dense samples.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        With dense samples (``save=SaveAt(per_period=n)``).
+    observable : str
+        A state name ("p", "y_g2", "p_dot", ...), or "dte" (p + e) or "mesh_force".
+    window : {"rect", "hann"}
+    periods : int, optional
+        Use only the last ``periods`` forcing periods (e.g. a multiple of the motion's period,
+        so its subharmonic lines are exact bins).
+
+    Returns
+    -------
+    Spectrum
+        Frequencies in units of Omega_h.
+    """
+    x = observable_samples(trajectory, observable)
+    n = _per_period(trajectory)
+    K = x.size // n
+    if periods is not None:
+        periods = check_int("periods", periods, minimum=1)
+        if periods > K:
+            raise ParameterError(f"`periods` must be <= {K}, the kept window (got {periods}).")
+        x, K = x[-periods * n :], periods
+    f, a = amplitude_spectrum(x, n, window=window)
+    return Spectrum(frequency=f, amplitude=a, observable=observable, periods=K)
+
+
+def observable_samples(trajectory, observable: str) -> np.ndarray:
+    """Dense samples of a state component, or of "dte" / "mesh_force"."""
+    if observable == "dte":
+        return trajectory.dte
+    if observable == "mesh_force":
+        return trajectory.mesh_force
+    return trajectory.coordinate(observable)
+
+
+def _per_period(trajectory) -> int:
+    M, K = trajectory.dense.shape[0], trajectory.n_periods
+    if M == 0:
+        raise GeardynError(
+            "this trajectory has no dense samples; simulate with save=SaveAt(per_period=N)."
+        )
+    return M // K

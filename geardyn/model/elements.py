@@ -20,8 +20,9 @@ exact curve at the reference displacement ``y_ref = 3 b`` (or ``y_ref = 1`` when
 clearance b is zero) equals one: then k_bi is the bearing's tangent stiffness at three
 clearances, and kappa_ii has the same meaning for every law. The axis intercept of that
 tangent, ``y_ref - f(y_ref)/f'(y_ref)``, is the clearance of the equivalent
-piecewise-linear law; for the roller bearing of Fig. 3 (n = 10/9, Z = 15) it is 1.56 b,
-close to the paper's approximation B (1.63 b), see :func:`tangent_clearance`.
+piecewise-linear law; for the roller bearing of Fig. 3 (n = 10/9, Z = 15) it is 1.35 b,
+between approximation A (b) and the paper's approximation B (1.63 b), see
+:func:`tangent_clearance`.
 """
 
 from __future__ import annotations

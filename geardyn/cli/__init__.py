@@ -1,0 +1,89 @@
+"""The ``geardyn`` command line: a thin layer over the public API.
+
+Every command lives in its own module of this package and is registered on :data:`main`
+with one line (``main.add_command(command)``) at the bottom of this file. A command parses
+its options, calls the public API, prints or saves, and returns ``None``.
+
+Errors: a user mistake (unknown preset, bad value, bad option) is reported as one line
+``error: ...`` on stderr with exit status 2, never a traceback. That holds for every
+:class:`geardyn.GeardynError` (including :class:`geardyn.ParameterError`) raised inside a
+command and for every click usage error, at any depth of subcommands. Anything else is a
+bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import click
+
+from .._validate import GeardynError
+
+__all__ = ["CliError", "GeardynGroup", "main"]
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class CliError(click.ClickException):
+    """A user mistake, shown as a single ``error: ...`` line (exit status 2)."""
+
+    exit_code = 2
+
+    def show(self, file=None) -> None:
+        click.echo(f"error: {_one_line(self.message)}", err=True)
+
+
+def _usage_message(e: click.UsageError) -> str:
+    where = e.ctx.command_path if e.ctx is not None else "geardyn"
+    return f"{e.format_message()} (see '{where} --help')"
+
+
+class GeardynGroup(click.Group):
+    """A click group that turns user errors into one-line messages (see module docs)."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except CliError:
+            raise
+        except click.UsageError as e:
+            raise CliError(_usage_message(e)) from e
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except CliError:
+            raise
+        except click.UsageError as e:  # raised while parsing a subcommand's arguments
+            raise CliError(_usage_message(e)) from e
+        except click.ClickException as e:  # e.g. a file that cannot be opened
+            raise CliError(e.format_message()) from e
+        except GeardynError as e:
+            raise CliError(str(e)) from e
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+@click.group(cls=GeardynGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(_version(), "--version", prog_name="geardyn")
+def main() -> None:
+    """geardyn: non-linear dynamics of geared rotor-bearing systems with clearances.
+
+    Implements the model of Kahraman & Singh, J. Sound Vib. 144(3) (1991): a spur gear pair
+    on compliant shafts and rolling-element bearings with gear backlash and bearing
+    clearances (3-DOF, eq. 3a; 2-DOF, eq. 11). Every parameter set of the paper is a named
+    preset: see `geardyn presets`. Run `geardyn COMMAND --help` for a command's options.
+    """
+
+
+# -- commands: one line each -------------------------------------------------------------------
+from .bearing import bearing_curves  # noqa: E402
+from .modes import modes, presets_command  # noqa: E402
+
+main.add_command(presets_command)
+main.add_command(modes)
+main.add_command(bearing_curves)

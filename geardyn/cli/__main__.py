@@ -1,0 +1,5 @@
+"""``python -m geardyn.cli`` runs the command line."""
+
+from . import main
+
+main()

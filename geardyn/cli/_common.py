@@ -1,0 +1,63 @@
+"""Helpers shared by the command modules: choosing a system, printing JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import click
+
+from .._validate import ParameterError
+from ..model.presets import preset
+
+__all__ = ["SET_HELP", "dump_json", "parse_assignment", "set_option", "system_from"]
+
+SET_HELP = (
+    "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. --set Fm=0.2 "
+    "--set bearing=roller --set clamp=y_g1. Names are those of GearRotorSystem "
+    "(kappa11 ... zeta33, Fm, Fah, FaT, Fb1, Fb2, bh, bb1, bb2, bearing, clamp, phi_h, phi_T)."
+)
+
+
+def set_option(f):
+    """The ``--set NAME=VALUE`` option (repeatable) of every command that takes a system."""
+    return click.option(
+        "--set", "-s", "assignments", multiple=True, metavar="NAME=VALUE", help=SET_HELP
+    )(f)
+
+
+def parse_assignment(text: str) -> tuple[str, object]:
+    """``"Fm=0.2"`` -> ``("Fm", 0.2)``; ``clamp`` takes comma-separated names, ``bearing`` a word."""
+    name, sep, raw = text.partition("=")
+    name, raw = name.strip(), raw.strip()
+    if not sep or not name or not raw:
+        raise ParameterError(f"`--set` expects NAME=VALUE (got {text!r}).")
+    if name == "clamp":
+        return name, tuple(c.strip() for c in raw.split(",") if c.strip())
+    if name in ("bearing", "name", "description", "statement"):
+        return name, raw
+    try:
+        return name, float(raw)
+    except ValueError:
+        raise ParameterError(f"`{name}` must be a number (got {raw!r} in --set).") from None
+
+
+def system_from(name: str, assignments=()):
+    """The preset ``name`` with the ``--set`` changes applied (validated)."""
+    changes = dict(parse_assignment(a) for a in assignments)
+    return preset(name, **changes)
+
+
+def _clean(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def dump_json(obj) -> None:
+    """Print ``obj`` as JSON on stdout (non-finite numbers become null)."""
+    click.echo(json.dumps(_clean(obj), indent=2))

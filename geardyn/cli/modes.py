@@ -1,0 +1,126 @@
+"""``geardyn presets`` and ``geardyn modes``: the parameter sets and their linear modes."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ..linear import linear_modes
+from ..model.presets import presets
+from ._common import dump_json, set_option, system_from
+
+__all__ = ["modes", "presets_command", "mode_character", "modes_report"]
+
+
+@click.command("presets")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print every preset as JSON (figure, statement, Omega range, observables, "
+                   "all dimensionless parameters) instead of a table.")  # fmt: skip
+def presets_command(as_json: bool) -> None:
+    """List the paper's parameter sets: name and one-line description.
+
+    Names: table1-k1|k5|k10 (Table 1), fig4 ... fig28c (a panel letter only where the
+    panels differ in parameters), fig5-A/fig5-B, fig10-internal/fig10-external, and
+    munro-1|0.75|0.5|0.25 (Table 2, fraction of the design load).
+    """
+    registry = presets()
+    if as_json:
+        dump_json([p.summary() for p in registry.values()])
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"geardyn presets ({len(registry)})", show_lines=False)
+    table.add_column("name", no_wrap=True)
+    table.add_column("DOF", justify="right")
+    table.add_column("description")
+    for p in registry.values():
+        table.add_row(p.name, str(p.system.n_dof), p.description)
+    Console().print(table)
+
+
+def mode_character(shape: np.ndarray, dofs: tuple, tol: float = 1e-9) -> str:
+    """Paper's name for a mode shape: purely transverse (p = 0), torsional, or coupled."""
+    s = np.abs(np.asarray(shape, dtype=float))
+    big = s.max()
+    transverse = [s[i] for i, d in enumerate(dofs) if d != "p"]
+    if "p" in dofs and s[dofs.index("p")] <= tol * big:
+        return "purely transverse"
+    if not transverse or max(transverse) <= tol * big:
+        return "torsional"
+    return "transverse-torsional coupled"
+
+
+def modes_report(system) -> dict:
+    """Natural frequencies (dimensionless and Hz where known), shapes and damping, as data."""
+    m = linear_modes(system)
+    w_n = system.scale.omega_n if system.scale is not None else None
+    hz = (m.frequencies * w_n / (2 * np.pi)).tolist() if w_n else None
+    return {
+        "system": system.name,
+        "description": system.description,
+        "dofs": list(m.dofs),
+        "frequencies": m.frequencies.tolist(),
+        "frequencies_hz": hz,
+        "omega_n_rad_s": w_n,
+        "damping_ratios": m.damping_ratios.tolist(),
+        "modes": [
+            {
+                "index": r + 1,
+                "frequency": float(m.frequencies[r]),
+                "frequency_hz": None if hz is None else hz[r],
+                "damping_ratio": float(m.damping_ratios[r]),
+                "character": mode_character(m.shapes[:, r], m.dofs),
+                "shape": {d: float(m.shapes[i, r]) for i, d in enumerate(m.dofs)},
+            }
+            for r in range(len(m.frequencies))
+        ],
+        "parameters": system.parameters(),
+    }
+
+
+@click.command("modes")
+@click.argument("preset_name", metavar="PRESET")
+@set_option
+@click.option("--json", "as_json", is_flag=True,
+              help="Print machine-readable JSON (frequencies, Hz where the preset has a "
+                   "physical scale, mode shapes, modal damping ratios) instead of tables.")  # fmt: skip
+def modes(preset_name: str, assignments: tuple, as_json: bool) -> None:
+    """Natural frequencies and mode shapes of the linear model of PRESET (section 3).
+
+    Frequencies are omega_r / omega_n (dimensionless), and in Hz when the preset has a
+    physical scale with omega_n = sqrt(k_h / m_c1). Shapes are right eigenvectors of
+    K psi = omega^2 M psi (eq. 9), scaled so the largest component is +1. Example:
+    `geardyn modes table1-k5` gives Table 1's 0.758, 1.118, 1.475.
+    """
+    system = system_from(preset_name, assignments)
+    report = modes_report(system)
+    if as_json:
+        dump_json(report)
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(f"[bold]{system.name}[/bold] ({system.n_dof}-DOF): {system.description}")
+    freq = Table(title="natural frequencies of the corresponding linear model")
+    freq.add_column("mode", justify="right")
+    freq.add_column("omega_r / omega_n", justify="right")
+    if report["frequencies_hz"] is not None:
+        freq.add_column("Hz", justify="right")
+    freq.add_column("modal zeta", justify="right")
+    freq.add_column("character")
+    for mode in report["modes"]:
+        row = [str(mode["index"]), f"{mode['frequency']:.4f}"]
+        if report["frequencies_hz"] is not None:
+            row.append(f"{mode['frequency_hz']:.1f}")
+        row += [f"{mode['damping_ratio']:.4f}", mode["character"]]
+        freq.add_row(*row)
+    console.print(freq)
+    shapes = Table(title="mode shapes (columns; largest component = 1)")
+    shapes.add_column("coordinate")
+    for mode in report["modes"]:
+        shapes.add_column(f"mode {mode['index']}", justify="right")
+    for d in report["dofs"]:
+        shapes.add_row(d, *(f"{mode['shape'][d]:+.4f}" for mode in report["modes"]))
+    console.print(shapes)

@@ -50,8 +50,12 @@ CLASSES = (
 )  # fmt: skip
 _ROMAN = dict(zip(CLASSES, ("(i)", "(ii)", "(iii)", "(iv)", "(v)", "(?)")))
 
-#: broadband fraction above which a spectrum is called broadband / below which discrete
-BROADBAND_CHAOTIC, BROADBAND_DISCRETE = 0.05, 0.01
+#: broadband fraction above which a spectrum is called broadband / below which discrete.
+#: Discrete spectra (periodic, quasi-periodic) leave < 1e-3 of their energy outside the Hann
+#: main lobes of their lines (side-lobe leakage, ~1e-4 for two incommensurate lines); the
+#: chaos of Fig. 17(e) at the end of a period-doubling cascade keeps strong subharmonic lines
+#: and leaves ~0.05 between them.
+BROADBAND_CHAOTIC, BROADBAND_DISCRETE = 0.02, 0.002
 
 
 @dataclass(frozen=True)

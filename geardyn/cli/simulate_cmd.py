@@ -1,0 +1,128 @@
+"""``geardyn simulate``: one steady state, classified, plotted and saved.
+
+Runs :func:`geardyn.simulate` on a preset (optionally changed with ``--set``), classifies the
+kept window (:func:`geardyn.classify`), prints the class with its evidence and the amplitude
+measures, and optionally writes the figure (layout of Figs 11-18) and a NetCDF file of the
+trajectory (xarray Dataset, dims ``time``/``period``/``state``, every parameter and setting in
+the attributes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from ..analysis import classify, measures
+from ..integrate import simulate
+from ._common import dump_json, set_option, system_from
+
+__all__ = ["simulate_cmd", "trajectory_dataset"]
+
+
+@click.command("simulate")
+@click.argument("preset_name", metavar="PRESET")
+@click.option("--omega", "-w", type=float, required=True, help="Excitation frequency Omega_h.")
+@click.option("--periods", type=int, default=200, show_default=True,
+              help="Forcing periods kept (analysed, plotted, saved).")
+@click.option("--transient", type=int, default=1000, show_default=True,
+              help="Forcing periods integrated and discarded first.")
+@click.option("--method", type=click.Choice(["auto", "exact", "rk"]), default="auto",
+              show_default=True, help="Solver: exact (piecewise-linear laws) or rk.")
+@click.option("--dense", type=int, default=64, show_default=True,
+              help="Dense samples per forcing period.")
+@click.option("--tangent/--no-tangent", default=True, show_default=True,
+              help="Integrate the tangent dynamics (Lyapunov exponent for the class).")
+@set_option
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the figure (PNG, PDF, SVG by extension).")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the trajectory as NetCDF (.nc, engine h5netcdf).")
+@click.option("--json", "as_json", is_flag=True, help="Print class, evidence and measures as JSON.")
+def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent, assignments,
+                 plot_path, out_path, as_json) -> None:  # fmt: skip
+    """Simulate PRESET at --omega from zero initial conditions; print the steady-state class.
+
+    Example: geardyn simulate fig17 --omega 1.44 --transient 2000 --plot fig17c.png
+    """
+    if dense < 4:
+        raise click.UsageError(f"--dense must be >= 4 samples per period (got {dense}).")
+    system = system_from(preset_name, assignments)
+    traj = simulate(system, omega, periods=periods, transient=transient, method=method,
+                    save=dense, tangent=tangent)  # fmt: skip
+    steady = classify(traj)
+    meas = measures(traj)
+    if as_json:
+        dump_json({"preset": preset_name, "omega": omega, "class": steady.to_dict(),
+                   "measures": meas})  # fmt: skip
+    else:
+        click.echo(f"{system.name or preset_name}, Omega_h = {omega:g} ({traj.method} solver, "
+                   f"{transient} + {periods} periods)")  # fmt: skip
+        click.echo(f"class: {steady.label}")
+        click.echo(f"reason: {steady.reason}")
+        click.echo(f"evidence: {steady.evidence()}")
+        keys = ("p_a", "y_g1a", "y_g2a", "dte_a", "p_rms", "p_h1", "dynamic_factor")
+        click.echo("measures: " + ", ".join(f"{k} = {meas[k]:.5g}" for k in keys))
+    if plot_path:
+        from ..plot.trajectory import plot_trajectory
+
+        plot_trajectory(traj, steady).savefig(plot_path, dpi=120)
+        click.echo(f"figure: {plot_path}", err=True)
+    if out_path:
+        trajectory_dataset(traj, steady, meas).to_netcdf(out_path, engine="h5netcdf")
+        click.echo(f"trajectory: {out_path}", err=True)
+
+
+def _attr(v):
+    if isinstance(v, bool):
+        return int(v)
+    if v is None:
+        return ""
+    if isinstance(v, (int, float, str, np.integer, np.floating)):
+        return v
+    return str(v)
+
+
+def trajectory_dataset(traj, steady=None, meas=None):
+    """The trajectory as an :class:`xarray.Dataset` (dims ``time``, ``period``, ``state``).
+
+    Variables: ``dense`` (time, state), ``poincare`` (period, state), ``jacobians`` (period,
+    state, state_in) when computed, and the event log (dim ``event``). Attributes: every
+    system parameter, the settings, the class and the measures.
+    """
+    import xarray as xr
+
+    from .. import __version__
+
+    names = list(traj.state_names)
+    k = np.arange(traj.n_periods)
+    ds = xr.Dataset(
+        {
+            "dense": (("time", "state"), traj.dense),
+            "poincare": (("period", "state"), traj.poincare),
+            "poincare_time": (("period",), traj.t0 + k * traj.period),
+            "event_time": (("event",), traj.events["t"]),
+            "event_element": (("event",), traj.events["element"]),
+            "event_from_zone": (("event",), traj.events["from_zone"]),
+            "event_to_zone": (("event",), traj.events["to_zone"]),
+        },
+        coords={"time": traj.t, "period": k, "state": names},
+    )
+    if traj.jacobians is not None:
+        ds["jacobians"] = (("period", "state", "state_in"), traj.jacobians)
+        ds = ds.assign_coords(state_in=names)
+    attrs = {f"param_{k}": _attr(v) for k, v in traj.system.parameters().items()}
+    attrs.update({f"setting_{k}": _attr(v) for k, v in traj.settings.items()})
+    attrs.update(
+        system=traj.system.name, omega=traj.omega, omega_T=traj.omega_T,
+        forcing_period=traj.period, t0=traj.t0, method=traj.method, status=traj.status.name,
+        geardyn_version=__version__, elements=",".join(traj.system.dofs),
+    )  # fmt: skip
+    if steady is not None:
+        attrs.update({f"class_{k}": _attr(v) for k, v in steady.to_dict().items()})
+    if meas is not None:
+        attrs.update({f"measure_{k}": float(v) for k, v in meas.items()
+                      if not math.isnan(v)})  # fmt: skip
+    ds.attrs.update(attrs)
+    return ds

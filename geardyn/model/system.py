@@ -242,6 +242,13 @@ class GearRotorSystem:
         Eq. (1g) as printed, F_aT = m_c1 T_g1a / (2 I_g1), is not a force; the torsional
         equation gives F_aT = m_c1 d_g1 T_g1a / (2 I_g1), which is used here.
         """
+        extra_ok = ("bearing", "clamp", "phi_h", "phi_T", "name", "description", "statement")
+        for key in kwargs:  # refuse unknown keywords as a ParameterError, not a TypeError
+            if key not in extra_ok:
+                raise ParameterError(
+                    f"unknown parameter `{key}` of from_physical; besides the SI quantities "
+                    f"it accepts: {', '.join(extra_ok)}."
+                )
         m1, m2 = check_positive("m_g1", m_g1), check_positive("m_g2", m_g2)
         I1, I2 = check_positive("I_g1", I_g1), check_positive("I_g2", I_g2)
         d1, d2 = check_positive("d_g1", d_g1), check_positive("d_g2", d_g2)

@@ -28,35 +28,23 @@ from ..model.elements import element_force, element_stiffness
 class Basis:
     """Real trigonometric basis with H harmonics of the fundamental ``w``."""
 
+    _phase_cache: dict = {}
+
     def __init__(self, H: int, w: float, n_grid: int | None = None):
         self.H, self.w = int(H), float(w)
         self.m = 2 * self.H + 1
         self.T = 2.0 * math.pi / self.w
-        k = np.zeros(self.m, dtype=np.int64)
-        typ = np.zeros(self.m, dtype=np.int64)  # 0 = cos, 1 = sin
-        k[1::2] = np.arange(1, self.H + 1)
-        k[2::2] = np.arange(1, self.H + 1)
-        typ[2::2] = 1
-        self.k, self.typ = k, typ
+        self.n_grid = n_grid or max(256, 16 * self.m)
+        key = (self.H, self.n_grid)
+        if key not in Basis._phase_cache:
+            Basis._phase_cache[key] = _phase_tables(self.H, self.n_grid)
+        (self.k, self.typ, self.D1, self.E, self.Ed1, self._mp, self._mm, self._sg, self._tj,
+         self._tl) = Basis._phase_cache[key]
         self.W = np.full(self.m, 2.0 / self.T)
         self.W[0] = 1.0 / self.T
-        # derivative operator: d/dt (a cos + b sin) = k w (b cos - a sin)
-        D = np.zeros((self.m, self.m))
-        for h in range(1, self.H + 1):
-            c, s = 2 * h - 1, 2 * h
-            D[c, s] = h * self.w
-            D[s, c] = -h * self.w
-        self.D = D
-        self.n_grid = n_grid or max(256, 16 * self.m)
+        self.D = self.w * self.D1
+        self.Ed = self.w * self.Ed1
         self.t_grid = np.arange(self.n_grid) * (self.T / self.n_grid)
-        self.E = self.matrix(self.t_grid)
-        self.Ed = self.E @ D
-        kj, kl = np.meshgrid(k, k, indexing="ij")
-        self._mp = kj + kl
-        self._mm = np.abs(kj - kl)
-        self._sg = np.sign(kj - kl)
-        tj, tl = np.meshgrid(typ, typ, indexing="ij")
-        self._tj, self._tl = tj, tl
 
     def matrix(self, t) -> np.ndarray:
         """phi(t) for each t: shape (len(t), 2H + 1)."""
@@ -122,33 +110,81 @@ class Basis:
         roots = np.concatenate([roots, t[z]])
         return np.sort(np.mod(roots, self.T))
 
-    def _solve(self, Q, lo, hi, deriv, level, iters=80):
-        """Vectorised safeguarded Newton-bisection for q(t) = level (or q'(t) = 0)."""
-        lo, hi = lo.astype(float).copy(), hi.astype(float).copy()
+    def _solve(self, Q, lo, hi, deriv, level):
+        """Safeguarded Newton-bisection for q(t) = level (or q'(t) = 0) in each bracket."""
+        return _refine(np.ascontiguousarray(Q, dtype=np.float64), self.k, self.typ, self.w,
+                       lo.astype(np.float64), hi.astype(np.float64), float(level), bool(deriv))
 
-        def fun(t):
-            B = self.matrix(t)
-            if deriv:
-                return B @ (self.D @ Q), B @ (self.D @ (self.D @ Q))
-            return B @ Q - level, B @ (self.D @ Q)
 
-        flo, _ = fun(lo)
-        x = 0.5 * (lo + hi)
-        for _ in range(iters):
-            f, d = fun(x)
-            same = np.sign(f) == np.sign(flo)
-            lo = np.where(same, x, lo)
-            flo = np.where(same, f, flo)
-            hi = np.where(same, hi, x)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xn = x - f / d
-            bad = ~np.isfinite(xn) | (xn <= lo) | (xn >= hi)
-            xn = np.where(bad, 0.5 * (lo + hi), xn)
-            done = (np.abs(xn - x) <= 4e-16 * self.T) | (f == 0)
-            x = np.where(f == 0, x, xn)
-            if np.all(done):
+def _phase_tables(H, n_grid):
+    m = 2 * H + 1
+    k = np.zeros(m, dtype=np.int64)
+    typ = np.zeros(m, dtype=np.int64)  # 0 = cos, 1 = sin
+    k[1::2] = np.arange(1, H + 1)
+    k[2::2] = np.arange(1, H + 1)
+    typ[2::2] = 1
+    # derivative operator for w = 1: d/dt (a cos + b sin) = k (b cos - a sin)
+    D1 = np.zeros((m, m))
+    for h in range(1, H + 1):
+        D1[2 * h - 1, 2 * h] = h
+        D1[2 * h, 2 * h - 1] = -h
+    ph = 2.0 * np.pi * np.arange(n_grid) / n_grid
+    ang = np.outer(ph, k)
+    E = np.where(typ[None, :] == 0, np.cos(ang), np.sin(ang))
+    kj, kl = np.meshgrid(k, k, indexing="ij")
+    tj, tl = np.meshgrid(typ, typ, indexing="ij")
+    return (k, typ, D1, E, E @ D1, kj + kl, np.abs(kj - kl), np.sign(kj - kl), tj, tl)
+
+
+@njit(cache=True)
+def _trig(Q, k, typ, w, t, order):
+    """q^(order)(t) and q^(order+1)(t) of the trigonometric polynomial."""
+    f = 0.0
+    d = 0.0
+    for j in range(Q.size):
+        a = k[j] * w
+        c, s = math.cos(a * t), math.sin(a * t)
+        if typ[j] == 0:  # cos: derivatives cos, -a sin, -a^2 cos
+            v0, v1, v2 = c, -a * s, -a * a * c
+        else:
+            v0, v1, v2 = s, a * c, -a * a * s
+        if order == 0:
+            f += Q[j] * v0
+            d += Q[j] * v1
+        else:
+            f += Q[j] * v1
+            d += Q[j] * v2
+    return f, d
+
+
+@njit(cache=True)
+def _refine(Q, k, typ, w, lo, hi, level, deriv):
+    order = 1 if deriv else 0
+    out = np.empty(lo.size)
+    for r in range(lo.size):
+        a, b = lo[r], hi[r]
+        fa, _ = _trig(Q, k, typ, w, a, order)
+        fa -= 0.0 if deriv else level
+        x = 0.5 * (a + b)
+        for _ in range(100):
+            f, d = _trig(Q, k, typ, w, x, order)
+            if not deriv:
+                f -= level
+            if f == 0.0:
                 break
-        return x
+            if (f > 0) == (fa > 0):
+                a, fa = x, f
+            else:
+                b = x
+            xn = x - f / d if d != 0.0 else 0.5 * (a + b)
+            if not (a < xn < b):
+                xn = 0.5 * (a + b)
+            if abs(xn - x) <= 1e-15 * (1.0 + abs(x)) or b - a <= 1e-15 * (1.0 + abs(x)):
+                x = xn
+                break
+            x = xn
+        out[r] = x
+    return out
 
 
 def deadzone_hb(basis: Basis, Q, gap: float):
@@ -193,9 +229,19 @@ def sampled_hb(basis: Basis, Q, element, E, Ep):
     return Ep @ f, (Ep * k[None, :]) @ E
 
 
+_SAMPLING: dict = {}
+
+
 def sampling(basis: Basis, n_time: int):
-    """Time matrix E (N, 2H+1) and its exact discrete inverse Ep (2H+1, N)."""
-    t = np.arange(n_time) * (basis.T / n_time)
-    E = basis.matrix(t)
-    Ep = (basis.W * basis.T / n_time)[:, None] * E.T
-    return E, Ep, t
+    """Time matrix E (N, 2H+1) and its exact discrete inverse Ep (2H+1, N) (phase grid,
+    independent of w, cached)."""
+    key = (basis.H, int(n_time))
+    if key not in _SAMPLING:
+        ph = 2.0 * np.pi * np.arange(n_time) / n_time
+        ang = np.outer(ph, basis.k)
+        E = np.where(basis.typ[None, :] == 0, np.cos(ang), np.sin(ang))
+        wt = np.full(basis.m, 2.0 / n_time)
+        wt[0] = 1.0 / n_time
+        _SAMPLING[key] = (E, wt[:, None] * E.T)
+    E, Ep = _SAMPLING[key]
+    return E, Ep, np.arange(n_time) * (basis.T / n_time)

@@ -121,8 +121,8 @@ class HBModel:
         b = self._basis_cache.get(w)
         if b is None:
             b = Basis(self.H, w)
-            E, Ep, _ = sampling(b, self.n_time)
-            b.Es, b.Eps = E, Ep
+            if self.aft == "sampled":
+                b.Es, b.Eps, _ = sampling(b, self.n_time)
             self._basis_cache = {w: b}
         return b
 

@@ -6,10 +6,14 @@ The variational equation of eq. (3a) along the HB orbit q*(t) is
 
 (no saltation: the clearance forces are continuous). For dead zones f' is piecewise
 constant, so A(t) is constant between the crossings of q*(t) = +-b and the monodromy is the
-exact product of matrix exponentials over those intervals. The exact rolling-element law has
-a smoothly varying f'; each interval is then cut into sub-steps with the exponential midpoint
-rule (second order). Stability: all |mu| < 1.
+exact product of matrix exponentials over those intervals (one eigen-decomposition per
+contact regime, cached). The exact rolling-element law has a smoothly varying f'; the period
+is then cut into sub-steps with the exponential midpoint rule (second order). Stability: all
+|mu| < 1.
 
+The multipliers are those of the linearisation along the *truncated* HB orbit: with few
+harmonics (H = 1, the describing-function balance) they can disagree with the true
+stability near the jump region; from H ~ 5 on they agree with shooting (see the tests).
 Road not taken: Hill's method (eigenvalues of the HB Jacobian with the time derivative
 term) needs sorting of the spurious eigenvalues; the monodromy here is cheap and exact.
 """
@@ -25,6 +29,24 @@ from ._fourier import _sample_law
 __all__ = ["hb_monodromy"]
 
 
+class _Propagators:
+    """exp(A d) for a regime matrix A, by a cached eigen-decomposition (expm if defective)."""
+
+    def __init__(self):
+        self.cache = {}
+
+    def __call__(self, A, d, key):
+        ent = self.cache.get(key)
+        if ent is None:
+            lam, V = np.linalg.eig(A)
+            ent = (lam, V, np.linalg.inv(V)) if np.linalg.cond(V) < 1e8 else None
+            self.cache[key] = ent
+        if ent is None:
+            return expm(A * d)
+        lam, V, W = ent
+        return ((V * np.exp(lam * d)[None, :]) @ W).real
+
+
 def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     """Monodromy matrix (2n, 2n) of the linearisation along the HB orbit over nu 2 pi/omega."""
     basis = model.basis(omega)
@@ -32,8 +54,9 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     U = np.asarray(u, dtype=float).reshape(n, model.m)
     _, _, times = model.element_terms(U, basis)
     T = basis.T
+    hertz = any(el.kind == HERTZ for el in model.elements)
     edges = np.unique(np.concatenate([[0.0, T], *[np.asarray(t) for t in times]]))
-    if any(el.kind == HERTZ for el in model.elements):
+    if hertz:
         edges = np.unique(np.concatenate([edges, np.linspace(0.0, T, substeps + 1)]))
     edges = edges[(edges >= 0) & (edges <= T)]
     t1, t2 = edges[:-1], edges[1:]
@@ -49,7 +72,9 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
     A[n:, n:] = -c.Ci
+    prop = _Propagators()
     for k in range(len(t1)):
         A[n:, :n] = -c.Ki * kmat[k][None, :]
-        Phi = expm(A * (t2[k] - t1[k])) @ Phi
+        d = t2[k] - t1[k]
+        Phi = (expm(A * d) if hertz else prop(A, d, kmat[k].tobytes())) @ Phi
     return Phi

@@ -1,0 +1,184 @@
+"""Result objects of continuation: :class:`Branch` and :class:`Bifurcation`."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
+
+#: kinds of detected points; "branch-point" is a simple branch point (pitchfork, mu = +1
+#: without a fold), reported besides the three the issue names
+BIFURCATION_KINDS = ("fold", "period-doubling", "neimark-sacker", "branch-point")
+
+
+class BranchStatus(enum.IntEnum):
+    """Why a continuation run stopped."""
+
+    REACHED_STOP = 0
+    MAX_POINTS = 1
+    STEP_TOO_SMALL = 2
+    START_FAILED = 3
+
+    @property
+    def message(self) -> str:
+        return {
+            0: "The branch reached the stop value of the parameter.",
+            1: "Stopped: `max_points` points computed before the stop value.",
+            2: "Stopped: the step size fell below `min_step` (the corrector failed repeatedly).",
+            3: "The start point did not converge.",
+        }[int(self)]
+
+
+@dataclass
+class Bifurcation:
+    """A detected special point on a branch, located by secant/bisection on the arclength.
+
+    Attributes
+    ----------
+    kind : str
+        "fold", "period-doubling", "neimark-sacker" or "branch-point".
+    parameter : str
+        Name of the continuation parameter; ``value`` is its value at the point.
+    value : float
+    omega : float
+        Omega_h at the point (= ``value`` when continuing in "omega").
+    state : ndarray
+        The unknowns at the point (HB coefficients, or the shooting state x(0)).
+    multipliers : ndarray, complex
+    index : int
+        The point is between branch points ``index`` and ``index + 1``.
+    eigenvector : ndarray or None
+        For a period doubling: the real eigenvector of the monodromy for mu = -1.
+    tangent : ndarray
+        Branch tangent (unknowns, parameter) at the point.
+    """
+
+    kind: str
+    parameter: str
+    value: float
+    omega: float
+    state: np.ndarray
+    multipliers: np.ndarray
+    index: int
+    eigenvector: np.ndarray | None = None
+    tangent: np.ndarray | None = None
+    problem: object = field(default=None, repr=False)
+    measures: dict = field(default_factory=dict, repr=False)
+
+    def __repr__(self):
+        return f"Bifurcation({self.kind!r}, {self.parameter}={self.value:.10g})"
+
+
+@dataclass
+class Branch:
+    """A continued branch of periodic solutions (harmonic balance or shooting).
+
+    Attributes
+    ----------
+    parameter : str
+        Continuation parameter ("omega" or a system parameter name).
+    values : ndarray (n_points,)
+        Parameter value of each point.
+    states : ndarray (n_points, n_unknowns)
+        HB coefficients (flattened (n_dof, 2H+1)) or shooting states x(0).
+    stable : ndarray (n_points,) of bool
+        All Floquet multipliers inside the unit circle.
+    multipliers : ndarray (n_points, 2 n_dof) complex
+    measures : dict of ndarray (n_points,)
+        Response measures, e.g. "p_a" (half peak-to-peak, the paper's amplitude), "p_h1"
+        (first-harmonic amplitude), "p_m" (mean), "p_rms", for each coordinate.
+    bifurcations : list of Bifurcation
+    kind : str
+        "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
+    status : BranchStatus
+    """
+
+    parameter: str
+    values: np.ndarray
+    states: np.ndarray
+    stable: np.ndarray
+    multipliers: np.ndarray
+    measures: dict
+    bifurcations: list
+    kind: str
+    period: int
+    system: object
+    omega: np.ndarray
+    status: BranchStatus
+    stats: dict = field(default_factory=dict)
+    problem: object = field(default=None, repr=False)
+
+    def __len__(self):
+        return len(self.values)
+
+    @property
+    def message(self) -> str:
+        return self.status.message
+
+    def of(self, kind: str) -> list:
+        """The bifurcations of one kind, in branch order."""
+        return [b for b in self.bifurcations if b.kind == kind]
+
+    @property
+    def folds(self) -> list:
+        return self.of("fold")
+
+    def measure(self, name: str) -> np.ndarray:
+        try:
+            return self.measures[name]
+        except KeyError:
+            raise KeyError(f"unknown measure {name!r}; available: {', '.join(self.measures)}") from None
+
+    def segments(self, measure: str):
+        """Runs of equal stability: list of (values, measure values, stable) for plotting."""
+        y = self.measure(measure)
+        out, start = [], 0
+        for k in range(1, len(self) + 1):
+            if k == len(self) or self.stable[k] != self.stable[start]:
+                stop = min(k + 1, len(self))  # overlap one point so the curve is continuous
+                out.append((self.values[start:stop], y[start:stop], bool(self.stable[start])))
+                start = k
+        return out
+
+    def solution(self, i: int):
+        """The HBSolution or PeriodicOrbit of point ``i``."""
+        return self.problem.solution(self.states[i], self.values[i])
+
+    def to_xarray(self):
+        """``xarray.Dataset`` with dimensions ``point``, ``multiplier``, ``bifurcation``."""
+        import xarray as xr
+
+        from .. import __version__
+
+        data = {
+            "stable": ("point", self.stable.astype(bool)),
+            "omega": ("point", np.asarray(self.omega, dtype=float)),
+            "multiplier_abs": (("point", "multiplier"), np.abs(self.multipliers)),
+            "multiplier_angle": (("point", "multiplier"), np.angle(self.multipliers)),
+            "bifurcation_kind": ("bifurcation", np.array([b.kind for b in self.bifurcations],
+                                                         dtype=str)),
+            "bifurcation_value": ("bifurcation", np.array([b.value for b in self.bifurcations],
+                                                          dtype=float)),
+        }
+        for k, v in self.measures.items():
+            data[k] = ("point", np.asarray(v, dtype=float))
+        name = self.parameter if self.parameter != "omega" else "parameter_omega"
+        ds = xr.Dataset(data, coords={name: ("point", self.values)})
+        attrs = {f"system_{k}": str(v) for k, v in self.system.parameters().items()}
+        attrs.update(
+            parameter=self.parameter, kind=self.kind, period=int(self.period),
+            status=self.status.name, geardyn_version=__version__,
+        )  # fmt: skip
+        ds.attrs.update(attrs)
+        return ds
+
+    def __repr__(self):
+        bif = ", ".join(f"{b.kind}@{b.value:.6g}" for b in self.bifurcations)
+        return (
+            f"Branch({self.kind}, period={self.period}, {self.parameter} in "
+            f"[{np.min(self.values):.6g}, {np.max(self.values):.6g}], {len(self)} points, "
+            f"bifurcations=[{bif}], status={self.status.name})"
+        )

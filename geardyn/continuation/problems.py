@@ -1,0 +1,143 @@
+"""Continuation problems: the zero sets R(u, lambda) = 0 that the arclength engine follows.
+
+A problem provides ``residual(u, lam) -> (R, dR/du)``, ``dlam(u, lam)`` (dR/dlambda, by
+central differences), ``monodromy(u, lam)``, ``measures(u, lam)`` and ``solution(u, lam)``.
+The parameter is "omega" or any dimensionless parameter of :class:`GearRotorSystem`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import ParameterError
+from ..hb.aft import HBModel, HBSolution, HBStatus
+from ..hb.floquet import hb_monodromy
+from ..model.system import DIMENSIONLESS_PARAMETERS
+
+__all__ = ["HBProblem", "check_parameter", "system_at"]
+
+_BOUNDS = {  # the parameters that must stay > 0 or >= 0 along a branch
+    **{k: 0.0 for k in ("kappa11", "kappa22", "kappa13", "kappa23")},
+}
+
+
+def check_parameter(parameter: str, system) -> str:
+    if parameter == "omega":
+        return parameter
+    if parameter not in DIMENSIONLESS_PARAMETERS:
+        raise ParameterError(
+            f"`parameter` must be 'omega' or one of {', '.join(DIMENSIONLESS_PARAMETERS)} "
+            f"(got {parameter!r})."
+        )
+    return parameter
+
+
+def system_at(system, parameter: str, lam: float):
+    """The system with ``parameter`` set to ``lam`` (unchanged for "omega")."""
+    if parameter == "omega":
+        return system
+    return system.replace(**{parameter: float(lam)})
+
+
+class _Cached:
+    """Memo of the last few (u, lam) evaluations (the engine asks twice for some)."""
+
+    def __init__(self):
+        self._memo = {}
+
+    def _key(self, u, lam, tag):
+        return (tag, float(lam), np.asarray(u, dtype=float).tobytes())
+
+    def _get(self, key):
+        return self._memo.get(key)
+
+    def _put(self, key, value):
+        if len(self._memo) > 8:
+            self._memo.pop(next(iter(self._memo)))
+        self._memo[key] = value
+        return value
+
+
+class HBProblem(_Cached):
+    """Harmonic balance of eq. (3a) as a continuation problem in ``parameter``."""
+
+    kind = "hb"
+
+    def __init__(self, start: HBSolution, parameter: str):
+        super().__init__()
+        self.parameter = check_parameter(parameter, start.system)
+        self.base = start.system
+        self.omega0 = start.omega
+        self.H, self.nu = start.harmonics, start.subharmonic
+        self.ratio_T = start.omega_T / start.omega
+        self.n_time = start.settings.get("n_time")
+        self.aft = start.settings.get("aft", "auto")
+        self.period = self.nu
+        self._models = {}
+        self.u0 = start.vector.copy()
+        self.lam0 = start.omega if parameter == "omega" else float(getattr(start.system, parameter))
+
+    # -- model -----------------------------------------------------------------------------
+    def omega(self, lam):
+        return float(lam) if self.parameter == "omega" else self.omega0
+
+    def system(self, lam):
+        return system_at(self.base, self.parameter, lam)
+
+    def model(self, lam) -> HBModel:
+        key = None if self.parameter == "omega" else float(lam)
+        m = self._models.get(key)
+        if m is None:
+            m = HBModel(self.system(lam), self.H, self.nu, self.ratio_T, self.n_time, self.aft)
+            if len(self._models) > 6:
+                self._models.pop(next(iter(self._models)))
+            self._models[key] = m
+        return m
+
+    # -- interface -------------------------------------------------------------------------
+    def residual(self, u, lam):
+        return self.model(lam).residual(u, self.omega(lam))
+
+    def residual_only(self, u, lam):
+        return self.model(lam).residual(u, self.omega(lam), jacobian=False)[0]
+
+    def dlam(self, u, lam):
+        h = 1e-6 * max(1.0, abs(lam))
+        return (self.residual_only(u, lam + h) - self.residual_only(u, lam - h)) / (2 * h)
+
+    def monodromy(self, u, lam):
+        key = self._key(u, lam, "mono")
+        got = self._get(key)
+        if got is None:
+            got = self._put(key, hb_monodromy(self.model(lam), u, self.omega(lam)))
+        return got
+
+    def solution(self, u, lam) -> HBSolution:
+        m = self.model(lam)
+        w = self.omega(lam)
+        sol = HBSolution(
+            system=m.system, omega=w, harmonics=self.H, subharmonic=self.nu,
+            coefficients=np.asarray(u, dtype=float).reshape(m.n, m.m).copy(),
+            residual_norm=float(np.linalg.norm(self.residual_only(u, lam))), iterations=0,
+            status=HBStatus.SUCCESS, omega_T=w * self.ratio_T,
+            settings={"aft": m.aft, "n_time": m.n_time},
+        )  # fmt: skip
+        sol.multipliers = np.linalg.eigvals(self.monodromy(u, lam))
+        return sol
+
+    def measures(self, u, lam) -> dict:
+        m = self.model(lam)
+        sol = self.solution(u, lam)
+        t, X = sol.samples(256)
+        out = {}
+        for i, name in enumerate(m.system.dofs):
+            x = X[:, i]
+            Q = sol.coefficients[i]
+            out[f"{name}_a"] = 0.5 * (x.max() - x.min())
+            out[f"{name}_rms"] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+            out[f"{name}_h1"] = float(np.hypot(Q[2 * self.nu - 1], Q[2 * self.nu]))
+            out[f"{name}_m"] = float(Q[0])
+        if "p" in m.system.dofs:
+            d = X[:, m.system.dofs.index("p")] + m.system.static_te(t, sol.omega)
+            out["dte_a"] = 0.5 * (d.max() - d.min())
+        return out

@@ -1,0 +1,273 @@
+"""Newton shooting for periodic orbits of eq. (3a): :func:`shoot`, :class:`PeriodicOrbit`.
+
+A period-n orbit is a fixed point of the n-th iterate of the stroboscopic map P^n:
+
+    S(x) = x(nT; x) - x = 0,     dS/dx = Phi - I,
+
+with x(nT; x) and the monodromy Phi = d x(nT) / d x(0) from one call of
+``simulate(system, omega, periods=n, y0=x, tangent=True)`` (the exact piecewise-linear
+solver by default: no truncation error, contact switches found by the solver, so no contact
+sequence is prescribed). The Floquet multipliers are the eigenvalues of Phi; the orbit is
+stable when all |mu| < 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import ParameterError, check_choice, check_int, check_positive
+from ..hb.aft import HBError, HBSolution, HBStatus, newton
+from ..integrate import SaveAt, simulate
+from ..model.system import GearRotorSystem
+from .problems import _Cached, check_parameter, system_at
+
+__all__ = ["PeriodicOrbit", "ShootingProblem", "shoot"]
+
+_NOLOG = SaveAt(events=False)
+
+
+@dataclass
+class PeriodicOrbit:
+    """A periodic orbit found by shooting.
+
+    Attributes
+    ----------
+    system : GearRotorSystem
+    omega : float
+    period : int
+        n: the orbit repeats after n forcing periods (a period-n, "n t_p", response).
+    state : ndarray (2 n_dof,)
+        x(0) at the Poincare phase (t = 0 mod T), ``system.state_names``.
+    monodromy : ndarray (2 n_dof, 2 n_dof)
+        Phi = d x(nT) / d x(0).
+    multipliers : ndarray (2 n_dof,) complex
+        Floquet multipliers (eigenvalues of Phi), sorted by decreasing modulus.
+    residual_norm : float
+        ||x(nT) - x(0)||.
+    """
+
+    system: GearRotorSystem
+    omega: float
+    period: int
+    state: np.ndarray
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    residual_norm: float
+    iterations: int
+    status: HBStatus
+    method: str = "auto"
+    omega_T: float | None = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == HBStatus.SUCCESS
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+
+    def trajectory(self, per_period: int = 128):
+        """One orbit (n forcing periods) simulated from ``state``, dense samples."""
+        return simulate(
+            self.system, self.omega, periods=self.period, y0=self.state, method=self.method,
+            save=per_period, omega_T=self.omega_T,
+        )  # fmt: skip
+
+    def amplitude(self, name: str = "p", measure: str = "half-pp", per_period: int = 256):
+        """Half peak-to-peak (default), ``"rms"`` or ``"mean"`` of one coordinate."""
+        check_choice("measure", measure, ("half-pp", "rms", "mean"))
+        x = self.trajectory(per_period).coordinate(name)
+        if measure == "half-pp":
+            return float(0.5 * (x.max() - x.min()))
+        if measure == "rms":
+            return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+        return float(x.mean())
+
+    def __repr__(self):
+        return (
+            f"PeriodicOrbit({self.system}, omega={self.omega:.10g}, period={self.period}, "
+            f"stable={self.stable}, |mu|max={np.max(np.abs(self.multipliers)):.6g})"
+        )
+
+
+def _flow(system, omega, n, x, method, omega_T):
+    tr = simulate(
+        system, omega, periods=n, y0=x, tangent=True, method=method, save=_NOLOG,
+        omega_T=omega_T, throw=False,
+    )  # fmt: skip
+    if not tr.ok:
+        return None, None
+    return tr.final_state, tr.monodromy
+
+
+def _sorted_eig(Phi):
+    mu = np.linalg.eigvals(Phi)
+    return mu[np.argsort(-np.abs(mu))]
+
+
+def shoot(
+    system: GearRotorSystem,
+    omega: float,
+    *,
+    period: int = 1,
+    y0=None,
+    transient: int = 300,
+    method: str = "auto",
+    omega_T: float | None = None,
+    tol: float = 1e-10,
+    max_iter: int = 40,
+    throw: bool = True,
+) -> PeriodicOrbit:
+    """Periodic orbit of period ``period`` forcing periods by Newton shooting.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+    omega : float
+        Omega_h.
+    period : int
+        n >= 1: solve x(nT) = x(0).
+    y0 : array_like (2 n_dof,), HBSolution or PeriodicOrbit, optional
+        Initial guess of x(0). Default: the state after ``transient`` periods from rest
+        (the paper's zero initial conditions).
+    method : {"auto", "exact", "rk"}
+        Solver of :func:`geardyn.simulate`; "auto" is exact for piecewise-linear systems.
+    tol : float
+        Newton tolerance on ||x(nT) - x(0)||.
+    throw : bool
+        Raise :class:`geardyn.hb.HBError` when Newton fails.
+
+    Returns
+    -------
+    PeriodicOrbit
+        With ``state``, ``multipliers`` and ``stable``.
+    """
+    omega = check_positive("omega", omega)
+    period = check_int("period", period, minimum=1)
+    check_choice("method", method, ("auto", "exact", "rk"))
+    if isinstance(y0, HBSolution):
+        x0 = y0.state0
+    elif isinstance(y0, PeriodicOrbit):
+        x0 = y0.state
+    elif y0 is None:
+        transient = check_int("transient", transient, minimum=1)
+        x0 = simulate(system, omega, periods=1, transient=transient, method=method,
+                      save=_NOLOG, omega_T=omega_T).poincare[0]  # fmt: skip
+    else:
+        x0 = np.asarray(y0, dtype=float).reshape(-1)
+        if x0.shape != (2 * system.n_dof,):
+            raise ParameterError(
+                f"`y0` must have {2 * system.n_dof} entries ({', '.join(system.state_names)}) "
+                f"(got shape {np.shape(y0)})."
+            )
+    prob = ShootingProblem(system, omega, period, "omega", method=method, omega_T=omega_T)
+    x, nr, it, status = newton(lambda v: prob.residual(v, omega), x0, tol=tol, max_iter=max_iter)
+    orbit = prob.solution(x, omega)
+    orbit.iterations, orbit.status = it, status
+    if throw and not orbit.ok:
+        raise HBError(
+            f"shooting: {status.message.split(': ', 1)[-1]} (omega={omega:g}, period={period}, "
+            f"||x(nT) - x(0)||={nr:.3g})"
+        )
+    return orbit
+
+
+class ShootingProblem(_Cached):
+    """Shooting x(nT) - x(0) = 0 as a continuation problem in ``parameter``."""
+
+    kind = "shooting"
+
+    def __init__(self, system, omega, period, parameter, *, method="auto", omega_T=None,
+                 x0=None):  # fmt: skip
+        super().__init__()
+        self.parameter = check_parameter(parameter, system)
+        self.base = system
+        self.omega0 = float(omega)
+        self.period = int(period)
+        self.method = method
+        self.ratio_T = None if omega_T is None else float(omega_T) / float(omega)
+        self.u0 = None if x0 is None else np.asarray(x0, dtype=float).copy()
+        self.lam0 = self.omega0 if parameter == "omega" else float(getattr(system, parameter))
+
+    @classmethod
+    def from_orbit(cls, orbit: PeriodicOrbit, parameter: str, period: int | None = None):
+        return cls(
+            orbit.system, orbit.omega, period or orbit.period, parameter, method=orbit.method,
+            omega_T=orbit.omega_T, x0=orbit.state,
+        )  # fmt: skip
+
+    def omega(self, lam):
+        return float(lam) if self.parameter == "omega" else self.omega0
+
+    def system(self, lam):
+        return system_at(self.base, self.parameter, lam)
+
+    def _omega_T(self, lam):
+        return None if self.ratio_T is None else self.ratio_T * self.omega(lam)
+
+    def flow(self, u, lam):
+        key = self._key(u, lam, "flow")
+        got = self._get(key)
+        if got is None:
+            got = self._put(key, _flow(self.system(lam), self.omega(lam), self.period,
+                                       np.asarray(u, dtype=float), self.method,
+                                       self._omega_T(lam)))  # fmt: skip
+        return got
+
+    def residual(self, u, lam):
+        xe, Phi = self.flow(u, lam)
+        if xe is None:
+            nan = np.full(len(u), np.nan)
+            return nan, np.eye(len(u))
+        return xe - u, Phi - np.eye(len(u))
+
+    def collapsed(self, u, lam) -> bool:
+        """On a branch born at a period doubling: has the point fallen back onto the
+        period-n orbit (a fixed point of P^n too)? The engine rejects such steps."""
+        n = getattr(self, "sub_period", None)
+        if n is None:
+            return False
+        xe, _ = _flow(self.system(lam), self.omega(lam), n, np.asarray(u, dtype=float),
+                      self.method, self._omega_T(lam))  # fmt: skip
+        return xe is None or float(np.linalg.norm(xe - u)) < 1e-6 * (1 + float(np.linalg.norm(u)))
+
+    def dlam(self, u, lam):
+        h = 1e-7 * max(1.0, abs(lam))
+        rp, _ = self.residual(u, lam + h)
+        rm, _ = self.residual(u, lam - h)
+        return (rp - rm) / (2 * h)
+
+    def monodromy(self, u, lam):
+        return self.flow(u, lam)[1]
+
+    def solution(self, u, lam) -> PeriodicOrbit:
+        u = np.asarray(u, dtype=float)
+        xe, Phi = self.flow(u, lam)
+        ok = xe is not None
+        return PeriodicOrbit(
+            system=self.system(lam), omega=self.omega(lam), period=self.period, state=u.copy(),
+            monodromy=Phi if ok else np.full((u.size, u.size), np.nan),
+            multipliers=_sorted_eig(Phi) if ok else np.full(u.size, np.nan + 0j),
+            residual_norm=float(np.linalg.norm(xe - u)) if ok else math.inf, iterations=0,
+            status=HBStatus.SUCCESS if ok else HBStatus.DIVERGED, method=self.method,
+            omega_T=self._omega_T(lam),
+        )  # fmt: skip
+
+    def measures(self, u, lam) -> dict:
+        sys_, w = self.system(lam), self.omega(lam)
+        tr = simulate(sys_, w, periods=self.period, y0=u, method=self.method, save=128,
+                      omega_T=self._omega_T(lam), throw=False)  # fmt: skip
+        out = {}
+        for name in sys_.dofs:
+            x = tr.coordinate(name)
+            out[f"{name}_a"] = 0.5 * (x.max() - x.min()) if x.size else math.nan
+            out[f"{name}_rms"] = float(np.sqrt(np.mean((x - x.mean()) ** 2))) if x.size else math.nan
+            out[f"{name}_m"] = float(x.mean()) if x.size else math.nan
+        if "p" in sys_.dofs and tr.dense.shape[0]:
+            d = tr.dte
+            out["dte_a"] = 0.5 * (d.max() - d.min())
+        return out

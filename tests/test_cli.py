@@ -169,3 +169,25 @@ def test_console_script_subprocess():
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.startswith("error: unknown preset") and bad.stderr.count("\n") == 1
     assert "Traceback" not in bad.stderr
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _quick_start():
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    block = section.split("```bash", 1)[1].split("```", 1)[0]
+    return [line.strip() for line in block.strip().splitlines() if line.strip()]
+
+
+@pytest.mark.skipif(not (ROOT / "README.md").exists(), reason="not run from a source checkout")
+def test_readme_quick_start_is_two_commands_and_ci_runs_the_second():
+    install_and_run, install_and_test = _quick_start()
+    assert install_and_run.startswith("pip install . && geardyn ")
+    args = install_and_run.split("&& geardyn ", 1)[1].split()
+    assert _run(*args).exit_code == 0  # the main job of the quick start works
+    assert install_and_test == 'pip install ".[test]" && python -m pytest'
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert install_and_test in [line.strip() for line in ci]
+    assert (ROOT / ".ci" / "run").stat().st_mode & 0o111  # executable

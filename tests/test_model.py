@@ -188,7 +188,8 @@ def test_unknown_parameter_names():
     [
         (dict(k_hat=1.0), r"`b_c` \(characteristic length \[m\]\) is required when there is no "
          "backlash and no bearing clearance"),
-        (dict(k_hat=1.0, k_b1=2e8, backlash=1e-4), r"give either `k_hat` or `k_b1`/`k_b2`, not both"),
+        (dict(k_hat=1.0, k_b1=2e8, backlash=1e-4),
+         r"give either `k_hat` or `k_b1`/`k_b2`, not both"),
         (dict(k_b1=2e8, backlash=1e-4), r"`k_b1` and `k_b2` \(or `k_hat`\) are required"),
         (dict(k_hat=1, c_h=10.0, zeta_h=0.05, backlash=1e-4), r"give either `c_h` or `zeta_h`"),
         (dict(k_hat=1, c_b2=1.0, zeta_b2=0.01, backlash=1e-4), r"give either `c_b2` or `zeta_b2`"),
@@ -368,8 +369,10 @@ def test_layers_import_downwards_only():
     bad = []
     for layer in LAYERS:
         d = root / layer
-        files = list(d.rglob("*.py")) if d.is_dir() else ([d.with_suffix(".py")]
-                                                           if d.with_suffix(".py").exists() else [])  # fmt: skip
+        if d.is_dir():
+            files = list(d.rglob("*.py"))
+        else:  # a single-module layer, e.g. cli.py
+            files = [d.with_suffix(".py")] if d.with_suffix(".py").exists() else []
         for f in files:
             for target in _imported_layers(f, root):
                 if LAYERS.index(target) > LAYERS.index(layer):

@@ -27,7 +27,7 @@ def set_option(f):
 
 
 def parse_assignment(text: str) -> tuple[str, object]:
-    """``"Fm=0.2"`` -> ``("Fm", 0.2)``; ``clamp`` takes comma-separated names, ``bearing`` a word."""
+    """``"Fm=0.2"`` -> ``("Fm", 0.2)``; ``clamp`` takes comma-separated names."""
     name, sep, raw = text.partition("=")
     name, raw = name.strip(), raw.strip()
     if not sep or not name or not raw:

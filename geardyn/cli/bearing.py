@@ -26,7 +26,8 @@ __all__ = ["bearing_curves"]
               help="Load-deflection exponent n (overrides the law's default; >= 1).")
 @click.option("--y-max", type=float, default=5.0, show_default=True,
               help="Largest displacement on the axis, in bearing clearances y / b_b.")
-@click.option("--dpi", type=int, default=150, show_default=True, help="Resolution of raster output.")
+@click.option("--dpi", type=int, default=150, show_default=True,
+              help="Resolution of raster output (dots per inch).")
 def bearing_curves(out: str, law: str, elements: int | None, exponent: float | None,
                    y_max: float, dpi: int) -> None:  # fmt: skip
     """Figure 3: exact rolling-element bearing law and approximations A and B.

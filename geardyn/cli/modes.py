@@ -84,7 +84,8 @@ def modes_report(system) -> dict:
 @set_option
 @click.option("--json", "as_json", is_flag=True,
               help="Print machine-readable JSON (frequencies, Hz where the preset has a "
-                   "physical scale, mode shapes, modal damping ratios) instead of tables.")  # fmt: skip
+                   "physical scale, mode shapes, modal damping ratios) instead of "
+                   "tables.")  # fmt: skip
 def modes(preset_name: str, assignments: tuple, as_json: bool) -> None:
     """Natural frequencies and mode shapes of the linear model of PRESET (section 3).
 

@@ -82,8 +82,9 @@ def plot_bearing_curves(bearing: RollingBearing = ROLLER, *, y_max: float = 5.0,
     ax.plot(c["y"], c["A"], "b:", lw=2, label="approximation A (clearance $b_b$)")
     ax.plot(c["y"], c["B"], "rs", ms=3, markevery=max(1, len(c["y"]) // 40),
             label=f"approximation B (clearance {c['b_factor']:.2f} $b_b$)")  # fmt: skip
+    b_eq = c["tangent_clearance"]
     ax.plot(c["y"], c["tangent"], color="0.5", lw=0.8, ls="--",
-            label=f"unit-slope tangent at $3b_b$ (meets axis at {c['tangent_clearance']:.2f} $b_b$)")  # fmt: skip
+            label=f"unit-slope tangent at $3b_b$ (meets axis at {b_eq:.2f} $b_b$)")  # fmt: skip
     ax.set_xlim(0.0, c["y"][-1])
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("$y_{gi} / b_{bi}$")

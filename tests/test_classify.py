@@ -158,3 +158,32 @@ def test_fig17_chaos_at_1_40(fig17):
 def test_classes_are_the_papers():
     assert CLASSES[:5] == ("harmonic", "period-one-nonharmonic", "subharmonic",
                            "quasi-periodic", "chaotic")  # fmt: skip
+
+
+def test_recurring_orbit_with_growing_tangent_is_flagged_unstable():
+    N = 1000
+    pc = np.tile([[1.0, 0.0], [-1.0, 0.0]], (N // 2, 1))
+    J = np.broadcast_to(np.diag([1.2, 0.5]), (N, 2, 2))  # expanding transverse direction
+    res = classify_samples(pc, jacobians=J)
+    assert (res.kind, res.period, res.stable) == ("subharmonic", 2, False)
+    assert "unstable" in res.reason
+    # exact up to ln|projection of the random initial vector on the expanding axis| / N
+    assert res.lyapunov == pytest.approx(math.log(1.2), abs=5.0 / N)
+
+
+def test_fig13_period_six_is_symmetric_and_transversally_unstable():
+    # From rest, the 1:1 pair with equal bearings keeps y_g1 = -y_g2 exactly; the period-six
+    # motion of Fig. 13 lives in that subspace but is unstable across it (its exponent is
+    # positive): an asymmetric perturbation of 1e-8 ends in chaos. (RK: both bearings switch
+    # at the same instants, which the exact solver must handle too.)
+    s = geardyn.preset("fig13")
+    tr = simulate(s, 1.0, periods=120, transient=2000, method="rk", save=32, tangent=True)
+    assert np.max(np.abs(tr.poincare[:, 0] + tr.poincare[:, 1])) == 0.0
+    res = classify(tr)
+    assert (res.kind, res.period, res.stable) == ("subharmonic", 6, False)
+    y0 = np.zeros(6)
+    y0[0] = 1e-8
+    tr = simulate(s, 1.0, periods=300, transient=2000, method="rk", save=32, tangent=True,
+                  y0=y0)  # fmt: skip
+    res = classify(tr)
+    assert res.kind == "chaotic" and res.stable is False

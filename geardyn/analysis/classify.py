@@ -87,6 +87,10 @@ class SteadyState:
         ``{element: ContactRegime}`` (from :func:`classify` on a trajectory).
     n_periods : int
     tol : float
+    stable : bool or None
+        False when the largest exponent is clearly positive (chaos, or a periodic orbit that
+        is unstable but held by an invariant subspace), True when clearly negative, None when
+        unknown or about zero.
     """
 
     kind: str
@@ -102,6 +106,7 @@ class SteadyState:
     regimes: dict = field(default_factory=dict)
     n_periods: int = 0
     tol: float = math.nan
+    stable: bool | None = None
 
     @property
     def label(self) -> str:
@@ -116,6 +121,8 @@ class SteadyState:
             parts.append(f"distortion {self.distortion:.3g}")
         if not math.isnan(self.lyapunov):
             parts.append(f"lambda {self.lyapunov:+.4f}/period")
+            if self.stable is False and self.period is not None:
+                parts.append("unstable orbit")
         if self.spectral_lines >= 0:
             parts.append(f"lines {self.spectral_lines}, broadband {self.broadband:.2g}")
         for name, r in self.regimes.items():
@@ -257,7 +264,8 @@ def classify_samples(
     nmax = min(max_period, N // 3)
     n = poincare_period(x, tol=tol, scale=s, max_period=nmax)
     if n is not None:
-        return _periodic(n, D, per_period, cols, switches, distortion_tol, ev)
+        res = _periodic(n, D, per_period, cols, switches, distortion_tol, ev)
+        return _with_stability(res, N, lam, lam_err, lyapunov_tol)
     half = x[N // 2 :]
     n_late = poincare_period(half, tol=tol, scale=s, max_period=min(nmax, len(half) // 3))
     if n_late is not None:
@@ -266,7 +274,30 @@ def classify_samples(
             f"period {n_late} recurs only in the second half of the window: the transient "
             "has not decayed (increase `transient`)", **ev,
         )  # fmt: skip
-    return _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev)
+    res = _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev)
+    return _with_stability(res, N, lam, lam_err, lyapunov_tol)
+
+
+def _zero_band(N, lam_err, lyapunov_tol):
+    """Half-width of the band around 0 that a finite-window exponent cannot leave."""
+    return max(lyapunov_tol, 2.0 * math.log(N) / N, 3.0 * lam_err if lam_err == lam_err else 0)
+
+
+def _with_stability(res, N, lam, lam_err, lyapunov_tol):
+    if math.isnan(lam):
+        return res
+    z = _zero_band(N, lam_err, lyapunov_tol)
+    stable = True if lam < -z else False if lam > z else None
+    reason = res.reason
+    if res.period is not None and stable is False:
+        # a recurring orbit with a growing tangent vector: unstable, and observed only
+        # because the motion lies in an invariant subspace (for a 1:1 pair with equal
+        # bearings started from rest, the symmetric motion y_g1 = -y_g2 is kept exactly)
+        reason += (f"; but the largest Lyapunov exponent {lam:.3g} > {z:.3g}: the orbit is "
+                   "unstable, held only by an invariant subspace (e.g. the symmetric motion "
+                   "y_g1 = -y_g2 from zero initial conditions); perturb `y0` to find the "
+                   "attractor")  # fmt: skip
+    return SteadyState(**{**res.__dict__, "stable": stable, "reason": reason})
 
 
 def _exponent(jacobians, given):
@@ -336,7 +367,7 @@ def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):
         spec = f"; spectrum {kind} (broadband fraction {bb:.2g}, {ev['spectral_lines']} lines)"
     head = f"no period <= {nmax} recurs"
     if not math.isnan(lam):
-        z = max(lyapunov_tol, 2.0 * math.log(N) / N, 3.0 * lam_err if lam_err == lam_err else 0)
+        z = _zero_band(N, lam_err, lyapunov_tol)
         if lam > z:
             return SteadyState("chaotic", None,
                                f"{head}; largest Lyapunov exponent {lam:.4g} > {z:.3g}{spec}",

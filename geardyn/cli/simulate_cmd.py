@@ -24,21 +24,51 @@ __all__ = ["simulate_cmd", "trajectory_dataset"]
 @click.command("simulate")
 @click.argument("preset_name", metavar="PRESET")
 @click.option("--omega", "-w", type=float, required=True, help="Excitation frequency Omega_h.")
-@click.option("--periods", type=int, default=200, show_default=True,
-              help="Forcing periods kept (analysed, plotted, saved).")
-@click.option("--transient", type=int, default=1000, show_default=True,
-              help="Forcing periods integrated and discarded first.")
-@click.option("--method", type=click.Choice(["auto", "exact", "rk"]), default="auto",
-              show_default=True, help="Solver: exact (piecewise-linear laws) or rk.")
-@click.option("--dense", type=int, default=64, show_default=True,
-              help="Dense samples per forcing period.")
-@click.option("--tangent/--no-tangent", default=True, show_default=True,
-              help="Integrate the tangent dynamics (Lyapunov exponent for the class).")
+@click.option(
+    "--periods",
+    type=int,
+    default=200,
+    show_default=True,
+    help="Forcing periods kept (analysed, plotted, saved).",
+)
+@click.option(
+    "--transient",
+    type=int,
+    default=1000,
+    show_default=True,
+    help="Forcing periods integrated and discarded first.",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["auto", "exact", "rk"]),
+    default="auto",
+    show_default=True,
+    help="Solver: exact (piecewise-linear laws) or rk.",
+)
+@click.option(
+    "--dense", type=int, default=64, show_default=True, help="Dense samples per forcing period."
+)
+@click.option(
+    "--tangent/--no-tangent",
+    default=True,
+    show_default=True,
+    help="Integrate the tangent dynamics (Lyapunov exponent for the class).",
+)
 @set_option
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the figure (PNG, PDF, SVG by extension).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the trajectory as NetCDF (.nc, engine h5netcdf).")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the figure (PNG, PDF, SVG by extension).",
+)
+@click.option(
+    "--out",
+    "out_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the trajectory as NetCDF (.nc, engine h5netcdf).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print class, evidence and measures as JSON.")
 def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent, assignments,
                  plot_path, out_path, as_json) -> None:  # fmt: skip

@@ -134,7 +134,7 @@ def fig17():
     return {
         w: classify(simulate(sys_, w, periods=400, transient=2000, method="exact", save=64,
                              tangent=True))
-        for w in (1.5, 1.48, 1.44, 1.40)
+        for w in (1.5, 1.48, 1.44, 1.402, 1.40)
     }  # fmt: skip
 
 
@@ -145,6 +145,17 @@ def test_fig17_period_doubling(fig17, omega, period):
     assert res.kind == ("harmonic" if period == 1 else "subharmonic")  # "t_p harmonic", 17(a)
     assert res.lyapunov < 0
     assert res.regimes["p"].regime == "single-sided impact"
+
+
+def test_fig17_1402_is_deep_in_the_cascade(fig17):
+    # the paper shows period eight at 1.402; the cascade accumulates just above 1.40, so the
+    # period found there depends on the last digits of the model: assert the route (a stable
+    # period 2^k >= 8), not the digit. Near the accumulation point the multiplier is close to
+    # one, so the exponent (-0.011) is inside the zero band of 400 periods: stability
+    # unknown, but certainly not unstable
+    res = fig17[1.402]
+    assert res.kind == "subharmonic" and res.period in (8, 16, 32, 64)
+    assert res.lyapunov < 0 and res.stable is not False
 
 
 def test_fig17_chaos_at_1_40(fig17):

@@ -87,6 +87,13 @@ def simulate(
         chatter, rtol, atol,
     )  # fmt: skip
     core = core_arrays(system)
+    if method in ("auto", "exact"):
+        from . import exact
+
+        problem = exact.applicable(core, job.omega_h, job.omega_T)
+        if problem and method == "exact":
+            raise ParameterError(f"the exact solver does not apply: {problem}; use method='rk'.")
+        method = "rk" if problem else "exact"
     if method == "exact":
         from . import exact as backend
     else:
@@ -109,8 +116,6 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
     periods = check_int("periods", periods, minimum=1)
     transient = check_int("transient", transient, minimum=0)
     check_choice("method", method, METHODS)
-    if method == "auto":
-        method = "exact" if system.is_piecewise_linear else "rk"
     if method == "exact" and not system.is_piecewise_linear:
         raise ParameterError(
             "`method`='exact' needs piecewise-linear elements, but the bearing law "

@@ -1,0 +1,521 @@
+"""Exact event-driven solver for piecewise-linear systems (dead-zone mesh and bearings).
+
+In each contact regime (every element in its negative / free / positive zone) eq. (3a) is
+linear time-invariant with constant plus sinusoidal forcing,
+
+    x' = A_r x + c_r + g_h sin(Omega_h t + phi_h) + g_T sin(Omega_T t + phi_T),
+
+so between switches the solution is closed form. With A_r = V diag(lambda) V^-1 and modal
+coordinates eta = V^-1 x, every mode is a scalar linear ODE
+
+    eta_k' = lambda_k eta_k + c_k + gh_k sin(Omega_h t + psi_h) + gT_k sin(Omega_T t + psi_T)
+
+with particular solution P_k(t) = -c_k / lambda_k (or c_k t when lambda_k = 0)
++ b+_k exp(i(Omega t + psi)) + b-_k exp(-i(Omega t + psi)), b+- = +-g / (2i (+-i Omega - lambda)),
+and eta_k(t) = exp(lambda_k (t - t_s)) (eta_k(t_s) - P_k(t_s)) + P_k(t).
+
+Switching times are roots of the smooth function u_i(t) -+ b_i of the closed form. Each
+forcing period is cut into sub-intervals no longer than 1/16 of the fastest period present
+(modes and excitations); in each sub-interval a root is bracketed by a sign change of the
+switching function, and a possible double crossing (or a grazing touch) by a sign change of
+its derivative: the extremum is located and tested. Roots are refined by safeguarded
+Newton (derivative from the closed form) to round-off. The vector field is continuous across
+every boundary (the element forces are continuous), so the state and the tangent flow pass
+through a switch unchanged (no saltation); the per-period Jacobian is the product of the
+regime propagators V exp(lambda d) V^-1.
+
+There is no truncation error: the result is the accuracy reference for the RK solver.
+Limits (checked before the kernel runs, see :func:`applicable`): each regime matrix must be
+diagonalisable with a well-conditioned eigenbasis (an undamped free flight, zero stiffness and
+zero damping on one coordinate, is a Jordan block), and no excitation frequency may coincide
+with an undamped natural frequency of a regime. ``method="auto"`` falls back to RK there.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model.core import CoreArrays
+from ..model.elements import DEADZONE, LINEAR
+from ._common import (
+    CHATTER,
+    MAX_EVENTS,
+    RUNAWAY,
+    RUNAWAY_LIMIT,
+    SUCCESS,
+    Job,
+    KernelOutput,
+)
+
+__all__ = ["run", "applicable", "regimes"]
+
+_COND_LIMIT = 1e8  # eigenbasis condition number above which the closed form is refused
+_SUBDIVISION = 16  # sub-intervals per fastest period
+
+
+# ---------------------------------------------------------------------------------------------
+# Python side: regime tables
+# ---------------------------------------------------------------------------------------------
+def _regime_index(zones) -> int:
+    return int(sum((z + 1) * 3**i for i, z in enumerate(zones)))
+
+
+def _zone_sets(core: CoreArrays):
+    """All zone vectors: switching elements take -1, 0, 1; linear ones +1."""
+    sets = [[0]]
+    for i in range(core.n):
+        choices = (-1, 0, 1) if core.kind[i] == DEADZONE else (1,)
+        sets = [s + [z] for s in sets for z in choices]
+    return [s[1:] for s in sets]
+
+
+def regimes(core: CoreArrays, omega_h: float, omega_T: float):
+    """Tables of every contact regime: eigen-decomposition and particular-solution terms.
+
+    Returns a dict of arrays indexed by regime number sum_i (z_i + 1) 3^i, and ``problem``,
+    a message when the closed form does not apply (else ``""``).
+    """
+    n = core.n
+    ns = 2 * n
+    R = 3**n
+    V = np.zeros((R, ns, ns), complex)
+    W = np.zeros((R, ns, ns), complex)
+    A = np.zeros((R, ns, ns))
+    c = np.zeros((R, ns))
+    lam = np.zeros((R, ns), complex)
+    cm = np.zeros((R, ns), complex)
+    bph = np.zeros((R, ns), complex)
+    bmh = np.zeros((R, ns), complex)
+    bpT = np.zeros((R, ns), complex)
+    bmT = np.zeros((R, ns), complex)
+    zero = np.zeros((R, ns), np.bool_)
+    valid = np.zeros(R, np.bool_)
+    gh = np.zeros(ns)
+    gT = np.zeros(ns)
+    gh[n:] = core.Fhi * omega_h**2
+    gT[n:] = core.FTi
+    problem = ""
+    w_max = 0.0
+    for zones in _zone_sets(core):
+        r = _regime_index(zones)
+        z = np.array(zones, float)
+        D = np.abs(z)
+        Ar = np.zeros((ns, ns))
+        Ar[:n, n:] = np.eye(n)
+        Ar[n:, :n] = -core.Ki * D[None, :]
+        Ar[n:, n:] = -core.Ci
+        cr = np.zeros(ns)
+        cr[n:] = core.F0i + core.Ki @ (z * core.gap)
+        lr, Vr = np.linalg.eig(Ar)
+        cond = np.linalg.cond(Vr)
+        if not np.isfinite(cond) or cond > _COND_LIMIT:
+            problem = problem or (
+                f"regime {zones} is (nearly) defective (eigenbasis condition {cond:.3g}); "
+                "typically an undamped free flight inside a clearance"
+            )
+            continue
+        Wr = np.linalg.inv(Vr)
+        scale = max(1.0, float(np.max(np.abs(lr))))
+        for w, g in ((omega_h, gh), (omega_T, gT)):
+            if np.any(g != 0) and np.min(np.abs(1j * w - lr)) < 1e-10 * scale:
+                problem = problem or (
+                    f"excitation frequency {w} coincides with an undamped natural frequency "
+                    f"of regime {zones}"
+                )
+        w_max = max(w_max, float(np.max(np.abs(lr.imag))))
+        V[r], W[r], A[r], c[r], lam[r], valid[r] = Vr, Wr, Ar, cr, lr, True
+        cm[r] = Wr @ cr
+        zero[r] = np.abs(lr) < 1e-13 * scale
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for w, g, bp, bm in ((omega_h, gh, bph, bmh), (omega_T, gT, bpT, bmT)):
+                gm = Wr @ g
+                bp[r] = np.where(gm != 0, gm / (2j * (1j * w - lr)), 0)
+                bm[r] = np.where(gm != 0, -gm / (2j * (-1j * w - lr)), 0)
+    for w, g in ((omega_h, gh), (omega_T, gT)):
+        if np.any(g != 0):
+            w_max = max(w_max, w)
+    tables = dict(
+        V=V, W=W, A=A, c=c, lam=lam, cm=cm, bph=bph, bmh=bmh, bpT=bpT, bmT=bmT,
+        zero=zero, valid=valid, gh=gh, gT=gT, w_max=max(w_max, 1e-3),
+    )  # fmt: skip
+    return tables, problem
+
+
+def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
+    """``""`` when the exact solver applies to this system and frequency, else the reason."""
+    if np.any((core.kind != LINEAR) & (core.kind != DEADZONE)):
+        return "the exact rolling-element bearing law is not piecewise linear"
+    return regimes(core, omega_h, omega_T)[1]
+
+
+def run(core: CoreArrays, job: Job) -> KernelOutput:
+    """Integrate ``job`` with the closed-form event-driven kernel."""
+    tab, problem = regimes(core, job.omega_h, job.omega_T)
+    if problem:
+        raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
+    ns = 2 * core.n
+    h_max = 2.0 * math.pi / tab["w_max"] / _SUBDIVISION
+    n_sub = max(8, math.ceil(job.T / h_max))
+    if job.n_dense:
+        n_sub = job.n_dense * math.ceil(n_sub / job.n_dense)
+    n_log = job.max_log
+    poincare = np.zeros((job.n_periods, ns))
+    dense = np.zeros((job.n_periods * job.n_dense, ns))
+    final = np.zeros(ns)
+    ev_t = np.zeros(n_log)
+    ev_i = np.zeros((n_log, 3), np.int64)
+    counters = np.zeros(5, np.int64)
+    jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
+    switching = (core.kind == DEADZONE).astype(np.int64)
+    status, done, n_logged = _kernel(
+        tab["V"], tab["W"], tab["A"], tab["c"], tab["lam"], tab["cm"],
+        tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"], tab["zero"], tab["gh"], tab["gT"],
+        switching, core.gap, core.phi_h, core.phi_T,
+        job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
+        job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
+        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
+    )  # fmt: skip
+    return KernelOutput(
+        status=status, poincare=poincare, dense=dense, final=final,
+        ev_t=ev_t[:n_logged], ev_el=ev_i[:n_logged, 0], ev_from=ev_i[:n_logged, 1],
+        ev_to=ev_i[:n_logged, 2], counters=counters, jac=jac, periods_done=done,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------
+# Compiled kernel
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, out):
+    """Modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h)), ET alike."""
+    ns = lam.shape[1]
+    Ehc = 1.0 / Eh
+    ETc = 1.0 / ET
+    for k in range(ns):
+        if zero[r, k]:
+            p = cm[r, k] * tau
+        else:
+            p = -cm[r, k] / lam[r, k]
+        out[k] = p + bph[r, k] * Eh + bmh[r, k] * Ehc + bpT[r, k] * ET + bmT[r, k] * ETc
+
+
+@njit(cache=True)
+def _state(r, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
+           eta, x):  # fmt: skip
+    """x(tau) of regime r from the homogeneous modal amplitudes ``hom`` fixed at tau_s."""
+    ns = x.shape[0]
+    Eh = cmath.exp(1j * (om_h * tau + psi_h))
+    ET = cmath.exp(1j * (om_T * tau + psi_T))
+    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
+    d = tau - tau_s
+    for k in range(ns):
+        eta[k] += cmath.exp(lam[r, k] * d) * hom[k]
+    for i in range(ns):
+        s = 0.0
+        for k in range(ns):
+            s += (V[r, i, k] * eta[k]).real
+        x[i] = s
+
+
+@njit(cache=True)
+def _rate(r, tau, x, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd):
+    """x' = A_r x + c_r + forcing (real arithmetic)."""
+    ns = x.shape[0]
+    sh = math.sin(om_h * tau + psi_h)
+    sT = math.sin(om_T * tau + psi_T)
+    for i in range(ns):
+        s = c[r, i] + gh[i] * sh + gT[i] * sT
+        for j in range(ns):
+            s += A[r, i, j] * x[j]
+        xd[i] = s
+
+
+@njit(cache=True)
+def _start_segment(r, tau, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
+                   tmp, hom):  # fmt: skip
+    """Homogeneous modal amplitudes hom = W x - P(tau) for a segment starting at tau."""
+    ns = x.shape[0]
+    Eh = cmath.exp(1j * (om_h * tau + psi_h))
+    ET = cmath.exp(1j * (om_T * tau + psi_T))
+    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, tmp)
+    for k in range(ns):
+        s = 0j
+        for j in range(ns):
+            s += W[r, k, j] * x[j]
+        hom[k] = s - tmp[k]
+
+
+@njit(cache=True)
+def _propagate_tangent(r, d, V, W, lam, J, tmpc, tmpr):
+    """J <- Re(V exp(lambda d) W) J."""
+    ns = J.shape[0]
+    for i in range(ns):
+        for j in range(ns):
+            s = 0j
+            for k in range(ns):
+                s += V[r, i, k] * cmath.exp(lam[r, k] * d) * W[r, k, j]
+            tmpc[i, j] = s
+    for i in range(ns):
+        for j in range(ns):
+            s = 0.0
+            for k in range(ns):
+                s += tmpc[i, k].real * J[k, j]
+            tmpr[i, j] = s
+    J[:, :] = tmpr
+
+
+@njit(cache=True)
+def _sign_with_rate(g, gd, gdd):
+    """Sign of g just after a point where g may be exactly zero (use the rates then)."""
+    if g != 0.0:
+        return 1.0 if g > 0.0 else -1.0
+    if gd != 0.0:
+        return 1.0 if gd > 0.0 else -1.0
+    return 1.0 if gdd >= 0.0 else -1.0
+
+
+@njit(cache=True)
+def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, gap,
+            phi_h, phi_T, om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub,
+            max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac):  # fmt: skip
+    n = switching.shape[0]
+    ns = 2 * n
+    x = x0.copy()
+    xa = np.zeros(ns)
+    xb = np.zeros(ns)
+    xd = np.zeros(ns)
+    xt = np.zeros(ns)
+    eta = np.zeros(ns, np.complex128)
+    hom = np.zeros(ns, np.complex128)
+    tmpc = np.zeros((ns, ns), np.complex128)
+    tmpr = np.zeros((ns, ns))
+    J = np.eye(ns)
+    aa = np.zeros(n)  # accelerations of the coordinates at the interval ends
+    ab = np.zeros(n)
+    # initial zones
+    zone = np.ones(n, np.int64)
+    for i in range(n):
+        if switching[i]:
+            u, v = x[i], x[n + i]
+            if u > gap[i] or (u == gap[i] and v > 0.0):
+                zone[i] = 1
+            elif u < -gap[i] or (u == -gap[i] and v < 0.0):
+                zone[i] = -1
+            else:
+                zone[i] = 0
+    n_total = n_transient + n_periods
+    theta_h = 0.0
+    theta_T = 0.0
+    n_events = 0
+    n_log = 0
+    dt_sub = T / n_sub
+    for kp in range(n_total):
+        kept = kp - n_transient
+        psi_h = theta_h + phi_h
+        psi_T = theta_T + phi_T
+        if kept >= 0:
+            poincare[kept, :] = x
+            if n_dense > 0:
+                dense[kept * n_dense, :] = x
+            if tangent:
+                for i in range(ns):
+                    for jj in range(ns):
+                        J[i, jj] = 1.0 if i == jj else 0.0
+        r = 0
+        for i in range(n):
+            r += (zone[i] + 1) * 3**i
+        tau_s = 0.0
+        _start_segment(r, 0.0, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+                       psi_T, eta, hom)  # fmt: skip
+        ta = 0.0
+        xa[:] = x
+        fresh = -1  # element that switched at ta (its function is zero there)
+        ev_period = 0
+        j = 0
+        while j < n_sub:
+            tb = (j + 1) * dt_sub
+            if j + 1 == n_sub:
+                tb = T
+            _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
+                   om_T, psi_T, eta, xb)  # fmt: skip
+            _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+            for i in range(n):
+                aa[i] = xd[n + i]
+            _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+            for i in range(n):
+                ab[i] = xd[n + i]
+            # --- find the earliest crossing in (ta, tb] -------------------------------------
+            t_hit = 2.0 * T
+            e_hit = -1
+            side_hit = 0
+            for i in range(n):
+                if not switching[i]:
+                    continue
+                for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
+                    if zone[i] == 1 and side == 1:
+                        continue
+                    if zone[i] == -1 and side == 0:
+                        continue
+                    off = gap[i] if side == 0 else -gap[i]
+                    g0 = xa[i] - off
+                    g1 = xb[i] - off
+                    if i == fresh:
+                        _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+                        s0 = _sign_with_rate(0.0 if abs(g0) < 1e-15 * (1 + gap[i]) else g0,
+                                             xa[n + i], xd[n + i])  # fmt: skip
+                    else:
+                        s0 = 1.0 if g0 > 0.0 else (-1.0 if g0 < 0.0 else 0.0)
+                    lo = ta
+                    hi = tb
+                    found = False
+                    if s0 * g1 < 0.0 or g1 == 0.0:
+                        found = True
+                    else:
+                        # same sign: test an interior extremum (sign change of u')
+                        v0 = xa[n + i]
+                        v1 = xb[n + i]
+                        if i == fresh and abs(v0) < 1e-300:
+                            v0 = -s0  # leaving the boundary
+                        # an extremum can reach the boundary only if |g| <= max|u''| h^2 / 2;
+                        # max|u''| is bounded by twice the larger end value (h is 1/16 of
+                        # the fastest period, so u'' cannot vanish at both ends and peak
+                        # in between)
+                        reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2
+                        if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
+                            te = _root_rate(r, i, ta, tb, v0, tau_s, hom, V, A, c, lam, cm,
+                                            bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h,
+                                            om_T, psi_T, eta, xt, xd)  # fmt: skip
+                            _state(r, te, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
+                                   om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
+                            ge = xt[i] - off
+                            if s0 * ge < 0.0:
+                                hi = te
+                                found = True
+                    if found:
+                        th = _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm,
+                                         bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
+                                         psi_T, eta, xt, xd)  # fmt: skip
+                        if th <= ta or (i == fresh and th - ta < 1e-12 * (1.0 + T)):
+                            counters[3] += 1  # grazing re-touch of the boundary just left
+                            continue
+                        if th < t_hit:
+                            t_hit = th
+                            e_hit = i
+                            side_hit = side
+            if e_hit < 0:
+                # no switch: advance to the next grid point
+                xa[:] = xb
+                ta = tb
+                fresh = -1
+                j += 1
+                if kept >= 0 and n_dense > 0 and j < n_sub and j % (n_sub // n_dense) == 0:
+                    dense[kept * n_dense + j // (n_sub // n_dense), :] = xb
+                for i in range(ns):
+                    if not abs(xb[i]) <= RUNAWAY_LIMIT:  # also catches NaN
+                        final[:] = xb
+                        return RUNAWAY, max(kept, 0), n_log
+                continue
+            # --- a switch at t_hit ---------------------------------------------------------
+            _state(r, t_hit, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
+                   om_T, psi_T, eta, xa)  # fmt: skip
+            xa[e_hit] = gap[e_hit] if side_hit == 0 else -gap[e_hit]
+            old = zone[e_hit]
+            if old == 0:
+                new = 1 if side_hit == 0 else -1
+            else:
+                new = 0
+            if tangent and kept >= 0:
+                _propagate_tangent(r, t_hit - tau_s, V, W, lam, J, tmpc, tmpr)
+            zone[e_hit] = new
+            r = 0
+            for i in range(n):
+                r += (zone[i] + 1) * 3**i
+            counters[2] += 1
+            n_events += 1
+            ev_period += 1
+            if kept >= 0:
+                counters[4] += 1
+                if n_log < ev_t.shape[0]:
+                    ev_t[n_log] = kp * T + t_hit
+                    ev_i[n_log, 0] = e_hit
+                    ev_i[n_log, 1] = old
+                    ev_i[n_log, 2] = new
+                    n_log += 1
+            ta = t_hit
+            tau_s = t_hit
+            fresh = e_hit
+            _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+                           psi_T, eta, hom)  # fmt: skip
+            if n_events >= max_events:
+                final[:] = xa
+                return MAX_EVENTS, max(kept, 0), n_log
+            if ev_period > chatter:
+                final[:] = xa
+                return CHATTER, max(kept, 0), n_log
+        # end of period
+        x[:] = xa
+        counters[0] += n_sub
+        if tangent and kept >= 0:
+            _propagate_tangent(r, T - tau_s, V, W, lam, J, tmpc, tmpr)
+            jac[kept, :, :] = J
+        theta_h = np.fmod(theta_h + om_h * T, 2.0 * math.pi)
+        theta_T = np.fmod(theta_T + om_T * T, 2.0 * math.pi)
+    final[:] = x
+    return SUCCESS, n_periods, n_log
+
+
+@njit(cache=True)
+def _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero,
+                gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
+    """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo: safeguarded Newton."""
+    n = xt.shape[0] // 2
+    t = hi
+    for _ in range(200):
+        if hi - lo <= 4e-16 * max(abs(hi), 1.0):
+            break
+        _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+               psi_T, eta, xt)  # fmt: skip
+        g = xt[i] - off
+        if g == 0.0:
+            return t
+        if g * s0 > 0.0:
+            lo = t
+        else:
+            hi = t
+        gd = xt[n + i]
+        tn = t - g / gd if gd != 0.0 else 0.5 * (lo + hi)
+        if not (lo < tn < hi):
+            tn = 0.5 * (lo + hi)
+        t = tn
+    return hi
+
+
+@njit(cache=True)
+def _root_rate(r, i, lo, hi, v0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT,
+               om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
+    """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i)."""
+    n = xt.shape[0] // 2
+    t = 0.5 * (lo + hi)
+    for _ in range(200):
+        if hi - lo <= 4e-16 * max(abs(hi), 1.0):
+            break
+        _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+               psi_T, eta, xt)  # fmt: skip
+        v = xt[n + i]
+        if v == 0.0:
+            return t
+        if v * v0 > 0.0:
+            lo = t
+        else:
+            hi = t
+        _rate(r, t, xt, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+        a = xd[n + i]
+        tn = t - v / a if a != 0.0 else 0.5 * (lo + hi)
+        if not (lo < tn < hi):
+            tn = 0.5 * (lo + hi)
+        t = tn
+    return 0.5 * (lo + hi)

@@ -294,6 +294,9 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
+    fresh = np.zeros(n, np.bool_)
+    th_el = np.zeros(n)  # earliest crossing time of each element in the current interval
+    side_el = np.zeros(n, np.int64)
     aa = np.zeros(n)  # accelerations of the coordinates at the interval ends
     ab = np.zeros(n)
     # initial zones
@@ -333,7 +336,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                        psi_T, eta, hom)  # fmt: skip
         ta = 0.0
         xa[:] = x
-        fresh = -1  # element that switched at ta (its function is zero there)
+        for i in range(n):
+            fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
         j = 0
         while j < n_sub:
@@ -348,11 +352,10 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
             for i in range(n):
                 ab[i] = xd[n + i]
-            # --- find the earliest crossing in (ta, tb] -------------------------------------
+            # --- earliest crossing of every element in (ta, tb] ------------------------------
             t_hit = 2.0 * T
-            e_hit = -1
-            side_hit = 0
             for i in range(n):
+                th_el[i] = 2.0 * T
                 if not switching[i]:
                     continue
                 for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
@@ -363,27 +366,26 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                     off = gap[i] if side == 0 else -gap[i]
                     g0 = xa[i] - off
                     g1 = xb[i] - off
-                    if i == fresh:
-                        _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
-                        s0 = _sign_with_rate(0.0 if abs(g0) < 1e-15 * (1 + gap[i]) else g0,
-                                             xa[n + i], xd[n + i])  # fmt: skip
+                    v0 = xa[n + i]
+                    v1 = xb[n + i]
+                    if abs(g0) <= 1e-15 * (1.0 + gap[i]):
+                        # on the boundary (just switched, or two elements switched together):
+                        # the side the motion goes to is given by the rates
+                        s0 = _sign_with_rate(0.0, v0, aa[i])
+                        if v0 == 0.0:
+                            v0 = s0
                     else:
-                        s0 = 1.0 if g0 > 0.0 else (-1.0 if g0 < 0.0 else 0.0)
+                        s0 = 1.0 if g0 > 0.0 else -1.0
                     lo = ta
                     hi = tb
                     found = False
-                    if s0 * g1 < 0.0 or g1 == 0.0:
+                    if s0 * g1 <= 0.0:
                         found = True
                     else:
-                        # same sign: test an interior extremum (sign change of u')
-                        v0 = xa[n + i]
-                        v1 = xb[n + i]
-                        if i == fresh and abs(v0) < 1e-300:
-                            v0 = -s0  # leaving the boundary
-                        # an extremum can reach the boundary only if |g| <= max|u''| h^2 / 2;
-                        # max|u''| is bounded by twice the larger end value (h is 1/16 of
-                        # the fastest period, so u'' cannot vanish at both ends and peak
-                        # in between)
+                        # same sign: an extremum (sign change of u') may cross and return.
+                        # It can reach the boundary only if |g| <= max|u''| h^2 / 2, and
+                        # max|u''| is bounded by the sum of the end values (h is 1/16 of the
+                        # fastest period, so u'' cannot vanish at both ends and peak between)
                         reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
                             te = _root_rate(r, i, ta, tb, v0, tau_s, hom, V, A, c, lam, cm,
@@ -391,26 +393,28 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                                             om_T, psi_T, eta, xt, xd)  # fmt: skip
                             _state(r, te, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
                                    om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
-                            ge = xt[i] - off
-                            if s0 * ge < 0.0:
+                            if s0 * (xt[i] - off) < 0.0:
                                 hi = te
                                 found = True
-                    if found:
-                        th = _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm,
-                                         bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
-                                         psi_T, eta, xt, xd)  # fmt: skip
-                        if th <= ta or (i == fresh and th - ta < 1e-12 * (1.0 + T)):
-                            counters[3] += 1  # grazing re-touch of the boundary just left
-                            continue
-                        if th < t_hit:
-                            t_hit = th
-                            e_hit = i
-                            side_hit = side
-            if e_hit < 0:
+                    if not found:
+                        continue
+                    th = _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm,
+                                     bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
+                                     psi_T, eta, xt, xd)  # fmt: skip
+                    if th <= ta or (fresh[i] and th - ta < 1e-12 * (1.0 + T)):
+                        counters[3] += 1  # grazing re-touch of the boundary just left
+                        continue
+                    if th < th_el[i]:
+                        th_el[i] = th
+                        side_el[i] = side
+                if th_el[i] < t_hit:
+                    t_hit = th_el[i]
+            if t_hit > T:
                 # no switch: advance to the next grid point
                 xa[:] = xb
                 ta = tb
-                fresh = -1
+                for i in range(n):
+                    fresh[i] = False
                 j += 1
                 if kept >= 0 and n_dense > 0 and j < n_sub and j % (n_sub // n_dense) == 0:
                     dense[kept * n_dense + j // (n_sub // n_dense), :] = xb
@@ -419,35 +423,37 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         final[:] = xb
                         return RUNAWAY, max(kept, 0), n_log
                 continue
-            # --- a switch at t_hit ---------------------------------------------------------
+            # --- switches at t_hit (all elements crossing within round-off of it) ------------
             _state(r, t_hit, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
                    om_T, psi_T, eta, xa)  # fmt: skip
-            xa[e_hit] = gap[e_hit] if side_hit == 0 else -gap[e_hit]
-            old = zone[e_hit]
-            if old == 0:
-                new = 1 if side_hit == 0 else -1
-            else:
-                new = 0
             if tangent and kept >= 0:
                 _propagate_tangent(r, t_hit - tau_s, V, W, lam, J, tmpc, tmpr)
-            zone[e_hit] = new
+            for e in range(n):
+                fresh[e] = False
+                if th_el[e] > t_hit + 1e-13 * (1.0 + T):
+                    continue
+                side = side_el[e]
+                xa[e] = gap[e] if side == 0 else -gap[e]
+                old = zone[e]
+                new = (1 if side == 0 else -1) if old == 0 else 0
+                zone[e] = new
+                fresh[e] = True
+                counters[2] += 1
+                n_events += 1
+                ev_period += 1
+                if kept >= 0:
+                    counters[4] += 1
+                    if n_log < ev_t.shape[0]:
+                        ev_t[n_log] = kp * T + t_hit
+                        ev_i[n_log, 0] = e
+                        ev_i[n_log, 1] = old
+                        ev_i[n_log, 2] = new
+                        n_log += 1
             r = 0
             for i in range(n):
                 r += (zone[i] + 1) * 3**i
-            counters[2] += 1
-            n_events += 1
-            ev_period += 1
-            if kept >= 0:
-                counters[4] += 1
-                if n_log < ev_t.shape[0]:
-                    ev_t[n_log] = kp * T + t_hit
-                    ev_i[n_log, 0] = e_hit
-                    ev_i[n_log, 1] = old
-                    ev_i[n_log, 2] = new
-                    n_log += 1
             ta = t_hit
             tau_s = t_hit
-            fresh = e_hit
             _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                            psi_T, eta, hom)  # fmt: skip
             if n_events >= max_events:

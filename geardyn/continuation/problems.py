@@ -133,11 +133,12 @@ class HBProblem(_Cached):
         for i, name in enumerate(m.system.dofs):
             x = X[:, i]
             Q = sol.coefficients[i]
-            out[f"{name}_a"] = 0.5 * (x.max() - x.min())
+            lo_, hi_ = sol.extremes(name)
+            out[f"{name}_a"] = 0.5 * (hi_ - lo_)
             out[f"{name}_rms"] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
             out[f"{name}_h1"] = float(np.hypot(Q[2 * self.nu - 1], Q[2 * self.nu]))
             out[f"{name}_m"] = float(Q[0])
         if "p" in m.system.dofs:
-            d = X[:, m.system.dofs.index("p")] + m.system.static_te(t, sol.omega)
-            out["dte_a"] = 0.5 * (d.max() - d.min())
+            lo_, hi_ = sol.extremes("dte")
+            out["dte_a"] = 0.5 * (hi_ - lo_)
         return out

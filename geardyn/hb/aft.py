@@ -309,6 +309,28 @@ class HBSolution:
             )
         return self.evaluate(t)[:, s.state_names.index(name)]
 
+    def extremes(self, name: str = "p") -> tuple[float, float]:
+        """Exact (min, max) of a coordinate or "dte" over the period: the roots of its time
+        derivative are located to round-off (no sampling error in half peak-to-peak)."""
+        b = self._basis()
+        s = self.system
+        if name in s.clamp:
+            return 0.0, 0.0
+        if name == "dte":
+            Q = self.coefficients[s.dofs.index("p")].copy()
+            nu = self.subharmonic
+            Q[2 * nu - 1] += s.Fah * np.sin(s.phi_h)
+            Q[2 * nu] += s.Fah * np.cos(s.phi_h)
+        elif name in s.dofs:
+            Q = self.coefficients[s.dofs.index(name)]
+        else:
+            raise ParameterError(
+                f"unknown observable `{name}`; available: {', '.join(s.dofs)}, dte."
+            )
+        te = np.concatenate([b.crossings(b.D @ Q, 0.0), b.t_grid])
+        x = b.matrix(te) @ Q
+        return float(x.min()), float(x.max())
+
     def amplitude(self, name: str = "p", measure: str = "half-pp", per_period: int = 1024):
         """Response measure of one coordinate.
 
@@ -324,9 +346,10 @@ class HBSolution:
             nu = self.subharmonic
             return float(math.hypot(Q[2 * nu - 1], Q[2 * nu]))
         t = np.arange(per_period * self.subharmonic) * (self.period / (per_period * self.subharmonic))
-        x = self.coordinate(name, t)
         if measure == "half-pp":
-            return float(0.5 * (x.max() - x.min()))
+            lo, hi = self.extremes(name)
+            return 0.5 * (hi - lo)
+        x = self.coordinate(name, t)
         if measure == "rms":
             return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
         if measure == "mean":

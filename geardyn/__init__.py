@@ -41,4 +41,18 @@ def _export(module_name: str, names: list[str]) -> None:
 
 _export("linear", ["linear_modes", "linear_response", "LinearModes", "LinearResponse"])
 _export("model.presets", ["preset", "presets", "Preset"])
-_export("integrate", ["simulate", "Trajectory", "Status", "SaveAt"])
+_export("integrate", ["simulate", "Trajectory", "Status", "SaveAt", "SimulationError"])
+_export(
+    "analysis",
+    [
+        "classify", "SteadyState", "CLASSES", "lyapunov", "lyapunov_from_jacobians",
+        "LyapunovResult", "contact_regimes", "ContactRegime", "measures", "MEASURE_NAMES",
+        "spectrum", "Spectrum",
+    ],
+)  # fmt: skip
+_export("hb", ["solve_hb", "HBSolution"])
+_export(
+    "continuation",
+    ["continue_branch", "shoot", "PeriodicOrbit", "Branch", "Bifurcation"],
+)
+from . import hb  # noqa: E402  (geardyn.hb.describing_function)

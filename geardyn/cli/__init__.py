@@ -87,3 +87,6 @@ from .modes import modes, presets_command  # noqa: E402
 main.add_command(presets_command)
 main.add_command(modes)
 main.add_command(bearing_curves)
+from .simulate_cmd import simulate_cmd  # noqa: E402
+
+main.add_command(simulate_cmd)

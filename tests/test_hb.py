@@ -54,7 +54,8 @@ def test_deadzone_df_regime_closed_forms():
     assert mean / -3.0 == pytest.approx(1 - 1 / 3.0, abs=1e-15) and Na == 1.0
     # no contact: zero output
     assert tuple(map(float, deadzone_df(0.2, 0.5, 1.0))) == (0.0, 0.0)
-    # symmetric double-sided impact: odd law, zero mean, classic DF 1 - (2/pi)(asin s + s sqrt(1-s^2))
+    # symmetric double-sided impact: odd law, zero mean, the classic dead-zone DF
+    # 1 - (2/pi)(asin s + s sqrt(1 - s^2)), s = b / y_a
     s = 1.0 / 2.5
     mean, Na = deadzone_df(0.0, 2.5, 1.0)
     assert mean == 0.0

@@ -29,7 +29,7 @@ import numpy as np
 
 from .._validate import ParameterError, check_int, check_positive
 from ..hb.aft import HBSolution
-from .branch import Branch, Bifurcation, BranchStatus
+from .branch import Bifurcation, Branch, BranchStatus
 from .problems import HBProblem
 from .shooting import PeriodicOrbit, ShootingProblem
 
@@ -221,8 +221,14 @@ def _switch(bif, parameter, stop, tol, max_iter):
             f"continue the doubled branch in the same parameter {old.parameter!r} "
             f"(got {parameter!r})."
         )
-    new = ShootingProblem(old.base, old.omega0, 2 * old.period, parameter, method=old.method,
-                          omega_T=None if old.ratio_T is None else old.ratio_T * old.omega0)
+    new = ShootingProblem(
+        old.base,
+        old.omega0,
+        2 * old.period,
+        parameter,
+        method=old.method,
+        omega_T=None if old.ratio_T is None else old.ratio_T * old.omega0,
+    )
     zs = np.append(bif.state, bif.value)
     d = np.append(bif.eigenvector, 0.0)
     tb = bif.tangent / np.linalg.norm(bif.tangent)
@@ -238,8 +244,10 @@ def _first_step(problem, z, d, h, tol, max_iter, min_step):
     """First point off the branch point along d (corrected on the hyperplane d.(z - z*) = h)."""
     while h >= min_step:
         got = _correct(problem, z + h * d, d, tol=tol, max_iter=3 * max_iter)
-        if got is not None and abs((got[0] - z) @ d) > 0.5 * h and not (
-            hasattr(problem, "collapsed") and problem.collapsed(got[0][:-1], got[0][-1])
+        if (
+            got is not None
+            and abs((got[0] - z) @ d) > 0.5 * h
+            and not (hasattr(problem, "collapsed") and problem.collapsed(got[0][:-1], got[0][-1]))
         ):
             z1, A, its = got
             t1, sgn = _tangent(A, d)
@@ -356,7 +364,8 @@ def _evaluate(problem, kind, z0, t0, h, tol, max_iter):
         return None
     z, A, _ = got
     t, sgn = _tangent(A, t0)
-    mu, Phi = _multipliers(problem, z) if kind in ("period-doubling", "neimark-sacker") else (None, None)
+    floquet = kind in ("period-doubling", "neimark-sacker")
+    mu, Phi = _multipliers(problem, z) if floquet else (None, None)
     return z, t, mu, Phi, _tests(t, sgn, mu)[kind]
 
 

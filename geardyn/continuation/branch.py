@@ -130,7 +130,8 @@ class Branch:
         try:
             return self.measures[name]
         except KeyError:
-            raise KeyError(f"unknown measure {name!r}; available: {', '.join(self.measures)}") from None
+            avail = ", ".join(self.measures)
+            raise KeyError(f"unknown measure {name!r}; available: {avail}") from None
 
     def segments(self, measure: str):
         """Runs of equal stability: list of (values, measure values, stable) for plotting."""
@@ -158,10 +159,14 @@ class Branch:
             "omega": ("point", np.asarray(self.omega, dtype=float)),
             "multiplier_abs": (("point", "multiplier"), np.abs(self.multipliers)),
             "multiplier_angle": (("point", "multiplier"), np.angle(self.multipliers)),
-            "bifurcation_kind": ("bifurcation", np.array([b.kind for b in self.bifurcations],
-                                                         dtype=str)),
-            "bifurcation_value": ("bifurcation", np.array([b.value for b in self.bifurcations],
-                                                          dtype=float)),
+            "bifurcation_kind": (
+                "bifurcation",
+                np.array([b.kind for b in self.bifurcations], dtype=str),
+            ),
+            "bifurcation_value": (
+                "bifurcation",
+                np.array([b.value for b in self.bifurcations], dtype=float),
+            ),
         }
         for k, v in self.measures.items():
             data[k] = ("point", np.asarray(v, dtype=float))

@@ -265,7 +265,8 @@ class ShootingProblem(_Cached):
         for name in sys_.dofs:
             x = tr.coordinate(name)
             out[f"{name}_a"] = 0.5 * (x.max() - x.min()) if x.size else math.nan
-            out[f"{name}_rms"] = float(np.sqrt(np.mean((x - x.mean()) ** 2))) if x.size else math.nan
+            rms = float(np.sqrt(np.mean((x - x.mean()) ** 2))) if x.size else math.nan
+            out[f"{name}_rms"] = rms
             out[f"{name}_m"] = float(x.mean()) if x.size else math.nan
         if "p" in sys_.dofs and tr.dense.shape[0]:
             d = tr.dte

@@ -38,8 +38,18 @@ class Basis:
         key = (self.H, self.n_grid)
         if key not in Basis._phase_cache:
             Basis._phase_cache[key] = _phase_tables(self.H, self.n_grid)
-        (self.k, self.typ, self.D1, self.E, self.Ed1, self._mp, self._mm, self._sg, self._tj,
-         self._tl) = Basis._phase_cache[key]
+        (
+            self.k,
+            self.typ,
+            self.D1,
+            self.E,
+            self.Ed1,
+            self._mp,
+            self._mm,
+            self._sg,
+            self._tj,
+            self._tl,
+        ) = Basis._phase_cache[key]
         self.W = np.full(self.m, 2.0 / self.T)
         self.W[0] = 1.0 / self.T
         self.D = self.w * self.D1
@@ -112,8 +122,16 @@ class Basis:
 
     def _solve(self, Q, lo, hi, deriv, level):
         """Safeguarded Newton-bisection for q(t) = level (or q'(t) = 0) in each bracket."""
-        return _refine(np.ascontiguousarray(Q, dtype=np.float64), self.k, self.typ, self.w,
-                       lo.astype(np.float64), hi.astype(np.float64), float(level), bool(deriv))
+        return _refine(
+            np.ascontiguousarray(Q, dtype=np.float64),
+            self.k,
+            self.typ,
+            self.w,
+            lo.astype(np.float64),
+            hi.astype(np.float64),
+            float(level),
+            bool(deriv),
+        )
 
 
 def _phase_tables(H, n_grid):

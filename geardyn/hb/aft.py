@@ -153,8 +153,9 @@ class HBModel:
                 F[i], J[i] = sampled_hb(basis, U[i], el, basis.Es, basis.Eps)
                 ti = np.empty(0)
                 if el.gap > 0:  # zone boundaries |q| = gap
-                    ti = np.concatenate([basis.crossings(U[i], el.gap),
-                                         basis.crossings(U[i], -el.gap)])
+                    ti = np.concatenate(
+                        [basis.crossings(U[i], el.gap), basis.crossings(U[i], -el.gap)]
+                    )
                 ti = np.sort(ti)
             times.append(ti)
         return F, J, times
@@ -175,7 +176,7 @@ class HBModel:
         for i in range(n):
             for j in range(n):
                 if c.Ki[i, j] != 0.0:
-                    Jac[i * m:(i + 1) * m, j * m:(j + 1) * m] += c.Ki[i, j] * Jh[j]
+                    Jac[i * m : (i + 1) * m, j * m : (j + 1) * m] += c.Ki[i, j] * Jh[j]
         return R.reshape(-1), Jac
 
     # -- initial guess ---------------------------------------------------------------------
@@ -345,7 +346,8 @@ class HBSolution:
                 return float(Q[0])
             nu = self.subharmonic
             return float(math.hypot(Q[2 * nu - 1], Q[2 * nu]))
-        t = np.arange(per_period * self.subharmonic) * (self.period / (per_period * self.subharmonic))
+        n_t = per_period * self.subharmonic
+        t = np.arange(n_t) * (self.period / n_t)
         if measure == "half-pp":
             lo, hi = self.extremes(name)
             return 0.5 * (hi - lo)

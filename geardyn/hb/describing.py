@@ -23,7 +23,8 @@ Describing functions of the dead zone (derived here; ref. [9] of the paper is no
 For f(x) = (x - b)_+ - (-x - b)_+ and x = y_m + y_a sin(theta), write
 s_1 = (b - y_m)/y_a and s_2 = (b + y_m)/y_a. With, for |s| < 1,
 
-    M(s) = [sqrt(1 - s^2) - s (pi/2 - asin s)] / pi,    A(s) = [pi/2 - asin s - s sqrt(1 - s^2)] / pi
+    M(s) = [sqrt(1 - s^2) - s (pi/2 - asin s)] / pi,
+    A(s) = [pi/2 - asin s - s sqrt(1 - s^2)] / pi
 
 (and M = 0, A = 0 for s >= 1; M = -s, A = 1 for s <= -1), the mean and first harmonic are
 

@@ -51,8 +51,7 @@ def plot_branches(branches, measure: str = "p_a", *, sweeps=None, ax=None, label
     for k, br in enumerate(branches):
         if measure not in br.measures:
             raise ParameterError(
-                f"`measure` {measure!r} is not on this branch; available: "
-                f"{', '.join(br.measures)}."
+                f"`measure` {measure!r} is not on this branch; available: {', '.join(br.measures)}."
             )
         color = f"C{k}"
         label = labels[k] if labels else f"{br.kind}, period {br.period}"

@@ -104,6 +104,12 @@ _TWO_PI = 2.0 * math.pi
 
 
 # -- element laws per zone -----------------------------------------------------------------
+# Model data travel packed, P (n, 2n + 6) = [Ci | Ki | F0i | Fhi | FTi | gap | expo | scale]
+# and I (n, 2) = [kind | nelem], because every array argument of a compiled call costs
+# (about 20 ns a call for the thirteen separate arrays). ``hz`` is None when no element uses
+# the Hertz law (6): Numba then prunes that branch at compile time, which makes the
+# piecewise-linear right-hand side about three times faster (the mere presence of the Hertz
+# code in the hot function slows it), at the price of a second compiled specialisation.
 @njit(cache=True)
 def _switches(kind, gap):
     return kind == DEADZONE or (kind == HERTZ and gap > 0.0)
@@ -121,58 +127,74 @@ def _zone_of(kind, gap, u):
 
 
 @njit(cache=True)
-def _force(kind, gap, expo, scale, nelem, zone, u):
-    """Force of the zone's own smooth law, extended beyond the zone."""
-    if _switches(kind, gap):
-        if zone == 0:
-            return 0.0
-        if kind == DEADZONE:
-            return u - zone * gap
-    return element_force(kind, gap, expo, scale, nelem, u)
+def _force(P, I, i, zone, u, hz):
+    """Force of element i under its zone's own smooth law, extended beyond the zone."""
+    n = P.shape[0]
+    kind = I[i, 0]
+    if kind == DEADZONE:
+        return 0.0 if zone == 0 else u - zone * P[i, 2 * n + 3]
+    if kind != HERTZ or hz is None:
+        return u
+    gap = P[i, 2 * n + 3]
+    if gap > 0.0 and zone == 0:
+        return 0.0
+    return element_force(kind, gap, P[i, 2 * n + 4], P[i, 2 * n + 5], I[i, 1], u)
 
 
 @njit(cache=True)
-def _stiff(kind, gap, expo, scale, nelem, zone, u):
-    if _switches(kind, gap):
-        if zone == 0:
-            return 0.0
-        if kind == DEADZONE:
-            return 1.0
-    return element_stiffness(kind, gap, expo, scale, nelem, u)
+def _stiff(P, I, i, zone, u, hz):
+    n = P.shape[0]
+    kind = I[i, 0]
+    if kind == DEADZONE:
+        return 0.0 if zone == 0 else 1.0
+    if kind != HERTZ or hz is None:
+        return 1.0
+    gap = P[i, 2 * n + 3]
+    if gap > 0.0 and zone == 0:
+        return 0.0
+    return element_stiffness(kind, gap, P[i, 2 * n + 4], P[i, 2 * n + 5], I[i, 1], u)
 
 
 # -- right-hand side -----------------------------------------------------------------------
+# Work array W: rows 0.._NX-1 the stages, then f (derivative at the current point), y,
+# y_new and the stage argument.
+_RF, _RY, _RYN, _RYT = _NX, _NX + 1, _NX + 2, _NX + 3
+
+
 @njit(cache=True)
-def _rhs(tau, y, out, m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem,
-         wh, wT, base_h, base_T, fq):  # fmt: skip
-    """dy/dtau at local time tau; y = (q, q', X row-major) with m = 2n or 2n + (2n)^2."""
-    sh = wh * wh * math.sin(wh * tau + base_h)
-    sT = math.sin(wT * tau + base_T)
+def _rhs(tau, W, src, dst, m, zone, P, I, ph, fq, hz):
+    """W[dst] = dy/dtau (W[src]) at local time tau; y = (q, q', X row-major), m = 2n or
+    2n + (2n)^2; ph = (Omega_h, Omega_T, phase_h, phase_T) of the current period."""
+    n = P.shape[0]
+    wh = ph[0]
+    sh = wh * wh * math.sin(wh * tau + ph[2])
+    sT = math.sin(ph[1] * tau + ph[3])
     for i in range(n):
-        fq[i] = _force(kind[i], gap[i], expo[i], scl[i], nelem[i], zone[i], y[i])
+        fq[i] = _force(P, I, i, zone[i], W[src, i], hz)
     for i in range(n):
-        acc = F0i[i] + Fhi[i] * sh + FTi[i] * sT
+        acc = P[i, 2 * n] + P[i, 2 * n + 1] * sh + P[i, 2 * n + 2] * sT
         for j in range(n):
-            acc -= Ci[i, j] * y[n + j] + Ki[i, j] * fq[j]
-        out[i] = y[n + i]
-        out[n + i] = acc
+            acc -= P[i, j] * W[src, n + j] + P[i, n + j] * fq[j]
+        W[dst, i] = W[src, n + i]
+        W[dst, n + i] = acc
     ns = 2 * n
     if m > ns:
         for i in range(n):
-            fq[i] = _stiff(kind[i], gap[i], expo[i], scl[i], nelem[i], zone[i], y[i])
+            fq[i] = _stiff(P, I, i, zone[i], W[src, i], hz)
         for c in range(ns):
             for r in range(n):
-                out[ns + r * ns + c] = y[ns + (n + r) * ns + c]
+                W[dst, ns + r * ns + c] = W[src, ns + (n + r) * ns + c]
             for r in range(n):
                 acc = 0.0
                 for j in range(n):
-                    acc -= Ki[r, j] * fq[j] * y[ns + j * ns + c] + Ci[r, j] * y[ns + (n + j) * ns + c]
-                out[ns + (n + r) * ns + c] = acc
+                    acc -= (P[r, n + j] * fq[j] * W[src, ns + j * ns + c]
+                            + P[r, j] * W[src, ns + (n + j) * ns + c])  # fmt: skip
+                W[dst, ns + (n + r) * ns + c] = acc
 
 
 # -- dense output --------------------------------------------------------------------------
 @njit(cache=True)
-def _interp1(F, y_old, c, x):
+def _interp1(F, W, c, x):
     """Component c of the DOP853 interpolant at x = (tau - tau_old) / h (SciPy's recursion)."""
     v = 0.0
     for r in range(F.shape[0] - 1, -1, -1):
@@ -181,11 +203,11 @@ def _interp1(F, y_old, c, x):
             v *= x
         else:
             v *= 1.0 - x
-    return y_old[c] + v
+    return W[_RY, c] + v
 
 
 @njit(cache=True)
-def _root(F, y_old, c, s, off, lo, hi, flo, fhi, tol):
+def _root(F, W, c, s, off, lo, hi, flo, fhi, tol):
     """Illinois on g = s * interp_c + off over [lo, hi] with g(lo) >= 0 > g(hi); returns hi."""
     side = 0
     for _ in range(200):
@@ -196,7 +218,7 @@ def _root(F, y_old, c, s, off, lo, hi, flo, fhi, tol):
             x = 0.5 * (lo + hi)
             if not (lo < x < hi):
                 break
-        g = s * _interp1(F, y_old, c, x) + off
+        g = s * _interp1(F, W, c, x) + off
         if g >= 0.0:
             if side == 1:
                 fhi *= 0.5
@@ -209,28 +231,28 @@ def _root(F, y_old, c, s, off, lo, hi, flo, fhi, tol):
 
 
 @njit(cache=True)
-def _crossing(F, y_old, n, i, s, off, best, tol):
+def _crossing(F, W, n, i, s, off, best, tol):
     """Earliest x in (0, best) where g = s q_i + off becomes negative on the interpolant.
 
     Returns ``best`` when there is none. g >= 0 in the current zone.
     """
     xa = 0.0
-    ga = s * y_old[i] + off
-    da = s * _interp1(F, y_old, n + i, 0.0)
+    ga = s * W[_RY, i] + off
+    da = s * _interp1(F, W, n + i, 0.0)
     for k in range(1, _NSUB + 1):
         xb = k / _NSUB
         if xa >= best:
             return best
-        gb = s * _interp1(F, y_old, i, xb) + off
-        db = s * _interp1(F, y_old, n + i, xb)
+        gb = s * _interp1(F, W, i, xb) + off
+        db = s * _interp1(F, W, n + i, xb)
         if gb < 0.0:
-            return min(best, _root(F, y_old, i, s, off, xa, xb, ga, gb, tol))
+            return min(best, _root(F, W, i, s, off, xa, xb, ga, gb, tol))
         if da < 0.0 and db > 0.0:
             # interior minimum of g: root of its derivative (the interpolated velocity)
-            xm = _root(F, y_old, n + i, -s, 0.0, xa, xb, -da, -db, 1e-10)
-            gm = s * _interp1(F, y_old, i, xm) + off
+            xm = _root(F, W, n + i, -s, 0.0, xa, xb, -da, -db, 1e-10)
+            gm = s * _interp1(F, W, i, xm) + off
             if gm < 0.0:
-                return min(best, _root(F, y_old, i, s, off, xa, xm, ga, gm, tol))
+                return min(best, _root(F, W, i, s, off, xa, xm, ga, gm, tol))
         xa, ga, da = xb, gb, db
     return best
 
@@ -249,17 +271,17 @@ def _boundary(zone, gap, side):
 
 # -- the kernel ----------------------------------------------------------------------------
 @njit(cache=True)
-def _error_norm(K, h, y, y_new, lo, hi, rtol, atol, E3, E5):
-    """SciPy's DOP853 error norm over components lo..hi-1."""
+def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
+    """SciPy's DOP853 error norm over components lo..hi-1 (stages in W[0..12])."""
     e5 = 0.0
     e3 = 0.0
     for c in range(lo, hi):
-        sc = atol + max(abs(y[c]), abs(y_new[c])) * rtol
+        sc = atol + max(abs(W[_RY, c]), abs(W[_RYN, c])) * rtol
         a5 = 0.0
         a3 = 0.0
         for j in range(E5.shape[0]):
-            a5 += K[j, c] * E5[j]
-            a3 += K[j, c] * E3[j]
+            a5 += W[j, c] * E5[j]
+            a3 += W[j, c] * E3[j]
         e5 += (a5 / sc) ** 2
         e3 += (a3 / sc) ** 2
     if e5 == 0.0 and e3 == 0.0:
@@ -268,29 +290,112 @@ def _error_norm(K, h, y, y_new, lo, hi, rtol, atol, E3, E5):
 
 
 @njit(cache=True)
-def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
-            wh, wT, T, ch, cT, x0, n_transient, n_periods, n_dense, max_events, max_log,
-            chatter, tangent, rtol, atol, h0, max_steps, A, B, C, E3, E5, D,
-            poincare, dense, final, ev_t, ev_el, ev_from, ev_to, counters, jac):  # fmt: skip
-    n = Ci.shape[0]
+def _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, s0, s1):
+    """Stages s0..s1-1 of the step of size h from W[_RY] (stage 0 = W[_RF] already in W[0])."""
+    for s in range(s0, s1):
+        for c in range(m):
+            acc = 0.0
+            for j in range(s):
+                acc += A[s, j] * W[j, c]
+            W[_RYT, c] = W[_RY, c] + h * acc
+        _rhs(tau + C[s] * h, W, _RYT, s, m, zone, P, I, ph, fq, hz)
+
+
+@njit(cache=True)
+def _dense_coeffs(W, F, h, m, nst, D):
+    """SciPy's Dop853DenseOutput coefficients F (7, m) from the 16 stages."""
+    for c in range(m):
+        dy = W[_RYN, c] - W[_RY, c]
+        F[0, c] = dy
+        F[1, c] = h * W[0, c] - dy
+        F[2, c] = 2.0 * dy - h * (W[nst, c] + W[0, c])
+        for r in range(D.shape[0]):
+            acc = 0.0
+            for j in range(D.shape[1]):
+                acc += D[r, j] * W[j, c]
+            F[3 + r, c] = h * acc
+
+
+@njit(cache=True)
+def _first_event(W, F, h, tau, zone, P, I):
+    """Earliest boundary crossing of any clearance element on the interpolant of the step:
+    (x in (0, 1] or 2.0 when none, element, zone after)."""
+    n = P.shape[0]
+    x_ev = 2.0
+    el = -1
+    to = 0
+    tol = 4.0 * _EPS * (tau + h) / h
+    for i in range(n):
+        gap = P[i, 2 * n + 3]
+        if not _switches(I[i, 0], gap):
+            continue
+        for side in range(2 if zone[i] == 0 else 1):
+            s, off, tz = _boundary(zone[i], gap, side)
+            xc = _crossing(F, W, n, i, s, off, x_ev, tol)
+            if xc < x_ev:
+                x_ev, el, to = xc, i, tz
+    return x_ev, el, to
+
+
+@njit(cache=True)
+def _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol):
+    """SciPy's select_initial_step on the state part; W[_RF] holds f(0, y)."""
+    d0 = 0.0
+    d1 = 0.0
+    for c in range(ns):
+        sc = atol + abs(W[_RY, c]) * rtol
+        d0 += (W[_RY, c] / sc) ** 2
+        d1 += (W[_RF, c] / sc) ** 2
+    d0 = math.sqrt(d0 / ns)
+    d1 = math.sqrt(d1 / ns)
+    hh = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    hh = min(hh, T)
+    for c in range(m):
+        W[_RYT, c] = W[_RY, c] + hh * W[_RF, c]
+    _rhs(hh, W, _RYT, _RYN, m, zone, P, I, ph, fq, hz)
+    d2 = 0.0
+    for c in range(ns):
+        sc = atol + abs(W[_RY, c]) * rtol
+        d2 += ((W[_RYN, c] - W[_RF, c]) / sc) ** 2
+    d2 = math.sqrt(d2 / ns) / hh
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, hh * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (_ERR_ORDER + 1))
+    return min(100.0 * hh, h1, T)
+
+
+@njit(cache=True)
+def _start_period(W, kp, ch, cT, phi_h, phi_T, ph, ns, tangent_on):
+    """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
+    ph[2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
+    ph[3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
+    if tangent_on:
+        for r in range(ns):
+            for c in range(ns):
+                W[_RY, ns + r * ns + c] = 1.0 if r == c else 0.0
+
+
+@njit(cache=True)
+def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
+            max_events, max_log, chatter, tangent, rtol, atol, h0, max_steps,
+            A, B, C, E3, E5, D, poincare, dense, final, ev_t, ev_el, ev_from, ev_to,
+            counters, jac):  # fmt: skip
+    n = P.shape[0]
     ns = 2 * n
     mmax = ns + ns * ns if tangent else ns
     n_total = n_transient + n_periods
     nst = B.shape[0]
-    K = np.zeros((A.shape[0], mmax))
+    W = np.zeros((A.shape[0] + 4, mmax))
     F = np.zeros((D.shape[0] + 3, mmax))
-    y = np.zeros(mmax)
-    y_new = np.zeros(mmax)
-    ytmp = np.zeros(mmax)
-    f = np.zeros(mmax)
     fq = np.zeros(n)
     zone = np.zeros(n, dtype=np.int64)
     any_switch = False
     for i in range(n):
-        y[i] = x0[i]
-        y[n + i] = x0[n + i]
-        zone[i] = _zone_of(kind[i], gap[i], x0[i])
-        any_switch = any_switch or _switches(kind[i], gap[i])
+        W[_RY, i] = x0[i]
+        W[_RY, n + i] = x0[n + i]
+        zone[i] = _zone_of(I[i, 0], P[i, 2 * n + 3], x0[i])
+        any_switch = any_switch or _switches(I[i, 0], P[i, 2 * n + 3])
     status = SUCCESS
     kp = 0  # global period index
     tau = 0.0  # local time in the period
@@ -301,53 +406,23 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
     n_kept_ev = 0
     steps = 0
     rejected = 0
-    next_j = n_dense  # next dense sample index of the current period (n_dense = none)
+    next_j = n_dense  # next dense sample of the current period (n_dense: none wanted)
     min_step = 10.0 * _EPS * T
-    # -- start of period kp (also done at every period boundary below) --
-    base_h = _TWO_PI * ((kp * ch) % 1.0) + phi_h
-    base_T = _TWO_PI * ((kp * cT) % 1.0) + phi_T
-    if n_transient == 0:
-        poincare[0, :] = y[:ns]
+    expo_err = -1.0 / (_ERR_ORDER + 1)
+    kept = n_transient == 0
+    if kept:
+        m = mmax
+        poincare[0, :] = W[_RY, :ns]
         if n_dense > 0:
-            dense[0, :] = y[:ns]
+            dense[0, :] = W[_RY, :ns]
             next_j = 1
-        if tangent:
-            m = mmax
-            for r in range(ns):
-                for c in range(ns):
-                    y[ns + r * ns + c] = 1.0 if r == c else 0.0
-    _rhs(0.0, y, f, m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem,
-         wh, wT, base_h, base_T, fq)  # fmt: skip
-    # -- initial step (SciPy's select_initial_step, on the state part) --
+    _start_period(W, 0, ch, cT, phi_h, phi_T, ph, ns, kept and tangent)
+    _rhs(0.0, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
     if h0 > 0.0:
         h_abs = min(h0, T)
     else:
-        d0 = 0.0
-        d1 = 0.0
-        for c in range(ns):
-            sc = atol + abs(y[c]) * rtol
-            d0 += (y[c] / sc) ** 2
-            d1 += (f[c] / sc) ** 2
-        d0 = math.sqrt(d0 / ns)
-        d1 = math.sqrt(d1 / ns)
-        hh = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        hh = min(hh, T)
-        for c in range(m):
-            ytmp[c] = y[c] + hh * f[c]
-        _rhs(hh, ytmp, y_new, m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl,
-             nelem, wh, wT, base_h, base_T, fq)  # fmt: skip
-        d2 = 0.0
-        for c in range(ns):
-            sc = atol + abs(y[c]) * rtol
-            d2 += ((y_new[c] - f[c]) / sc) ** 2
-        d2 = math.sqrt(d2 / ns) / hh
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, hh * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / (_ERR_ORDER + 1))
-        h_abs = min(100.0 * hh, h1, T)
+        h_abs = _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol)
     rejected_last = False
-    expo_err = -1.0 / (_ERR_ORDER + 1)
     while kp < n_total:
         # ---- one attempted step from tau ----
         if steps + rejected >= max_steps:
@@ -359,26 +434,18 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
             status = STEP_TOO_SMALL
             break
         for c in range(m):
-            K[0, c] = f[c]
-        for s in range(1, nst):
-            for c in range(m):
-                acc = 0.0
-                for j in range(s):
-                    acc += A[s, j] * K[j, c]
-                ytmp[c] = y[c] + h * acc
-            _rhs(tau + C[s] * h, ytmp, K[s], m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap,
-                 expo, scl, nelem, wh, wT, base_h, base_T, fq)  # fmt: skip
+            W[0, c] = W[_RF, c]
+        _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, 1, nst)
         for c in range(m):
             acc = 0.0
             for j in range(nst):
-                acc += B[j] * K[j, c]
-            y_new[c] = y[c] + h * acc
+                acc += B[j] * W[j, c]
+            W[_RYN, c] = W[_RY, c] + h * acc
         tau_end = T if at_end else tau + h
-        _rhs(tau_end, y_new, K[nst], m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo,
-             scl, nelem, wh, wT, base_h, base_T, fq)  # fmt: skip
-        err = _error_norm(K[: nst + 1], h, y, y_new, 0, ns, rtol, atol, E3, E5)
+        _rhs(tau_end, W, _RYN, nst, m, zone, P, I, ph, fq, hz)
+        err = _error_norm(W, h, 0, ns, rtol, atol, E3, E5)
         if m > ns:
-            err = max(err, _error_norm(K[: nst + 1], h, y, y_new, ns, m, rtol, atol, E3, E5))
+            err = max(err, _error_norm(W, h, ns, m, rtol, atol, E3, E5))
         if not err < 1.0:
             fac = MIN_FACTOR
             if err == err:  # not NaN
@@ -400,40 +467,15 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
         rejected_last = False
         steps += 1
         # ---- dense output, needed for events and samples ----
-        need_dense = any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end)
-        if need_dense:
-            for s in range(nst + 1, A.shape[0]):
-                for c in range(m):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * K[j, c]
-                    ytmp[c] = y[c] + h * acc
-                _rhs(tau + C[s] * h, ytmp, K[s], m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind,
-                     gap, expo, scl, nelem, wh, wT, base_h, base_T, fq)  # fmt: skip
-            for c in range(m):
-                dy = y_new[c] - y[c]
-                F[0, c] = dy
-                F[1, c] = h * K[0, c] - dy
-                F[2, c] = 2.0 * dy - h * (K[nst, c] + K[0, c])
-                for r in range(D.shape[0]):
-                    acc = 0.0
-                    for j in range(A.shape[0]):
-                        acc += D[r, j] * K[j, c]
-                    F[3 + r, c] = h * acc
-        # ---- events: earliest boundary crossing of any element on the interpolant ----
-        x_ev = 2.0
+        if any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end):
+            _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, nst + 1, A.shape[0])
+            _dense_coeffs(W, F, h, m, nst, D)
+        # ---- events: earliest boundary crossing on the interpolant; truncate there ----
         el = -1
         to = 0
+        x_ev = 1.0
         if any_switch:
-            tol = 4.0 * _EPS * (tau + h) / h
-            for i in range(n):
-                if not _switches(kind[i], gap[i]):
-                    continue
-                for side in range(2 if zone[i] == 0 else 1):
-                    s, off, tz = _boundary(zone[i], gap[i], side)
-                    xc = _crossing(F, y, n, i, s, off, x_ev, tol)
-                    if xc < x_ev:
-                        x_ev, el, to = xc, i, tz
+            x_ev, el, to = _first_event(W, F, h, tau, zone, P, I)
         if el >= 0:
             # the interpolant at x_ev is past the boundary (g < 0 there, by the bracket), so
             # the new zone's switching function starts >= 0: no spurious re-trigger
@@ -444,7 +486,7 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
                 else:
                     at_end = False
             for c in range(m):
-                y_new[c] = _interp1(F, y, c, x_ev)
+                W[_RYN, c] = _interp1(F, W, c, x_ev)
         # ---- dense samples in (tau, tau_end] ----
         while next_j < n_dense:
             tj = next_j * T / n_dense
@@ -452,16 +494,15 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
                 break
             row = (kp - n_transient) * n_dense + next_j
             for c in range(ns):
-                dense[row, c] = _interp1(F, y, c, (tj - tau) / h)
+                dense[row, c] = _interp1(F, W, c, (tj - tau) / h)
             next_j += 1
         # ---- accept ----
         bad = False
         for c in range(ns):
-            v = y_new[c]
-            if not (abs(v) <= RUNAWAY_LIMIT):
+            if not (abs(W[_RYN, c]) <= RUNAWAY_LIMIT):
                 bad = True
         for c in range(m):
-            y[c] = y_new[c]
+            W[_RY, c] = W[_RYN, c]
         tau = tau_end
         if bad:
             status = RUNAWAY
@@ -485,11 +526,10 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
                 status = CHATTER
                 break
             if not at_end:
-                _rhs(tau, y, f, m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl,
-                     nelem, wh, wT, base_h, base_T, fq)  # fmt: skip
+                _rhs(tau, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
         else:
             for c in range(m):
-                f[c] = K[nst, c]
+                W[_RF, c] = W[nst, c]
         if not at_end:
             continue
         # ---- end of period kp ----
@@ -497,28 +537,22 @@ def _kernel(Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem, phi_h, phi_T,
         if k >= 0 and tangent:
             for r in range(ns):
                 for c in range(ns):
-                    jac[k, r, c] = y[ns + r * ns + c]
+                    jac[k, r, c] = W[_RY, ns + r * ns + c]
         kp += 1
         tau = 0.0
         n_ev_period = 0
         if kp == n_total:
             break
-        base_h = _TWO_PI * ((kp * ch) % 1.0) + phi_h
-        base_T = _TWO_PI * ((kp * cT) % 1.0) + phi_T
         k = kp - n_transient
         if k >= 0:
-            poincare[k, :] = y[:ns]
+            m = mmax
+            poincare[k, :] = W[_RY, :ns]
             if n_dense > 0:
-                dense[k * n_dense, :] = y[:ns]
+                dense[k * n_dense, :] = W[_RY, :ns]
                 next_j = 1
-            if tangent:
-                m = mmax
-                for r in range(ns):
-                    for c in range(ns):
-                        y[ns + r * ns + c] = 1.0 if r == c else 0.0
-        _rhs(0.0, y, f, m, n, zone, Ci, Ki, F0i, Fhi, FTi, kind, gap, expo, scl, nelem,
-             wh, wT, base_h, base_T, fq)  # fmt: skip
-    final[:] = y[:ns]
+        _start_period(W, kp, ch, cT, phi_h, phi_T, ph, ns, k >= 0 and tangent)
+        _rhs(0.0, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
+    final[:] = W[_RY, :ns]
     counters[0] = steps
     counters[1] = rejected
     counters[2] = n_ev
@@ -567,25 +601,18 @@ def run(core: CoreArrays, job: Job) -> KernelOutput:
     counters = np.zeros(5, dtype=np.int64)
     jac = np.zeros((npk if job.tangent else 0, ns, ns))
     T = float(job.T)
+    P = np.ascontiguousarray(np.column_stack([
+        core.Ci, core.Ki, core.F0i, core.Fhi, core.FTi, core.gap, core.expo, core.scale,
+    ]), dtype=np.float64)  # fmt: skip
+    I = np.ascontiguousarray(np.column_stack([core.kind, core.nelem]), dtype=np.int64)
+    hz = np.zeros(1) if np.any(np.asarray(core.kind) == HERTZ) else None
+    ph = np.array([float(job.omega_h), float(job.omega_T), 0.0, 0.0])
     status, done, n_log = _kernel(
-        np.ascontiguousarray(core.Ci, dtype=np.float64),
-        np.ascontiguousarray(core.Ki, dtype=np.float64),
-        np.ascontiguousarray(core.F0i, dtype=np.float64),
-        np.ascontiguousarray(core.Fhi, dtype=np.float64),
-        np.ascontiguousarray(core.FTi, dtype=np.float64),
-        np.ascontiguousarray(core.kind, dtype=np.int64),
-        np.ascontiguousarray(core.gap, dtype=np.float64),
-        np.ascontiguousarray(core.expo, dtype=np.float64),
-        np.ascontiguousarray(core.scale, dtype=np.float64),
-        np.ascontiguousarray(core.nelem, dtype=np.int64),
-        float(core.phi_h), float(core.phi_T),
-        float(job.omega_h), float(job.omega_T), T,
-        _cycles(job.omega_h, T), _cycles(job.omega_T, T),
-        np.ascontiguousarray(job.x0, dtype=np.float64),
+        P, I, hz, ph, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
+        float(core.phi_h), float(core.phi_T), np.ascontiguousarray(job.x0, dtype=np.float64),
         int(job.n_transient), npk, int(job.n_dense), int(job.max_events), nlog,
         int(job.chatter), bool(job.tangent), float(job.rtol), float(job.atol),
-        float(job.h0), int(job.max_steps),
-        _A, _B, _C, _E3, _E5, _D,
+        float(job.h0), int(job.max_steps), _A, _B, _C, _E3, _E5, _D,
         poincare, dense, final, ev_t, ev_el, ev_from, ev_to, counters, jac,
     )  # fmt: skip
     return KernelOutput(

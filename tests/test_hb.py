@@ -172,20 +172,42 @@ def test_hb_3dof_backlash_equals_shooting():
     assert np.abs(mu_h - mu_s).max() < 1e-3
 
 
+def _coefficients_of(orbit, H):
+    """HB coefficients (mean, cos, sin of k Omega / n) of a shooting orbit, by FFT."""
+    tr = orbit.trajectory(per_period=128)
+    nd = orbit.system.n_dof
+    X = np.fft.rfft(tr.dense[:, :nd], axis=0) / tr.dense.shape[0]
+    C = np.zeros((nd, 2 * H + 1))
+    C[:, 0] = X[0].real
+    C[:, 1::2] = 2 * X[1 : H + 1].real.T
+    C[:, 2::2] = -2 * X[1 : H + 1].imag.T
+    return C
+
+
+def test_fig4_period_three_subharmonic_coexists_with_harmonic_solution():
+    """Fig. 4's system at Omega = 1.14 (second peak): from rest the response is a stable
+    period-3 subharmonic with bearing impacts (y_g2a = 2.31), beside the stable harmonic
+    no-impact solution (0.997) that the paper's HBM (and the sweep) finds. The
+    describing-function balance cannot see it; the subharmonic ansatz nu = 3 can."""
+    (d,) = describing_function(FIG4, 1.14)[0]
+    assert d.regime == "no-impact" and d.ya == pytest.approx(0.99670, abs=1e-5)
+    p1 = shoot(FIG4, 1.14, y0=solve_hb(FIG4, 1.14))
+    p3 = shoot(FIG4, 1.14, period=3, transient=300)
+    assert p1.stable and p3.stable
+    assert p1.amplitude("y_g2") == pytest.approx(d.ya, rel=1e-4)
+    assert p3.amplitude("y_g2") == pytest.approx(2.3126, abs=1e-3)
+    h3 = solve_hb(FIG4, 1.14, harmonics=45, subharmonic=3, x0=_coefficients_of(p3, 45))
+    assert h3.stable
+    assert np.abs(h3.state0 - p3.state).max() < 1e-3 * np.abs(p3.state).max()
+
+
 def test_subharmonic_ansatz_period_two():
     s = preset("fig17")
     orb = shoot(s, 1.48, period=2)
     assert orb.stable
     # coefficients of the period-2 orbit as the initial guess: FFT of one orbit
-    tr = orb.trajectory(per_period=128)
-    H = 40
-    X = np.fft.rfft(tr.dense[:, :3], axis=0) / tr.dense.shape[0]
-    C = np.zeros((3, 2 * H + 1))
-    C[:, 0] = X[0].real
-    C[:, 1::2] = 2 * X[1 : H + 1].real.T
-    C[:, 2::2] = -2 * X[1 : H + 1].imag.T
-    h = solve_hb(s, 1.48, harmonics=H, subharmonic=2, x0=C)
-    assert h.period == pytest.approx(2 * tr.period)
+    h = solve_hb(s, 1.48, harmonics=40, subharmonic=2, x0=_coefficients_of(orb, 40))
+    assert h.period == pytest.approx(2 * 2 * np.pi / 1.48)
     assert np.abs(h.state0 - orb.state).max() < 1e-3 * np.abs(orb.state).max()
     # the period-2 content is real: the harmonic at Omega/2 is not small
     assert h.amplitude("p", "first-harmonic") > 0 and np.abs(h.coefficients[2, 1:3]).max() > 1e-2
@@ -235,3 +257,17 @@ def test_solve_hb_errors():
         solve_hb(FIG4, 0.4, harmonics=3, x0=np.zeros(5))
     with pytest.raises(HBError, match="did not converge"):
         solve_hb(FIG4, 0.38, harmonics=5, max_iter=1, tol=1e-300)
+
+
+def test_external_torque_excitation_at_a_multiple_frequency():
+    # F_aT sin(Omega_T t) with Omega_T = 2 Omega_h besides the internal excitation
+    s = FIG4.replace(FaT=0.1, phi_T=0.3)
+    h = solve_hb(s, 0.5, harmonics=30, omega_T=1.0)
+    orb = shoot(s, 0.5, y0=h, omega_T=1.0)
+    assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()
+    assert np.abs(h.coefficients[:, 3:5]).max() > 1e-3  # the 2 Omega_h harmonic is driven
+    # torque excitation alone: the period is that of Omega_T
+    s = FIG4.replace(Fah=0.0, FaT=0.1)
+    h = solve_hb(s, 0.7, harmonics=20)
+    orb = shoot(s, 0.7, y0=h)
+    assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()

@@ -193,8 +193,8 @@ def run(core: CoreArrays, job: Job) -> KernelOutput:
 def _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, out):
     """Modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h)), ET alike."""
     ns = lam.shape[1]
-    Ehc = 1.0 / Eh
-    ETc = 1.0 / ET
+    Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
+    ETc = ET.conjugate()
     for k in range(ns):
         if zero[r, k]:
             p = cm[r, k] * tau
@@ -339,6 +339,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
         for i in range(n):
             fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
+        a_valid = False
         j = 0
         while j < n_sub:
             tb = (j + 1) * dt_sub
@@ -346,9 +347,10 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 tb = T
             _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
                    om_T, psi_T, eta, xb)  # fmt: skip
-            _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
-            for i in range(n):
-                aa[i] = xd[n + i]
+            if not a_valid:  # accelerations at ta (kept from the previous interval)
+                _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+                for i in range(n):
+                    aa[i] = xd[n + i]
             _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
             for i in range(n):
                 ab[i] = xd[n + i]
@@ -412,6 +414,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             if t_hit > T:
                 # no switch: advance to the next grid point
                 xa[:] = xb
+                aa[:] = ab
+                a_valid = True
                 ta = tb
                 for i in range(n):
                     fresh[i] = False
@@ -454,6 +458,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 r += (zone[i] + 1) * 3**i
             ta = t_hit
             tau_s = t_hit
+            a_valid = False
             _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                            psi_T, eta, hom)  # fmt: skip
             if n_events >= max_events:

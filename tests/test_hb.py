@@ -271,3 +271,34 @@ def test_external_torque_excitation_at_a_multiple_frequency():
     h = solve_hb(s, 0.7, harmonics=20)
     orb = shoot(s, 0.7, y0=h)
     assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()
+
+
+@pytest.mark.slow
+def test_fig4_describing_function_against_up_down_sweeps():
+    """Fig. 4 over 0.1-1.6: wherever the warm-started sweep settles on a period-one orbit,
+    one of the DF solutions has its y_g2a within 4 % (measured worst 3.1 %, at 0.36 on the
+    resonant branch); p_a carries impact harmonics the single harmonic misses (worst 42 %
+    at 0.38). The up sweep locks onto the period-3 subharmonic from 1.12 on."""
+    w = np.round(np.arange(0.1, 1.6001, 0.01), 4)
+    r = describing_function(FIG4, w)
+
+    def sweep(ws):
+        out, y0 = [], None
+        for x in ws:
+            tr = simulate(FIG4, x, periods=3, transient=200, y0=y0, save=128)
+            y0 = tr.final_state
+            y = tr.coordinate("y_g2")
+            p1 = np.abs(tr.poincare[1:] - tr.poincare[0]).max() < 1e-6
+            out.append((0.5 * (y.max() - y.min()), p1))
+        return out
+
+    up, down = sweep(w), sweep(w[::-1])[::-1]
+    worst, n_p1 = 0.0, 0
+    for k in range(w.size):
+        ya = np.array([d.ya for d in r[k]])
+        for amp, p1 in (up[k], down[k]):
+            if p1:
+                n_p1 += 1
+                worst = max(worst, float(np.min(np.abs(ya / amp - 1))))
+    assert n_p1 > 200 and worst < 0.04
+    assert not up[-1][1]  # the subharmonic branch of the up sweep

@@ -104,12 +104,21 @@ _TWO_PI = 2.0 * math.pi
 
 
 # -- element laws per zone -----------------------------------------------------------------
-# Model data travel packed, P (n, 2n + 6) = [Ci | Ki | F0i | Fhi | FTi | gap | expo | scale]
-# and I (n, 2) = [kind | nelem], because every array argument of a compiled call costs
-# (about 20 ns a call for the thirteen separate arrays). ``hz`` is None when no element uses
-# the Hertz law (6): Numba then prunes that branch at compile time, which makes the
-# piecewise-linear right-hand side about three times faster (the mere presence of the Hertz
-# code in the hot function slows it), at the price of a second compiled specialisation.
+# Every array argument of a compiled call that is not inlined costs a reference-count
+# increment and decrement (atomic operations, ~10 ns each here), so the hot functions take
+# two arrays: the model vector ``Mo`` (layout in :func:`_pack`) and the work array W. ``hz``
+# is None when no element uses the Hertz law (6): Numba then prunes that branch at compile
+# time, which makes the piecewise-linear right-hand side several times faster (the mere
+# presence of the Hertz loop in the hot function slows it), at the price of a second
+# compiled specialisation.
+@njit(cache=True, inline="always")
+def _o(n, k):
+    """Offset of block k of Mo: 0 Ci, 1 Ki (n x n each), then n-vectors 2 F0i, 3 Fhi, 4 FTi,
+    5 gap, 6 expo, 7 scale, 8 kind, 9 nelem, then 10 the scalars Omega_h, Omega_T, the
+    phases of the current period and n (last)."""
+    return k * n * n if k < 2 else 2 * n * n + (k - 2) * n
+
+
 @njit(cache=True)
 def _switches(kind, gap):
     return kind == DEADZONE or (kind == HERTZ and gap > 0.0)
@@ -126,88 +135,87 @@ def _zone_of(kind, gap, u):
     return 0
 
 
-@njit(cache=True)
-def _force(P, I, i, zone, u, hz):
-    """Force of element i under its zone's own smooth law, extended beyond the zone."""
-    n = P.shape[0]
-    kind = I[i, 0]
+@njit(cache=True, inline="always")
+def _force(Mo, n, i, zone, u, hz, stiffness):
+    """Force (or its slope) of element i under its zone's own smooth law, extended beyond
+    the zone."""
+    kind = int(Mo[_o(n, 8) + i])
     if kind == DEADZONE:
-        return 0.0 if zone == 0 else u - zone * P[i, 2 * n + 3]
+        if zone == 0:
+            return 0.0
+        return 1.0 if stiffness else u - zone * Mo[_o(n, 5) + i]
     if kind != HERTZ or hz is None:
-        return u
-    gap = P[i, 2 * n + 3]
+        return 1.0 if stiffness else u
+    gap = Mo[_o(n, 5) + i]
     if gap > 0.0 and zone == 0:
         return 0.0
-    return element_force(kind, gap, P[i, 2 * n + 4], P[i, 2 * n + 5], I[i, 1], u)
-
-
-@njit(cache=True)
-def _stiff(P, I, i, zone, u, hz):
-    n = P.shape[0]
-    kind = I[i, 0]
-    if kind == DEADZONE:
-        return 0.0 if zone == 0 else 1.0
-    if kind != HERTZ or hz is None:
-        return 1.0
-    gap = P[i, 2 * n + 3]
-    if gap > 0.0 and zone == 0:
-        return 0.0
-    return element_stiffness(kind, gap, P[i, 2 * n + 4], P[i, 2 * n + 5], I[i, 1], u)
+    expo, scl, nel = Mo[_o(n, 6) + i], Mo[_o(n, 7) + i], int(Mo[_o(n, 9) + i])
+    if stiffness:
+        return element_stiffness(kind, gap, expo, scl, nel, u)
+    return element_force(kind, gap, expo, scl, nel, u)
 
 
 # -- right-hand side -----------------------------------------------------------------------
 # Work array W: rows 0.._NX-1 the stages, then f (derivative at the current point), y,
-# y_new and the stage argument.
-_RF, _RY, _RYN, _RYT = _NX, _NX + 1, _NX + 2, _NX + 3
+# y_new, the stage argument, the element-force scratch and the zones (as floats).
+_RF, _RY, _RYN, _RYT, _RQ, _RZ = _NX, _NX + 1, _NX + 2, _NX + 3, _NX + 4, _NX + 5
+_NW = _NX + 6
 
 
 @njit(cache=True)
-def _rhs(tau, W, src, dst, m, zone, P, I, ph, fq, hz):
+def _rhs(tau, W, src, dst, m, Mo, hz):
     """W[dst] = dy/dtau (W[src]) at local time tau; y = (q, q', X row-major), m = 2n or
-    2n + (2n)^2; ph = (Omega_h, Omega_T, phase_h, phase_T) of the current period."""
-    n = P.shape[0]
-    wh = ph[0]
-    sh = wh * wh * math.sin(wh * tau + ph[2])
-    sT = math.sin(ph[1] * tau + ph[3])
+    2n + (2n)^2. Mo holds the model and the phases of the current period."""
+    n = _n_of(Mo)
+    oci, oki, of0, ofh, oft, oph = _o(n, 0), _o(n, 1), _o(n, 2), _o(n, 3), _o(n, 4), _o(n, 10)
+    wh = Mo[oph]
+    sh = wh * wh * math.sin(wh * tau + Mo[oph + 2])
+    sT = math.sin(Mo[oph + 1] * tau + Mo[oph + 3])
     for i in range(n):
-        fq[i] = _force(P, I, i, zone[i], W[src, i], hz)
+        W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, False)
     for i in range(n):
-        acc = P[i, 2 * n] + P[i, 2 * n + 1] * sh + P[i, 2 * n + 2] * sT
+        acc = Mo[of0 + i] + Mo[ofh + i] * sh + Mo[oft + i] * sT
         for j in range(n):
-            acc -= P[i, j] * W[src, n + j] + P[i, n + j] * fq[j]
+            acc -= Mo[oci + i * n + j] * W[src, n + j] + Mo[oki + i * n + j] * W[_RQ, j]
         W[dst, i] = W[src, n + i]
         W[dst, n + i] = acc
     ns = 2 * n
     if m > ns:
         for i in range(n):
-            fq[i] = _stiff(P, I, i, zone[i], W[src, i], hz)
+            W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, True)
         for c in range(ns):
             for r in range(n):
                 W[dst, ns + r * ns + c] = W[src, ns + (n + r) * ns + c]
             for r in range(n):
                 acc = 0.0
                 for j in range(n):
-                    acc -= (P[r, n + j] * fq[j] * W[src, ns + j * ns + c]
-                            + P[r, j] * W[src, ns + (n + j) * ns + c])  # fmt: skip
+                    acc -= (Mo[oki + r * n + j] * W[_RQ, j] * W[src, ns + j * ns + c]
+                            + Mo[oci + r * n + j] * W[src, ns + (n + j) * ns + c])  # fmt: skip
                 W[dst, ns + (n + r) * ns + c] = acc
 
 
+@njit(cache=True, inline="always")
+def _n_of(Mo):
+    return int(Mo[Mo.shape[0] - 1])
+
+
 # -- dense output --------------------------------------------------------------------------
-@njit(cache=True)
-def _interp1(F, W, c, x):
-    """Component c of the DOP853 interpolant at x = (tau - tau_old) / h (SciPy's recursion)."""
+@njit(cache=True, inline="always")
+def _interp1(F, c, x):
+    """Component c of the DOP853 interpolant at x = (tau - tau_old) / h (SciPy's recursion
+    over F[0..6]; F[7] holds y_old)."""
     v = 0.0
-    for r in range(F.shape[0] - 1, -1, -1):
+    for r in range(_NP - 1, -1, -1):
         v += F[r, c]
-        if (F.shape[0] - 1 - r) % 2 == 0:
+        if (_NP - 1 - r) % 2 == 0:
             v *= x
         else:
             v *= 1.0 - x
-    return W[_RY, c] + v
+    return F[_NP, c] + v
 
 
 @njit(cache=True)
-def _root(F, W, c, s, off, lo, hi, flo, fhi, tol):
+def _root(F, c, s, off, lo, hi, flo, fhi, tol):
     """Illinois on g = s * interp_c + off over [lo, hi] with g(lo) >= 0 > g(hi); returns hi."""
     side = 0
     for _ in range(200):
@@ -218,7 +226,7 @@ def _root(F, W, c, s, off, lo, hi, flo, fhi, tol):
             x = 0.5 * (lo + hi)
             if not (lo < x < hi):
                 break
-        g = s * _interp1(F, W, c, x) + off
+        g = s * _interp1(F, c, x) + off
         if g >= 0.0:
             if side == 1:
                 fhi *= 0.5
@@ -231,28 +239,28 @@ def _root(F, W, c, s, off, lo, hi, flo, fhi, tol):
 
 
 @njit(cache=True)
-def _crossing(F, W, n, i, s, off, best, tol):
+def _crossing(F, n, i, s, off, best, tol):
     """Earliest x in (0, best) where g = s q_i + off becomes negative on the interpolant.
 
     Returns ``best`` when there is none. g >= 0 in the current zone.
     """
     xa = 0.0
-    ga = s * W[_RY, i] + off
-    da = s * _interp1(F, W, n + i, 0.0)
+    ga = s * F[_NP, i] + off
+    da = s * _interp1(F, n + i, 0.0)
     for k in range(1, _NSUB + 1):
         xb = k / _NSUB
         if xa >= best:
             return best
-        gb = s * _interp1(F, W, i, xb) + off
-        db = s * _interp1(F, W, n + i, xb)
+        gb = s * _interp1(F, i, xb) + off
+        db = s * _interp1(F, n + i, xb)
         if gb < 0.0:
-            return min(best, _root(F, W, i, s, off, xa, xb, ga, gb, tol))
+            return min(best, _root(F, i, s, off, xa, xb, ga, gb, tol))
         if da < 0.0 and db > 0.0:
             # interior minimum of g: root of its derivative (the interpolated velocity)
-            xm = _root(F, W, n + i, -s, 0.0, xa, xb, -da, -db, 1e-10)
-            gm = s * _interp1(F, W, i, xm) + off
+            xm = _root(F, n + i, -s, 0.0, xa, xb, -da, -db, 1e-10)
+            gm = s * _interp1(F, i, xm) + off
             if gm < 0.0:
-                return min(best, _root(F, W, i, s, off, xa, xm, ga, gm, tol))
+                return min(best, _root(F, i, s, off, xa, xm, ga, gm, tol))
         xa, ga, da = xb, gb, db
     return best
 
@@ -290,7 +298,7 @@ def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
 
 
 @njit(cache=True)
-def _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, s0, s1):
+def _stages(W, tau, h, m, Mo, hz, A, C, s0, s1):
     """Stages s0..s1-1 of the step of size h from W[_RY] (stage 0 = W[_RF] already in W[0])."""
     for s in range(s0, s1):
         for c in range(m):
@@ -298,13 +306,14 @@ def _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, s0, s1):
             for j in range(s):
                 acc += A[s, j] * W[j, c]
             W[_RYT, c] = W[_RY, c] + h * acc
-        _rhs(tau + C[s] * h, W, _RYT, s, m, zone, P, I, ph, fq, hz)
+        _rhs(tau + C[s] * h, W, _RYT, s, m, Mo, hz)
 
 
 @njit(cache=True)
 def _dense_coeffs(W, F, h, m, nst, D):
-    """SciPy's Dop853DenseOutput coefficients F (7, m) from the 16 stages."""
+    """SciPy's Dop853DenseOutput coefficients F[0..6] from the 16 stages; F[7] = y_old."""
     for c in range(m):
+        F[_NP, c] = W[_RY, c]
         dy = W[_RYN, c] - W[_RY, c]
         F[0, c] = dy
         F[1, c] = h * W[0, c] - dy
@@ -317,28 +326,29 @@ def _dense_coeffs(W, F, h, m, nst, D):
 
 
 @njit(cache=True)
-def _first_event(W, F, h, tau, zone, P, I):
+def _first_event(W, F, h, tau, Mo):
     """Earliest boundary crossing of any clearance element on the interpolant of the step:
     (x in (0, 1] or 2.0 when none, element, zone after)."""
-    n = P.shape[0]
+    n = _n_of(Mo)
     x_ev = 2.0
     el = -1
     to = 0
     tol = 4.0 * _EPS * (tau + h) / h
     for i in range(n):
-        gap = P[i, 2 * n + 3]
-        if not _switches(I[i, 0], gap):
+        gap = Mo[_o(n, 5) + i]
+        if not _switches(int(Mo[_o(n, 8) + i]), gap):
             continue
-        for side in range(2 if zone[i] == 0 else 1):
-            s, off, tz = _boundary(zone[i], gap, side)
-            xc = _crossing(F, W, n, i, s, off, x_ev, tol)
+        zi = int(W[_RZ, i])
+        for side in range(2 if zi == 0 else 1):
+            s, off, tz = _boundary(zi, gap, side)
+            xc = _crossing(F, n, i, s, off, x_ev, tol)
             if xc < x_ev:
                 x_ev, el, to = xc, i, tz
     return x_ev, el, to
 
 
 @njit(cache=True)
-def _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol):
+def _initial_step(W, m, ns, T, Mo, hz, rtol, atol):
     """SciPy's select_initial_step on the state part; W[_RF] holds f(0, y)."""
     d0 = 0.0
     d1 = 0.0
@@ -352,7 +362,7 @@ def _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol):
     hh = min(hh, T)
     for c in range(m):
         W[_RYT, c] = W[_RY, c] + hh * W[_RF, c]
-    _rhs(hh, W, _RYT, _RYN, m, zone, P, I, ph, fq, hz)
+    _rhs(hh, W, _RYT, _RYN, m, Mo, hz)
     d2 = 0.0
     for c in range(ns):
         sc = atol + abs(W[_RY, c]) * rtol
@@ -366,10 +376,11 @@ def _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol):
 
 
 @njit(cache=True)
-def _start_period(W, kp, ch, cT, phi_h, phi_T, ph, ns, tangent_on):
+def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
     """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
-    ph[2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
-    ph[3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
+    oph = _o(ns // 2, 10)
+    Mo[oph + 2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
+    Mo[oph + 3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
     if tangent_on:
         for r in range(ns):
             for c in range(ns):
@@ -377,25 +388,24 @@ def _start_period(W, kp, ch, cT, phi_h, phi_T, ph, ns, tangent_on):
 
 
 @njit(cache=True)
-def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
+def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
             max_events, max_log, chatter, tangent, rtol, atol, h0, max_steps,
             A, B, C, E3, E5, D, poincare, dense, final, ev_t, ev_el, ev_from, ev_to,
             counters, jac):  # fmt: skip
-    n = P.shape[0]
+    n = _n_of(Mo)
     ns = 2 * n
     mmax = ns + ns * ns if tangent else ns
     n_total = n_transient + n_periods
     nst = B.shape[0]
-    W = np.zeros((A.shape[0] + 4, mmax))
-    F = np.zeros((D.shape[0] + 3, mmax))
-    fq = np.zeros(n)
-    zone = np.zeros(n, dtype=np.int64)
+    W = np.zeros((_NW, mmax))
+    F = np.zeros((_NP + 1, mmax))
     any_switch = False
     for i in range(n):
         W[_RY, i] = x0[i]
         W[_RY, n + i] = x0[n + i]
-        zone[i] = _zone_of(I[i, 0], P[i, 2 * n + 3], x0[i])
-        any_switch = any_switch or _switches(I[i, 0], P[i, 2 * n + 3])
+        kind, gap = int(Mo[_o(n, 8) + i]), Mo[_o(n, 5) + i]
+        W[_RZ, i] = _zone_of(kind, gap, x0[i])
+        any_switch = any_switch or _switches(kind, gap)
     status = SUCCESS
     kp = 0  # global period index
     tau = 0.0  # local time in the period
@@ -416,12 +426,12 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
         if n_dense > 0:
             dense[0, :] = W[_RY, :ns]
             next_j = 1
-    _start_period(W, 0, ch, cT, phi_h, phi_T, ph, ns, kept and tangent)
-    _rhs(0.0, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
+    _start_period(W, Mo, 0, ch, cT, phi_h, phi_T, ns, kept and tangent)
+    _rhs(0.0, W, _RY, _RF, m, Mo, hz)
     if h0 > 0.0:
         h_abs = min(h0, T)
     else:
-        h_abs = _initial_step(W, m, ns, T, zone, P, I, ph, fq, hz, rtol, atol)
+        h_abs = _initial_step(W, m, ns, T, Mo, hz, rtol, atol)
     rejected_last = False
     while kp < n_total:
         # ---- one attempted step from tau ----
@@ -435,14 +445,14 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
             break
         for c in range(m):
             W[0, c] = W[_RF, c]
-        _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, 1, nst)
+        _stages(W, tau, h, m, Mo, hz, A, C, 1, nst)
         for c in range(m):
             acc = 0.0
             for j in range(nst):
                 acc += B[j] * W[j, c]
             W[_RYN, c] = W[_RY, c] + h * acc
         tau_end = T if at_end else tau + h
-        _rhs(tau_end, W, _RYN, nst, m, zone, P, I, ph, fq, hz)
+        _rhs(tau_end, W, _RYN, nst, m, Mo, hz)
         err = _error_norm(W, h, 0, ns, rtol, atol, E3, E5)
         if m > ns:
             err = max(err, _error_norm(W, h, ns, m, rtol, atol, E3, E5))
@@ -468,14 +478,14 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
         steps += 1
         # ---- dense output, needed for events and samples ----
         if any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end):
-            _stages(W, F, tau, h, m, zone, P, I, ph, fq, hz, A, C, nst + 1, A.shape[0])
+            _stages(W, tau, h, m, Mo, hz, A, C, nst + 1, A.shape[0])
             _dense_coeffs(W, F, h, m, nst, D)
         # ---- events: earliest boundary crossing on the interpolant; truncate there ----
         el = -1
         to = 0
         x_ev = 1.0
         if any_switch:
-            x_ev, el, to = _first_event(W, F, h, tau, zone, P, I)
+            x_ev, el, to = _first_event(W, F, h, tau, Mo)
         if el >= 0:
             # the interpolant at x_ev is past the boundary (g < 0 there, by the bracket), so
             # the new zone's switching function starts >= 0: no spurious re-trigger
@@ -486,7 +496,7 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
                 else:
                     at_end = False
             for c in range(m):
-                W[_RYN, c] = _interp1(F, W, c, x_ev)
+                W[_RYN, c] = _interp1(F, c, x_ev)
         # ---- dense samples in (tau, tau_end] ----
         while next_j < n_dense:
             tj = next_j * T / n_dense
@@ -494,7 +504,7 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
                 break
             row = (kp - n_transient) * n_dense + next_j
             for c in range(ns):
-                dense[row, c] = _interp1(F, W, c, (tj - tau) / h)
+                dense[row, c] = _interp1(F, c, (tj - tau) / h)
             next_j += 1
         # ---- accept ----
         bad = False
@@ -515,10 +525,10 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
                 if n_log < max_log:
                     ev_t[n_log] = kp * T + tau
                     ev_el[n_log] = el
-                    ev_from[n_log] = zone[el]
+                    ev_from[n_log] = int(W[_RZ, el])
                     ev_to[n_log] = to
                     n_log += 1
-            zone[el] = to
+            W[_RZ, el] = to
             if n_ev > max_events:
                 status = MAX_EVENTS
                 break
@@ -526,7 +536,7 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
                 status = CHATTER
                 break
             if not at_end:
-                _rhs(tau, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
+                _rhs(tau, W, _RY, _RF, m, Mo, hz)
         else:
             for c in range(m):
                 W[_RF, c] = W[nst, c]
@@ -550,8 +560,8 @@ def _kernel(P, I, hz, ph, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n
             if n_dense > 0:
                 dense[k * n_dense, :] = W[_RY, :ns]
                 next_j = 1
-        _start_period(W, kp, ch, cT, phi_h, phi_T, ph, ns, k >= 0 and tangent)
-        _rhs(0.0, W, _RY, _RF, m, zone, P, I, ph, fq, hz)
+        _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, k >= 0 and tangent)
+        _rhs(0.0, W, _RY, _RF, m, Mo, hz)
     final[:] = W[_RY, :ns]
     counters[0] = steps
     counters[1] = rejected
@@ -567,6 +577,15 @@ def _cycles(omega: float, T: float) -> float:
     c = omega * T / (2.0 * math.pi)
     r = round(c)
     return float(r) if abs(c - r) <= 1e-12 * max(1.0, abs(c)) else c
+
+
+def _pack(core: CoreArrays, job: Job) -> np.ndarray:
+    """The model vector Mo (layout in :func:`_o`)."""
+    return np.concatenate([
+        np.asarray(core.Ci, dtype=float).reshape(-1), np.asarray(core.Ki, dtype=float).reshape(-1),
+        core.F0i, core.Fhi, core.FTi, core.gap, core.expo, core.scale, core.kind, core.nelem,
+        [job.omega_h, job.omega_T, 0.0, 0.0, core.n],
+    ]).astype(np.float64)  # fmt: skip
 
 
 def run(core: CoreArrays, job: Job) -> KernelOutput:
@@ -601,14 +620,10 @@ def run(core: CoreArrays, job: Job) -> KernelOutput:
     counters = np.zeros(5, dtype=np.int64)
     jac = np.zeros((npk if job.tangent else 0, ns, ns))
     T = float(job.T)
-    P = np.ascontiguousarray(np.column_stack([
-        core.Ci, core.Ki, core.F0i, core.Fhi, core.FTi, core.gap, core.expo, core.scale,
-    ]), dtype=np.float64)  # fmt: skip
-    I = np.ascontiguousarray(np.column_stack([core.kind, core.nelem]), dtype=np.int64)
+    Mo = _pack(core, job)
     hz = np.zeros(1) if np.any(np.asarray(core.kind) == HERTZ) else None
-    ph = np.array([float(job.omega_h), float(job.omega_T), 0.0, 0.0])
     status, done, n_log = _kernel(
-        P, I, hz, ph, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
+        Mo, hz, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
         float(core.phi_h), float(core.phi_T), np.ascontiguousarray(job.x0, dtype=np.float64),
         int(job.n_transient), npk, int(job.n_dense), int(job.max_events), nlog,
         int(job.chatter), bool(job.tangent), float(job.rtol), float(job.atol),

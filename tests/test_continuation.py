@@ -11,6 +11,7 @@ import pytest
 from geardyn import GearRotorSystem, ParameterError, simulate
 from geardyn.continuation import Branch, continue_branch, shoot
 from geardyn.hb import solve_hb
+from geardyn.model.presets import preset
 from geardyn.plot.branch import plot_branches
 
 FIG4 = GearRotorSystem(
@@ -155,3 +156,19 @@ def test_continue_branch_errors(hb_branch):
         continue_branch(hb_branch.folds[0], "omega", 0.5)
     with pytest.raises(ParameterError, match="`measure` 'q_a' is not on this branch"):
         plot_branches(hb_branch, "q_a")
+
+
+def test_hb_period_doubling_converges_to_shooting():
+    """The first period doubling of Fig. 17 on the HB branch (Floquet along the HB orbit):
+    measured 1.4909183 (H = 10), 1.4909152 (H = 20), 1.49091483 (H = 40) against the
+    shooting value 1.49091478: errors 3.6e-6, 3.4e-7, 5.3e-8."""
+    s = preset("fig17")
+    exact = continue_branch(shoot(s, 1.5), "omega", 1.48, measures=False)
+    (pd_s,) = exact.of("period-doubling")
+    errs = []
+    for H in (10, 40):
+        br = continue_branch(solve_hb(s, 1.55, harmonics=H), "omega", 1.48, measures=False)
+        (pd,) = br.of("period-doubling")
+        errs.append(abs(pd.value - pd_s.value))
+        assert np.min(np.abs(pd.multipliers + 1)) < 1e-8
+    assert errs[1] < errs[0] / 20 and errs[1] < 1e-7

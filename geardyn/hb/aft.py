@@ -27,7 +27,7 @@ import numpy as np
 
 from .._validate import GeardynError, ParameterError, check_choice, check_int, check_positive
 from ..model.core import core_arrays
-from ..model.elements import DEADZONE, HERTZ, LINEAR
+from ..model.elements import DEADZONE, LINEAR
 from ..model.system import GearRotorSystem
 from ._fourier import Basis, deadzone_hb, sampled_hb, sampling
 
@@ -413,9 +413,11 @@ def solve_hb(
     omega : float
         Omega_h (> 0).
     harmonics : int
-        H: harmonics of omega / nu kept (>= nu). For the dead-zone cases of the paper the
-        response amplitude converges to about 1e-3 relative with H = 9-15 (see the report of
-        ``tests/test_hb.py::test_convergence_in_H``).
+        H: harmonics of omega / nu kept (>= nu). How many a user needs: on the impacting
+        branch of Fig. 4 the half peak-to-peak amplitudes y_g2a and p_a are within 1e-3 of
+        the converged value from H = 5 and within 1e-4 from H = 15; one harmonic (the
+        paper's HBM) misses 17 % of p_a; folds and period doublings move by < 2e-6 in
+        Omega from H = 9 and H = 20 (``tests/test_hb.py``, ``tests/test_continuation.py``).
     subharmonic : int
         nu: the ansatz has period nu 2 pi / omega (1 = period-one).
     x0 : HBSolution or array_like (n_dof, 2H' + 1), optional
@@ -455,6 +457,3 @@ def solve_hb(
 
         sol.multipliers = np.linalg.eigvals(hb_monodromy(model, u, omega))
     return sol
-
-
-_ = HERTZ  # the HERTZ law goes through sampled AFT

@@ -1,0 +1,22 @@
+"""Studies: sweeps with jumps, bifurcation diagrams, 2-D regime maps, study files, resumable
+storage, and where they run (this process, a local process pool, or Dask distributed).
+
+Every study is a list of independent *tasks* (:mod:`geardyn.study._task`): a point of a
+zero-initial-condition sweep, a map cell, or a warm-started branch run in sequence. Tasks are
+deterministic, so results do not depend on the executor or the number of workers, and each
+finished task is saved at once (:class:`Store`), so a killed study resumes with only the
+missing tasks.
+"""
+
+from ._task import Settings
+from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
+from .maps import RegimeMap, regime_map
+from .params import DERIVED, allowed_parameters
+from .storage import Store, StoreMismatchError
+from .sweep import OBSERVABLES, BifurcationDiagram, Jump, Sweep, bifurcation_diagram, sweep
+
+__all__ = [
+    "DERIVED", "OBSERVABLES", "BifurcationDiagram", "DaskExecutor", "Jump", "LocalExecutor",
+    "RegimeMap", "SerialExecutor", "Settings", "Store", "StoreMismatchError", "Sweep",
+    "allowed_parameters", "bifurcation_diagram", "make_executor", "regime_map", "sweep",
+]  # fmt: skip

@@ -1,0 +1,78 @@
+"""Per-point study arrays -> labelled :class:`xarray.Dataset` (shared by sweeps and maps).
+
+Codes are CF-style: an integer variable with ``flag_values`` and ``flag_meanings``
+attributes (``class``: the analysis classes; ``status``: the simulation statuses, -1 ERROR;
+``regime_<element>``: the contact regimes, -1 for an element without clearance or a point
+without result). Text is the ``reason`` variable (why the class was chosen).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
+from ..model.system import COORDINATES
+from ._task import STATE_NAMES, STATUS_NAMES
+
+__all__ = ["point_dataset", "attrs_for", "clean_attr"]
+
+
+def clean_attr(v):
+    """A NetCDF-safe attribute value."""
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if v is None:
+        return ""
+    if isinstance(v, int | float | str | np.integer | np.floating):
+        return v
+    return str(v)
+
+
+def _flags(names: dict) -> dict:
+    keys = sorted(names)
+    return {"flag_values": np.array(keys, dtype=np.int64),
+            "flag_meanings": " ".join(names[k].replace(" ", "_") for k in keys)}  # fmt: skip
+
+
+def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
+    """Dataset of per-point arrays whose leading axes are ``dims``."""
+    import xarray as xr
+
+    d = tuple(dims)
+    v = {}
+    for j, name in enumerate(MEASURE_NAMES):
+        v[name] = (d, data["measures"][..., j])
+    v["class"] = (d, data["kind"], {**_flags(dict(enumerate(CLASSES))),
+                                    "long_name": "steady-state class (section 5.1)"})  # fmt: skip
+    v["status"] = (d, data["status"], {**_flags(STATUS_NAMES), "long_name": "simulation status"})
+    for name in ("period", "lyapunov", "lyapunov_stderr", "stable", "poincare_points",
+                 "distortion", "broadband", "switches", "events"):  # fmt: skip
+        v[name] = (d, data[name])
+    regime_flags = _flags({-1: "n/a", **dict(enumerate(REGIMES))})
+    for j, c in enumerate(COORDINATES):
+        v[f"regime_{c}"] = (d, data["regime"][..., j], dict(regime_flags))
+        v[f"impacts_per_period_{c}"] = (d, data["impacts_per_period"][..., j])
+        v[f"back_impacts_per_period_{c}"] = (d, data["back_impacts_per_period"][..., j])
+    v["poincare"] = (d + ("sample", "state"), data["poincare"])
+    v["final_state"] = (d + ("state",), data["final_state"])
+    v["reason"] = (d, np.asarray(reason, dtype=str))
+    ds = xr.Dataset(v, coords={**coords, "sample": np.arange(data["poincare"].shape[-2]),
+                               "state": list(STATE_NAMES)})  # fmt: skip
+    ds["lyapunov"].attrs["long_name"] = "largest Lyapunov exponent per forcing period"
+    ds["period"].attrs["long_name"] = "period n in forcing periods (-1: not periodic)"
+    ds["stable"].attrs["long_name"] = "1 stable, 0 unstable, -1 unknown"
+    return ds
+
+
+def attrs_for(system, settings, extra: dict) -> dict:
+    """Every system parameter, the solver settings, the package version, and ``extra``."""
+    from .. import __version__
+
+    a = {f"param_{k}": clean_attr(v) for k, v in system.parameters().items()}
+    a.update({f"setting_{k}": clean_attr(v) for k, v in settings.to_dict().items()})
+    a.update({k: clean_attr(v) for k, v in extra.items()})
+    a["system"] = system.name or str(system)
+    a["geardyn_version"] = __version__
+    a["reference"] = ("A. Kahraman, R. Singh, Non-linear dynamics of a geared rotor-bearing "
+                      "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506")
+    return a

@@ -1,0 +1,89 @@
+"""Run a list of tasks: load finished ones from the store, compute the rest, save each result
+as it arrives, and show progress. Shared by sweeps, bifurcation diagrams and maps."""
+
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+
+from .._validate import ParameterError
+from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
+from .storage import Store
+
+__all__ = ["execute", "progress_bar"]
+
+
+@contextmanager
+def progress_bar(total: int, label: str, enabled: bool):
+    """A rich progress bar on stderr (bar, count, elapsed, ETA); yields ``advance(n)``."""
+    if not enabled:
+        yield lambda n=1: None
+        return
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)  # fmt: skip
+
+    cols = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("points"), TimeElapsedColumn(), TextColumn("ETA"),
+            TimeRemainingColumn())  # fmt: skip
+    with Progress(*cols, console=Console(stderr=True), transient=False) as bar:
+        tid = bar.add_task(label, total=total)
+        yield lambda n=1: bar.advance(tid, n)
+
+
+def _executor(executor, workers, scheduler, n_tasks):
+    if executor is not None:
+        if not isinstance(executor, (SerialExecutor, LocalExecutor, DaskExecutor)):
+            raise ParameterError(
+                "`executor` must be a SerialExecutor, LocalExecutor or DaskExecutor "
+                f"(got {type(executor).__name__})."
+            )
+        return executor, False
+    return make_executor(workers, scheduler, n_tasks), True
+
+
+def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
+            progress: bool = True, label: str = "study", manifest: dict | None = None):  # fmt: skip
+    """Results of every task by key, and run statistics.
+
+    Returns
+    -------
+    results : dict of str to TaskResult
+    stats : dict
+        ``tasks``, ``tasks_loaded``, ``tasks_computed``, ``points_computed``, ``workers``,
+        ``elapsed_s``.
+    """
+    t_start = time.perf_counter()
+    st = None if store is None else (store if isinstance(store, Store) else Store(store))
+    if st is not None and manifest is not None:
+        st.write_manifest({**manifest, "tasks": [t.key for t in tasks]})
+    results, todo = {}, []
+    for t in tasks:
+        r = st.load(t.key, t.fingerprint()) if st is not None else None
+        if r is None:
+            todo.append(t)
+        else:
+            results[t.key] = r
+    total = sum(len(t.points) for t in tasks)
+    ex, own = _executor(executor, workers, scheduler, len(todo))
+    computed = 0
+    try:
+        with progress_bar(total, label, progress) as advance:
+            advance(total - sum(len(t.points) for t in todo))
+            serial = isinstance(ex, SerialExecutor)
+            for r in ex.run(todo, on_point=advance if serial else None):
+                if st is not None:
+                    st.save(r)
+                results[r.key] = r
+                computed += 1
+                if not serial:
+                    advance(r.n_points)
+    finally:
+        if own:
+            ex.close()
+    stats = {
+        "tasks": len(tasks), "tasks_loaded": len(tasks) - len(todo), "tasks_computed": computed,
+        "points_computed": sum(len(t.points) for t in todo), "workers": ex.workers,
+        "elapsed_s": time.perf_counter() - t_start,
+    }  # fmt: skip
+    return results, stats

@@ -1,0 +1,192 @@
+"""2-D regime maps over any two parameters (e.g. Omega_h x F_m, Omega_h x k-hat).
+
+Each cell is one steady state, coloured by its class (section 5.1), with the largest
+Lyapunov exponent, the period and the contact (impact) regime of every clearance element as
+further layers.
+
+Initial conditions (documented choice): by default every cell starts from zero initial
+conditions, as the paper's Fig. 17 does, so cells are independent tasks (perfectly parallel,
+and a cell's result never depends on its neighbours or on the grid). With
+``warm_start="rows"`` each row (fixed y) is an up sweep in x with warm starts, one task per
+row: the map then shows the attractor reached by slowly increasing x, which is where the
+jumps of the frequency-response figures sit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import ParameterError
+from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
+from ..model.system import COORDINATES, GearRotorSystem
+from . import params as P
+from ._dataset import attrs_for, point_dataset
+from ._engine import execute
+from ._task import Settings, Task
+from .sweep import _check_y0, settings_from
+
+__all__ = ["RegimeMap", "regime_map"]
+
+
+@dataclass
+class RegimeMap:
+    """Result of :func:`regime_map`; arrays have leading axes (y, x).
+
+    Attributes
+    ----------
+    x, y : tuple (name, values)
+    data : dict of ndarray
+        As :attr:`Sweep.data` with leading axes (ny, nx).
+    reason : ndarray of str, shape (ny, nx)
+    """
+
+    system: GearRotorSystem
+    x: tuple
+    y: tuple
+    data: dict
+    reason: np.ndarray
+    settings: Settings
+    warm_start: str | None
+    fixed: dict
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def kinds(self) -> np.ndarray:
+        """Class name of every cell, shape (ny, nx)."""
+        return np.array(CLASSES)[self.data["kind"]]
+
+    @property
+    def lyapunov(self) -> np.ndarray:
+        return self.data["lyapunov"]
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.data["status"] == 0
+
+    def regime(self, element: str = "p") -> np.ndarray:
+        """Contact regime names of one element ("p", "y_g1", "y_g2"), "n/a" where none."""
+        if element not in COORDINATES:
+            raise ParameterError(f"`element` must be one of {', '.join(COORDINATES)} "
+                                 f"(got {element!r}).")  # fmt: skip
+        names = np.array(list(REGIMES) + ["n/a"])
+        return names[self.data["regime"][..., COORDINATES.index(element)]]
+
+    def measure(self, name: str) -> np.ndarray:
+        if name not in MEASURE_NAMES:
+            raise ParameterError(f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}.")
+        return self.data["measures"][..., MEASURE_NAMES.index(name)]
+
+    def counts(self) -> dict:
+        kinds = np.where(self.ok, self.kinds, "failed")
+        u, c = np.unique(kinds, return_counts=True)
+        return {str(k): int(n) for k, n in zip(u, c)}
+
+    def to_xarray(self):
+        """Dataset with dimensions (y name, x name, sample, state); see :meth:`Sweep.to_xarray`."""
+        (xn, xv), (yn, yv) = self.x, self.y
+        ds = point_dataset(self.data, self.reason, (yn, xn), {yn: yv, xn: xv})
+        ds.attrs.update(attrs_for(self.system, self.settings, {
+            "study_kind": "map", "x": xn, "y": yn, "warm_start": self.warm_start or "none",
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+        return ds
+
+    def __repr__(self):
+        return (f"RegimeMap({self.y[0]} x {self.x[0]}: {self.y[1].size} x {self.x[1].size}, "
+                f"{self.counts()})")  # fmt: skip
+
+
+def _axis(label, spec):
+    if not (isinstance(spec, tuple | list) and len(spec) == 2 and isinstance(spec[0], str)):
+        raise ParameterError(f"`{label}` must be a (parameter name, values) pair, e.g. "
+                             f"('omega', np.linspace(0.2, 2, 50)) (got {spec!r}).")  # fmt: skip
+    name = P.check_parameter(spec[0])
+    return name, P.parse_values(name, spec[1])
+
+
+def map_tasks(system, x, y, fixed, settings, warm_start, y0=None):
+    """Tasks of a map: one per cell (cold) or one per row (``warm_start="rows"``)."""
+    if warm_start not in (None, False, "rows"):
+        raise ParameterError(f"`warm_start` must be None/False (independent cells) or 'rows' "
+                             f"(got {warm_start!r}).")  # fmt: skip
+    (xn, xv), (yn, yv) = x, y
+    if xn == yn:
+        raise ParameterError(f"`x` and `y` must be different parameters (both {xn!r}).")
+    for k in fixed:
+        P.check_parameter(k)
+        if k in (xn, yn):
+            raise ParameterError(f"`{k}` is a map axis; do not also fix it.")
+    fixed = {k: P.finite_scalar(k, v) for k, v in fixed.items()}
+    if "omega" not in (xn, yn) and "omega" not in fixed:
+        raise ParameterError("a map over two other parameters needs a fixed `omega`.")
+    base, w, wT = system, fixed.get("omega"), fixed.get("omega_T")
+    for k, v in fixed.items():
+        if k not in P.SOLVER_PARAMETERS:
+            base, w, wT = P.apply(base, w, wT, k, v)
+    y0 = _check_y0(base, y0)
+    tasks = []
+    for iy, vy in enumerate(yv):
+        row_sys, row_w, row_wT = P.apply(base, w, wT, yn, vy)
+        pts = [P.apply(row_sys, row_w, row_wT, xn, vx) for vx in xv]
+        if warm_start == "rows":
+            tasks.append(Task(f"row-{iy:05d}", tuple(pts), settings, True, y0))
+        else:
+            tasks += [Task(f"cell-{iy:05d}-{ix:05d}", (p,), settings, False, y0)
+                      for ix, p in enumerate(pts)]  # fmt: skip
+    return base, fixed, tasks
+
+
+def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int = 300,
+               periods: int = 64, per_period: int = 64, n_keep: int | None = 8,
+               method: str = "auto", tangent: bool = True, classify: bool = True, y0=None,
+               settings: Settings | None = None, workers: int | None = None, scheduler=None,
+               executor=None, store=None, progress: bool = True, **fixed) -> RegimeMap:  # fmt: skip
+    """Classify the steady state on a grid of two parameters.
+
+    Parameters
+    ----------
+    x, y : (str, values)
+        Axis parameter names (any of :func:`geardyn.study.params.allowed_parameters`,
+        e.g. ``"omega"``, ``"Fm"``, ``"k_hat"``) and their values (array or ``{"start",
+        "stop", "num"}``).
+    warm_start : None or "rows"
+        None (default): every cell from zero initial conditions (independent cells);
+        ``"rows"``: each row an up sweep in x with warm starts.
+    **fixed
+        Fixed parameters, e.g. ``omega=1.2`` when neither axis is ``omega``.
+    transient, periods, per_period, n_keep, method, tangent, classify, settings, y0,
+    workers, scheduler, executor, store, progress
+        As in :func:`geardyn.sweep` (``n_keep`` defaults to 8 Poincare samples per cell).
+
+    Returns
+    -------
+    RegimeMap
+    """
+    x, y = _axis("x", x), _axis("y", y)
+    s = settings if settings is not None else settings_from(
+        transient=transient, periods=periods, per_period=per_period, n_keep=n_keep,
+        method=method, tangent=tangent, classify=classify)  # fmt: skip
+    base, fixed, tasks = map_tasks(system, x, y, fixed, s, warm_start, y0)
+    manifest = {"kind": "map", "x": [x[0], x[1].tolist()], "y": [y[0], y[1].tolist()],
+                "fixed": fixed, "warm_start": warm_start, "settings": s.to_dict(),
+                "system": base.parameters()}  # fmt: skip
+    results, stats = execute(tasks, store=store, workers=workers, scheduler=scheduler,
+                             executor=executor, progress=progress, manifest=manifest,
+                             label=f"map {y[0]} x {x[0]}")  # fmt: skip
+    data, reason = _assemble(results, x[1].size, y[1].size, warm_start == "rows")
+    return RegimeMap(base, x, y, data, reason, s, warm_start or None, fixed, stats)
+
+
+def _assemble(results, nx, ny, rows):
+    data, reason = None, np.empty((ny, nx), dtype=object)
+    for iy in range(ny):
+        for ix in range(nx):
+            r, k = (results[f"row-{iy:05d}"], ix) if rows else (results[f"cell-{iy:05d}-{ix:05d}"], 0)
+            if data is None:
+                data = {a: np.empty((ny, nx) + v.shape[1:], dtype=v.dtype)
+                        for a, v in r.arrays.items()}  # fmt: skip
+            for a, v in r.arrays.items():
+                data[a][iy, ix] = v[k]
+            reason[iy, ix] = r.reason[k]
+    return data, reason.astype(str)

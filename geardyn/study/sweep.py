@@ -1,0 +1,434 @@
+"""Frequency (or any parameter) sweeps with jumps, and bifurcation diagrams.
+
+An *up* sweep runs the values in increasing order, a *down* sweep in decreasing order; with
+``warm_start=True`` each point starts from the final state of the previous one
+(``simulate(..., y0=previous.final_state)``), so a branch follows the attractor it is on until
+that attractor disappears: this is what exposes the jumps and the coexisting solutions of
+Figs 4-10 and 19-28 of Kahraman & Singh (1991). Both branches are kept, indexed by the same
+(ascending) parameter values, so the hysteresis band is where they differ. With
+``warm_start=False`` every point starts from zero initial conditions, as for Fig. 17; the
+points are then independent (one task each, run in parallel) and "up" and "down" are the same
+numbers, computed once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import ParameterError, check_choice
+from ..analysis import CLASSES, MEASURE_NAMES
+from ..model.system import GearRotorSystem
+from . import params as P
+from ._dataset import attrs_for, point_dataset
+from ._engine import execute
+from ._task import STATE_NAMES, Settings, Task
+
+__all__ = ["Sweep", "Jump", "sweep", "BifurcationDiagram", "bifurcation_diagram",
+           "settings_from", "OBSERVABLES"]  # fmt: skip
+
+DIRECTIONS = ("up", "down", "both")
+#: Poincare observables of a bifurcation diagram: state components, and dte = p + e
+OBSERVABLES = STATE_NAMES + ("dte",)
+_SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
+                 "classify", "rtol", "atol", "max_events", "chatter")  # fmt: skip
+
+
+def settings_from(settings=None, **kw) -> Settings:
+    """A :class:`Settings` from keyword options (unknown ones refused)."""
+    for k in kw:
+        if k not in _SETTING_KEYS:
+            raise ParameterError(
+                f"unknown option `{k}`; solver options: {', '.join(_SETTING_KEYS)}."
+            )
+    base = {} if settings is None else settings.to_dict()
+    return Settings(**{**base, **kw})
+
+
+@dataclass(frozen=True)
+class Jump:
+    """A jump of one branch: between ``values[i_from]`` and ``values[i_to]`` (adjacent)."""
+
+    direction: str
+    measure: str
+    at: tuple  # (value before, value after) in the direction of travel
+    before: float
+    after: float
+
+    def __str__(self):
+        return (f"{self.direction} jump of {self.measure} between {self.at[0]:.6g} and "
+                f"{self.at[1]:.6g}: {self.before:.4g} -> {self.after:.4g}")  # fmt: skip
+
+
+@dataclass
+class Sweep:
+    """Result of :func:`sweep`: every point's measures, class, regimes and status per branch.
+
+    Attributes
+    ----------
+    parameter : str
+        The swept name (``"omega"``, ``"Fm"``, ``"k_hat"``, ...).
+    values : ndarray, shape (n,)
+        Ascending; branch arrays are indexed by it for both directions.
+    directions : tuple of str
+        ``("up",)``, ``("down",)`` or ``("up", "down")``.
+    data : dict of ndarray
+        Per-point arrays with leading axes (direction, value): ``measures`` (...,
+        len(MEASURE_NAMES)), ``kind`` (index into CLASSES), ``period``, ``lyapunov``,
+        ``status``, ``regime`` (..., 3: codes per y_g1, y_g2, p), ``poincare`` (..., n_keep,
+        6), ``final_state`` (..., 6), ...
+    reason : ndarray of str, shape (n_dir, n)
+    systems : list of GearRotorSystem
+        The system of each value (the same for solver-level parameters).
+    stats : dict
+        Tasks loaded from a store / computed, workers, elapsed seconds.
+    """
+
+    system: GearRotorSystem
+    parameter: str
+    values: np.ndarray
+    directions: tuple
+    data: dict
+    reason: np.ndarray
+    settings: Settings
+    warm_start: bool
+    fixed: dict
+    systems: list = field(repr=False, default_factory=list)
+    stats: dict = field(default_factory=dict)
+
+    # -- access ------------------------------------------------------------------------------
+    def _d(self, direction: str) -> int:
+        if direction not in self.directions:
+            raise ParameterError(
+                f"`direction` {direction!r} is not in this sweep; it has "
+                f"{', '.join(self.directions)}."
+            )
+        return self.directions.index(direction)
+
+    def measure(self, name: str, direction: str | None = None) -> np.ndarray:
+        """A measure (key of :data:`MEASURE_NAMES`) along one branch, shape (n,)."""
+        if name not in MEASURE_NAMES:
+            raise ParameterError(f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}.")
+        d = self._d(direction or self.directions[0])
+        return self.data["measures"][d, :, MEASURE_NAMES.index(name)]
+
+    def kinds(self, direction: str | None = None) -> np.ndarray:
+        """Class names along one branch, shape (n,)."""
+        return np.array(CLASSES)[self.data["kind"][self._d(direction or self.directions[0])]]
+
+    def poincare(self, observable: str = "p", direction: str | None = None) -> np.ndarray:
+        """Poincare samples of an observable (:data:`OBSERVABLES`), shape (n, n_keep)."""
+        check_choice("observable", observable, OBSERVABLES)
+        d = self._d(direction or self.directions[0])
+        pc = self.data["poincare"][d]
+        if observable == "dte":
+            e = np.array([s.Fah * math.sin(s.phi_h) for s in self.systems])
+            return pc[:, :, STATE_NAMES.index("p")] + e[:, None]
+        return pc[:, :, STATE_NAMES.index(observable)]
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Points that finished (status SUCCESS), shape (n_dir, n)."""
+        return self.data["status"] == 0
+
+    def counts(self) -> dict:
+        """``{direction: {class: count}}``; failed points counted as ``"failed"``."""
+        out = {}
+        for d, name in enumerate(self.directions):
+            kinds = np.array(CLASSES)[self.data["kind"][d]]
+            c = {}
+            for k, ok in zip(kinds, self.ok[d]):
+                key = str(k) if ok else "failed"
+                c[key] = c.get(key, 0) + 1
+            out[name] = c
+        return out
+
+    # -- hysteresis and jumps ----------------------------------------------------------------
+    def hysteresis(self, measure: str = "p_a", rtol: float = 0.02) -> np.ndarray:
+        """Where the up and down branches differ: |up - down| > rtol * max |measure|.
+
+        Needs both directions; shape (n,) of bool.
+        """
+        up, down = self.measure(measure, "up"), self.measure(measure, "down")
+        scale = np.nanmax(np.abs(np.concatenate([up, down]))) if self.values.size else 0.0
+        with np.errstate(invalid="ignore"):
+            return np.abs(up - down) > rtol * scale
+
+    def jumps(self, measure: str = "p_a", rtol: float = 0.02) -> list[Jump]:
+        """Jumps of each branch.
+
+        With both directions (the physical definition): each contiguous band where the
+        branches differ (:meth:`hysteresis`) is a pair of coexisting solutions; the up branch
+        jumps where it leaves the band at its top, the down branch where it leaves it at its
+        bottom. With one direction only, a heuristic: a step between neighbours larger than
+        20 % of the branch's range and 3 times both neighbouring steps.
+        """
+        v = self.values
+        out = []
+        if set(self.directions) == {"up", "down"} and self.warm_start:
+            band = self.hysteresis(measure, rtol)
+            up, down = self.measure(measure, "up"), self.measure(measure, "down")
+            i = 0
+            while i < v.size:
+                if not band[i]:
+                    i += 1
+                    continue
+                j = i
+                while j + 1 < v.size and band[j + 1]:
+                    j += 1
+                if j + 1 < v.size:
+                    out.append(Jump("up", measure, (v[j], v[j + 1]), up[j], up[j + 1]))
+                if i > 0:
+                    out.append(Jump("down", measure, (v[i], v[i - 1]), down[i], down[i - 1]))
+                i = j + 1
+            return out
+        for name in self.directions:
+            m = self.measure(measure, name)
+            dm = np.abs(np.diff(m))
+            rng = np.nanmax(m) - np.nanmin(m) if m.size else 0.0
+            for k in range(dm.size):
+                nb = max(dm[k - 1] if k > 0 else 0.0, dm[k + 1] if k + 1 < dm.size else 0.0)
+                if dm[k] > 0.2 * rng and dm[k] > 3 * nb:
+                    a, b = (k, k + 1) if name == "up" else (k + 1, k)
+                    out.append(Jump(name, measure, (v[a], v[b]), m[a], m[b]))
+        return out
+
+    # -- output ------------------------------------------------------------------------------
+    def to_xarray(self):
+        """The sweep as an :class:`xarray.Dataset`.
+
+        Dimensions ``direction``, the parameter (e.g. ``omega``), ``sample`` (Poincare
+        samples), ``state``; variables: every measure, ``class`` (int code, CF
+        ``flag_values``/``flag_meanings``), ``period``, ``lyapunov``, ``status``,
+        ``regime_<element>``, ``poincare``, ``final_state``, ``reason``, ...; attributes:
+        every system parameter (``param_*``), the solver settings (``setting_*``), the
+        sweep options and ``geardyn_version``. Save with
+        ``ds.to_netcdf(path, engine="h5netcdf")``.
+        """
+        ds = point_dataset(self.data, self.reason, ("direction", self.parameter),
+                           {"direction": list(self.directions), self.parameter: self.values})
+        ds.attrs.update(attrs_for(self.system, self.settings, {
+            "study_kind": "sweep", "swept": self.parameter, "warm_start": self.warm_start,
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+        return ds
+
+    def __repr__(self):
+        failed = int((~self.ok).sum())
+        return (f"Sweep({self.parameter}: {self.values.size} values "
+                f"[{self.values[0]:g}, {self.values[-1]:g}], directions={self.directions}, "
+                f"warm_start={self.warm_start}, failed={failed})")  # fmt: skip
+
+
+# -- building the tasks ----------------------------------------------------------------------
+def _split_parameters(omega, params: dict):
+    """(name, values, fixed) from ``omega=...`` and ``**params``; exactly one array-valued."""
+    given = dict(params)
+    if omega is not None:
+        given = {"omega": omega, **given}
+    for name in given:
+        P.check_parameter(name)
+    arrays = [k for k, v in given.items() if P.is_array(v)]
+    if len(arrays) != 1:
+        raise ParameterError(
+            "exactly one parameter must be given an array of values to sweep "
+            f"(got {len(arrays)}: {', '.join(arrays) or 'none'}); e.g. "
+            "sweep(system, omega=np.linspace(0.2, 2, 200)) or sweep(system, omega=1.2, "
+            "Fm=[0.1, 0.2]).")
+    name = arrays[0]
+    fixed = {k: P.finite_scalar(k, v) for k, v in given.items() if k != name}
+    if name != "omega" and "omega" not in fixed:
+        raise ParameterError(f"sweeping `{name}` needs a fixed `omega` (got none).")
+    return name, P.parse_values(name, given[name]), fixed
+
+
+def _points(system, name, values, fixed):
+    """One (system, omega, omega_T) per value, validated here (before any task runs)."""
+    base_sys, omega, omega_T = system, fixed.get("omega"), fixed.get("omega_T")
+    for k, v in fixed.items():
+        if k not in P.SOLVER_PARAMETERS:
+            base_sys, omega, omega_T = P.apply(base_sys, omega, omega_T, k, v)
+    pts = [P.apply(base_sys, omega, omega_T, name, v) for v in values]
+    for s_, w, wT in pts:
+        if not w > 0 or (wT is not None and not wT > 0):
+            raise ParameterError(f"`omega` and `omega_T` must be > 0 (got {w}, {wT}).")
+    return base_sys, pts
+
+
+def _check_y0(system, y0):
+    if y0 is None:
+        return None
+    x = np.asarray(y0, dtype=float).reshape(-1)
+    if x.shape != (2 * system.n_dof,) or not np.all(np.isfinite(x)):
+        raise ParameterError(
+            f"`y0` must be {2 * system.n_dof} finite numbers ({', '.join(system.state_names)}) "
+            f"(got {y0!r})."
+        )
+    return tuple(float(v) for v in x)
+
+
+def sweep_tasks(system, name, values, fixed, settings, direction, warm_start, y0=None):
+    """The tasks of a sweep and the points (for the result)."""
+    check_choice("direction", direction, DIRECTIONS)
+    if not isinstance(warm_start, bool):
+        raise ParameterError(f"`warm_start` must be True or False (got {warm_start!r}).")
+    base, pts = _points(system, name, values, fixed)
+    y0 = _check_y0(base, y0)
+    dirs = ("up", "down") if direction == "both" else (direction,)
+    if warm_start:
+        tasks = [Task(d, tuple(pts if d == "up" else pts[::-1]), settings, True, y0) for d in dirs]
+    else:
+        tasks = [Task(f"pt-{i:05d}", (p,), settings, False, y0) for i, p in enumerate(pts)]
+    return base, pts, dirs, tasks
+
+
+def assemble(results, n, dirs, warm_start):
+    """Stack task results into (direction, value) arrays (values ascending)."""
+    data, reason = None, np.empty((len(dirs), n), dtype=object)
+    for d, name in enumerate(dirs):
+        for i in range(n):
+            if warm_start:
+                r, k = results[name], (i if name == "up" else n - 1 - i)
+            else:
+                r, k = results[f"pt-{i:05d}"], 0
+            if data is None:
+                data = {a: np.empty((len(dirs), n) + v.shape[1:], dtype=v.dtype)
+                        for a, v in r.arrays.items()}  # fmt: skip
+            for a, v in r.arrays.items():
+                data[a][d, i] = v[k]
+            reason[d, i] = r.reason[k]
+    return data, reason.astype(str)
+
+
+def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
+          warm_start: bool = True, transient: int = 300, periods: int = 64,
+          per_period: int = 64, n_keep: int | None = None, method: str = "auto",
+          tangent: bool = True, classify: bool = True, y0=None, settings: Settings | None = None,
+          workers: int | None = None, scheduler=None, executor=None, store=None,
+          progress: bool = True, **parameter) -> Sweep:  # fmt: skip
+    """Sweep one parameter up and/or down, classifying every steady state.
+
+    Parameters
+    ----------
+    system : GearRotorSystem
+    omega : float or array_like or dict
+        Excitation frequency Omega_h: the swept values (array, or ``{"start", "stop",
+        "num"}``) or, when another parameter is swept, its fixed value.
+    **parameter
+        Any other parameter (:func:`geardyn.study.params.allowed_parameters`: the fields
+        of the system, ``omega_T``, derived ``k_hat``, ``bb``, ``Fah_ratio``), fixed or swept,
+        e.g. ``sweep(system, omega=1.2, Fm=np.linspace(0.05, 0.5, 40))``. Exactly one
+        parameter is array-valued.
+    direction : {"both", "up", "down"}
+        Up: increasing values; down: decreasing; both: the two branches (hysteresis).
+    warm_start : bool
+        Carry each point's final state into the next (jumps, coexisting solutions);
+        ``False``: every point from zero initial conditions (or ``y0``), as in Fig. 17.
+    transient, periods, per_period, n_keep, method, tangent, classify
+        Per-point settings (:class:`~geardyn.study._task.Settings`); or pass ``settings``.
+    y0 : array_like, optional
+        Start state of each branch (warm) or of every point (cold); zeros by default.
+    workers : int, optional
+        Local processes (default: all cores; 1 runs in this process). Parallel units are
+        the points of a cold sweep and the two directions of a warm one.
+    scheduler : str or distributed.Client, optional
+        Run on a Dask distributed cluster instead.
+    executor : LocalExecutor, SerialExecutor or DaskExecutor, optional
+        Reuse an open executor (not closed here).
+    store : str or Path, optional
+        Results directory: each finished task is saved at once, and a rerun computes only
+        the missing ones (:class:`~geardyn.study.storage.Store`).
+    progress : bool
+        Progress bar with ETA on stderr.
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    ParameterError
+        Unknown parameter, not exactly one array, bad values (checked before anything runs).
+    """
+    name, values, fixed = _split_parameters(omega, parameter)
+    s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
+                      n_keep=n_keep, method=method, tangent=tangent, classify=classify) \
+        if settings is None else settings  # fmt: skip
+    base, pts, dirs, tasks = sweep_tasks(system, name, values, fixed, s, direction, warm_start, y0)
+    manifest = {"kind": "sweep", "parameter": name, "values": values.tolist(), "fixed": fixed,
+                "directions": dirs, "warm_start": warm_start, "settings": s.to_dict(),
+                "system": base.parameters()}  # fmt: skip
+    results, stats = execute(tasks, store=store, workers=workers, scheduler=scheduler,
+                             executor=executor, progress=progress, manifest=manifest,
+                             label=f"sweep {name}")  # fmt: skip
+    data, reason = assemble(results, values.size, dirs, warm_start)
+    return Sweep(base, name, values, dirs, data, reason, s, warm_start, fixed,
+                 [p[0] for p in pts], stats)  # fmt: skip
+
+
+# -- bifurcation diagrams --------------------------------------------------------------------
+@dataclass
+class BifurcationDiagram:
+    """Poincare points of one observable against a parameter, per direction.
+
+    Attributes
+    ----------
+    sweep : Sweep
+        The underlying sweep (every point's class and measures).
+    observable : str
+    """
+
+    sweep: Sweep
+    observable: str
+
+    @property
+    def parameter(self) -> str:
+        return self.sweep.parameter
+
+    def points(self, direction: str | None = None):
+        """``(x, y)`` flattened: every kept Poincare sample of every finished point."""
+        sw = self.sweep
+        y = sw.poincare(self.observable, direction)
+        ok = sw.ok[sw._d(direction or sw.directions[0])]
+        x = np.broadcast_to(sw.values[:, None], y.shape)
+        keep = ok[:, None] & np.isfinite(y)
+        return x[keep], y[keep]
+
+    def to_xarray(self):
+        ds = self.sweep.to_xarray()
+        ds["section"] = (("direction", self.parameter, "sample"),
+                         np.stack([self.sweep.poincare(self.observable, d)
+                                   for d in self.sweep.directions]))  # fmt: skip
+        ds["section"].attrs["long_name"] = f"Poincare samples of {self.observable}"
+        ds.attrs.update(study_kind="bifurcation", observable=self.observable)
+        return ds
+
+
+def bifurcation_diagram(system: GearRotorSystem, parameter: str, values, *,
+                        observable: str = "p", direction: str = "both", periods: int = 128,
+                        n_keep: int | None = None, **kw) -> BifurcationDiagram:  # fmt: skip
+    """Poincare points of ``observable`` against ``parameter``, up and down (a :func:`sweep`).
+
+    Parameters
+    ----------
+    parameter : str
+        Swept name (``"omega"``, ``"Fm"``, ``"k_hat"``, ...); when it is not ``omega``, pass
+        the fixed ``omega=...`` in ``kw``.
+    values : array_like or dict
+    observable : str
+        ``"p"``, ``"y_g1"``, ``"y_g2"``, their ``_dot`` velocities, or ``"dte"``.
+    periods, n_keep
+        Periods kept per point, and Poincare samples kept (default: all ``periods``).
+    **kw
+        Any option of :func:`sweep`.
+    """
+    check_choice("observable", observable, OBSERVABLES)
+    P.check_parameter(parameter)
+    if parameter in kw:
+        raise ParameterError(f"`{parameter}` is the swept parameter; give its values once.")
+    kw[parameter] = values if P.is_array(values) else [values]
+    sw = sweep(system, direction=direction, periods=periods,
+               n_keep=periods if n_keep is None else n_keep, **kw)  # fmt: skip
+    return BifurcationDiagram(sw, observable)
+

@@ -2,5 +2,7 @@
 without pyplot (no global state, works headless); save it with ``fig.savefig(path)``."""
 
 from .bearing import bearing_curves, plot_bearing_curves
+from .branch import plot_branches
+from .trajectory import plot_trajectory
 
-__all__ = ["bearing_curves", "plot_bearing_curves"]
+__all__ = ["bearing_curves", "plot_bearing_curves", "plot_branches", "plot_trajectory"]

@@ -214,3 +214,64 @@ def test_max_steps_status_via_job():
     assert out.status == Status.MAX_STEPS
     assert out.counters[0] + out.counters[1] == 20
     assert out.periods_done < 5
+
+
+# -- cross-checks against the exact event-driven solver (independent method) ---------------
+_FIG17 = preset("fig17")
+_FIG4 = preset("fig4")  # 2-DOF, bearing clearance bb2 = 1 only (approximation A)
+_BOTH = _FIG17.replace(bb1=1.0, bb2=0.7, Fm=1.0, Fah=0.5)  # backlash and both bearings
+CROSS = {
+    "backlash-internal": (_FIG17, 1.5, {}),
+    "backlash-external": (_FIG17.replace(Fah=0.0, FaT=0.05), 1.5, {}),
+    "backlash-combined": (_FIG17.replace(FaT=0.05), 1.5, dict(omega_T=0.75)),
+    "bearing-internal": (_FIG4, 0.6, {}),
+    "bearing-external": (_FIG4.replace(Fah=0.0, FaT=0.5), 0.6, {}),
+    "bearing-combined": (_FIG4.replace(FaT=0.5), 0.6, {}),
+    "both-internal": (_BOTH, 1.3, {}),
+    "both-external": (_BOTH.replace(Fah=0.0, FaT=0.5), 1.5, {}),
+    "both-combined": (_BOTH.replace(FaT=0.3), 1.35, dict(omega_T=2.7)),
+}
+
+
+@pytest.mark.parametrize("case", list(CROSS))
+def test_rk_agrees_with_exact_solver(case):
+    system, omega, kw = CROSS[case]
+    ex = simulate(system, omega, periods=200, save=8, method="exact", **kw)
+    rk = simulate(system, omega, periods=200, save=8, method="rk", rtol=1e-11, atol=1e-14,
+                  **kw)  # fmt: skip
+    assert ex.ok and rk.ok
+    # every clearance element switches in the kept window, so switching is what is tested
+    switching = [i for i, e in enumerate(system.elements) if e.switches]
+    assert set(np.unique(rk.events["element"])) == set(switching)
+    assert len(rk.events) == len(ex.events)
+    assert np.array_equal(rk.events["element"], ex.events["element"])
+    assert np.array_equal(rk.events["to_zone"], ex.events["to_zone"])
+    assert np.abs(rk.events["t"] - ex.events["t"]).max() < 1e-8
+    assert np.abs(rk.dense - ex.dense).max() <= 1e-8
+    assert np.abs(rk.final_state - ex.final_state).max() <= 1e-8
+
+
+def test_bearing_clearance_case_is_periodic_in_both_solvers():
+    """Fig. 4/5 system at Omega = 0.6: after the impacting start-up (13 switches of the
+    bearing element) the response settles to period one in permanent bearing contact."""
+    kw = dict(periods=50, transient=450, save=32)
+    ex = simulate(_FIG4, 0.6, method="exact", **kw)
+    rk = simulate(_FIG4, 0.6, method="rk", rtol=1e-11, atol=1e-14, **kw)
+    for tr in (ex, rk):
+        assert tr.stats["events"] > 0 and tr.stats["events_kept"] == 0
+        assert np.abs(tr.poincare - tr.poincare[-1]).max() < 1e-10
+        assert tr.y_g2.min() > _FIG4.bb2  # in contact throughout the kept window
+    assert np.abs(ex.poincare[-1] - rk.poincare[-1]).max() < 1e-9
+
+
+@pytest.mark.parametrize("method", ["rk", pytest.param("exact", marks=pytest.mark.xfail(
+    strict=True, reason="exact.py loses the invariant at simultaneous switches of the two "
+    "bearing elements (reported)"))])  # fmt: skip
+def test_symmetric_bearings_keep_y_g1_equal_minus_y_g2(method):
+    """Identical bearings, no preload: y_g2 = -y_g1 is an invariant subspace of eq. (3a)
+    (the element laws are odd), so both bearing elements switch at the same instants."""
+    s = _FIG17.replace(bb1=1.0, bb2=1.0, Fm=1.0, Fah=0.5)
+    tr = simulate(s, 0.8, periods=10, method=method, rtol=1e-11, atol=1e-14)
+    assert tr.stats["events"] > 10
+    x = tr.poincare
+    assert np.abs(x[:, 0] + x[:, 1]).max() < 1e-8 and np.abs(x[:, 3] + x[:, 4]).max() < 1e-8

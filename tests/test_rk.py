@@ -188,7 +188,12 @@ def test_max_events_stops_with_partial_trajectory():
     s = preset("fig17")
     tr = simulate(s, 1.5, periods=20, max_events=5, method="rk", save=4, throw=False)
     assert tr.status == Status.MAX_EVENTS and not tr.ok
-    assert tr.stats["events"] == 6  # the switch past the budget stops the run
+    assert tr.stats["events"] == 5  # the run stops at the switch that uses up the budget
+    # ... at the same point as the exact solver: the 5th switch, p on the boundary
+    ex = simulate(s, 1.5, periods=20, max_events=5, method="exact", throw=False)
+    assert ex.status == Status.MAX_EVENTS and ex.n_periods == tr.n_periods
+    assert np.abs(tr.final_state - ex.final_state).max() < 1e-7
+    assert abs(abs(tr.final_state[2]) - s.bh) < 1e-12
     assert tr.n_periods < 20 and tr.dense.shape == (4 * tr.n_periods, 6)
     assert np.all(np.isfinite(tr.final_state))
 
@@ -275,3 +280,22 @@ def test_symmetric_bearings_keep_y_g1_equal_minus_y_g2(method):
     assert tr.stats["events"] > 10
     x = tr.poincare
     assert np.abs(x[:, 0] + x[:, 1]).max() < 1e-8 and np.abs(x[:, 3] + x[:, 4]).max() < 1e-8
+
+
+def test_tangent_with_exact_roller_law_matches_finite_differences():
+    """The tangent uses element_stiffness of the Hertz law (6) (several rolling elements
+    loaded, none at its contact onset in this window)."""
+    s = GearRotorSystem(bearing="roller", bb2=1.0, clamp=("y_g1",), Fm=1.0, Fah=0.5,
+                        kappa22=0.25, kappa23=0.25)  # fmt: skip
+    x0 = simulate(s, 0.6, periods=1, transient=50, method="rk").poincare[0]
+    kw = dict(method="rk", rtol=1e-13, atol=1e-15)
+    J = simulate(s, 0.6, periods=1, y0=x0, tangent=True, **kw).monodromy
+    eps = 1e-5
+    Jfd = np.empty((4, 4))
+    for j in range(4):
+        e = np.zeros(4)
+        e[j] = eps
+        a = simulate(s, 0.6, periods=1, y0=x0 + e, **kw).final_state
+        b = simulate(s, 0.6, periods=1, y0=x0 - e, **kw).final_state
+        Jfd[:, j] = (a - b) / (2 * eps)
+    assert np.abs(J - Jfd).max() < 1e-8 * np.abs(Jfd).max()

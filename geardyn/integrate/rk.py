@@ -529,7 +529,7 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
                     ev_to[n_log] = to
                     n_log += 1
             W[_RZ, el] = to
-            if n_ev > max_events:
+            if n_ev >= max_events:
                 status = MAX_EVENTS
                 break
             if n_ev_period > chatter:

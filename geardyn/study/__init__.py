@@ -12,11 +12,14 @@ from ._task import Settings
 from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
 from .maps import RegimeMap, regime_map
 from .params import DERIVED, allowed_parameters
+from .run import StudyResult, run_study
 from .storage import Store, StoreMismatchError
+from .studyfile import Study, StudyFileError, load_study, parse_study
 from .sweep import OBSERVABLES, BifurcationDiagram, Jump, Sweep, bifurcation_diagram, sweep
 
 __all__ = [
     "DERIVED", "OBSERVABLES", "BifurcationDiagram", "DaskExecutor", "Jump", "LocalExecutor",
     "RegimeMap", "SerialExecutor", "Settings", "Store", "StoreMismatchError", "Sweep",
-    "allowed_parameters", "bifurcation_diagram", "make_executor", "regime_map", "sweep",
+    "Study", "StudyFileError", "StudyResult", "allowed_parameters", "bifurcation_diagram",
+    "load_study", "make_executor", "parse_study", "regime_map", "run_study", "sweep",
 ]  # fmt: skip

@@ -53,6 +53,14 @@ norms of the state part and of the tangent part, so the Jacobians are as accurat
 state; the price is that a run with ``tangent=True`` takes other steps (results agree to
 the tolerance, not bit for bit).
 
+Statuses
+--------
+MAX_EVENTS when the switch count reaches ``max_events`` (the state is the one at that
+switch, as in the exact solver); CHATTER at more than ``chatter`` switches within one
+forcing period; RUNAWAY for a non-finite state or one beyond ``RUNAWAY_LIMIT``;
+STEP_TOO_SMALL when the step falls below 10 ulp of T; MAX_STEPS when accepted plus rejected
+steps reach ``max_steps``. Rejected steps with a non-finite error estimate shrink by 0.2.
+
 References
 ----------
 A. Kahraman, R. Singh, J. Sound Vib. 144(3) (1991) 469-506.
@@ -443,6 +451,8 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
         if not at_end and h < min_step:
             status = STEP_TOO_SMALL
             break
+        if tau + h >= T:  # rounding: a step that reaches the period end ends it exactly
+            at_end = True
         for c in range(m):
             W[0, c] = W[_RF, c]
         _stages(W, tau, h, m, Mo, hz, A, C, 1, nst)
@@ -491,10 +501,9 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
             # the new zone's switching function starts >= 0: no spurious re-trigger
             if x_ev < 1.0:
                 tau_end = tau + x_ev * h
-                if tau_end >= T:
+                at_end = tau_end >= T
+                if at_end:
                     tau_end = T
-                else:
-                    at_end = False
             for c in range(m):
                 W[_RYN, c] = _interp1(F, c, x_ev)
         # ---- dense samples in (tau, tau_end] ----

@@ -269,9 +269,7 @@ def test_bearing_clearance_case_is_periodic_in_both_solvers():
     assert np.abs(ex.poincare[-1] - rk.poincare[-1]).max() < 1e-9
 
 
-@pytest.mark.parametrize("method", ["rk", pytest.param("exact", marks=pytest.mark.xfail(
-    strict=True, reason="exact.py loses the invariant at simultaneous switches of the two "
-    "bearing elements (reported)"))])  # fmt: skip
+@pytest.mark.parametrize("method", ["rk", "exact"])
 def test_symmetric_bearings_keep_y_g1_equal_minus_y_g2(method):
     """Identical bearings, no preload: y_g2 = -y_g1 is an invariant subspace of eq. (3a)
     (the element laws are odd), so both bearing elements switch at the same instants."""

@@ -403,9 +403,11 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                     th = _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm,
                                      bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
                                      psi_T, eta, xt, xd)  # fmt: skip
-                    if th <= ta or (fresh[i] and th - ta < 1e-12 * (1.0 + T)):
-                        counters[3] += 1  # grazing re-touch of the boundary just left
-                        continue
+                    if th - ta <= 1e-12 * (1.0 + T):
+                        if fresh[i]:
+                            counters[3] += 1  # grazing re-touch of the boundary just left
+                            continue
+                        th = ta  # crossing now (it missed a simultaneous switch by round-off)
                     if th < th_el[i]:
                         th_el[i] = th
                         side_el[i] = side
@@ -482,12 +484,14 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
 @njit(cache=True)
 def _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero,
                 gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
-    """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo: safeguarded Newton."""
+    """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
+
+    Safeguarded Newton (rtsafe): Newton steps on the closed form (g' = u_i'), bisection
+    whenever a step leaves the bracket; stops when the step is below round-off.
+    """
     n = xt.shape[0] // 2
     t = hi
-    for _ in range(200):
-        if hi - lo <= 4e-16 * max(abs(hi), 1.0):
-            break
+    for _ in range(100):
         _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                psi_T, eta, xt)  # fmt: skip
         g = xt[i] - off
@@ -501,8 +505,10 @@ def _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm, bph, bmh, b
         tn = t - g / gd if gd != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
+        if abs(tn - t) <= 2e-16 * max(abs(t), 1.0) or hi - lo <= 4e-16 * max(abs(hi), 1.0):
+            return tn
         t = tn
-    return hi
+    return t
 
 
 @njit(cache=True)
@@ -511,9 +517,7 @@ def _root_rate(r, i, lo, hi, v0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bm
     """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i)."""
     n = xt.shape[0] // 2
     t = 0.5 * (lo + hi)
-    for _ in range(200):
-        if hi - lo <= 4e-16 * max(abs(hi), 1.0):
-            break
+    for _ in range(100):
         _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                psi_T, eta, xt)  # fmt: skip
         v = xt[n + i]
@@ -528,5 +532,7 @@ def _root_rate(r, i, lo, hi, v0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bm
         tn = t - v / a if a != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
+        if abs(tn - t) <= 2e-16 * max(abs(t), 1.0) or hi - lo <= 4e-16 * max(abs(hi), 1.0):
+            return tn
         t = tn
-    return 0.5 * (lo + hi)
+    return t

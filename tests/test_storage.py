@@ -147,3 +147,55 @@ def test_store_path_is_created(tmp_path):
     p = tmp_path / "a" / "b"
     Store(p)
     assert Path(p, "tasks").is_dir()
+
+
+_CTRL_C_CHILD = """
+import sys
+from geardyn.cli import GeardynGroup
+from geardyn.cli.run_cmd import run_cmd
+
+if __name__ == "__main__":
+    g = GeardynGroup("geardyn")
+    g.add_command(run_cmd)
+    g(["run", sys.argv[1], "--out", sys.argv[2], "--workers", "2", "--no-progress"])
+"""
+
+_CTRL_C_STUDY = """
+kind = "sweep"
+name = "ctrl-c"
+[system]
+preset = "fig17"
+[sweep]
+parameter = "omega"
+values = {start = 1.38, stop = 1.52, num = 200}
+warm_start = false
+direction = "up"
+[solver]
+transient = 800
+periods = 64
+"""
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_finished_tasks(tmp_path):
+    study = tmp_path / "s.toml"
+    study.write_text(_CTRL_C_STUDY)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", _CTRL_C_CHILD, str(study), str(out)],
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    tasks = out / "store" / "tasks"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if tasks.exists() and len(list(tasks.glob("*.npz"))) >= 2:
+            break
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)  # Ctrl-C, to the child this test started
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.kill(proc.pid, signal.SIGKILL)
+        raise
+    assert proc.returncode == 130, err
+    assert "interrupted: finished tasks are kept" in err and "Traceback" not in err
+    kept = len(list(tasks.glob("*.npz")))
+    assert 2 <= kept < 200
+    assert not list(tasks.glob(".tmp-*"))

@@ -54,34 +54,59 @@ def _doc(**changes):
         ({"colour": "red"}, r"unknown key `colour`; allowed: kind, name, description, system"),
         ({"sweep__step": 0.1}, r"unknown key `sweep.step`; allowed: parameter, values, "),
         ({"solver__dt": 0.1}, r"unknown key `solver.dt`; allowed: transient, periods"),
-        ({"kind": "scan"}, r"`kind` must be one of 'simulate', 'sweep', 'bifurcation', 'map' "
-                           r"\(got 'scan'\)"),
-        ({"sweep__direction": "left"}, r"`sweep.direction` must be one of 'up', 'down', "
-                                       r"'both' \(got 'left'\)"),
-        ({"sweep__values": {"start": 0.3, "stop": 0.5, "num": 1.5}},
-         r"`sweep.values`: `omega.num` must be an integer >= 1 \(got 1.5\)"),
-        ({"sweep__values": {"start": 0.3, "stop": 0.5}},
-         r"`omega` range must have exactly the keys start, stop, num"),
+        (
+            {"kind": "scan"},
+            r"`kind` must be one of 'simulate', 'sweep', 'bifurcation', 'map' "
+            r"\(got 'scan'\)",
+        ),
+        (
+            {"sweep__direction": "left"},
+            r"`sweep.direction` must be one of 'up', 'down', "
+            r"'both' \(got 'left'\)",
+        ),
+        (
+            {"sweep__values": {"start": 0.3, "stop": 0.5, "num": 1.5}},
+            r"`sweep.values`: `omega.num` must be an integer >= 1 \(got 1.5\)",
+        ),
+        (
+            {"sweep__values": {"start": 0.3, "stop": 0.5}},
+            r"`omega` range must have exactly the keys start, stop, num",
+        ),
         ({"sweep__values": "0.3:0.5"}, r"`sweep.values` must be a list of numbers"),
-        ({"sweep__parameter": "speed"}, r"`sweep.parameter` = 'speed': cannot vary "
-                                        r"parameter 'speed'; allowed: omega, omega_T"),
+        (
+            {"sweep__parameter": "speed"},
+            r"`sweep.parameter` = 'speed': cannot vary "
+            r"parameter 'speed'; allowed: omega, omega_T",
+        ),
         ({"sweep__parameter": None}, r"`sweep.parameter` is required"),
         ({"sweep__warm_start": "yes"}, r"`sweep.warm_start` must be true or false"),
-        ({"solver__periods": 0}, r"`solver.periods`: `periods` must be an integer >= 1 "
-                                 r"\(got 0\)"),
+        (
+            {"solver__periods": 0},
+            r"`solver.periods`: `periods` must be an integer >= 1 "
+            r"\(got 0\)",
+        ),
         ({"solver__method": "euler"}, r"`solver.method`: `method` must be one of 'auto'"),
         ({"system__preset": "fig99"}, r"`system.preset`: unknown preset 'fig99'"),
         ({"system__set": {"Fm": "heavy"}}, r"`system.set`: `Fm` must be a real number"),
-        ({"system__dimensionless": {"Fm": 1.0}}, r"`system` needs exactly one of `preset`, "
-                                                 r"`dimensionless`, `physical` \(got preset, "
-                                                 r"dimensionless\)"),
+        (
+            {"system__dimensionless": {"Fm": 1.0}},
+            r"`system` needs exactly one of `preset`, "
+            r"`dimensionless`, `physical` \(got preset, "
+            r"dimensionless\)",
+        ),
         ({"output__figures": ["a.bmp"]}, r"`output.figures` entry 'a.bmp' must end in .png"),
         ({"output__measure": "amplitude"}, r"`output.measure` must be one of 'p_a'"),
         ({"run": {"workers": 0}}, r"`run.workers` must be an integer >= 1 \(got 0\)"),
         ({"map": {"x": {}}}, r"table \[map\] does not belong to a study of kind 'sweep'"),
         ({"sweep__parameter": "Fm"}, r"sweeping `Fm` needs `fixed.omega`"),
-        ({"sweep__parameter": "zeta22", "sweep__values": [-1, 0.1], "sweep__fixed": {"omega": 1}},
-         r"\[sweep\]: `zeta22` must be >= 0 \(got -1.0\)"),
+        (
+            {
+                "sweep__parameter": "zeta22",
+                "sweep__values": [-1, 0.1],
+                "sweep__fixed": {"omega": 1},
+            },
+            r"\[sweep\]: `zeta22` must be >= 0 \(got -1.0\)",
+        ),
     ],
 )
 def test_study_file_errors_name_key_value_and_allowed(changes, message):
@@ -93,9 +118,27 @@ def test_valid_tiny_study_and_physical_system():
     st = parse_study(_doc())
     assert st.kind == "sweep" and st.system == geardyn.preset("fig6a")
     np.testing.assert_allclose(st.plan["values"], np.linspace(0.34, 0.44, 6))
-    phys = parse_study(_doc(system={"physical": dict(
-        m_g1=1.0, m_g2=1.0, I_g1=0.0008, I_g2=0.0008, d_g1=0.08, d_g2=0.08, k_h=2e8,
-        k_hat=5.0, zeta_h=0.05, zeta_b1=0.01, zeta_b2=0.01, backlash=2e-4, T_mean=1.0)}))
+    phys = parse_study(
+        _doc(
+            system={
+                "physical": dict(
+                    m_g1=1.0,
+                    m_g2=1.0,
+                    I_g1=0.0008,
+                    I_g2=0.0008,
+                    d_g1=0.08,
+                    d_g2=0.08,
+                    k_h=2e8,
+                    k_hat=5.0,
+                    zeta_h=0.05,
+                    zeta_b1=0.01,
+                    zeta_b2=0.01,
+                    backlash=2e-4,
+                    T_mean=1.0,
+                )
+            }
+        )
+    )
     assert phys.system.bh == 1.0 and phys.system.kappa11 == pytest.approx(1.25)
 
 
@@ -165,8 +208,15 @@ def test_run_study_map_and_simulate_write_datasets(tmp_path):
     with xr.open_dataset(res.files["netcdf"], engine="h5netcdf") as ds:
         assert ds["class"].dims == ("k_hat", "omega")
         assert xr.open_zarr(res.files["zarr"]).load().identical(ds.load())
-    s = parse_study({"kind": "simulate", "name": "s", "system": {"preset": "fig17"},
-                     "simulate": {"omega": 1.5}, "solver": {"transient": 300, "periods": 32}})
+    s = parse_study(
+        {
+            "kind": "simulate",
+            "name": "s",
+            "system": {"preset": "fig17"},
+            "simulate": {"omega": 1.5},
+            "solver": {"transient": 300, "periods": 32},
+        }
+    )
     res = run_study(s, out=tmp_path / "s", progress=False)
     assert res.steady.kind == "harmonic"
     with xr.open_dataset(res.files["netcdf"], engine="h5netcdf") as ds:

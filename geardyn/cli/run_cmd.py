@@ -49,14 +49,32 @@ def _figures(res, paths) -> list:
 
 @click.command("run")
 @click.argument("study_file", metavar="STUDY.toml", type=click.Path(dir_okay=False))
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Run on a Dask distributed cluster (e.g. tcp://host:8786).")
-@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
-              help="Local worker processes (default: run.workers of the file, else all cores).")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
-              help="Results directory (default: output.dir of the file, else the study name).")
-@click.option("--progress/--no-progress", default=True, show_default=True,
-              help="Progress bar with ETA on stderr.")
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on a Dask distributed cluster (e.g. tcp://host:8786).",
+)
+@click.option(
+    "--workers",
+    "-j",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes (default: run.workers of the file, else all cores).",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="Results directory (default: output.dir of the file, else the study name).",
+)
+@click.option(
+    "--progress/--no-progress",
+    default=True,
+    show_default=True,
+    help="Progress bar with ETA on stderr.",
+)
 @click.option("--check", is_flag=True, help="Only validate the study file and exit.")
 def run_cmd(study_file, scheduler, workers, out_dir, progress, check) -> None:  # fmt: skip
     """Run the study described by STUDY.toml (simulate, sweep, bifurcation or map).

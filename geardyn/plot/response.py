@@ -104,8 +104,17 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
         marker, filled, label = CLASS_STYLE[kind]
         if kind in kinds_seen and label not in labels_done:
             labels_done.add(label)
-            handles.append(Line2D([], [], ls="", marker=marker, color="0.3",
-                                  markerfacecolor="0.3" if filled else "none", label=label))
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    ls="",
+                    marker=marker,
+                    color="0.3",
+                    markerfacecolor="0.3" if filled else "none",
+                    label=label,
+                )
+            )
     ax.legend(handles=handles, fontsize=7, loc="best")
     ax.set_xlabel(_LABEL.get(sweep.parameter, sweep.parameter))
     ax.set_ylabel(measure)

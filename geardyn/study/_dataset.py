@@ -73,6 +73,8 @@ def attrs_for(system, settings, extra: dict) -> dict:
     a.update({k: clean_attr(v) for k, v in extra.items()})
     a["system"] = system.name or str(system)
     a["geardyn_version"] = __version__
-    a["reference"] = ("A. Kahraman, R. Singh, Non-linear dynamics of a geared rotor-bearing "
-                      "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506")
+    a["reference"] = (
+        "A. Kahraman, R. Singh, Non-linear dynamics of a geared rotor-bearing "
+        "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506"
+    )
     return a

@@ -118,8 +118,12 @@ class Task:
              "omega_T": repr(None if wT is None else float(wT))}
             for s, w, wT in self.points
         ]  # fmt: skip
-        doc = {"points": pts, "settings": {k: repr(v) for k, v in self.settings.to_dict().items()},
-               "warm": self.warm, "y0": None if self.y0 is None else [repr(v) for v in self.y0]}
+        doc = {
+            "points": pts,
+            "settings": {k: repr(v) for k, v in self.settings.to_dict().items()},
+            "warm": self.warm,
+            "y0": None if self.y0 is None else [repr(v) for v in self.y0],
+        }
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 

@@ -75,7 +75,9 @@ class RegimeMap:
 
     def measure(self, name: str) -> np.ndarray:
         if name not in MEASURE_NAMES:
-            raise ParameterError(f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}.")
+            raise ParameterError(
+                f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}."
+            )
         return self.data["measures"][..., MEASURE_NAMES.index(name)]
 
     def counts(self) -> dict:
@@ -182,7 +184,10 @@ def _assemble(results, nx, ny, rows):
     data, reason = None, np.empty((ny, nx), dtype=object)
     for iy in range(ny):
         for ix in range(nx):
-            r, k = (results[f"row-{iy:05d}"], ix) if rows else (results[f"cell-{iy:05d}-{ix:05d}"], 0)
+            if rows:
+                r, k = results[f"row-{iy:05d}"], ix
+            else:
+                r, k = results[f"cell-{iy:05d}-{ix:05d}"], 0
             if data is None:
                 data = {a: np.empty((ny, nx) + v.shape[1:], dtype=v.dtype)
                         for a, v in r.arrays.items()}  # fmt: skip

@@ -110,7 +110,9 @@ class Sweep:
     def measure(self, name: str, direction: str | None = None) -> np.ndarray:
         """A measure (key of :data:`MEASURE_NAMES`) along one branch, shape (n,)."""
         if name not in MEASURE_NAMES:
-            raise ParameterError(f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}.")
+            raise ParameterError(
+                f"unknown measure {name!r}; available: {', '.join(MEASURE_NAMES)}."
+            )
         d = self._d(direction or self.directions[0])
         return self.data["measures"][d, :, MEASURE_NAMES.index(name)]
 
@@ -207,8 +209,12 @@ class Sweep:
         sweep options and ``geardyn_version``. Save with
         ``ds.to_netcdf(path, engine="h5netcdf")``.
         """
-        ds = point_dataset(self.data, self.reason, ("direction", self.parameter),
-                           {"direction": list(self.directions), self.parameter: self.values})
+        ds = point_dataset(
+            self.data,
+            self.reason,
+            ("direction", self.parameter),
+            {"direction": list(self.directions), self.parameter: self.values},
+        )
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "sweep", "swept": self.parameter, "warm_start": self.warm_start,
             **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
@@ -235,7 +241,8 @@ def _split_parameters(omega, params: dict):
             "exactly one parameter must be given an array of values to sweep "
             f"(got {len(arrays)}: {', '.join(arrays) or 'none'}); e.g. "
             "sweep(system, omega=np.linspace(0.2, 2, 200)) or sweep(system, omega=1.2, "
-            "Fm=[0.1, 0.2]).")
+            "Fm=[0.1, 0.2])."
+        )
     name = arrays[0]
     fixed = {k: P.finite_scalar(k, v) for k, v in given.items() if k != name}
     if name != "omega" and "omega" not in fixed:
@@ -250,7 +257,7 @@ def _points(system, name, values, fixed):
         if k not in P.SOLVER_PARAMETERS:
             base_sys, omega, omega_T = P.apply(base_sys, omega, omega_T, k, v)
     pts = [P.apply(base_sys, omega, omega_T, name, v) for v in values]
-    for s_, w, wT in pts:
+    for _, w, wT in pts:
         if not w > 0 or (wT is not None and not wT > 0):
             raise ParameterError(f"`omega` and `omega_T` must be > 0 (got {w}, {wT}).")
     return base_sys, pts
@@ -431,4 +438,3 @@ def bifurcation_diagram(system: GearRotorSystem, parameter: str, values, *,
     sw = sweep(system, direction=direction, periods=periods,
                n_keep=periods if n_keep is None else n_keep, **kw)  # fmt: skip
     return BifurcationDiagram(sw, observable)
-

@@ -221,3 +221,22 @@ def test_run_study_map_and_simulate_write_datasets(tmp_path):
     assert res.steady.kind == "harmonic"
     with xr.open_dataset(res.files["netcdf"], engine="h5netcdf") as ds:
         assert ds.attrs["class_kind"] == "harmonic" and ds["dense"].dims == ("time", "state")
+
+
+def test_geardyn_run_on_a_dask_scheduler_matches_the_local_run(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    f = tmp_path / "tiny.toml"
+    f.write_text(TINY.replace('figures = ["response.png"]', "figures = []"))
+    runner = CliRunner()
+    local = runner.invoke(_group(), ["run", str(f), "-j", "1", "--out", str(tmp_path / "a"),
+                                     "--no-progress"])  # fmt: skip
+    assert local.exit_code == 0, local.output
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        r = runner.invoke(_group(), ["run", str(f), "--scheduler", cluster.scheduler_address,
+                                     "--out", str(tmp_path / "b"), "--no-progress"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    with xr.open_dataset(tmp_path / "a" / "tiny.nc", engine="h5netcdf") as a:
+        with xr.open_dataset(tmp_path / "b" / "tiny.nc", engine="h5netcdf") as b:
+            a, b = a.load(), b.load()
+    assert a.identical(b)

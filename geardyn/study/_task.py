@@ -112,10 +112,14 @@ class Task:
     meta: dict = field(default_factory=dict, compare=False)
 
     def fingerprint(self) -> str:
-        """SHA-256 of everything the result depends on (floats by their exact repr)."""
+        """SHA-256 of everything the result depends on (floats by their exact repr).
+
+        Parameters, bearing law, clamping, physical scale, frequencies, settings, start.
+        """
         pts = [
             {**{k: repr(v) for k, v in s.parameters().items()}, "omega": repr(float(w)),
-             "omega_T": repr(None if wT is None else float(wT))}
+             "omega_T": repr(None if wT is None else float(wT)),
+             "scale": repr(s.scale)}  # the *_um / *_N measures depend on it
             for s, w, wT in self.points
         ]  # fmt: skip
         doc = {

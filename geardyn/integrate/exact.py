@@ -73,12 +73,17 @@ def _zone_sets(core: CoreArrays):
     return [s[1:] for s in sets]
 
 
-def regimes(core: CoreArrays, omega_h: float, omega_T: float):
-    """Tables of every contact regime: eigen-decomposition and particular-solution terms.
+_EIG_CACHE: dict = {}
+_EIG_CACHE_SIZE = 128
 
-    Returns a dict of arrays indexed by regime number sum_i (z_i + 1) 3^i, and ``problem``,
-    a message when the closed form does not apply (else ``""``).
-    """
+
+def _eigen_tables(core: CoreArrays):
+    """Frequency-independent part of the regime tables (cached: a sweep reuses it)."""
+    key = tuple(np.ascontiguousarray(a).tobytes() for a in (core.Ci, core.Ki, core.F0i,
+                                                             core.gap, core.kind))  # fmt: skip
+    hit = _EIG_CACHE.get(key)
+    if hit is not None:
+        return hit
     n = core.n
     ns = 2 * n
     R = 3**n
@@ -88,25 +93,16 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
     c = np.zeros((R, ns))
     lam = np.zeros((R, ns), complex)
     cm = np.zeros((R, ns), complex)
-    bph = np.zeros((R, ns), complex)
-    bmh = np.zeros((R, ns), complex)
-    bpT = np.zeros((R, ns), complex)
-    bmT = np.zeros((R, ns), complex)
     zero = np.zeros((R, ns), np.bool_)
     valid = np.zeros(R, np.bool_)
-    gh = np.zeros(ns)
-    gT = np.zeros(ns)
-    gh[n:] = core.Fhi * omega_h**2
-    gT[n:] = core.FTi
     problem = ""
     w_max = 0.0
     for zones in _zone_sets(core):
         r = _regime_index(zones)
         z = np.array(zones, float)
-        D = np.abs(z)
         Ar = np.zeros((ns, ns))
         Ar[:n, n:] = np.eye(n)
-        Ar[n:, :n] = -core.Ki * D[None, :]
+        Ar[n:, :n] = -core.Ki * np.abs(z)[None, :]
         Ar[n:, n:] = -core.Ci
         cr = np.zeros(ns)
         cr[n:] = core.F0i + core.Ki @ (z * core.gap)
@@ -119,29 +115,50 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
             )
             continue
         Wr = np.linalg.inv(Vr)
-        scale = max(1.0, float(np.max(np.abs(lr))))
-        for w, g in ((omega_h, gh), (omega_T, gT)):
-            if np.any(g != 0) and np.min(np.abs(1j * w - lr)) < 1e-10 * scale:
-                problem = problem or (
-                    f"excitation frequency {w} coincides with an undamped natural frequency "
-                    f"of regime {zones}"
-                )
         w_max = max(w_max, float(np.max(np.abs(lr.imag))))
         V[r], W[r], A[r], c[r], lam[r], valid[r] = Vr, Wr, Ar, cr, lr, True
         cm[r] = Wr @ cr
-        zero[r] = np.abs(lr) < 1e-13 * scale
+        zero[r] = np.abs(lr) < 1e-13 * max(1.0, float(np.max(np.abs(lr))))
+    tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max)
+    if len(_EIG_CACHE) >= _EIG_CACHE_SIZE:
+        _EIG_CACHE.pop(next(iter(_EIG_CACHE)))
+    _EIG_CACHE[key] = (tables, problem)
+    return tables, problem
+
+
+def regimes(core: CoreArrays, omega_h: float, omega_T: float):
+    """Tables of every contact regime: eigen-decomposition and particular-solution terms.
+
+    Returns a dict of arrays indexed by regime number sum_i (z_i + 1) 3^i, and ``problem``,
+    a message when the closed form does not apply (else ``""``).
+    """
+    eig, problem = _eigen_tables(core)
+    n = core.n
+    ns = 2 * n
+    lam, W, valid = eig["lam"], eig["W"], eig["valid"]
+    gh = np.zeros(ns)
+    gT = np.zeros(ns)
+    gh[n:] = core.Fhi * omega_h**2
+    gT[n:] = core.FTi
+    tables = dict(eig, gh=gh, gT=gT)
+    w_max = eig["w_max"]
+    scale = np.maximum(1.0, np.max(np.abs(lam), axis=1))  # (R,)
+    for w, g, name in ((omega_h, gh, "h"), (omega_T, gT, "T")):
+        gm = W @ g  # (R, ns) modal amplitudes
+        den_p = 2j * (1j * w - lam)
+        den_m = 2j * (-1j * w - lam)
+        active = valid[:, None] & (gm != 0)
+        if not problem and np.any(active & (np.abs(1j * w - lam) < 1e-10 * scale[:, None])):
+            problem = (
+                f"excitation frequency {w} coincides with an undamped natural frequency of a "
+                "contact regime"
+            )
         with np.errstate(divide="ignore", invalid="ignore"):
-            for w, g, bp, bm in ((omega_h, gh, bph, bmh), (omega_T, gT, bpT, bmT)):
-                gm = Wr @ g
-                bp[r] = np.where(gm != 0, gm / (2j * (1j * w - lr)), 0)
-                bm[r] = np.where(gm != 0, -gm / (2j * (-1j * w - lr)), 0)
-    for w, g in ((omega_h, gh), (omega_T, gT)):
+            tables["bp" + name] = np.where(active, gm / den_p, 0)
+            tables["bm" + name] = np.where(active, -gm / den_m, 0)
         if np.any(g != 0):
             w_max = max(w_max, w)
-    tables = dict(
-        V=V, W=W, A=A, c=c, lam=lam, cm=cm, bph=bph, bmh=bmh, bpT=bpT, bmT=bmT,
-        zero=zero, valid=valid, gh=gh, gT=gT, w_max=max(w_max, 1e-3),
-    )  # fmt: skip
+    tables["w_max"] = max(w_max, 1e-3)
     return tables, problem
 
 
@@ -152,9 +169,20 @@ def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
     return regimes(core, omega_h, omega_T)[1]
 
 
-def run(core: CoreArrays, job: Job) -> KernelOutput:
-    """Integrate ``job`` with the closed-form event-driven kernel."""
-    tab, problem = regimes(core, job.omega_h, job.omega_T)
+def prepare(core: CoreArrays, omega_h: float, omega_T: float):
+    """(tables, problem): the regime tables, or the reason the exact solver does not apply."""
+    if np.any((core.kind != LINEAR) & (core.kind != DEADZONE)):
+        return None, "the exact rolling-element bearing law is not piecewise linear"
+    return regimes(core, omega_h, omega_T)
+
+
+def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
+    """Integrate ``job`` with the closed-form event-driven kernel.
+
+    ``tables`` is the result of :func:`regimes` for this core and frequency, if the caller
+    has it already (``simulate`` checks applicability with it).
+    """
+    tab, problem = tables if tables is not None else regimes(core, job.omega_h, job.omega_T)
     if problem:
         raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
     ns = 2 * core.n
@@ -250,6 +278,46 @@ def _start_segment(r, tau, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
 
 
 @njit(cache=True)
+def _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, gap):
+    """True if no switching function of regime r can reach a boundary, ever.
+
+    Rigorous range bound of the closed form: u_i(t) = ubar_i + sum_k Re(V_ik (e^{lambda_k d}
+    hom_k + periodic_k(t))) with |e^{lambda d}| <= 1 (Re lambda <= 0), so
+    |u_i - ubar_i| <= sum_k |V_ik| (|hom_k| + |b+h_k| + |b-h_k| + |b+T_k| + |b-T_k|).
+    A drifting zero mode (constant forcing on lambda = 0) or a growing mode defeats the bound.
+    This is what makes no-impact responses cost one evaluation per period.
+    """
+    n = switching.shape[0]
+    ns = 2 * n
+    for k in range(ns):
+        if lam[r, k].real > 0.0 or (zero[r, k] and cm[r, k] != 0.0):
+            return False
+    for i in range(n):
+        if not switching[i]:
+            continue
+        ubar = 0.0
+        bound = 0.0
+        for k in range(ns):
+            a = abs(V[r, i, k])
+            if zero[r, k]:
+                ubar += (V[r, i, k] * hom[k]).real
+            else:
+                ubar += (V[r, i, k] * (-cm[r, k] / lam[r, k])).real
+                bound += a * abs(hom[k])
+            bound += a * (abs(bph[r, k]) + abs(bmh[r, k]) + abs(bpT[r, k]) + abs(bmT[r, k]))
+        margin = 1e-12 * (1.0 + gap[i] + abs(ubar))
+        lo = ubar - bound - margin
+        hi = ubar + bound + margin
+        if zone[i] == 1 and not lo > gap[i]:
+            return False
+        if zone[i] == -1 and not hi < -gap[i]:
+            return False
+        if zone[i] == 0 and not (hi < gap[i] and lo > -gap[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _propagate_tangent(r, d, V, W, lam, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
@@ -341,7 +409,24 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
         ev_period = 0
         a_valid = False
         j = 0
+        safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, gap)
         while j < n_sub:
+            if safe:
+                # no boundary reachable in this regime: jump to the end of the period
+                if kept >= 0 and n_dense > 0:
+                    step = n_sub // n_dense
+                    for jd in range(j // step + 1, n_dense):
+                        _state(r, jd * step * dt_sub, tau_s, hom, V, lam, cm, bph, bmh, bpT,
+                               bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
+                        dense[kept * n_dense + jd, :] = xt
+                _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
+                       om_T, psi_T, eta, xa)  # fmt: skip
+                counters[0] += 1
+                for i in range(ns):
+                    if not abs(xa[i]) <= RUNAWAY_LIMIT:
+                        final[:] = xa
+                        return RUNAWAY, max(kept, 0), n_log
+                break
             tb = (j + 1) * dt_sub
             if j + 1 == n_sub:
                 tb = T
@@ -418,6 +503,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 xa[:] = xb
                 aa[:] = ab
                 a_valid = True
+                counters[0] += 1
                 ta = tb
                 for i in range(n):
                     fresh[i] = False
@@ -463,6 +549,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             a_valid = False
             _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                            psi_T, eta, hom)  # fmt: skip
+            safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone,
+                                gap)  # fmt: skip
             if n_events >= max_events:
                 final[:] = xa
                 return MAX_EVENTS, max(kept, 0), n_log
@@ -471,7 +559,6 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 return CHATTER, max(kept, 0), n_log
         # end of period
         x[:] = xa
-        counters[0] += n_sub
         if tangent and kept >= 0:
             _propagate_tangent(r, T - tau_s, V, W, lam, J, tmpc, tmpr)
             jac[kept, :, :] = J

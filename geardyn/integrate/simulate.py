@@ -87,19 +87,21 @@ def simulate(
         chatter, rtol, atol,
     )  # fmt: skip
     core = core_arrays(system)
+    t_start = time.perf_counter()
     if method in ("auto", "exact"):
         from . import exact
 
-        problem = exact.applicable(core, job.omega_h, job.omega_T)
+        tables = exact.prepare(core, job.omega_h, job.omega_T)
+        problem = tables[1]
         if problem and method == "exact":
             raise ParameterError(f"the exact solver does not apply: {problem}; use method='rk'.")
         method = "rk" if problem else "exact"
     if method == "exact":
-        from . import exact as backend
+        out = exact.run(core, job, tables)
     else:
-        from . import rk as backend
-    t_start = time.perf_counter()
-    out = backend.run(core, job)
+        from . import rk
+
+        out = rk.run(core, job)
     run_s = time.perf_counter() - t_start
     traj = _assemble(system, job, method, save, out, run_s, rtol, atol)
     if throw and not traj.ok:

@@ -1,0 +1,65 @@
+"""Figures of the paper from the computed results (matplotlib, no pyplot).
+
+Frequency-response panels are :func:`geardyn.plot.response.plot_response`: the paper's
+markers (square harmonic, triangle period-one non-harmonic, open circle period-n
+subharmonic, filled circle quasi-periodic or chaotic; cross undetermined), up and down
+sweeps in two colours, and the corresponding linear response dashed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from . import measure as M
+
+__all__ = ["response_figure", "overlay_figure", "bifurcation_figure"]
+
+_YLABEL = {"p": "$p_a$", "y_g1": "$y_{g1a}$", "y_g2": "$y_{g2a}$", "dte": "DTE$_a$"}
+
+
+def response_figure(D, panels, observable, suptitle):
+    """One :func:`geardyn.plot.response.plot_response` panel per label (a), (b), (c)..."""
+    from ..plot.response import plot_response
+
+    n = len(panels)
+    fig = Figure(figsize=(4.8 * n, 4.0), layout="constrained")
+    axes = fig.subplots(1, n, squeeze=False)[0]
+    for ax, (label, title) in zip(axes, panels):
+        plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
+    fig.suptitle(suptitle, fontsize=10)
+    return fig
+
+
+def overlay_figure(D, curves, observables, suptitle, *, markers=None):
+    """Several systems' sweeps on the same axes (Figs 5, 10, 30); ``curves``: (label, name,
+    style) with style a matplotlib format; up sweep solid, down sweep thin."""
+    fig = Figure(figsize=(5.0 * len(observables), 4.0), layout="constrained")
+    axes = fig.subplots(1, len(observables), squeeze=False)[0]
+    for ax, obs in zip(axes, observables):
+        for label, name, style in curves:
+            ds = D.resp(label)
+            w = ds.values
+            ax.plot(w, M.amplitude(ds, obs, "up"), style, lw=1.2, ms=3, label=f"{name}, up",
+                    markevery=max(1, len(w) // 40))  # fmt: skip
+            ax.plot(w, M.amplitude(ds, obs, "down"), style, lw=0.6, ms=2, alpha=0.6,
+                    label=f"{name}, down", markevery=max(1, len(w) // 40))  # fmt: skip
+        ax.set(xlabel=r"$\Omega_h$", ylabel=_YLABEL[obs])
+        ax.set_ylim(bottom=0)
+        ax.grid(True, alpha=0.25)
+        ax.legend(fontsize=6)
+    fig.suptitle(suptitle, fontsize=10)
+    return fig
+
+
+def bifurcation_figure(sw, observable, title, marks=()):
+    """Poincare samples of one observable against Omega_h (:func:`plot_bifurcation`)."""
+    from ..plot.response import plot_bifurcation
+    from ..study import BifurcationDiagram
+
+    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title=title)
+    for om in marks:
+        ax.axvline(om, color="C3", lw=0.6, ls=":")
+    return fig

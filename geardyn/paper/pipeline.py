@@ -1,0 +1,254 @@
+"""``reproduce()``: every table and figure of the paper, its data, its checks and a report.
+
+Two phases, each spread over a local process pool (both cores by default):
+
+1. **jobs**: the unique studies of the selected entries (sweeps shared between figure pairs
+   such as Figs 6/7 are computed once), longest first;
+2. **entries**: per table or figure, the figures (PNG and SVG), the data (NetCDF, engine
+   h5netcdf) and the checks, from the job results.
+
+Then ``report.html`` and ``checks.json`` are written.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._validate import ParameterError, check_int
+from ._base import INCONCLUSIVE, CheckResult, RunConfig
+from .registry import EntryData, entries, entry
+from .studies import run_study
+
+__all__ = ["reproduce", "Reproduction", "select"]
+
+
+@dataclass
+class Reproduction:
+    """Result of :func:`reproduce`: per entry the checks and files, and the timings."""
+
+    out: Path
+    cfg: RunConfig
+    results: dict  # entry key -> dict(checks=[(Check key, statement, CheckResult)], files=...)
+    timings: dict = field(default_factory=dict)
+
+    def checks(self):
+        """Flat list of ``(entry, check key, statement, CheckResult)``."""
+        return [(k, ck, st, r) for k, v in self.results.items() for ck, st, r in v["checks"]]
+
+    def counts(self) -> dict:
+        c: dict = {}
+        for *_, r in self.checks():
+            c[r.verdict] = c.get(r.verdict, 0) + 1
+        return c
+
+
+def select(only=None) -> list:
+    """Entries named in ``only`` (keys like ``"fig17"``; a bare number means that figure)."""
+    if not only:
+        return entries()
+    keys = [k.strip().lower() for k in (only.split(",") if isinstance(only, str) else only)]
+    out = []
+    for k in keys:
+        if not k:
+            continue
+        if k.isdigit():
+            k = f"fig{k}"
+        out.append(entry(k))
+    if not out:
+        raise ParameterError(f"`only` names no paper item (got {only!r}).")
+    return out
+
+
+def _pool(workers):
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+
+def _job(spec, cfg):
+    t = time.perf_counter()
+    try:
+        return spec.key, run_study(spec, cfg), None, time.perf_counter() - t
+    except Exception:  # noqa: BLE001 -- one failed job must not abort the reproduction
+        return spec.key, None, traceback.format_exc(), time.perf_counter() - t
+
+
+def _build(key, cfg, data, out: Path, formats):
+    """Figures, data and checks of one entry (module level, for the pool)."""
+    t = time.perf_counter()
+    e = entry(key)
+    D = EntryData(e, cfg, data)
+    missing = [lab for lab, s in D.specs.items() if data.get(s.key) is None]
+    res = {"checks": [], "figures": [], "datasets": [], "errors": [], "table": None,
+           "notes": ""}  # fmt: skip
+    if missing:
+        res["errors"].append(f"jobs failed for panels {', '.join(missing)}")
+    for name, fn in (("table", e.table), ("notes", e.notes)):
+        if fn is not None and not missing:
+            try:
+                res[name] = fn(D)
+            except Exception:  # noqa: BLE001
+                res["errors"].append(traceback.format_exc())
+    if e.figures is not None and not missing:
+        try:
+            for name, fig in e.figures(D).items():
+                for fmt in formats:
+                    path = out / "figures" / f"{name}.{fmt}"
+                    fig.savefig(path, dpi=100 if cfg.quick else 130)
+                    # the layout is solved once; later formats reuse it (half the cost)
+                    fig.set_layout_engine("none")
+                    res["figures"].append(str(path.relative_to(out)))
+        except Exception:  # noqa: BLE001
+            res["errors"].append(traceback.format_exc())
+    if not missing:
+        try:
+            sets = e.datasets(D) if e.datasets is not None else D.default_datasets()
+            for name, ds in sets.items():
+                safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
+                path = out / "data" / f"{key}-{safe}.nc"
+                ds.attrs.update(paper_item=key, panel=str(name), quick=int(cfg.quick))
+                ds.to_netcdf(path, engine="h5netcdf")
+                res["datasets"].append(str(path.relative_to(out)))
+        except Exception:  # noqa: BLE001
+            res["errors"].append(traceback.format_exc())
+    for c in e.checks:
+        try:
+            r = c.func(D) if not missing else CheckResult(INCONCLUSIVE, "not computed",
+                                                          res["errors"][0])  # fmt: skip
+        except Exception as ex:  # noqa: BLE001
+            r = CheckResult(INCONCLUSIVE, f"check failed: {type(ex).__name__}: {ex}",
+                            traceback.format_exc(limit=3))  # fmt: skip
+        res["checks"].append((c.key, c.statement, r))
+    res["seconds"] = time.perf_counter() - t
+    return key, res
+
+
+def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int | None = None,
+              progress: bool = True, formats=("png", "svg"), report: bool = True,
+              cfg: RunConfig | None = None) -> Reproduction:  # fmt: skip
+    """Rebuild the selected tables and figures of Kahraman & Singh (1991) and check them.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder (created): ``figures/``, ``data/`` (NetCDF), ``report.html``,
+        ``checks.json``.
+    only : str or sequence of str, optional
+        Entry keys (``"table1"``, ``"fig17"``, ``"17"``, ...); default all.
+    quick : bool
+        Coarse settings (:meth:`RunConfig.fast`).
+    workers : int, optional
+        Processes (default: the cores this process may use); 1 runs in this process.
+    progress : bool
+        Rich progress bars on the terminal.
+    formats : tuple of str
+        Figure formats.
+    cfg : RunConfig, optional
+        Explicit settings (overrides ``quick``).
+
+    Returns
+    -------
+    Reproduction
+    """
+    t0 = time.perf_counter()
+    cfg = cfg or (RunConfig.fast() if quick else RunConfig.full())
+    sel = select(only)
+    workers = check_int("workers", workers, minimum=1) if workers is not None else \
+        max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 2)  # fmt: skip
+    out = Path(out)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    (out / "data").mkdir(parents=True, exist_ok=True)
+    jobs = {}
+    for e in sel:
+        for s in e.jobs(cfg):
+            jobs.setdefault(s.key, s)
+    order = sorted(jobs.values(), key=lambda s: -s.cost)
+    data, errors, job_s = {}, {}, {}
+    with _progress(progress) as bar:
+        t = bar.add_task(f"studies ({len(order)} jobs)", total=len(order)) if bar else None
+        if workers == 1:
+            results = (_job(s, cfg) for s in order)
+            for k, r, err, dt in results:
+                data[k], job_s[k] = r, dt
+                if err:
+                    errors[k] = err
+                bar and bar.advance(t)
+            built = {}
+            t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
+                if bar else None  # fmt: skip
+            for e in sel:
+                k, res = _build(e.key, cfg, _subset(e, cfg, data), out, formats)
+                built[k] = res
+                bar and bar.advance(t2)
+        else:
+            with _pool(workers) as pool:
+                futs = [pool.submit(_job, s, cfg) for s in order]
+                for f in as_completed(futs):
+                    k, r, err, dt = f.result()
+                    data[k], job_s[k] = r, dt
+                    if err:
+                        errors[k] = err
+                    bar and bar.advance(t)
+                t1 = time.perf_counter()
+                t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
+                    if bar else None  # fmt: skip
+                futs = [pool.submit(_build, e.key, cfg, _subset(e, cfg, data), out, formats)
+                        for e in sel]  # fmt: skip
+                built = {}
+                for f in as_completed(futs):
+                    k, res = f.result()
+                    built[k] = res
+                    bar and bar.advance(t2)
+    t_jobs = time.perf_counter() - t0
+    results = {e.key: built[e.key] for e in sel}
+    for k, err in errors.items():
+        for e in sel:
+            if any(s.key == k for s in e.jobs(cfg)):
+                results[e.key]["errors"].append(err)
+    rep = Reproduction(out, cfg, results, {
+        "total_s": time.perf_counter() - t0, "workers": workers, "jobs": len(order),
+        "job_cpu_s": sum(job_s.values()), "build_cpu_s": sum(r["seconds"] for r in built.values()),
+    })  # fmt: skip
+    del t_jobs
+    _write_json(rep, out / "checks.json")
+    if report:
+        from .report import write_report
+
+        write_report(rep, out / "report.html")
+    rep.timings["total_s"] = time.perf_counter() - t0
+    return rep
+
+
+def _subset(e, cfg, data) -> dict:
+    return {s.key: data.get(s.key) for s in e.jobs(cfg)}
+
+
+def _write_json(rep: Reproduction, path: Path):
+    doc = {"settings": rep.cfg.to_dict(), "timings": rep.timings, "items": {
+        k: {"checks": [{"key": ck, "statement": st, **r.__dict__} for ck, st, r in v["checks"]],
+            "figures": v["figures"], "datasets": v["datasets"], "errors": v["errors"]}
+        for k, v in rep.results.items()}}  # fmt: skip
+    path.write_text(json.dumps(doc, indent=1, default=str))
+
+
+class _NoBar:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *a):
+        return False
+
+
+def _progress(on: bool):
+    if not on:
+        return _NoBar()
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    return Progress("[progress.description]{task.description}", BarColumn(),
+                    MofNCompleteColumn(), TimeElapsedColumn(), transient=False)  # fmt: skip

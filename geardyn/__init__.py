@@ -55,4 +55,12 @@ _export(
     "continuation",
     ["continue_branch", "shoot", "PeriodicOrbit", "Branch", "Bifurcation"],
 )
+_export(
+    "study",
+    [
+        "sweep", "bifurcation_diagram", "regime_map", "Sweep", "BifurcationDiagram",
+        "RegimeMap", "Jump", "load_study", "run_study", "Study", "StudyResult",
+        "StudyFileError",
+    ],
+)  # fmt: skip
 from . import hb  # noqa: E402  (geardyn.hb.describing_function)

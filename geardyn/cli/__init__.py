@@ -90,3 +90,6 @@ main.add_command(bearing_curves)
 from .simulate_cmd import simulate_cmd  # noqa: E402
 
 main.add_command(simulate_cmd)
+from .run_cmd import run_cmd  # noqa: E402
+
+main.add_command(run_cmd)

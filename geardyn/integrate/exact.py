@@ -188,8 +188,6 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     ns = 2 * core.n
     h_max = 2.0 * math.pi / tab["w_max"] / _SUBDIVISION
     n_sub = max(8, math.ceil(job.T / h_max))
-    if job.n_dense:
-        n_sub = job.n_dense * math.ceil(n_sub / job.n_dense)
     n_log = job.max_log
     poincare = np.zeros((job.n_periods, ns))
     dense = np.zeros((job.n_periods * job.n_dense, ns))
@@ -347,6 +345,18 @@ def _sign_with_rate(g, gd, gdd):
 
 
 @njit(cache=True)
+def _dense_until(t_end, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT,
+                 zero, om_h, psi_h, om_T, psi_T, eta, xt, dense):  # fmt: skip
+    """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment."""
+    while nd < n_dense and nd * T / n_dense <= t_end:
+        _state(r, nd * T / n_dense, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h,
+               psi_h, om_T, psi_T, eta, xt)  # fmt: skip
+        dense[kept * n_dense + nd, :] = xt
+        nd += 1
+    return nd
+
+
+@njit(cache=True)
 def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, gap,
             phi_h, phi_T, om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub,
             max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac):  # fmt: skip
@@ -396,6 +406,9 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 for i in range(ns):
                     for jj in range(ns):
                         J[i, jj] = 1.0 if i == jj else 0.0
+        nd = 1  # next dense sample of this period (sample 0 is the period start)
+        if kept < 0:
+            nd = n_dense
         r = 0
         for i in range(n):
             r += (zone[i] + 1) * 3**i
@@ -413,12 +426,9 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
         while j < n_sub:
             if safe:
                 # no boundary reachable in this regime: jump to the end of the period
-                if kept >= 0 and n_dense > 0:
-                    step = n_sub // n_dense
-                    for jd in range(j // step + 1, n_dense):
-                        _state(r, jd * step * dt_sub, tau_s, hom, V, lam, cm, bph, bmh, bpT,
-                               bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
-                        dense[kept * n_dense + jd, :] = xt
+                nd = _dense_until(T, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph,
+                                  bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt,
+                                  dense)  # fmt: skip
                 _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
                        om_T, psi_T, eta, xa)  # fmt: skip
                 counters[0] += 1
@@ -498,6 +508,10 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         side_el[i] = side
                 if th_el[i] < t_hit:
                     t_hit = th_el[i]
+            # dense samples of the current segment up to the switch (or the grid point)
+            nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm,
+                              bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt,
+                              dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
                 xa[:] = xb
@@ -508,8 +522,6 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 for i in range(n):
                     fresh[i] = False
                 j += 1
-                if kept >= 0 and n_dense > 0 and j < n_sub and j % (n_sub // n_dense) == 0:
-                    dense[kept * n_dense + j // (n_sub // n_dense), :] = xb
                 for i in range(ns):
                     if not abs(xb[i]) <= RUNAWAY_LIMIT:  # also catches NaN
                         final[:] = xb

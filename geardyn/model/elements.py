@@ -156,24 +156,29 @@ class Element:
         return self.kind == DEADZONE or (self.kind == HERTZ and self.gap > 0)
 
     def force(self, u):
-        """Vectorised f(u) (NumPy), for plots and checks."""
+        """Vectorised f(u) (compiled loop), for observables, plots and checks."""
         u = np.asarray(u, dtype=float)
-        out = np.empty_like(u)
-        flat = out.reshape(-1)
-        for i, x in enumerate(u.reshape(-1)):
-            flat[i] = element_force(self.kind, self.gap, self.exponent, self.scale, self.elements, x)
-        return out
+        out = np.empty(u.size)
+        _forces(self.kind, self.gap, self.exponent, self.scale, self.elements, u.reshape(-1),
+                out, False)  # fmt: skip
+        return out.reshape(u.shape)
 
     def stiffness(self, u):
-        """Vectorised df/du (NumPy)."""
+        """Vectorised df/du (compiled loop)."""
         u = np.asarray(u, dtype=float)
-        out = np.empty_like(u)
-        flat = out.reshape(-1)
-        for i, x in enumerate(u.reshape(-1)):
-            flat[i] = element_stiffness(
-                self.kind, self.gap, self.exponent, self.scale, self.elements, x
-            )
-        return out
+        out = np.empty(u.size)
+        _forces(self.kind, self.gap, self.exponent, self.scale, self.elements, u.reshape(-1),
+                out, True)  # fmt: skip
+        return out.reshape(u.shape)
+
+
+@njit(cache=True)
+def _forces(kind, gap, n, scale, Z, u, out, derivative):
+    for i in range(u.size):
+        if derivative:
+            out[i] = element_stiffness(kind, gap, n, scale, Z, u[i])
+        else:
+            out[i] = element_force(kind, gap, n, scale, Z, u[i])
 
 
 def mesh_element(bh: float) -> Element:

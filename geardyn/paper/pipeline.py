@@ -214,6 +214,8 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     rep = Reproduction(out, cfg, results, {
         "total_s": time.perf_counter() - t0, "workers": workers, "jobs": len(order),
         "job_cpu_s": sum(job_s.values()), "build_cpu_s": sum(r["seconds"] for r in built.values()),
+        "job_s": {k: round(v, 3) for k, v in sorted(job_s.items(), key=lambda kv: -kv[1])},
+        "build_s": {k: round(v["seconds"], 3) for k, v in built.items()},
     })  # fmt: skip
     del t_jobs
     _write_json(rep, out / "checks.json")

@@ -87,7 +87,9 @@ def _class_entry(fig):
     return Entry(
         name, f"Figure {fig}: {kind.replace('-', ' ')} response", preset_record(name).description,
         presets=(name,), specs=specs,
-        figures=lambda D: _traj_figures(D, [lab for lab in ("rest", "kick") if lab in D.specs],
+        # Figs 12 and 15 share their runs: Fig. 12 shows the start from rest, Fig. 15 the
+        # asymmetric kick (one render each, half the plotting time)
+        figures=lambda D: _traj_figures(D, ["kick" if fig == 15 else "rest"],
                                         ("y_g1", "y_g2", "p"), f"{name}-"),
         checks=tuple(checks), notes=_twins_notes if fig in (12, 15) else None,
     )

@@ -89,7 +89,9 @@ def run_study(spec: StudySpec, cfg: RunConfig):
     if spec.kind == "df":
         from ..hb import describing_function
 
-        return describing_function(spec.system, np.asarray(spec.omega))
+        # n_scan 500 brackets every root of the smooth amplitude equation on this curve
+        # (the default 2000 costs 4x for the same solutions)
+        return describing_function(spec.system, np.asarray(spec.omega), n_scan=500)
     raise ValueError(f"unknown study kind {spec.kind!r}")
 
 

@@ -90,8 +90,11 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
             kinds_seen.add(kind)
             c = _DIR_COLOR[d]
             face = c if filled else "none"
+            # an unfilled marker ("x") takes its colour from the face: passing edgecolors
+            # too makes matplotlib warn (an error under pytest's filterwarnings)
+            edge = None if marker == "x" else c
             ax.scatter(sweep.values[sel], y[sel], s=_DIR_SIZE[d], marker=marker,
-                       facecolors=face, edgecolors=c, linewidths=1.0, zorder=3)  # fmt: skip
+                       facecolors=face, edgecolors=edge, linewidths=1.0, zorder=3)  # fmt: skip
     lin = _linear(sweep, measure) if linear else None
     handles = []
     if lin is not None:

@@ -197,13 +197,28 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     counters = np.zeros(5, np.int64)
     jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
     switching = (core.kind == DEADZONE).astype(np.int64)
+    # grid tables: exp(lambda t_j) and exp(i Omega t_j) at the bracketing grid t_j = j T / n_sub,
+    # so that a grid evaluation needs no exponential (segments fold exp(-lambda t_s) into
+    # their amplitudes); refused when exp(-lambda t_s) could overflow (|Re lambda| T > 600)
+    tj = np.arange(n_sub + 1) * (job.T / n_sub)
+    tj[-1] = job.T
+    lam = tab["lam"]
+    grid_ok = bool(np.max(np.abs(lam.real)) * job.T < 600.0)
+    Lg = np.exp(lam[:, None, :] * tj[None, :, None]) if grid_ok else np.ones((1, 1, 1), complex)
+    Ph = np.exp(1j * job.omega_h * tj)
+    PT = np.exp(1j * job.omega_T * tj)
+    # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
+    # for a zero mode), so the kernel divides nothing
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pc = np.where(tab["zero"], tab["cm"], -tab["cm"] / np.where(tab["zero"], 1.0, lam))
+    pc = np.where(tab["valid"][:, None], pc, 0)
     status, done, n_logged = _kernel(
-        tab["V"], tab["W"], tab["A"], tab["c"], tab["lam"], tab["cm"],
+        tab["V"], tab["W"], tab["A"], tab["c"], tab["lam"], pc,
         tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"], tab["zero"], tab["gh"], tab["gT"],
         switching, core.gap, core.phi_h, core.phi_T,
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
-        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
+        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Ph, PT,
     )  # fmt: skip
     return KernelOutput(
         status=status, poincare=poincare, dense=dense, final=final,
@@ -225,7 +240,7 @@ def _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, out):
         if zero[r, k]:
             p = cm[r, k] * tau
         else:
-            p = -cm[r, k] / lam[r, k]
+            p = cm[r, k]  # -c_k / lambda_k, precomputed (see run)
         out[k] = p + bph[r, k] * Eh + bmh[r, k] * Ehc + bpT[r, k] * ET + bmT[r, k] * ETc
 
 
@@ -240,6 +255,20 @@ def _state(r, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h
     d = tau - tau_s
     for k in range(ns):
         eta[k] += cmath.exp(lam[r, k] * d) * hom[k]
+    for i in range(ns):
+        s = 0.0
+        for k in range(ns):
+            s += (V[r, i, k] * eta[k]).real
+        x[i] = s
+
+
+@njit(cache=True)
+def _state_grid(r, j, tau, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg, Eh, ET, eta, x):
+    """x at grid point j (time tau) from tabulated exponentials: no exp evaluated."""
+    ns = x.shape[0]
+    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
+    for k in range(ns):
+        eta[k] += Lg[r, j, k] * homg[k]
     for i in range(ns):
         s = 0.0
         for k in range(ns):
@@ -300,7 +329,7 @@ def _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, 
             if zero[r, k]:
                 ubar += (V[r, i, k] * hom[k]).real
             else:
-                ubar += (V[r, i, k] * (-cm[r, k] / lam[r, k])).real
+                ubar += (V[r, i, k] * cm[r, k]).real
                 bound += a * abs(hom[k])
             bound += a * (abs(bph[r, k]) + abs(bmh[r, k]) + abs(bpT[r, k]) + abs(bmT[r, k]))
         margin = 1e-12 * (1.0 + gap[i] + abs(ubar))
@@ -359,7 +388,8 @@ def _dense_until(t_end, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph, bm
 @njit(cache=True)
 def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, gap,
             phi_h, phi_T, om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub,
-            max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac):  # fmt: skip
+            max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
+            grid_ok, Lg, Ph, PT):  # fmt: skip
     n = switching.shape[0]
     ns = 2 * n
     x = x0.copy()
@@ -369,6 +399,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
     xt = np.zeros(ns)
     eta = np.zeros(ns, np.complex128)
     hom = np.zeros(ns, np.complex128)
+    homg = np.zeros(ns, np.complex128)  # hom * exp(-lambda t_s), for grid evaluations
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
@@ -415,6 +446,10 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
         tau_s = 0.0
         _start_segment(r, 0.0, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                        psi_T, eta, hom)  # fmt: skip
+        eph = cmath.exp(1j * psi_h)
+        epT = cmath.exp(1j * psi_T)
+        if grid_ok:
+            homg[:] = hom  # segment starts at 0: exp(-lambda 0) = 1
         ta = 0.0
         xa[:] = x
         for i in range(n):
@@ -440,8 +475,12 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             tb = (j + 1) * dt_sub
             if j + 1 == n_sub:
                 tb = T
-            _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
-                   om_T, psi_T, eta, xb)  # fmt: skip
+            if grid_ok:
+                _state_grid(r, j + 1, tb, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg,
+                            Ph[j + 1] * eph, PT[j + 1] * epT, eta, xb)  # fmt: skip
+            else:
+                _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
+                       om_T, psi_T, eta, xb)  # fmt: skip
             if not a_valid:  # accelerations at ta (kept from the previous interval)
                 _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
                 for i in range(n):
@@ -473,6 +512,15 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                             v0 = s0
                     else:
                         s0 = 1.0 if g0 > 0.0 else -1.0
+                    inside = -1.0 if (side == 0) == (zone[i] == 0) else 1.0
+                    if s0 != inside and not fresh[i]:
+                        # leaving its zone now, or already past the boundary by round-off
+                        # (it crossed together with an element that switched at ta, and the
+                        # two roots differ in the last bits): switch at ta
+                        th_el[i] = ta
+                        side_el[i] = side
+                        t_hit = ta
+                        continue
                     lo = ta
                     hi = tb
                     found = False
@@ -485,17 +533,25 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         # fastest period, so u'' cannot vanish at both ends and peak between)
                         reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
-                            te = _root_rate(r, i, ta, tb, v0, tau_s, hom, V, A, c, lam, cm,
-                                            bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h,
+                            t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
+                            te = _root_rate(r, i, ta, tb, v0, t0, tau_s, hom, V, A, c, lam,
+                                            cm, bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h,
                                             om_T, psi_T, eta, xt, xd)  # fmt: skip
                             _state(r, te, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
                                    om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
                             if s0 * (xt[i] - off) < 0.0:
                                 hi = te
+                                g1 = xt[i] - off
+                                v1 = 0.0
                                 found = True
                     if not found:
                         continue
-                    th = _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm,
+                    if abs(g0) <= 1e-15 * (1.0 + gap[i]):
+                        # on the boundary at lo: Newton from the far end, away from that root
+                        t0 = hi
+                    else:
+                        t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
+                    th = _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, A, c, lam, cm,
                                      bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
                                      psi_T, eta, xt, xd)  # fmt: skip
                     if th - ta <= 1e-12 * (1.0 + T):
@@ -561,6 +617,9 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             a_valid = False
             _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                            psi_T, eta, hom)  # fmt: skip
+            if grid_ok:
+                for k in range(ns):
+                    homg[k] = hom[k] * cmath.exp(-lam[r, k] * ta)
             safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone,
                                 gap)  # fmt: skip
             if n_events >= max_events:
@@ -581,20 +640,89 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
 
 
 @njit(cache=True)
-def _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero,
-                gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
+def _hermite(s, g0, d0, g1, d1):
+    """Cubic Hermite interpolant on [0, 1] (d0, d1 = slopes times the interval) and slope."""
+    s2 = s * s
+    s3 = s2 * s
+    H = (2 * s3 - 3 * s2 + 1) * g0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * g1 + (s3 - s2) * d1
+    dH = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
+    return H, dH
+
+
+@njit(cache=True)
+def _guess_root(lo, hi, s0, g0, v0, g1, v1):
+    """Initial guess for the root in (lo, hi) from the Hermite cubic of the end data.
+
+    Bisection on the cubic (no state evaluations), then two Newton steps on it; the true
+    root finder then needs only a couple of closed-form evaluations. ``s0`` is the sign just
+    after ``lo`` (g0 may be zero there).
+    """
+    h = hi - lo
+    d0 = v0 * h
+    d1 = v1 * h
+    a = 0.0
+    b = 1.0
+    for _ in range(12):
+        m = 0.5 * (a + b)
+        H, _ = _hermite(m, g0, d0, g1, d1)
+        if H * s0 > 0.0:
+            a = m
+        else:
+            b = m
+    s = 0.5 * (a + b)
+    for _ in range(2):
+        H, dH = _hermite(s, g0, d0, g1, d1)
+        if dH == 0.0:
+            break
+        sn = s - H / dH
+        if not (a <= sn <= b):
+            break
+        s = sn
+    return lo + s * h
+
+
+@njit(cache=True)
+def _guess_extremum(lo, hi, g0, v0, g1, v1):
+    """Zero of the Hermite cubic's slope in (lo, hi) (a quadratic), else the midpoint."""
+    h = hi - lo
+    d0 = v0 * h
+    d1 = v1 * h
+    # dH(s) = A s^2 + B s + C
+    A = 6 * (g0 - g1) + 3 * d0 + 3 * d1
+    B = -6 * (g0 - g1) - 4 * d0 - 2 * d1
+    C = d0
+    best = 0.5
+    if A == 0.0:
+        if B != 0.0:
+            r = -C / B
+            if 0.0 < r < 1.0:
+                best = r
+    else:
+        disc = B * B - 4 * A * C
+        if disc >= 0.0:
+            q = -0.5 * (B + math.copysign(math.sqrt(disc), B))
+            for r in (q / A, C / q if q != 0.0 else -1.0):
+                if 0.0 < r < 1.0:
+                    best = r
+                    break
+    return lo + best * h
+
+
+@njit(cache=True)
+def _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT,
+                zero, gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
     Safeguarded Newton (rtsafe): Newton steps on the closed form (g' = u_i'), bisection
     whenever a step leaves the bracket; stops when the step is below round-off.
     """
     n = xt.shape[0] // 2
-    t = hi
+    t = t0 if lo < t0 < hi else hi
     for _ in range(100):
         _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                psi_T, eta, xt)  # fmt: skip
         g = xt[i] - off
-        if g == 0.0:
+        if abs(g) <= 2e-16 * (1.0 + abs(off)):  # at the round-off level of the closed form
             return t
         if g * s0 > 0.0:
             lo = t
@@ -611,11 +739,11 @@ def _root_value(r, i, off, lo, hi, s0, tau_s, hom, V, A, c, lam, cm, bph, bmh, b
 
 
 @njit(cache=True)
-def _root_rate(r, i, lo, hi, v0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT,
-               om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
+def _root_rate(r, i, lo, hi, v0, t0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh,
+               gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
     """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i)."""
     n = xt.shape[0] // 2
-    t = 0.5 * (lo + hi)
+    t = t0 if lo < t0 < hi else 0.5 * (lo + hi)
     for _ in range(100):
         _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                psi_T, eta, xt)  # fmt: skip

@@ -255,11 +255,7 @@ def _state(r, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h
     d = tau - tau_s
     for k in range(ns):
         eta[k] += cmath.exp(lam[r, k] * d) * hom[k]
-    for i in range(ns):
-        s = 0.0
-        for k in range(ns):
-            s += (V[r, i, k] * eta[k]).real
-        x[i] = s
+    _to_state(r, V, eta, x)
 
 
 @njit(cache=True)
@@ -269,6 +265,13 @@ def _state_grid(r, j, tau, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg, Eh, E
     _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
     for k in range(ns):
         eta[k] += Lg[r, j, k] * homg[k]
+    _to_state(r, V, eta, x)
+
+
+@njit(cache=True)
+def _to_state(r, V, eta, x):
+    """x = Re(V_r eta): modal to physical state."""
+    ns = x.shape[0]
     for i in range(ns):
         s = 0.0
         for k in range(ns):

@@ -148,7 +148,7 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     progress : bool
         Rich progress bars on the terminal.
     formats : tuple of str
-        Figure formats.
+        Figure formats (``--quick`` writes PNG only unless other formats are asked for).
     cfg : RunConfig, optional
         Explicit settings (overrides ``quick``).
 
@@ -158,6 +158,8 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     """
     t0 = time.perf_counter()
     cfg = cfg or (RunConfig.fast() if quick else RunConfig.full())
+    if cfg.quick and tuple(formats) == ("png", "svg"):
+        formats = ("png",)  # a smoke run: SVG doubles the plotting time
     sel = select(only)
     workers = check_int("workers", workers, minimum=1) if workers is not None else \
         max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 2)  # fmt: skip

@@ -53,7 +53,12 @@ def _twins_notes(D):
         if lab == "sweep":
             continue
         st = D.single(lab)["steady"]
-        rows.append(f"<li>{D.ic(lab)}: <b>{st.label}</b> ({st.evidence()})</li>")
+        mult = ""
+        if st.period and st.lyapunov == st.lyapunov:
+            # largest Floquet multiplier of the period-n orbit ~ exp(n lambda)
+            mult = f"; largest multiplier of the period-{st.period} map ~ " \
+                f"{np.exp(st.period * st.lyapunov):.3f}"  # fmt: skip
+        rows.append(f"<li>{D.ic(lab)}: <b>{st.label}</b> ({st.evidence()}{mult})</li>")
     sw = D.resp("sweep")
     k = int(np.argmin(np.abs(sw.values - 0.85)))
     for d in ("up", "down"):

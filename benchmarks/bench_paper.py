@@ -35,9 +35,11 @@ def show(name, wall, doc):
     for item in doc["items"].values():
         for c in item["checks"]:
             counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
-    print(f"{name:6s} wall {wall:6.1f} s (in-process {t['total_s']:.1f} s, {t['workers']} "
-          f"workers, {t['jobs']} jobs): study CPU {t['job_cpu_s']:.1f} s, figures+checks CPU "
-          f"{t['build_cpu_s']:.1f} s; checks {counts}")
+    print(
+        f"{name:6s} wall {wall:6.1f} s (in-process {t['total_s']:.1f} s, {t['workers']} "
+        f"workers, {t['jobs']} jobs): study CPU {t['job_cpu_s']:.1f} s, figures+checks CPU "
+        f"{t['build_cpu_s']:.1f} s; checks {counts}"
+    )
     slow = list(t.get("job_s", {}).items())[:4]
     print("        slowest jobs: " + ", ".join(f"{k} {v:.1f} s" for k, v in slow))
     build = sorted(t.get("build_s", {}).items(), key=lambda kv: -kv[1])[:4]
@@ -50,8 +52,10 @@ def main():
     ap.add_argument("--skip-full", action="store_true")
     a = ap.parse_args()
     extra = [] if a.workers is None else ["-j", str(a.workers)]
-    print(f"cores available: {len(os.sched_getaffinity(0))}; load average "
-          f"{os.getloadavg()[0]:.2f} (shared machine: timings are noisy)")
+    print(
+        f"cores available: {len(os.sched_getaffinity(0))}; load average "
+        f"{os.getloadavg()[0]:.2f} (shared machine: timings are noisy)"
+    )
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         run(["--only", "table1,fig5,fig17", "--quick", *extra], os.path.join(d, "warm"))

@@ -10,14 +10,27 @@ __all__ = ["paper_cmd"]
 
 
 @click.command("paper")
-@click.option("--out", "-o", default="paper-out", show_default=True,
-              type=click.Path(file_okay=False), help="Output folder.")
-@click.option("--only", default=None, metavar="ITEMS",
-              help="Comma-separated items, e.g. table1,fig17,18 (default: all).")
-@click.option("--quick", is_flag=True, help="Coarse settings: fewer frequencies, shorter "
-              "transients (a smoke run of every figure and check).")
-@click.option("--workers", "-j", type=int, default=None,
-              help="Processes (default: all cores).")
+@click.option(
+    "--out",
+    "-o",
+    default="paper-out",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Output folder.",
+)
+@click.option(
+    "--only",
+    default=None,
+    metavar="ITEMS",
+    help="Comma-separated items, e.g. table1,fig17,18 (default: all).",
+)
+@click.option(
+    "--quick",
+    is_flag=True,
+    help="Coarse settings: fewer frequencies, shorter "
+    "transients (a smoke run of every figure and check).",
+)
+@click.option("--workers", "-j", type=int, default=None, help="Processes (default: all cores).")
 @click.option("--no-progress", is_flag=True, help="No progress bars.")
 @click.option("--list", "list_items", is_flag=True, help="List the items and exit.")
 def paper_cmd(out, only, quick, workers, no_progress, list_items) -> None:

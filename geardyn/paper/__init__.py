@@ -12,5 +12,18 @@ from ._base import AGREES, DIFFERS, INCONCLUSIVE, Check, CheckResult, RunConfig
 from .pipeline import Reproduction, reproduce, select
 from .registry import Entry, EntryData, entries, entry
 
-__all__ = ["AGREES", "DIFFERS", "INCONCLUSIVE", "Check", "CheckResult", "Entry", "EntryData",
-           "Reproduction", "RunConfig", "entries", "entry", "reproduce", "select"]
+__all__ = [
+    "AGREES",
+    "DIFFERS",
+    "INCONCLUSIVE",
+    "Check",
+    "CheckResult",
+    "Entry",
+    "EntryData",
+    "Reproduction",
+    "RunConfig",
+    "entries",
+    "entry",
+    "reproduce",
+    "select",
+]

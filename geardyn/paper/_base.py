@@ -67,7 +67,8 @@ class RunConfig:
         """``--quick``: every figure and check, coarse (about 10x cheaper)."""
         return cls(quick=True, n_omega=32, n_omega_rk=12, n_bifurcation=40,
                    first_transient=200, transient=60, periods=24, per_period=16,
-                   single_transient=400, single_periods=96, single_per_period=32, n_keep=24)  # fmt: skip
+                   single_transient=400, single_periods=96, single_per_period=32,
+                   n_keep=24)  # fmt: skip
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)

@@ -63,8 +63,11 @@ def jumps_at_peaks(label, observable, expect: dict):
                  + (f"jump region {M.fmt_regions(per[i])}" if per.get(i) else "no jump")
                  for i in expect if i < len(pk)]  # fmt: skip
         if len(pk) < max(expect) + 1:
-            return CheckResult(INCONCLUSIVE, f"only {len(pk)} linear peaks in range",
-                               "the linear response has fewer peaks than the statement names")
+            return CheckResult(
+                INCONCLUSIVE,
+                f"only {len(pk)} linear peaks in range",
+                "the linear response has fewer peaks than the statement names",
+            )
         return CheckResult(
             verdict(ok), "; ".join(parts),
             f"jump = up/down warm-started sweeps differ in {M.MEASURE_OF[observable]} by > "
@@ -90,13 +93,13 @@ def nonlinear_peaks(label, observable, n=2):
         lin = D.linear(label, observable)
         amp = np.fmax(M.amplitude(ds, observable, "up"), M.amplitude(ds, observable, "down"))
         res, parts = [], []
-        for i, f in enumerate(pk):
+        for i in range(len(pk)):
             zone = np.array([M.zone_of_peak(x, pk) == i for x in w])
             dev = abs(np.nanmax(amp[zone]) / np.max(lin[zone]) - 1.0)
             nl = bool(per.get(i)) or dev > M.NONLINEAR_TOL
             res.append(nl)
-            parts.append(f"{_PEAK[i]} peak: {'jump ' + M.fmt_regions(per[i]) if per.get(i) else 'no jump'}, "
-                         f"peak {dev:.0%} off linear")  # fmt: skip
+            jump = "jump " + M.fmt_regions(per[i]) if per.get(i) else "no jump"
+            parts.append(f"{_PEAK[i]} peak: {jump}, peak {dev:.0%} off linear")
         return CheckResult(
             verdict(all(res) and len(pk) == n), "; ".join(parts),
             f"a peak is non-linear if it has a jump region or its largest amplitude (either "
@@ -159,8 +162,9 @@ def steady_class(label, kind, period=None, min_period=None):
     return check
 
 
-def classes_in_range(label, lo, hi, allowed=None, forbidden=None, min_fraction=1.0,
-                     direction=None, what=""):
+def classes_in_range(
+    label, lo, hi, allowed=None, forbidden=None, min_fraction=1.0, direction=None, what=""
+):
     """Fraction of sweep points in (lo, hi) whose class is in ``allowed`` / not forbidden."""
 
     def check(D):

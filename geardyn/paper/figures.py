@@ -8,7 +8,6 @@ sweeps in two colours, and the corresponding linear response dashed.
 
 from __future__ import annotations
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from . import measure as M

@@ -197,7 +197,6 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
                     if err:
                         errors[k] = err
                     bar and bar.advance(t)
-                t1 = time.perf_counter()
                 t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
                     if bar else None  # fmt: skip
                 futs = [pool.submit(_build, e.key, cfg, _subset(e, cfg, data), out, formats)

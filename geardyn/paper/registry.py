@@ -113,8 +113,11 @@ class EntryData:
                     if obs in s.clamp:
                         continue
                     a = M.linear_amplitude(s, w, obs, "auto")
-                    ds[f"linear_{M.MEASURE_OF[obs]}"] = ("omega", a, {
-                        "long_name": f"corresponding linear response (eqs. 9-10), {obs}"})
+                    ds[f"linear_{M.MEASURE_OF[obs]}"] = (
+                        "omega",
+                        a,
+                        {"long_name": f"corresponding linear response (eqs. 9-10), {obs}"},
+                    )
                 out[label] = ds
             elif v.kind == "single":
                 r = self.single(label)

@@ -28,12 +28,16 @@ def _e(x) -> str:
 
 
 def _checks_table(checks) -> str:
-    rows = ["<tr><th>paper states</th><th>geardyn measures</th><th>verdict</th>"
-            "<th>how it was checked</th></tr>"]
+    rows = [
+        "<tr><th>paper states</th><th>geardyn measures</th><th>verdict</th>"
+        "<th>how it was checked</th></tr>"
+    ]
     for key, st, r in checks:
-        rows.append(f"<tr><td>{_e(st)}<br><span class=small>{_e(key)}</span></td>"
-                    f"<td>{_e(r.measured)}</td><td class=v style='color:{_COLOR[r.verdict]}'>"
-                    f"{_e(r.verdict)}</td><td class=small>{_e(r.explanation)}</td></tr>")
+        rows.append(
+            f"<tr><td>{_e(st)}<br><span class=small>{_e(key)}</span></td>"
+            f"<td>{_e(r.measured)}</td><td class=v style='color:{_COLOR[r.verdict]}'>"
+            f"{_e(r.verdict)}</td><td class=small>{_e(r.explanation)}</td></tr>"
+        )
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -69,9 +73,11 @@ def write_report(rep, path: Path) -> Path:
     for k, v in rep.results.items():
         e = entry(k)
         parts.append(f"<h2 id='{_e(k)}'>{_e(e.title)}</h2>")
-        parts.append(f"<div class=cap><b>Paper's caption and parameters (as read):</b> "
-                     f"{_e(e.caption)}<br><span class=small>presets: "
-                     f"{_e(', '.join(e.presets))}</span></div>")
+        parts.append(
+            f"<div class=cap><b>Paper's caption and parameters (as read):</b> "
+            f"{_e(e.caption)}<br><span class=small>presets: "
+            f"{_e(', '.join(e.presets))}</span></div>"
+        )
         if v.get("table"):
             parts.append(_table(v["table"]))
         for f in v["figures"]:
@@ -82,8 +88,11 @@ def write_report(rep, path: Path) -> Path:
         if v["checks"]:
             parts.append(_checks_table(v["checks"]))
         if v["datasets"]:
-            parts.append("<p class=small>Data: " + ", ".join(
-                f"<a href='{_e(d)}'>{_e(d)}</a>" for d in v["datasets"]) + "</p>")
+            parts.append(
+                "<p class=small>Data: "
+                + ", ".join(f"<a href='{_e(d)}'>{_e(d)}</a>" for d in v["datasets"])
+                + "</p>"
+            )
         for err in v["errors"]:
             parts.append(f"<pre>{_e(err)}</pre>")
     path.write_text("\n".join(parts), encoding="utf-8")

@@ -72,41 +72,78 @@ def _fem_close(D):
 
 
 _TABLE1 = Entry(
-    "table1", "Table 1: natural frequencies of the 3-DOF linear model",
+    "table1",
+    "Table 1: natural frequencies of the 3-DOF linear model",
     "Natural frequencies of the corresponding 3-DOF linear model, k-hat = k_b/k_h = 1, 5, 10 "
     "(m_g = 1 kg, I_g = 0.0008 kg m^2, d_g = 0.08 m, k_h = 2e8 N/m); rows of the extracted "
     "table are transposed (ERRATA.md).",
-    presets=("table1-k1", "table1-k5", "table1-k10"), table=_table1,
+    presets=("table1-k1", "table1-k5", "table1-k10"),
+    table=_table1,
     checks=tuple(
-        Check(f"table1-k{kh}", f"3-DOF natural frequencies for k-hat = {kh}: "
-              f"{', '.join(f'{v:.3f}' for v in p3)}",
-              C.frequencies(lambda D, kh=kh: preset(f"table1-k{kh}"), p3), quick=True)
+        Check(
+            f"table1-k{kh}",
+            f"3-DOF natural frequencies for k-hat = {kh}: {', '.join(f'{v:.3f}' for v in p3)}",
+            C.frequencies(lambda D, kh=kh: preset(f"table1-k{kh}"), p3),
+            quick=True,
+        )
         for kh, (p3, _) in _T1.items()
-    ) + (
-        Check("table1-fem", "The 3-DOF and FEM models give virtually the same frequencies.",
-              _fem_close, quick=True),
+    )
+    + (
+        Check(
+            "table1-fem",
+            "The 3-DOF and FEM models give virtually the same frequencies.",
+            _fem_close,
+            quick=True,
+        ),
         Check("table1-transverse", "psi_II is purely transverse.", _transverse, quick=True),
-        Check("table1-not-excited", "psi_II is not excited by e(t) (gear ratio 1): only two "
-              "peaks.", _not_excited, quick=True),
+        Check(
+            "table1-not-excited",
+            "psi_II is not excited by e(t) (gear ratio 1): only two peaks.",
+            _not_excited,
+            quick=True,
+        ),
     ),  # fmt: skip
 )
 
 _SEC44 = Entry(
-    "sec4.4", "Section 4.4: natural frequencies of the 2-DOF model (11)",
+    "sec4.4",
+    "Section 4.4: natural frequencies of the 2-DOF model (11)",
     "2-DOF model, y_g1 = 0: uncoupled set kappa22 = kappa23 = 0.25; coupled set kappa22 = "
-    "0.64, kappa23 = 0.10.", presets=("fig6a", "fig8a"),
-    table=lambda D: (["set", "geardyn", "paper"], [
-        ["uncoupled", ", ".join(f"{v:.3f}" for v in linear_modes(preset("fig6a")).frequencies),
-         "0.437, 1.144"],
-        ["coupled", ", ".join(f"{v:.3f}" for v in linear_modes(preset("fig8a")).frequencies),
-         "0.720, 1.101"]]),  # fmt: skip
+    "0.64, kappa23 = 0.10.",
+    presets=("fig6a", "fig8a"),
+    table=lambda D: (
+        ["set", "geardyn", "paper"],
+        [
+            [
+                "uncoupled",
+                ", ".join(f"{v:.3f}" for v in linear_modes(preset("fig6a")).frequencies),
+                "0.437, 1.144",
+            ],
+            [
+                "coupled",
+                ", ".join(f"{v:.3f}" for v in linear_modes(preset("fig8a")).frequencies),
+                "0.720, 1.101",
+            ],
+        ],
+    ),  # fmt: skip
     checks=(
-        Check("sec44-uncoupled", "omega_1 = 0.437, omega_2 = 1.144 for kappa22 = kappa23 = "
-              "0.25.", C.frequencies(lambda D: preset("fig6a"), (0.437, 1.144)), quick=True),
-        Check("sec44-coupled", "omega_1 = 0.720, omega_2 = 1.101 for kappa22 = 0.64, kappa23 "
-              "= 0.10.", C.frequencies(lambda D: preset("fig8a"), (0.720, 1.101),
-              note="ERRATA.md: eq. (11) gives 0.727; the printed 0.720 does not follow from "
-              "the equations."), quick=True),
+        Check(
+            "sec44-uncoupled",
+            "omega_1 = 0.437, omega_2 = 1.144 for kappa22 = kappa23 = 0.25.",
+            C.frequencies(lambda D: preset("fig6a"), (0.437, 1.144)),
+            quick=True,
+        ),
+        Check(
+            "sec44-coupled",
+            "omega_1 = 0.720, omega_2 = 1.101 for kappa22 = 0.64, kappa23 = 0.10.",
+            C.frequencies(
+                lambda D: preset("fig8a"),
+                (0.720, 1.101),
+                note="ERRATA.md: eq. (11) gives 0.727; the printed 0.720 does not follow from "
+                "the equations.",
+            ),
+            quick=True,
+        ),
     ),  # fmt: skip
 )
 
@@ -151,27 +188,47 @@ def _fig3_b(D):
 
 
 _FIG3 = Entry(
-    "fig3", "Figure 3: exact and approximate bearing deflection functions",
+    "fig3",
+    "Figure 3: exact and approximate bearing deflection functions",
     "Roller bearing, n = 10/9, k_r = 1e8 N/m^(10/9), Z = 15, b_b = 0.01 mm: exact law (6) and "
     "approximations A (clearance b_b) and B (1.63 b_b), eq. (7).",
     figures=_fig3_figures,
-    datasets=lambda D: {"fig3": __import__("xarray").Dataset(
-        {k: ("y", v) for k, v in __import__("geardyn.plot.bearing", fromlist=["x"])
-         .bearing_curves().items() if k in ("exact", "A", "B", "tangent")},
-        coords={"y": __import__("geardyn.plot.bearing", fromlist=["x"]).bearing_curves()["y"]})},
+    datasets=lambda D: {
+        "fig3": __import__("xarray").Dataset(
+            {
+                k: ("y", v)
+                for k, v in __import__("geardyn.plot.bearing", fromlist=["x"])
+                .bearing_curves()
+                .items()
+                if k in ("exact", "A", "B", "tangent")
+            },
+            coords={"y": __import__("geardyn.plot.bearing", fromlist=["x"]).bearing_curves()["y"]},
+        )
+    },
     checks=(
-        Check("fig3-linear", "Almost linear relationship for large displacements, y > 3 b.",
-              _fig3_linear, quick=True),
-        Check("fig3-B", "Approximation B (clearance 1.63 b) has the exact curve's slope beyond "
-              "3 b (read: is its tangent there).", _fig3_b, quick=True),
+        Check(
+            "fig3-linear",
+            "Almost linear relationship for large displacements, y > 3 b.",
+            _fig3_linear,
+            quick=True,
+        ),
+        Check(
+            "fig3-B",
+            "Approximation B (clearance 1.63 b) has the exact curve's slope beyond "
+            "3 b (read: is its tangent there).",
+            _fig3_b,
+            quick=True,
+        ),
     ),
 )
 
 
 # -- Fig. 4: HBM vs simulation -----------------------------------------------------------------
 def _fig4_specs(cfg):
-    return {"sim": sweep_spec(preset("fig4"), grid("fig4", cfg)),
-            "hbm": df_spec(preset("fig4"), grid("fig4", cfg, n=max(cfg.n_omega, 200)))}
+    return {
+        "sim": sweep_spec(preset("fig4"), grid("fig4", cfg)),
+        "hbm": df_spec(preset("fig4"), grid("fig4", cfg, n=max(cfg.n_omega, 200))),
+    }
 
 
 def _fig4_figures(D):
@@ -180,7 +237,9 @@ def _fig4_figures(D):
     fig = Figure(figsize=(10, 4), layout="constrained")
     for ax, obs, key in zip(fig.subplots(1, 2), ("y_g2", "p"), ("ya", "pa")):
         for d, c in (("up", "k"), ("down", "C3")):
-            ax.plot(sw.values, M.amplitude(sw, obs, d), "-", color=c, lw=1, label=f"simulation, {d}")
+            ax.plot(
+                sw.values, M.amplitude(sw, obs, d), "-", color=c, lw=1, label=f"simulation, {d}"
+            )
         ax.plot(pts["omega"], pts[key], "^", ms=2.5, mfc="none", color="C0",
                 label="HBM (all solutions)")  # fmt: skip
         ax.set(xlabel=r"$\Omega_h$", ylabel=f"{obs}_a")
@@ -220,15 +279,18 @@ def _fig4_check(obs):
 
 
 _FIG4 = Entry(
-    "fig4", "Figure 4: harmonic balance vs digital simulation (2-DOF)",
-    preset_record("fig4").description, presets=("fig4",), specs=_fig4_specs,
+    "fig4",
+    "Figure 4: harmonic balance vs digital simulation (2-DOF)",
+    preset_record("fig4").description,
+    presets=("fig4",),
+    specs=_fig4_specs,
     figures=_fig4_figures,
     datasets=lambda D: {"sim": D.default_datasets()["sim"], "hbm": D.raw("hbm").to_xarray()},
     checks=(
-        Check("fig4-y", "HBM and simulation are in very close agreement (y_g2a).",
-              _fig4_check("y_g2")),
-        Check("fig4-p", "HBM and simulation are in very close agreement (p_a).",
-              _fig4_check("p")),
+        Check(
+            "fig4-y", "HBM and simulation are in very close agreement (y_g2a).", _fig4_check("y_g2")
+        ),
+        Check("fig4-p", "HBM and simulation are in very close agreement (p_a).", _fig4_check("p")),
     ),
 )
 
@@ -298,16 +360,32 @@ def _fig5_jump(D):
 
 
 _FIG5 = Entry(
-    "fig5", "Figure 5: exact vs approximate bearing models (2-DOF)",
-    preset_record("fig5").description, presets=("fig5", "fig5-A", "fig5-B"), specs=_fig5_specs,
-    figures=lambda D: {"fig5": overlay_figure(
-        D, [("exact", "exact", "k-"), ("A", "A", "b:"), ("B", "B", "rs")], ("y_g2", "p"),
-        "Fig. 5: exact (-), approximation A (..), B (squares)")},
+    "fig5",
+    "Figure 5: exact vs approximate bearing models (2-DOF)",
+    preset_record("fig5").description,
+    presets=("fig5", "fig5-A", "fig5-B"),
+    specs=_fig5_specs,
+    figures=lambda D: {
+        "fig5": overlay_figure(
+            D,
+            [("exact", "exact", "k-"), ("A", "A", "b:"), ("B", "B", "rs")],
+            ("y_g2", "p"),
+            "Fig. 5: exact (-), approximation A (..), B (squares)",
+        )
+    },
     checks=(
-        Check("fig5-close", "Both approximations agree very closely with the exact bearing "
-              "model over the entire frequency range.", _fig5_close),
-        Check("fig5-jump", "The frequency of the jump at the first peak is predicted "
-              "accurately by both approximations.", _fig5_jump),
+        Check(
+            "fig5-close",
+            "Both approximations agree very closely with the exact bearing "
+            "model over the entire frequency range.",
+            _fig5_close,
+        ),
+        Check(
+            "fig5-jump",
+            "The frequency of the jump at the first peak is predicted "
+            "accurately by both approximations.",
+            _fig5_jump,
+        ),
     ),
 )
 
@@ -325,32 +403,54 @@ def _modal_entry(fig, obs, coupled):
                        for p in "abc")  # fmt: skip
     else:
         checks = (
-            Check(f"fig{fig}a-jumps", "Case (a): a jump at the first peak only.",
-                  C.jumps_at_peaks("a", obs, {0: True, 1: False})),
-            Check(f"fig{fig}a-linear", "Case (a): a linear model predicts the response for "
-                  "Omega_h > 0.6.", C.linear_beyond("a", obs, lo=0.6)),
-            Check(f"fig{fig}b-jumps", "Case (b): a jump at the second peak, the first peak "
-                  "continuous.", C.jumps_at_peaks("b", obs, {0: False, 1: True})),
-            Check(f"fig{fig}b-linear", "Case (b): a linear model is suitable for Omega_h < 0.8.",
-                  C.linear_beyond("b", obs, hi=0.8)),
-            Check(f"fig{fig}c-both", "Case (c): both peaks become non-linear.",
-                  C.nonlinear_peaks("c", obs)),
+            Check(
+                f"fig{fig}a-jumps",
+                "Case (a): a jump at the first peak only.",
+                C.jumps_at_peaks("a", obs, {0: True, 1: False}),
+            ),
+            Check(
+                f"fig{fig}a-linear",
+                "Case (a): a linear model predicts the response for Omega_h > 0.6.",
+                C.linear_beyond("a", obs, lo=0.6),
+            ),
+            Check(
+                f"fig{fig}b-jumps",
+                "Case (b): a jump at the second peak, the first peak continuous.",
+                C.jumps_at_peaks("b", obs, {0: False, 1: True}),
+            ),
+            Check(
+                f"fig{fig}b-linear",
+                "Case (b): a linear model is suitable for Omega_h < 0.8.",
+                C.linear_beyond("b", obs, hi=0.8),
+            ),
+            Check(
+                f"fig{fig}c-both",
+                "Case (c): both peaks become non-linear.",
+                C.nonlinear_peaks("c", obs),
+            ),
         )
     what = "coupled" if coupled else "uncoupled"
     return Entry(
-        f"fig{fig}", f"Figure {fig}: {M.MEASURE_OF[obs]} vs Omega_h, {what} modes (2-DOF)",
+        f"fig{fig}",
+        f"Figure {fig}: {M.MEASURE_OF[obs]} vs Omega_h, {what} modes (2-DOF)",
         " ".join(preset_record(n).description for n in names.values()),
-        presets=tuple(names.values()), specs=lambda cfg: sweeps_of(names, cfg),
-        figures=lambda D: {f"fig{fig}": response_figure(
-            D, [(p, _CAP[p]) for p in "abc"], obs, f"Fig. {fig}: {what} modes")},
+        presets=tuple(names.values()),
+        specs=lambda cfg: sweeps_of(names, cfg),
+        figures=lambda D: {
+            f"fig{fig}": response_figure(
+                D, [(p, _CAP[p]) for p in "abc"], obs, f"Fig. {fig}: {what} modes"
+            )
+        },
         checks=checks,
     )
 
 
 # -- Fig. 10: internal vs external excitation ---------------------------------------------------
 def _fig10_specs(cfg):
-    return {"internal": sweep_spec(preset("fig10-internal"), grid("fig10", cfg)),
-            "external": sweep_spec(preset("fig10-external"), grid("fig10", cfg))}
+    return {
+        "internal": sweep_spec(preset("fig10-internal"), grid("fig10", cfg)),
+        "external": sweep_spec(preset("fig10-external"), grid("fig10", cfg)),
+    }
 
 
 def _fig10_equal(D):
@@ -375,7 +475,7 @@ def _fig10_order(D):
         hi, lo = w > 1.05, w < 0.95
         fr += [float(np.mean(a[hi] > b[hi])), float(np.mean(a[lo] < b[lo]))]
     f = min(fr)
-    return CheckResult(verdict(f >= 0.9), f"fractions of points where the ordering holds: "
+    return CheckResult(verdict(f >= 0.9), "fractions of points where the ordering holds: "
                        + ", ".join(f"{x:.0%}" for x in fr),
                        "up sweeps, y_g2a and p_a, Omega > 1.05 (internal larger) and < 0.95 "
                        "(external larger); required >= 90 % of the points.", f)  # fmt: skip
@@ -389,7 +489,8 @@ def _fig10_regimes(which, expect, at):
         desc = "; ".join(f"{a} -> {b} between {w0:.3f} and {w1:.3f}" for w0, w1, a, b in tr)
         seq = [(a, b) for _, _, a, b in tr]
         ok = seq[: len(expect)] == expect and all(
-            abs(0.5 * (t[0] + t[1]) - x) <= tol for t, (x, tol) in zip(tr, at))
+            abs(0.5 * (t[0] + t[1]) - x) <= tol for t, (x, tol) in zip(tr, at)
+        )
         return CheckResult(verdict(ok), desc or "no regime change",
                            f"bearing (y_g2) contact regime along the up sweep; expected "
                            f"{' then '.join(f'{a} -> {b}' for a, b in expect)} at "
@@ -401,30 +502,61 @@ def _fig10_regimes(which, expect, at):
 
 
 _FIG10 = Entry(
-    "fig10", "Figure 10: internal vs external excitation (2-DOF)",
-    preset_record("fig10").description, presets=("fig10-internal", "fig10-external"),
+    "fig10",
+    "Figure 10: internal vs external excitation (2-DOF)",
+    preset_record("fig10").description,
+    presets=("fig10-internal", "fig10-external"),
     specs=_fig10_specs,
-    figures=lambda D: {"fig10": overlay_figure(
-        D, [("internal", "internal", "k-"), ("external", "external", "b:")], ("y_g2", "p"),
-        "Fig. 10: internal (-) vs external (..) excitation")},
+    figures=lambda D: {
+        "fig10": overlay_figure(
+            D,
+            [("internal", "internal", "k-"), ("external", "external", "b:")],
+            ("y_g2", "p"),
+            "Fig. 10: internal (-) vs external (..) excitation",
+        )
+    },
     checks=(
-        Check("fig10-equal", "Both excitations yield the same values at Omega = 1.0.",
-              _fig10_equal),
-        Check("fig10-order", "For Omega > 1 the internal excitation gives larger amplitudes, "
-              "the converse for Omega < 1.", _fig10_order),
-        Check("fig10-internal", "Internal excitation: only one jump, from the no-impact to the "
-              "single-sided impact regime, at Omega = 0.35.",
-              _fig10_regimes("internal", [("no impact", "single-sided impact")],
-                             [(0.35, 0.025)])),
-        Check("fig10-external", "External excitation: a jump-up from no-impact to double-sided "
-              "impact at Omega = 0.3 and a jump-down to single-sided impact at 0.4.",
-              _fig10_regimes("external", [("no impact", "double-sided impact"),
-                                          ("double-sided impact", "single-sided impact")],
-                             [(0.3, 0.05), (0.4, 0.05)])),
+        Check(
+            "fig10-equal", "Both excitations yield the same values at Omega = 1.0.", _fig10_equal
+        ),
+        Check(
+            "fig10-order",
+            "For Omega > 1 the internal excitation gives larger amplitudes, "
+            "the converse for Omega < 1.",
+            _fig10_order,
+        ),
+        Check(
+            "fig10-internal",
+            "Internal excitation: only one jump, from the no-impact to the "
+            "single-sided impact regime, at Omega = 0.35.",
+            _fig10_regimes("internal", [("no impact", "single-sided impact")], [(0.35, 0.025)]),
+        ),
+        Check(
+            "fig10-external",
+            "External excitation: a jump-up from no-impact to double-sided "
+            "impact at Omega = 0.3 and a jump-down to single-sided impact at 0.4.",
+            _fig10_regimes(
+                "external",
+                [
+                    ("no impact", "double-sided impact"),
+                    ("double-sided impact", "single-sided impact"),
+                ],
+                [(0.3, 0.05), (0.4, 0.05)],
+            ),
+        ),
     ),  # fmt: skip
 )
 
-ENTRIES = [_TABLE1, _SEC44, _FIG3, _FIG4, _FIG5, _modal_entry(6, "y_g2", False),
-           _modal_entry(7, "p", False), _modal_entry(8, "y_g2", True),
-           _modal_entry(9, "p", True), _FIG10]
+ENTRIES = [
+    _TABLE1,
+    _SEC44,
+    _FIG3,
+    _FIG4,
+    _FIG5,
+    _modal_entry(6, "y_g2", False),
+    _modal_entry(7, "p", False),
+    _modal_entry(8, "y_g2", True),
+    _modal_entry(9, "p", True),
+    _FIG10,
+]
 _ = (AGREES, INCONCLUSIVE, omega_grid)

@@ -63,9 +63,11 @@ def _twins_notes(D):
     k = int(np.argmin(np.abs(sw.values - 0.85)))
     for d in ("up", "down"):
         i = sw._d(d)
-        rows.append(f"<li>warm-started {d} sweep (Figs 23(b)/24(b) set), Omega = "
-                    f"{sw.values[k]:.4f}: <b>{sw.kinds(d)[k]}</b>, period "
-                    f"{sw.data['period'][i, k]}, lambda {sw.data['lyapunov'][i, k]:+.4f}</li>")
+        rows.append(
+            f"<li>warm-started {d} sweep (Figs 23(b)/24(b) set), Omega = "
+            f"{sw.values[k]:.4f}: <b>{sw.kinds(d)[k]}</b>, period "
+            f"{sw.data['period'][i, k]}, lambda {sw.data['lyapunov'][i, k]:+.4f}</li>"
+        )
     return ("Figures 12 and 15 print the same parameters and Omega_h = 0.85. What geardyn "
             "finds at 0.85 from different starts:<ul>" + "".join(rows) + "</ul>"
             "Zero initial conditions keep the symmetric motion y_g1 = -y_g2 exactly (an "
@@ -78,38 +80,56 @@ def _twins_notes(D):
 def _class_entry(fig):
     name = f"fig{fig}"
     kind, period = _CLASS_OF[fig]
-    specs = (_twins_specs if fig in (12, 15) else
-             (lambda cfg: {"rest": single_spec(preset(name), preset_record(name).omegas[0])}))
-    checks = [Check(f"{name}-class", preset_record(name).statement,
-                    C.steady_class("rest", kind, period))]
+    specs = (
+        _twins_specs
+        if fig in (12, 15)
+        else (lambda cfg: {"rest": single_spec(preset(name), preset_record(name).omegas[0])})
+    )
+    checks = [
+        Check(f"{name}-class", preset_record(name).statement, C.steady_class("rest", kind, period))
+    ]
     if fig in (12, 15):
         other = "chaotic" if fig == 12 else "subharmonic"
-        checks.append(Check(
-            f"{name}-kick", f"(Investigation) the same set at 0.85 from a small asymmetric "
-            f"kick (y_g1 = 1e-3) off the symmetric subspace: a {kind.replace('-', ' ')} "
-            f"response (the other caption claims {other}).",
-            C.steady_class("kick", kind, period)))
+        checks.append(
+            Check(
+                f"{name}-kick",
+                f"(Investigation) the same set at 0.85 from a small asymmetric "
+                f"kick (y_g1 = 1e-3) off the symmetric subspace: a {kind.replace('-', ' ')} "
+                f"response (the other caption claims {other}).",
+                C.steady_class("kick", kind, period),
+            )
+        )
     return Entry(
-        name, f"Figure {fig}: {kind.replace('-', ' ')} response", preset_record(name).description,
-        presets=(name,), specs=specs,
+        name,
+        f"Figure {fig}: {kind.replace('-', ' ')} response",
+        preset_record(name).description,
+        presets=(name,),
+        specs=specs,
         # Figs 12 and 15 share their runs: Fig. 12 shows the start from rest, Fig. 15 the
         # asymmetric kick (one render each, half the plotting time)
-        figures=lambda D: _traj_figures(D, ["kick" if fig == 15 else "rest"],
-                                        ("y_g1", "y_g2", "p"), f"{name}-"),
-        checks=tuple(checks), notes=_twins_notes if fig in (12, 15) else None,
+        figures=lambda D: _traj_figures(
+            D, ["kick" if fig == 15 else "rest"], ("y_g1", "y_g2", "p"), f"{name}-"
+        ),
+        checks=tuple(checks),
+        notes=_twins_notes if fig in (12, 15) else None,
     )
 
 
 # -- Fig. 16: spectra ---------------------------------------------------------------------------
 def _fig16_specs(cfg):
-    return {f"fig{f}": single_spec(preset(f"fig{f}"), preset_record(f"fig{f}").omegas[0])
-            for f in range(11, 16)}
+    return {
+        f"fig{f}": single_spec(preset(f"fig{f}"), preset_record(f"fig{f}").omegas[0])
+        for f in range(11, 16)
+    }
 
 
 def _fig16_figures(D):
     fig = Figure(figsize=(14, 3.2), layout="constrained")
-    for ax, f, t in zip(fig.subplots(1, 5), range(11, 16),
-                        ("period-one", "period-two", "period-six", "quasi-periodic", "chaos")):
+    for ax, f, t in zip(
+        fig.subplots(1, 5),
+        range(11, 16),
+        ("period-one", "period-two", "period-six", "quasi-periodic", "chaos"),
+    ):
         tr = D.single(f"fig{f}")["trajectory"]
         n = tr.dense.shape[0] // tr.n_periods
         fr, a = amplitude_spectrum(tr.y_g2, n)
@@ -140,10 +160,20 @@ def _fig16_ratio(D):
 
 
 _FIG16 = Entry(
-    "fig16", "Figure 16: spectra of the five classes", preset_record("fig16").description,
-    presets=("fig16",), specs=_fig16_specs, figures=_fig16_figures,
-    checks=(Check("fig16-ratio", "The quasi-periodic solution has two frequencies at a ratio "
-                  "omega_1/omega_2 of about 8 (irrational).", _fig16_ratio),),
+    "fig16",
+    "Figure 16: spectra of the five classes",
+    preset_record("fig16").description,
+    presets=("fig16",),
+    specs=_fig16_specs,
+    figures=_fig16_figures,
+    checks=(
+        Check(
+            "fig16-ratio",
+            "The quasi-periodic solution has two frequencies at a ratio "
+            "omega_1/omega_2 of about 8 (irrational).",
+            _fig16_ratio,
+        ),
+    ),
 )
 
 
@@ -195,36 +225,72 @@ def _cascade(D):
 
 
 _FIG17 = Entry(
-    "fig17", "Figure 17: period-doubling route to chaos", preset_record("fig17").description,
-    presets=("fig17",), specs=_route_specs("fig17", "down"),
+    "fig17",
+    "Figure 17: period-doubling route to chaos",
+    preset_record("fig17").description,
+    presets=("fig17",),
+    specs=_route_specs("fig17", "down"),
     figures=_route_figures("fig17", "down"),
     checks=(
-        Check("fig17-1.5", "Period-one (harmonic) at Omega_h = 1.5 from rest.",
-              C.steady_class("1.5", "harmonic", 1), quick=True),
-        Check("fig17-1.48", "Period-two at Omega_h = 1.48.",
-              C.steady_class("1.48", "subharmonic", 2), quick=True),
-        Check("fig17-1.44", "Period-four at Omega_h = 1.44.",
-              C.steady_class("1.44", "subharmonic", 4), quick=True),
-        Check("fig17-1.402", "Period-eight at Omega_h = 1.402.",
-              C.steady_class("1.402", "subharmonic", 8), quick=True),
-        Check("fig17-1.4", "Chaos at Omega_h = 1.4.", C.steady_class("1.4", "chaotic"),
-              quick=True),
-        Check("fig17-cascade", "The single-peak spectrum becomes broadband through period "
-              "doubling as Omega_h decreases.", _cascade),
+        Check(
+            "fig17-1.5",
+            "Period-one (harmonic) at Omega_h = 1.5 from rest.",
+            C.steady_class("1.5", "harmonic", 1),
+            quick=True,
+        ),
+        Check(
+            "fig17-1.48",
+            "Period-two at Omega_h = 1.48.",
+            C.steady_class("1.48", "subharmonic", 2),
+            quick=True,
+        ),
+        Check(
+            "fig17-1.44",
+            "Period-four at Omega_h = 1.44.",
+            C.steady_class("1.44", "subharmonic", 4),
+            quick=True,
+        ),
+        Check(
+            "fig17-1.402",
+            "Period-eight at Omega_h = 1.402.",
+            C.steady_class("1.402", "subharmonic", 8),
+            quick=True,
+        ),
+        Check("fig17-1.4", "Chaos at Omega_h = 1.4.", C.steady_class("1.4", "chaotic"), quick=True),
+        Check(
+            "fig17-cascade",
+            "The single-peak spectrum becomes broadband through period "
+            "doubling as Omega_h decreases.",
+            _cascade,
+        ),
     ),
 )
 _FIG18 = Entry(
-    "fig18", "Figure 18: quasi-periodic route to chaos", preset_record("fig18").description,
-    presets=("fig18",), specs=_route_specs("fig18", "up"), figures=_route_figures("fig18", "up"),
+    "fig18",
+    "Figure 18: quasi-periodic route to chaos",
+    preset_record("fig18").description,
+    presets=("fig18",),
+    specs=_route_specs("fig18", "up"),
+    figures=_route_figures("fig18", "up"),
     checks=(
-        Check("fig18-1.1", "A period-three solution at Omega_h = 1.1.",
-              C.steady_class("1.1", "subharmonic", 3)),
-        Check("fig18-1.2", "Quasi-periodic at Omega_h = 1.2.",
-              C.steady_class("1.2", "quasi-periodic")),
-        Check("fig18-1.3", "A deformed closed orbit (still quasi-periodic) at 1.3.",
-              C.steady_class("1.3", "quasi-periodic")),
-        Check("fig18-1.4", "A chaotic strange attractor at Omega_h = 1.4.",
-              C.steady_class("1.4", "chaotic")),
+        Check(
+            "fig18-1.1",
+            "A period-three solution at Omega_h = 1.1.",
+            C.steady_class("1.1", "subharmonic", 3),
+        ),
+        Check(
+            "fig18-1.2", "Quasi-periodic at Omega_h = 1.2.", C.steady_class("1.2", "quasi-periodic")
+        ),
+        Check(
+            "fig18-1.3",
+            "A deformed closed orbit (still quasi-periodic) at 1.3.",
+            C.steady_class("1.3", "quasi-periodic"),
+        ),
+        Check(
+            "fig18-1.4",
+            "A chaotic strange attractor at Omega_h = 1.4.",
+            C.steady_class("1.4", "chaotic"),
+        ),
     ),
 )
 
@@ -238,22 +304,28 @@ def _shift_up(D):
     f = [M.peaks(D.system(p), 0.1, 2.0, "p") for p in "abc"]
     sec = [x[1] if len(x) > 1 else np.nan for x in f]
     ok = sec[0] < sec[1] < sec[2] or (len(f[2]) < 2)
-    return CheckResult(verdict(ok), "second linear peak at " + ", ".join(f"{x:.3f}" for x in sec)
-                       + " for k-hat = 1, 5, 10", "linear p_a peaks.", float(sec[-1]))
+    return CheckResult(
+        verdict(ok),
+        "second linear peak at " + ", ".join(f"{x:.3f}" for x in sec) + " for k-hat = 1, 5, 10",
+        "linear p_a peaks.",
+        float(sec[-1]),
+    )
 
 
 def _param_entry(fig, obs, names, panels, checks):
     return Entry(
-        f"fig{fig}", f"Figure {fig}: {M.MEASURE_OF[obs]} vs Omega_h",
+        f"fig{fig}",
+        f"Figure {fig}: {M.MEASURE_OF[obs]} vs Omega_h",
         " ".join(preset_record(n).description for n in names.values()),
-        presets=tuple(names.values()), specs=lambda cfg: sweeps_of(names, cfg),
+        presets=tuple(names.values()),
+        specs=lambda cfg: sweeps_of(names, cfg),
         figures=lambda D: {f"fig{fig}": response_figure(D, panels, obs, f"Fig. {fig}")},
         checks=tuple(checks),
     )
 
 
 def _kh(fig, p):
-    return {"a": f"(a) k-hat = 1", "b": f"(b) k-hat = 5", "c": f"(c) k-hat = 10"}[p]
+    return {"a": "(a) k-hat = 1", "b": "(b) k-hat = 5", "c": "(c) k-hat = 10"}[p]
 
 
 _ENTRIES_PARAM = []
@@ -327,9 +399,12 @@ def _preload(D):
         names = np.concatenate([M.class_names(sw, d) for d in ("up", "down")])
         cnt[p] = int(np.isin(names, _APER).sum())
     ok = cnt["a"] > 0 and cnt["c"] <= 0.5 * cnt["a"]
-    return CheckResult(verdict(ok), f"subharmonic/quasi-periodic/chaotic points: (a) {cnt['a']}, "
-                       f"(c) {cnt['c']}", "both sweeps; 'most replaced' read as (c) has at most "
-                       "half the count of (a).", float(cnt["c"]))
+    return CheckResult(
+        verdict(ok),
+        f"subharmonic/quasi-periodic/chaotic points: (a) {cnt['a']}, (c) {cnt['c']}",
+        "both sweeps; 'most replaced' read as (c) has at most half the count of (a).",
+        float(cnt["c"]),
+    )
 
 
 for _fig, _obs in ((27, "y_g1"), (28, "p")):
@@ -351,11 +426,18 @@ def _double_second(D):
     sw = D.resp("c")
     pk = M.peaks(D.system("c"), 0.1, 2.0, "p")
     zone = np.array([M.zone_of_peak(w, pk) == 1 for w in sw.values])
-    n = sum(int(np.sum(M.regime_names(sw, "y_g1", d)[zone] == "double-sided impact"))
-            for d in ("up", "down"))
-    return CheckResult(verdict(n > 0), f"{n} double-sided impact points in the second peak's "
-                       f"zone (linear peak {pk[1]:.3f})" if len(pk) > 1 else "one peak only",
-                       "bearing y_g1 regime, both sweeps.", float(n))
+    n = sum(
+        int(np.sum(M.regime_names(sw, "y_g1", d)[zone] == "double-sided impact"))
+        for d in ("up", "down")
+    )
+    return CheckResult(
+        verdict(n > 0),
+        f"{n} double-sided impact points in the second peak's zone (linear peak {pk[1]:.3f})"
+        if len(pk) > 1
+        else "one peak only",
+        "bearing y_g1 regime, both sweeps.",
+        float(n),
+    )
 
 
 # -- Section 6: Munro ----------------------------------------------------------------------------
@@ -381,28 +463,37 @@ def _table2(D):
 def _table2_kappa(D):
     s = preset("munro-1")
     k = s.scale.k_b1 / s.scale.k_h * s.kappa13
-    return CheckResult(verdict(abs(k - s.kappa11) <= 0.005), f"k_b/k_h x kappa_13 = {k:.3f} vs "
-                       f"kappa_11 = {s.kappa11}", "eqs. (3f-g): kappa_ii = k_b m_c1 / (k_h "
-                       "m_g) = (k_b/k_h) kappa_i3 at the design load; Table 2's kappa_ii do "
-                       "not follow from its k_b, k_h and kappa_i3 (masses are not given).", k)
+    return CheckResult(
+        verdict(abs(k - s.kappa11) <= 0.005),
+        f"k_b/k_h x kappa_13 = {k:.3f} vs kappa_11 = {s.kappa11}",
+        "eqs. (3f-g): kappa_ii = k_b m_c1 / (k_h "
+        "m_g) = (k_b/k_h) kappa_i3 at the design load; Table 2's kappa_ii do "
+        "not follow from its k_b, k_h and kappa_i3 (masses are not given).",
+        k,
+    )
 
 
 def _fig30a(D):
     pk = M.peaks(D.system("DL"), 0.3, 1.8, "dte")
     j30 = M.jumps_per_peak(D.resp("Fm/Fah=30"), "dte", pk).get(1, [])
     j10 = M.jumps_per_peak(D.resp("Fm/Fah=10"), "dte", pk).get(1, [])
-    return CheckResult(verdict(bool(j10) and not j30), f"second-peak jump: F_m/F_ah = 30: "
-                       f"{M.fmt_regions(j30)}; 10: {M.fmt_regions(j10)}",
-                       "jump regions of DTE_a (up/down sweeps) in the second peak's zone.",
-                       float(len(j10)))
+    return CheckResult(
+        verdict(bool(j10) and not j30),
+        f"second-peak jump: F_m/F_ah = 30: {M.fmt_regions(j30)}; 10: {M.fmt_regions(j10)}",
+        "jump regions of DTE_a (up/down sweeps) in the second peak's zone.",
+        float(len(j10)),
+    )
 
 
 def _fig30b(D):
     a = np.nanmax(D.resp("DL").measure("dte_a", "up"))
     b = np.nanmax(D.resp("zeta33=0.05").measure("dte_a", "up"))
-    return CheckResult(verdict(abs(a / b - 1) > 0.1), f"peak DTE_a: zeta33 = 0.015: {a:.4g}, "
-                       f"0.05: {b:.4g}", "'alters the response drastically' read as peak "
-                       "changes by > 10 %.", a / b)
+    return CheckResult(
+        verdict(abs(a / b - 1) > 0.1),
+        f"peak DTE_a: zeta33 = 0.015: {a:.4g}, 0.05: {b:.4g}",
+        "'alters the response drastically' read as peak changes by > 10 %.",
+        a / b,
+    )
 
 
 def _munro_entry(key, names, title, checks, extra_table=None, figure_curves=None):
@@ -411,9 +502,16 @@ def _munro_entry(key, names, title, checks, extra_table=None, figure_curves=None
             return {key: overlay_figure(D, figure_curves, ("dte",), title)}
         return {key: response_figure(D, [(lab, lab) for lab in D.labels()], "dte", title)}
 
-    return Entry(key, title, " ".join(preset_record(n).description for n in names),
-                 presets=tuple(names), specs=None, figures=figs, checks=tuple(checks),
-                 table=extra_table)
+    return Entry(
+        key,
+        title,
+        " ".join(preset_record(n).description for n in names),
+        presets=tuple(names),
+        specs=None,
+        figures=figs,
+        checks=tuple(checks),
+        table=extra_table,
+    )
 
 
 def _load_specs(name, cfg):
@@ -421,45 +519,74 @@ def _load_specs(name, cfg):
 
 
 _FIG29 = Entry(
-    "fig29", "Table 2 and Figure 29: Munro's rig at the design load",
-    preset_record("munro-1").description, presets=("munro-1",),
-    specs=lambda cfg: {"DL": _munro_specs(cfg)["DL"]}, table=_table2,
-    figures=lambda D: {"fig29": response_figure(D, [("DL", "design load")], "dte",
-                                                "Fig. 29: theory at the design load")},
+    "fig29",
+    "Table 2 and Figure 29: Munro's rig at the design load",
+    preset_record("munro-1").description,
+    presets=("munro-1",),
+    specs=lambda cfg: {"DL": _munro_specs(cfg)["DL"]},
+    table=_table2,
+    figures=lambda D: {
+        "fig29": response_figure(
+            D, [("DL", "design load")], "dte", "Fig. 29: theory at the design load"
+        )
+    },
     checks=(
-        Check("table2-kappa", "Table 2 parameters are consistent with eq. (3f-g).",
-              _table2_kappa, quick=True),
-        Check("fig29-nojump", "The theory shows no jump at the second peak (the experiment "
-              "does).", lambda D: C.jumps_at_peaks("DL", "dte", {1: False})(D)),
+        Check(
+            "table2-kappa",
+            "Table 2 parameters are consistent with eq. (3f-g).",
+            _table2_kappa,
+            quick=True,
+        ),
+        Check(
+            "fig29-nojump",
+            "The theory shows no jump at the second peak (the experiment does).",
+            lambda D: C.jumps_at_peaks("DL", "dte", {1: False})(D),
+        ),
     ),
 )
 _FIG30 = Entry(
-    "fig30", "Figure 30: effect of F_m/F_ah and zeta_33 at the design load",
+    "fig30",
+    "Figure 30: effect of F_m/F_ah and zeta_33 at the design load",
     "(a) F_m/F_ah = 30 (dashed) vs 10 (solid); (b) zeta33 = 0.05 (dashed) vs 0.015 (solid), "
     "design load (Table 2). F_ah = F_m/30 and F_m/10 as the caption says (Table 2's 0.0058 is "
-    "F_m/31.6).", presets=("munro-1",),
+    "F_m/31.6).",
+    presets=("munro-1",),
     specs=lambda cfg: {k: v for k, v in _munro_specs(cfg).items()},
-    figures=lambda D: {"fig30a": overlay_figure(D, [("Fm/Fah=30", "F_m/F_ah = 30", "b--"),
-                                                    ("Fm/Fah=10", "F_m/F_ah = 10", "k-")],
-                                                ("dte",), "Fig. 30(a)"),
-                       "fig30b": overlay_figure(D, [("zeta33=0.05", "zeta33 = 0.05", "b--"),
-                                                    ("DL", "zeta33 = 0.015", "k-")],
-                                                ("dte",), "Fig. 30(b)")},
+    figures=lambda D: {
+        "fig30a": overlay_figure(
+            D,
+            [("Fm/Fah=30", "F_m/F_ah = 30", "b--"), ("Fm/Fah=10", "F_m/F_ah = 10", "k-")],
+            ("dte",),
+            "Fig. 30(a)",
+        ),
+        "fig30b": overlay_figure(
+            D,
+            [("zeta33=0.05", "zeta33 = 0.05", "b--"), ("DL", "zeta33 = 0.015", "k-")],
+            ("dte",),
+            "Fig. 30(b)",
+        ),
+    },
     checks=(
-        Check("fig30a", "Reducing F_m/F_ah from 30 to 10 gives a jump at the second peak.",
-              _fig30a),
-        Check("fig30b", "A change of damping (zeta33 = 0.05 vs 0.015) alters the response.",
-              _fig30b),
+        Check(
+            "fig30a", "Reducing F_m/F_ah from 30 to 10 gives a jump at the second peak.", _fig30a
+        ),
+        Check(
+            "fig30b", "A change of damping (zeta33 = 0.05 vs 0.015) alters the response.", _fig30b
+        ),
     ),
 )
 
 
 def _load_entry(fig, name, load, checks):
     return Entry(
-        f"fig{fig}", f"Figure {fig}: Munro's rig at {load}", preset_record(name).description,
-        presets=(name,), specs=lambda cfg: _load_specs(name, cfg),
-        figures=lambda D: {f"fig{fig}": response_figure(D, [(name, load)], "dte",
-                                                        f"Fig. {fig}: theory at {load}")},
+        f"fig{fig}",
+        f"Figure {fig}: Munro's rig at {load}",
+        preset_record(name).description,
+        presets=(name,),
+        specs=lambda cfg: _load_specs(name, cfg),
+        figures=lambda D: {
+            f"fig{fig}": response_figure(D, [(name, load)], "dte", f"Fig. {fig}: theory at {load}")
+        },
         checks=tuple(checks),
     )
 
@@ -484,11 +611,21 @@ def _beyond_second(D):
     w2 = linear_modes(s).frequencies
     pk = M.peaks(s, 0.3, 1.8, "dte")
     hi = pk[1] if len(pk) > 1 else w2[-1]
-    return C.classes_in_range("munro-0.25", float(hi), 1.8, ["quasi-periodic", "chaotic"],
-                              min_fraction=0.5, what=f"beyond the second linear peak "
-                              f"{hi:.3f}; 'dictate' read as a majority;")(D)
+    return C.classes_in_range(
+        "munro-0.25",
+        float(hi),
+        1.8,
+        ["quasi-periodic", "chaotic"],
+        min_fraction=0.5,
+        what=f"beyond the second linear peak {hi:.3f}; 'dictate' read as a majority;",
+    )(D)
 
 
-ENTRIES = ([_class_entry(f) for f in range(11, 16)] + [_FIG16, _FIG17, _FIG18]
-           + _ENTRIES_PARAM + [_FIG29, _FIG30] + _FIG31_33)
+ENTRIES = (
+    [_class_entry(f) for f in range(11, 16)]
+    + [_FIG16, _FIG17, _FIG18]
+    + _ENTRIES_PARAM
+    + [_FIG29, _FIG30]
+    + _FIG31_33
+)
 _ = (_munro_entry,)

@@ -30,8 +30,16 @@ from ..analysis import classify
 from ..integrate import SaveAt, simulate
 from ._base import RunConfig
 
-__all__ = ["StudySpec", "run_study", "sweep_spec", "single_spec", "df_spec", "omega_grid",
-           "trajectory_dataset"]
+__all__ = [
+    "StudySpec",
+    "run_study",
+    "sweep_spec",
+    "single_spec",
+    "df_spec",
+    "omega_grid",
+    "trajectory_dataset",
+]
+
 
 @dataclass(frozen=True)
 class StudySpec:

@@ -531,10 +531,12 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         found = True
                     else:
                         # same sign: an extremum (sign change of u') may cross and return.
-                        # It can reach the boundary only if |g| <= max|u''| h^2 / 2, and
-                        # max|u''| is bounded by the sum of the end values (h is 1/16 of the
-                        # fastest period, so u'' cannot vanish at both ends and peak between)
-                        reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2
+                        # With u'(te) = 0 inside, |g(te) - g(end)| <= M d^2 / 2 from the
+                        # nearer end (d <= h/2), so a crossing needs min|g_end| <= M h^2 / 8,
+                        # M = max|u''| on the interval. M is bounded by the sum of the end
+                        # values (h is 1/16 of the fastest period: u'' cannot vanish at both
+                        # ends and peak between); a factor 2 of safety on top.
+                        reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2 / 4.0
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
                             t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
                             te = _root_rate(r, i, ta, tb, v0, t0, tau_s, hom, V, A, c, lam,

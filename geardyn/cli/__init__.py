@@ -93,3 +93,6 @@ main.add_command(simulate_cmd)
 from .run_cmd import run_cmd  # noqa: E402
 
 main.add_command(run_cmd)
+from .paper_cmd import paper_cmd  # noqa: E402
+
+main.add_command(paper_cmd)

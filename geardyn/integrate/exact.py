@@ -714,31 +714,63 @@ def _guess_extremum(lo, hi, g0, v0, g1, v1):
 
 
 @njit(cache=True)
+def _coord(r, i, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+           psi_T, eta):  # fmt: skip
+    """(u_i, u_i') at tau: the two rows of the closed form that a root search needs."""
+    ns = eta.shape[0]
+    n = ns // 2
+    Eh = cmath.exp(1j * (om_h * tau + psi_h))
+    ET = cmath.exp(1j * (om_T * tau + psi_T))
+    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
+    d = tau - tau_s
+    u = 0.0
+    ud = 0.0
+    for k in range(ns):
+        e = eta[k] + cmath.exp(lam[r, k] * d) * hom[k]
+        u += (V[r, i, k] * e).real
+        ud += (V[r, n + i, k] * e).real
+    return u, ud
+
+
+@njit(cache=True)
 def _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT,
                 zero, gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
     Safeguarded Newton (rtsafe): Newton steps on the closed form (g' = u_i'), bisection
-    whenever a step leaves the bracket; stops when the step is below round-off.
+    whenever a step leaves the bracket. It stops when the step is below round-off, or when
+    the quadratic-convergence estimate K dx^2 (K = |g''| / 2|g'| from the last two slopes)
+    says the next step would be.
     """
-    n = xt.shape[0] // 2
     t = t0 if lo < t0 < hi else hi
+    t_prev = t
+    gd_prev = 0.0
+    newton = False
     for _ in range(100):
-        _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-               psi_T, eta, xt)  # fmt: skip
-        g = xt[i] - off
+        u, gd = _coord(r, i, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
+                       om_T, psi_T, eta)  # fmt: skip
+        g = u - off
         if abs(g) <= 2e-16 * (1.0 + abs(off)):  # at the round-off level of the closed form
             return t
         if g * s0 > 0.0:
             lo = t
         else:
             hi = t
-        gd = xt[n + i]
         tn = t - g / gd if gd != 0.0 else 0.5 * (lo + hi)
-        if not (lo < tn < hi):
+        stepped = lo < tn < hi
+        if not stepped:
             tn = 0.5 * (lo + hi)
-        if abs(tn - t) <= 2e-16 * max(abs(t), 1.0) or hi - lo <= 4e-16 * max(abs(hi), 1.0):
+        dx = abs(tn - t)
+        tol = 2e-16 * max(abs(t), 1.0)
+        if dx <= tol or hi - lo <= 2.0 * tol:
             return tn
+        if stepped and newton and t != t_prev:
+            K = abs((gd - gd_prev) / (t - t_prev)) / (2.0 * abs(gd))
+            if K * dx * dx <= tol:
+                return tn
+        newton = stepped
+        t_prev = t
+        gd_prev = gd
         t = tn
     return t
 

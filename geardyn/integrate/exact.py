@@ -259,16 +259,6 @@ def _state(r, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h
 
 
 @njit(cache=True)
-def _state_grid(r, j, tau, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg, Eh, ET, eta, x):
-    """x at grid point j (time tau) from tabulated exponentials: no exp evaluated."""
-    ns = x.shape[0]
-    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
-    for k in range(ns):
-        eta[k] += Lg[r, j, k] * homg[k]
-    _to_state(r, V, eta, x)
-
-
-@njit(cache=True)
 def _to_state(r, V, eta, x):
     """x = Re(V_r eta): modal to physical state."""
     ns = x.shape[0]
@@ -277,6 +267,47 @@ def _to_state(r, V, eta, x):
         for k in range(ns):
             s += (V[r, i, k] * eta[k]).real
         x[i] = s
+
+
+@njit(cache=True)
+def _coords_grid(r, j, tau, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg, Eh, ET, om_h, om_T,
+                 switching, eta, etad, ub, vb, accb):  # fmt: skip
+    """(u, u', u'') of every switching coordinate at grid point j, from the modal form.
+
+    Only the rows the bracketing needs are formed (no full state, no exponential): modal
+    state eta = P(t) + Lg homg and modal rate eta' = P'(t) + lambda Lg homg.
+    """
+    ns = eta.shape[0]
+    n = ns // 2
+    Ehc = Eh.conjugate()
+    ETc = ET.conjugate()
+    for k in range(ns):
+        hk = Lg[r, j, k] * homg[k]
+        if zero[r, k]:
+            p = cm[r, k] * tau
+            pd = cm[r, k]
+        else:
+            p = cm[r, k]
+            pd = 0j
+        ah = bph[r, k] * Eh
+        bh = bmh[r, k] * Ehc
+        aT = bpT[r, k] * ET
+        bT = bmT[r, k] * ETc
+        eta[k] = p + ah + bh + aT + bT + hk
+        etad[k] = pd + 1j * om_h * (ah - bh) + 1j * om_T * (aT - bT) + lam[r, k] * hk
+    for i in range(n):
+        if not switching[i]:
+            continue
+        u = 0.0
+        v = 0.0
+        a = 0.0
+        for k in range(ns):
+            u += (V[r, i, k] * eta[k]).real
+            v += (V[r, n + i, k] * eta[k]).real
+            a += (V[r, n + i, k] * etad[k]).real
+        ub[i] = u
+        vb[i] = v
+        accb[i] = a
 
 
 @njit(cache=True)
@@ -403,6 +434,11 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
     eta = np.zeros(ns, np.complex128)
     hom = np.zeros(ns, np.complex128)
     homg = np.zeros(ns, np.complex128)  # hom * exp(-lambda t_s), for grid evaluations
+    etad = np.zeros(ns, np.complex128)
+    ua = np.zeros(n)  # switching coordinates, rates at the interval ends
+    va = np.zeros(n)
+    ub = np.zeros(n)
+    vb = np.zeros(n)
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
@@ -459,6 +495,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
         a_valid = False
+        end_full = True  # xa holds the full state at ta
         j = 0
         safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, gap)
         while j < n_sub:
@@ -470,27 +507,29 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
                        om_T, psi_T, eta, xa)  # fmt: skip
                 counters[0] += 1
-                for i in range(ns):
-                    if not abs(xa[i]) <= RUNAWAY_LIMIT:
-                        final[:] = xa
-                        return RUNAWAY, max(kept, 0), n_log
+                end_full = True
                 break
             tb = (j + 1) * dt_sub
             if j + 1 == n_sub:
                 tb = T
             if grid_ok:
-                _state_grid(r, j + 1, tb, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg,
-                            Ph[j + 1] * eph, PT[j + 1] * epT, eta, xb)  # fmt: skip
+                _coords_grid(r, j + 1, tb, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg,
+                             Ph[j + 1] * eph, PT[j + 1] * epT, om_h, om_T, switching, eta,
+                             etad, ub, vb, ab)  # fmt: skip
             else:
                 _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
                        om_T, psi_T, eta, xb)  # fmt: skip
-            if not a_valid:  # accelerations at ta (kept from the previous interval)
+                _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+                for i in range(n):
+                    ub[i] = xb[i]
+                    vb[i] = xb[n + i]
+                    ab[i] = xd[n + i]
+            if not a_valid:  # values at ta (kept from the previous interval otherwise)
                 _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
                 for i in range(n):
+                    ua[i] = xa[i]
+                    va[i] = xa[n + i]
                     aa[i] = xd[n + i]
-            _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
-            for i in range(n):
-                ab[i] = xd[n + i]
             # --- earliest crossing of every element in (ta, tb] ------------------------------
             t_hit = 2.0 * T
             for i in range(n):
@@ -503,10 +542,10 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                     if zone[i] == -1 and side == 0:
                         continue
                     off = gap[i] if side == 0 else -gap[i]
-                    g0 = xa[i] - off
-                    g1 = xb[i] - off
-                    v0 = xa[n + i]
-                    v1 = xb[n + i]
+                    g0 = ua[i] - off
+                    g1 = ub[i] - off
+                    v0 = va[i]
+                    v1 = vb[i]
                     if abs(g0) <= 1e-15 * (1.0 + gap[i]):
                         # on the boundary (just switched, or two elements switched together):
                         # the side the motion goes to is given by the rates
@@ -575,18 +614,20 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                               dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
-                xa[:] = xb
-                aa[:] = ab
+                for i in range(n):
+                    ua[i] = ub[i]
+                    va[i] = vb[i]
+                    aa[i] = ab[i]
+                    fresh[i] = False
+                    if not abs(ub[i]) <= RUNAWAY_LIMIT:  # also catches NaN
+                        _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h,
+                               psi_h, om_T, psi_T, eta, final)  # fmt: skip
+                        return RUNAWAY, max(kept, 0), n_log
                 a_valid = True
                 counters[0] += 1
                 ta = tb
-                for i in range(n):
-                    fresh[i] = False
                 j += 1
-                for i in range(ns):
-                    if not abs(xb[i]) <= RUNAWAY_LIMIT:  # also catches NaN
-                        final[:] = xb
-                        return RUNAWAY, max(kept, 0), n_log
+                end_full = False
                 continue
             # --- switches at t_hit (all elements crossing within round-off of it) ------------
             _state(r, t_hit, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
@@ -620,6 +661,7 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             ta = t_hit
             tau_s = t_hit
             a_valid = False
+            end_full = True
             _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
                            psi_T, eta, hom)  # fmt: skip
             if grid_ok:
@@ -634,6 +676,13 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                 final[:] = xa
                 return CHATTER, max(kept, 0), n_log
         # end of period
+        if not end_full:  # the last grid step formed only the switching rows
+            _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
+                   psi_T, eta, xa)  # fmt: skip
+        for i in range(ns):
+            if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
+                final[:] = xa
+                return RUNAWAY, max(kept, 0), n_log
         x[:] = xa
         if tangent and kept >= 0:
             _propagate_tangent(r, T - tau_s, V, W, lam, J, tmpc, tmpr)

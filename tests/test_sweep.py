@@ -204,3 +204,34 @@ def test_figures(fig6a_sweep, tmp_path):
     d = bifurcation_diagram(s, "omega", [0.4, 0.5], transient=50, periods=16, workers=1,
                             progress=False)  # fmt: skip
     plot_bifurcation(d).savefig(tmp_path / "b.png")
+
+
+def test_settle_classifies_a_slow_transient_as_a_long_simulation_does():
+    # Fig. 18 at Omega_h = 1.3 from rest: the period-one orbit contracts by only ~0.5 % per
+    # period (largest exponent -0.005), so after 800 periods the Poincare samples do not yet
+    # recur to the classification tolerance and the window reads as quasi-periodic; a
+    # 20000-period transient shows the converged motion. Adaptive settling must find it too.
+    s, w = geardyn.preset("fig18"), 1.3
+    opts = dict(transient=800, periods=256, per_period=32, warm_start=False, workers=1,
+                progress=False)  # fmt: skip
+    long = classify(geardyn.simulate(s, w, periods=256, transient=20000, save=32, tangent=True))
+    fixed = sweep(s, omega=[w], **opts)
+    settled = sweep(s, omega=[w], settle=16000, **opts)
+    assert fixed.kinds()[0] == "quasi-periodic" and fixed.data["settle_periods"][0, 0] == 0
+    assert settled.kinds()[0] == long.kind == "harmonic"
+    assert settled.data["period"][0, 0] == long.period == 1
+    assert 800 < settled.data["settle_periods"][0, 0] <= 16000
+    # a converged point is not integrated further: Fig. 17 at 1.5 (period one, exponent -0.04)
+    quick = sweep(geardyn.preset("fig17"), omega=[1.5], settle=16000, **opts)
+    assert quick.data["settle_periods"][0, 0] == 0 and quick.kinds()[0] == "harmonic"
+
+
+def test_settle_is_validated_and_part_of_the_task_fingerprint():
+    from geardyn.study._task import Task
+
+    with pytest.raises(ParameterError, match="`settle` must be"):
+        Settings(settle=-1)
+    # a store must not hand back results computed with another settling cap
+    pts = ((geardyn.preset("fig6a"), 0.4, None),)
+    assert Task("a", pts, Settings()).fingerprint() != Task("a", pts, Settings(settle=100)) \
+        .fingerprint()  # fmt: skip

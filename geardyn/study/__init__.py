@@ -8,7 +8,7 @@ finished task is saved at once (:class:`Store`), so a killed study resumes with 
 missing tasks.
 """
 
-from ._task import Settings
+from ._task import Settings, settle_simulate
 from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
 from .maps import RegimeMap, regime_map
 from .params import DERIVED, allowed_parameters
@@ -21,5 +21,6 @@ __all__ = [
     "DERIVED", "OBSERVABLES", "BifurcationDiagram", "DaskExecutor", "Jump", "LocalExecutor",
     "RegimeMap", "SerialExecutor", "Settings", "Store", "StoreMismatchError", "Sweep",
     "Study", "StudyFileError", "StudyResult", "allowed_parameters", "bifurcation_diagram",
-    "load_study", "make_executor", "parse_study", "regime_map", "run_study", "sweep",
+    "load_study", "make_executor", "parse_study", "regime_map", "run_study", "settle_simulate",
+    "sweep",
 ]  # fmt: skip

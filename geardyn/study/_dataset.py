@@ -46,8 +46,9 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
                                     "long_name": "steady-state class (section 5.1)"})  # fmt: skip
     v["status"] = (d, data["status"], {**_flags(STATUS_NAMES), "long_name": "simulation status"})
     for name in ("period", "lyapunov", "lyapunov_stderr", "stable", "poincare_points",
-                 "distortion", "broadband", "switches", "events"):  # fmt: skip
-        v[name] = (d, data[name])
+                 "distortion", "broadband", "switches", "events", "settle_periods"):  # fmt: skip
+        if name in data:
+            v[name] = (d, data[name])
     regime_flags = _flags({-1: "n/a", **dict(enumerate(REGIMES))})
     for j, c in enumerate(COORDINATES):
         v[f"regime_{c}"] = (d, data["regime"][..., j], dict(regime_flags))

@@ -22,12 +22,20 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .._validate import ParameterError, check_choice, check_int, check_positive
-from ..analysis import CLASSES, MEASURE_NAMES, REGIMES, classify, contact_regimes, measures
+from ..analysis import (
+    CLASSES,
+    MEASURE_NAMES,
+    REGIMES,
+    classify,
+    contact_regimes,
+    lyapunov_from_jacobians,
+    measures,
+)
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
-__all__ = ["Settings", "Task", "TaskResult", "run_task", "STATE_NAMES", "STATUS_NAMES",
-           "ERROR"]  # fmt: skip
+__all__ = ["Settings", "Task", "TaskResult", "run_task", "settle_simulate", "STATE_NAMES",
+           "STATUS_NAMES", "ERROR"]  # fmt: skip
 
 #: full 3-DOF state (clamped coordinates are stored as zeros)
 STATE_NAMES = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
@@ -57,6 +65,10 @@ class Settings:
         "undetermined" and only measures, regimes and Poincare samples are kept.
     rtol, atol, max_events, chatter
         As in :func:`geardyn.simulate`.
+    settle : int
+        Adaptive settling: up to this many forcing periods integrated beyond ``transient``
+        while the kept window shows a motion that is still converging
+        (:func:`settle_simulate`); 0 (default) keeps the fixed ``transient``.
     """
 
     transient: int = 300
@@ -70,6 +82,7 @@ class Settings:
     atol: float = 1e-12
     max_events: int = 10_000_000
     chatter: int = 10_000
+    settle: int = 0
 
     def __post_init__(self):
         check_int("transient", self.transient, minimum=0)
@@ -92,6 +105,7 @@ class Settings:
         check_positive("atol", self.atol)
         check_int("max_events", self.max_events, minimum=1)
         check_int("chatter", self.chatter, minimum=1)
+        check_int("settle", self.settle, minimum=0)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -122,9 +136,12 @@ class Task:
              "scale": repr(s.scale)}  # the *_um / *_N measures depend on it
             for s, w, wT in self.points
         ]  # fmt: skip
+        settings = self.settings.to_dict()
+        if not settings["settle"]:
+            del settings["settle"]  # results stored before the option existed stay valid
         doc = {
             "points": pts,
-            "settings": {k: repr(v) for k, v in self.settings.to_dict().items()},
+            "settings": {k: repr(v) for k, v in settings.items()},
             "warm": self.warm,
             "y0": None if self.y0 is None else [repr(v) for v in self.y0],
         }
@@ -138,7 +155,7 @@ _SCALARS = {
     "lyapunov_stderr": (np.float64, math.nan), "stable": (np.int64, -1),
     "poincare_points": (np.int64, 0), "distortion": (np.float64, math.nan),
     "broadband": (np.float64, math.nan), "switches": (np.int64, -1),
-    "events": (np.int64, -1),
+    "events": (np.int64, -1), "settle_periods": (np.int64, 0),
 }  # fmt: skip
 
 
@@ -175,12 +192,111 @@ def _full_state(system: GearRotorSystem, x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _simulate(system, omega, omega_T, y0, s: Settings):
+def _simulate(system, omega, omega_T, y0, s: Settings, transient=None):
     return simulate(
-        system, omega, periods=s.periods, transient=s.transient, y0=y0, omega_T=omega_T,
-        method=s.method, save=SaveAt(per_period=s.per_period), tangent=s.tangent,
-        max_events=s.max_events, chatter=s.chatter, rtol=s.rtol, atol=s.atol, throw=False,
+        system, omega, periods=s.periods, transient=s.transient if transient is None else
+        transient, y0=y0, omega_T=omega_T, method=s.method,
+        save=SaveAt(per_period=s.per_period), tangent=s.tangent, max_events=s.max_events,
+        chatter=s.chatter, rtol=s.rtol, atol=s.atol, throw=False,
     )  # fmt: skip
+
+
+#: a window counts as converged when some period n recurs to this fraction of the
+#: classification tolerance (1e-5 of the motion's size): 100x below it, so the class seen
+#: by :func:`geardyn.classify` is not decided by a transient sitting at its tolerance
+SETTLE_MARGIN = 1e-2
+#: a window whose recurrence residual did not fall to this fraction of the previous
+#: window's is not converging (quasi-periodic, chaotic, or a period above the search)
+SETTLE_RATE = 0.5
+
+
+def recurrence_residual(tr, max_period: int = 64) -> float:
+    """min over n <= min(max_period, N // 3) of max_k |x_{k+n} - x_k| / s (Poincare samples).
+
+    ``s`` is the per-component size of the motion as :func:`geardyn.classify` measures it
+    (range of the dense samples, floored at 1e-3 of the largest), so the residual is in the
+    units of the classification tolerance.
+    """
+    x = np.asarray(tr.poincare, dtype=float)
+    N = x.shape[0]
+    dense = tr.dense if tr.dense is not None and len(tr.dense) else x
+    s = np.ptp(dense, axis=0)
+    top = float(s.max()) if s.size else 0.0
+    if N < 2 or top == 0.0:
+        return 0.0
+    s = np.maximum(s, 1e-3 * top)
+    best = math.inf
+    for n in range(1, max(1, min(max_period, N // 3)) + 1):
+        best = min(best, float(np.max(np.abs(x[n:] - x[:-n]) / s)))
+        if best == 0.0:
+            break
+    return best
+
+
+def _chaotic(tr) -> bool:
+    """Largest exponent above the zero band of :func:`geardyn.classify` (nothing settles)."""
+    if tr.jacobians is None or not len(tr.jacobians):
+        return False
+    from ..analysis.classify import _zero_band
+
+    r = lyapunov_from_jacobians(tr.jacobians)
+    return r.exponent > _zero_band(tr.n_periods, r.stderr, 0.01)
+
+
+def settle_simulate(system, omega, settings: Settings, y0=None, omega_T=None, tol=1e-5):
+    """Simulate a steady state, integrating longer while its window is still converging.
+
+    The first run is ``simulate(transient=settings.transient, periods=settings.periods)``.
+    Its window is *settled* when (a) some period n <= 64 recurs in the Poincare samples to
+    ``SETTLE_MARGIN * tol`` (:func:`recurrence_residual`): a converged periodic motion; or
+    (b) the largest Lyapunov exponent is above the zero band (chaos: nothing converges);
+    or (c) the residual has not fallen below ``SETTLE_RATE`` x that of the previous window:
+    no convergence (quasi-periodic motion, chaos, or a period above the search). Otherwise
+    the integration goes on from the final state, with a transient that doubles each time
+    (the kept window's length first), until settled or ``settings.settle`` periods were
+    added. The procedure is a pure function of its input (deterministic, so a study gives
+    the same numbers for any number of workers).
+
+    Why: with a fixed window a slowly contracting motion (largest exponent -0.005 to -0.05
+    per period near an impact boundary) is still a transient at the classification
+    tolerance, and reads as quasi-periodic (no recurrence, exponent within the zero band of
+    a short window), as a spurious subharmonic (a decaying rotation recurring after n
+    periods), or as undetermined.
+
+    Parameters
+    ----------
+    system, omega, y0, omega_T
+        As in :func:`geardyn.simulate`.
+    settings : Settings
+        ``transient``, ``periods``, ``settle`` and the solver options.
+    tol : float
+        The classification tolerance the window must resolve.
+
+    Returns
+    -------
+    tr : Trajectory
+        The last run (its kept window is the last ``settings.periods`` periods).
+    extra : int
+        Periods integrated beyond ``transient + periods``.
+    """
+    tr = _simulate(system, omega, omega_T, y0, settings)
+    # a restart at t = 0 from a Poincare point keeps the phases of both excitations only
+    # when they share the period; otherwise rerun from y0 with the longer transient
+    restart = omega_T is None or omega_T == omega or not system.has_external
+    extra, chunk, prev = 0, max(settings.periods, settings.transient), math.inf
+    while tr.ok and extra < settings.settle:
+        r = recurrence_residual(tr)
+        if r <= SETTLE_MARGIN * tol or r > SETTLE_RATE * prev or _chaotic(tr):
+            break
+        c = min(chunk, settings.settle - extra)
+        if restart:
+            tr = _simulate(system, omega, omega_T, tr.final_state, settings, transient=c)
+        else:
+            total = settings.transient + extra + settings.periods + c
+            tr = _simulate(system, omega, omega_T, y0, settings, transient=total)
+        extra += c + settings.periods
+        prev, chunk = r, 2 * chunk
+    return tr, extra
 
 
 def _record(a: dict, i: int, tr, s: Settings) -> str:
@@ -229,7 +345,8 @@ def run_task(task: Task, callback=None) -> TaskResult:
     for i, (system, omega, omega_T) in enumerate(task.points):
         y0 = y_warm if (task.warm or i == 0) else None
         try:
-            tr = _simulate(system, omega, omega_T, y0, s)
+            tr, extra = settle_simulate(system, omega, s, y0, omega_T)
+            a["settle_periods"][i] = extra
             reasons.append(_record(a, i, tr, s))
             if task.warm and tr.ok:
                 y_warm = np.asarray(tr.final_state, dtype=float)

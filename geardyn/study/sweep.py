@@ -33,7 +33,7 @@ DIRECTIONS = ("up", "down", "both")
 #: Poincare observables of a bifurcation diagram: state components, and dte = p + e
 OBSERVABLES = STATE_NAMES + ("dte",)
 _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
-                 "classify", "rtol", "atol", "max_events", "chatter")  # fmt: skip
+                 "classify", "rtol", "atol", "max_events", "chatter", "settle")  # fmt: skip
 
 
 def settings_from(settings=None, **kw) -> Settings:
@@ -300,10 +300,12 @@ def assemble(results, n, dirs, warm_start):
             else:
                 r, k = results[f"pt-{i:05d}"], 0
             if data is None:
-                data = {a: np.empty((len(dirs), n) + v.shape[1:], dtype=v.dtype)
+                data = {a: np.zeros((len(dirs), n) + v.shape[1:], dtype=v.dtype)
                         for a, v in r.arrays.items()}  # fmt: skip
-            for a, v in r.arrays.items():
-                data[a][d, i] = v[k]
+            for a in data:
+                # a result stored before an array existed (settle_periods) keeps 0
+                if a in r.arrays:
+                    data[a][d, i] = r.arrays[a][k]
             reason[d, i] = r.reason[k]
     return data, reason.astype(str)
 
@@ -311,7 +313,8 @@ def assemble(results, n, dirs, warm_start):
 def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
           warm_start: bool = True, transient: int = 300, periods: int = 64,
           per_period: int = 64, n_keep: int | None = None, method: str = "auto",
-          tangent: bool = True, classify: bool = True, y0=None, settings: Settings | None = None,
+          tangent: bool = True, classify: bool = True, settle: int = 0, y0=None,
+          settings: Settings | None = None,
           workers: int | None = None, scheduler=None, executor=None, store=None,
           progress: bool = True, **parameter) -> Sweep:  # fmt: skip
     """Sweep one parameter up and/or down, classifying every steady state.
@@ -334,6 +337,14 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
         ``False``: every point from zero initial conditions (or ``y0``), as in Fig. 17.
     transient, periods, per_period, n_keep, method, tangent, classify
         Per-point settings (:class:`~geardyn.study._task.Settings`); or pass ``settings``.
+    settle : int
+        Adaptive settling (0: off): up to this many periods more than ``transient`` at a
+        point whose window is still converging (a periodic motion whose Poincare samples
+        do not yet recur to 1e-7 of its size, and whose recurrence residual still halves
+        between windows), so that a slow transient is not classified as quasi-periodic,
+        subharmonic or undetermined (:func:`geardyn.study._task.settle_simulate`). The
+        periods added per point are in ``data["settle_periods"]``. Deterministic: the
+        same result for any number of workers.
     y0 : array_like, optional
         Start state of each branch (warm) or of every point (cold); zeros by default.
     workers : int, optional
@@ -360,7 +371,8 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     """
     name, values, fixed = _split_parameters(omega, parameter)
     s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
-                      n_keep=n_keep, method=method, tangent=tangent, classify=classify) \
+                      n_keep=n_keep, method=method, tangent=tangent, classify=classify,
+                      settle=settle) \
         if settings is None else settings  # fmt: skip
     base, pts, dirs, tasks = sweep_tasks(system, name, values, fixed, s, direction, warm_start, y0)
     manifest = {"kind": "sweep", "parameter": name, "values": values.tolist(), "fixed": fixed,

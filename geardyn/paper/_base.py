@@ -35,6 +35,16 @@ class RunConfig:
         The same for the single-Omega figures 11-18 (zero initial conditions).
     n_keep : int
         Poincare samples kept per point of a bifurcation diagram.
+    settle, single_settle : int
+        Adaptive settling of sweep points and of the single-Omega steady states: up to
+        this many periods more than the transient while the kept window is still
+        converging (:func:`geardyn.study.settle_simulate`). Why: near the impact boundaries
+        the largest Lyapunov exponent of a periodic orbit is only -0.005 to -0.05 per
+        period, so 120 transient periods leave a transient at the classification
+        tolerance, read as quasi-periodic, a spurious subharmonic or undetermined (Figs
+        21(a), 23(a): a third of the points); with the settling every such point of those
+        sweeps classifies as a 20000-period run from the same start does (checked on a
+        sample of points). The cap 2000 changes no class of those sweeps against 8000.
     """
 
     quick: bool = False
@@ -49,12 +59,15 @@ class RunConfig:
     single_periods: int = 256
     single_per_period: int = 64
     n_keep: int = 64
+    settle: int = 2000
+    single_settle: int = 16000
 
     def __post_init__(self):
         for name in ("n_omega", "n_omega_rk", "n_bifurcation", "periods", "per_period",
                      "single_periods", "single_per_period", "n_keep"):  # fmt: skip
             check_int(name, getattr(self, name), minimum=1)
-        for name in ("first_transient", "transient", "single_transient"):
+        for name in ("first_transient", "transient", "single_transient", "settle",
+                     "single_settle"):  # fmt: skip
             check_int(name, getattr(self, name), minimum=0)
 
     @classmethod
@@ -67,8 +80,8 @@ class RunConfig:
         """``--quick``: every figure and check, coarse (about 10x cheaper)."""
         return cls(quick=True, n_omega=32, n_omega_rk=12, n_bifurcation=40,
                    first_transient=200, transient=60, periods=24, per_period=16,
-                   single_transient=400, single_periods=96, single_per_period=32,
-                   n_keep=24)  # fmt: skip
+                   single_transient=400, single_periods=128, single_per_period=32,
+                   n_keep=24, settle=500, single_settle=2000)  # fmt: skip
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)

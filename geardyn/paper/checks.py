@@ -154,7 +154,9 @@ def steady_class(label, kind, period=None, min_period=None):
         return CheckResult(
             verdict(ok), f"{st.label} ({st.evidence()})",
             f"classify() of the steady state at Omega_h = {tr.omega:g} after "
-            f"{D.cfg.single_transient} transient periods from {D.ic(label)}, "
+            f"{D.cfg.single_transient + r.get('settle_periods', 0)} transient periods "
+            f"({D.cfg.single_transient} + {r.get('settle_periods', 0)} of adaptive settling, "
+            f"cap {D.cfg.single_settle}) from {D.ic(label)}, "
             f"{tr.n_periods} periods analysed; expected {want}. Reason: {st.reason}.",
             float(st.period if st.period else (st.lyapunov if st.lyapunov == st.lyapunov else -1)),
         )  # fmt: skip

@@ -27,7 +27,6 @@ import numpy as np
 import xarray as xr
 
 from ..analysis import classify
-from ..integrate import SaveAt, simulate
 from ._base import RunConfig
 
 __all__ = [
@@ -113,18 +112,20 @@ def _sweep(spec: StudySpec, cfg: RunConfig):
     return sweep(
         spec.system, omega=np.asarray(spec.omega), direction=spec.direction, warm_start=True,
         transient=cfg.transient, periods=cfg.periods, per_period=cfg.per_period,
-        n_keep=n_keep, tangent=True, workers=1, progress=False,
+        n_keep=n_keep, tangent=True, settle=cfg.settle, workers=1, progress=False,
     )  # fmt: skip
 
 
 # -- single steady states ----------------------------------------------------------------------
 def _single(spec: StudySpec, cfg: RunConfig):
-    tr = simulate(
-        spec.system, spec.omega[0], periods=cfg.single_periods, transient=cfg.single_transient,
-        y0=spec.y0, save=SaveAt(per_period=cfg.single_per_period), tangent=True, throw=False,
-    )  # fmt: skip
+    """A steady state from the spec's start, settled (:func:`geardyn.study.settle_simulate`)."""
+    from ..study import Settings, settle_simulate
+
+    s = Settings(transient=cfg.single_transient, periods=cfg.single_periods,
+                 per_period=cfg.single_per_period, settle=cfg.single_settle)  # fmt: skip
+    tr, extra = settle_simulate(spec.system, spec.omega[0], s, y0=spec.y0)
     st = classify(tr) if tr.ok else None
-    return {"trajectory": tr, "steady": st}
+    return {"trajectory": tr, "steady": st, "settle_periods": extra}
 
 
 def trajectory_dataset(tr, st) -> xr.Dataset:

@@ -182,10 +182,12 @@ def _quick_start():
 
 
 @pytest.mark.skipif(not (ROOT / "README.md").exists(), reason="not run from a source checkout")
-def test_readme_quick_start_is_two_commands_and_ci_runs_the_second():
+def test_readme_quick_start_is_two_commands_and_ci_runs_the_second(tmp_path):
     install_and_run, install_and_test = _quick_start()
     assert install_and_run.startswith("pip install . && geardyn ")
     args = install_and_run.split("&& geardyn ", 1)[1].split()
+    if args[0] == "paper":  # the main job works; the full run is the slow tier's business
+        args += ["--only", "table1,sec4.4,fig3", "--out", str(tmp_path), "--no-progress"]
     assert _run(*args).exit_code == 0  # the main job of the quick start works
     assert install_and_test == 'pip install ".[test]" && python -m pytest'
     ci = (ROOT / ".ci" / "run").read_text().splitlines()

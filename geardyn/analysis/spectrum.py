@@ -163,11 +163,12 @@ def line_content(
     pad = np.pad(P, halfwidth, mode="reflect")
     from numpy.lib.stride_tricks import sliding_window_view
 
-    med = np.median(sliding_window_view(pad, 2 * halfwidth + 1), axis=1)
     left = np.concatenate([[0.0], P[:-1]])
     right = np.concatenate([P[1:], [0.0]])
-    is_line = (P >= left) & (P >= right) & (P > contrast * med) & (P > floor * P.max())
-    idx = np.flatnonzero(is_line)
+    cand = np.flatnonzero((P >= left) & (P >= right) & (P > floor * P.max()))
+    # the running median only at the candidate maxima (the costly part; same result)
+    med = np.median(sliding_window_view(pad, 2 * halfwidth + 1)[cand], axis=1)
+    idx = cand[P[cand] > contrast * med]
     covered = np.zeros(n, dtype=bool)
     for j in idx:
         covered[max(0, j - 2) : j + 3] = True

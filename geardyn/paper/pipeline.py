@@ -1,11 +1,14 @@
 """``reproduce()``: every table and figure of the paper, its data, its checks and a report.
 
-Two phases, each spread over a local process pool (both cores by default):
+Two kinds of work, spread over one local process pool (both cores by default):
 
 1. **jobs**: the unique studies of the selected entries (sweeps shared between figure pairs
-   such as Figs 6/7 are computed once), longest first;
+   such as Figs 6/7 are computed once);
 2. **entries**: per table or figure, the figures (PNG and SVG), the data (NetCDF, engine
    h5netcdf) and the checks, from the job results.
+
+On a pool both kinds share the workers: an entry is built as soon as its jobs are done,
+longest ready item first (:func:`_schedule`).
 
 Then ``report.html`` and ``checks.json`` are written.
 """
@@ -17,7 +20,7 @@ import multiprocessing as mp
 import os
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -98,11 +101,10 @@ def _build(key, cfg, data, out: Path, formats):
     if e.figures is not None and not missing:
         try:
             for name, fig in e.figures(D).items():
+                _fixed_layout(fig)
                 for fmt in formats:
                     path = out / "figures" / f"{name}.{fmt}"
                     fig.savefig(path, dpi=100 if cfg.quick else 130)
-                    # the layout is solved once; later formats reuse it (half the cost)
-                    fig.set_layout_engine("none")
                     res["figures"].append(str(path.relative_to(out)))
         except Exception:  # noqa: BLE001
             res["errors"].append(traceback.format_exc())
@@ -127,6 +129,47 @@ def _build(key, cfg, data, out: Path, formats):
         res["checks"].append((c.key, c.statement, r))
     res["seconds"] = time.perf_counter() - t
     return key, res
+
+
+#: margins of :func:`_fixed_layout` in inches: left, right, bottom, top, between columns
+#: (tick labels and y label of the next axes), between rows (x label and title)
+_MARGINS = (0.8, 0.2, 0.55, 0.4, 0.95, 1.0)
+
+
+def _fixed_layout(fig) -> None:
+    """Replace a figure's constrained layout by fixed margins in inches.
+
+    The paper's figures are single grids of axes (``Figure.subplots``) with a title, labels
+    and a suptitle per figure; constrained layout measures every text object in an extra
+    pass at each save (~1 s per multi-panel figure and format, a third of the plotting
+    time of the reproduction). Fixed margins sized for one line of tick labels, axis label
+    and title give the same look at no cost. Single-axes figures (cheap) and figures that
+    are not one grid keep their layout engine.
+    """
+    axes = fig.get_axes()
+    gs = {ax.get_subplotspec().get_gridspec() if ax.get_subplotspec() else None for ax in axes}
+    if len(axes) < 2 or len(gs) != 1 or None in gs:
+        return
+    (g,) = gs
+    rows, cols = g.get_geometry()
+    w, h = fig.get_size_inches()
+    left, right, bottom, top, ws, hs = _MARGINS
+    if fig._suptitle is not None:
+        top += 0.1 + 0.2 * (fig._suptitle.get_text().count("\n") + 1)
+    aw = (w - left - right - (cols - 1) * ws) / cols  # axes size in inches
+    ah = (h - bottom - top - (rows - 1) * hs) / rows
+    if aw <= 0.5 or ah <= 0.5:
+        return
+    # None, not "none": a placeholder engine still costs a layout draw at every save
+    fig.set_layout_engine(None)
+    for ax in axes:
+        # a title placed explicitly skips the per-draw search for overlapping tick labels
+        # (no axes here has ticks on top)
+        t = ax.title
+        if t.get_text():
+            ax.set_title(t.get_text(), y=1.0, fontsize=t.get_fontsize())
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        wspace=ws / aw, hspace=hs / ah)  # fmt: skip
 
 
 def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int | None = None,
@@ -189,23 +232,21 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
                 built[k] = res
                 bar and bar.advance(t2)
         else:
-            with _pool(workers) as pool:
-                futs = [pool.submit(_job, s, cfg) for s in order]
-                for f in as_completed(futs):
-                    k, r, err, dt = f.result()
-                    data[k], job_s[k] = r, dt
-                    if err:
-                        errors[k] = err
-                    bar and bar.advance(t)
-                t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
-                    if bar else None  # fmt: skip
-                futs = [pool.submit(_build, e.key, cfg, _subset(e, cfg, data), out, formats)
-                        for e in sel]  # fmt: skip
-                built = {}
-                for f in as_completed(futs):
-                    k, res = f.result()
-                    built[k] = res
-                    bar and bar.advance(t2)
+            t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
+                if bar else None  # fmt: skip
+
+            def job_done(k, r, err, dt):
+                data[k], job_s[k] = r, dt
+                if err:
+                    errors[k] = err
+                bar and bar.advance(t)
+
+            def built_one(k, res):
+                built[k] = res
+                bar and bar.advance(t2)
+
+            built = {}
+            _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one)
     t_jobs = time.perf_counter() - t0
     results = {e.key: built[e.key] for e in sel}
     for k, err in errors.items():
@@ -226,6 +267,56 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
         write_report(rep, out / "report.html")
     rep.timings["total_s"] = time.perf_counter() - t0
     return rep
+
+
+def _build_cost(e, cfg, formats) -> float:
+    """Estimated seconds of an entry's figures and checks (~0.5 s per figure and format;
+    one figure per single steady state, plus the entry's own)."""
+    singles = sum(1 for s in e.jobs(cfg) if s.kind == "single")
+    return 0.5 * len(formats) * (1 + singles) if e.figures is not None else 0.05
+
+
+def _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one):
+    """Run the jobs and the entry builds on one pool, longest ready item first.
+
+    An entry's build is ready once all its jobs are done, so figures are drawn while
+    the remaining jobs run, and both cores stay busy to the end (list scheduling by
+    estimated cost: jobs by :attr:`StudySpec.cost`, builds by :func:`_build_cost`). At
+    most ``workers`` items are in flight, so a late-ready long item is not queued behind
+    short ones.
+    """
+    needs = {e.key: {s.key for s in e.jobs(cfg)} for e in sel}
+    ready = [(s.cost, 0, s.key, s) for s in order]  # (cost, kind 0 job / 1 build, key, x)
+    done_jobs: set = set()
+
+    def release():
+        for e in sel:
+            if needs[e.key] is not None and needs[e.key] <= done_jobs:
+                needs[e.key] = None
+                ready.append((_build_cost(e, cfg, formats), 1, e.key, e))
+
+    release()
+    with _pool(workers) as pool:
+        running = {}
+        while ready or running:
+            ready.sort(key=lambda r: -r[0])
+            while ready and len(running) < workers:
+                _, kind, key, x = ready.pop(0)
+                if kind == 0:
+                    f = pool.submit(_job, x, cfg)
+                else:
+                    f = pool.submit(_build, key, cfg, _subset(x, cfg, data), out, formats)
+                running[f] = kind
+            fin, _ = wait(running, return_when=FIRST_COMPLETED)
+            for f in fin:
+                kind = running.pop(f)
+                if kind == 0:
+                    k, r, err, dt = f.result()
+                    job_done(k, r, err, dt)
+                    done_jobs.add(k)
+                else:
+                    built_one(*f.result())
+            release()
 
 
 def _subset(e, cfg, data) -> dict:

@@ -297,7 +297,8 @@ _FIG4 = Entry(
 
 # -- Fig. 5: exact vs approximations A and B ----------------------------------------------------
 def _fig5_specs(cfg):
-    return {"exact": sweep_spec(preset("fig5"), grid("fig5", cfg, n=cfg.n_omega_rk), rk=True),
+    return {"exact": sweep_spec(preset("fig5"), grid("fig5", cfg, n=cfg.n_omega_rk), rk=True,
+                                  classes=False),
             "A": sweep_spec(preset("fig5-A"), grid("fig5-A", cfg)),
             "B": sweep_spec(preset("fig5-B"), grid("fig5-B", cfg))}  # fmt: skip
 
@@ -449,7 +450,7 @@ def _modal_entry(fig, obs, coupled):
 def _fig10_specs(cfg):
     return {
         "internal": sweep_spec(preset("fig10-internal"), grid("fig10", cfg)),
-        "external": sweep_spec(preset("fig10-external"), grid("fig10", cfg)),
+        "external": sweep_spec(preset("fig10-external"), grid("fig10", cfg), classes=False),
     }
 
 

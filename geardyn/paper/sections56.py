@@ -135,8 +135,8 @@ def _fig16_figures(D):
         fr, a = amplitude_spectrum(tr.y_g2, n)
         keep = (fr > 0) & (fr <= 4)
         ax.semilogy(fr[keep], np.maximum(a[keep], 1e-9), lw=0.7)
-        ax.set(title=f"({chr(86 + f)}) {t}, Omega_h = {tr.omega:g}", xlabel="f / Omega_h",
-               ylabel="|Y_g2|")  # fmt: skip
+        ax.set_title(f"({chr(86 + f)}) {t}, Omega_h = {tr.omega:g}", fontsize=9)
+        ax.set(xlabel="f / Omega_h", ylabel="|Y_g2|")
     fig.suptitle("Fig. 16: spectra of y_g2(t) for Figs 11-15")
     return {"fig16": fig}
 
@@ -445,9 +445,10 @@ def _munro_specs(cfg):
     base = preset("munro-1")
     g = grid("munro-1", cfg)
     return {"DL": sweep_spec(base, g),
-            "Fm/Fah=30": sweep_spec(base.replace(Fah=base.Fm / 30), g),
-            "Fm/Fah=10": sweep_spec(base.replace(Fah=base.Fm / 10), g),
-            "zeta33=0.05": sweep_spec(base.replace(zeta33=0.05), g)}  # fmt: skip
+            # overlays of Fig. 30: amplitudes only
+            "Fm/Fah=30": sweep_spec(base.replace(Fah=base.Fm / 30), g, classes=False),
+            "Fm/Fah=10": sweep_spec(base.replace(Fah=base.Fm / 10), g, classes=False),
+            "zeta33=0.05": sweep_spec(base.replace(zeta33=0.05), g, classes=False)}  # fmt: skip
 
 
 def _table2(D):

@@ -51,6 +51,7 @@ class StudySpec:
     direction: str = "both"
     y0: tuple | None = None
     cost: float = 1.0
+    classes: bool = True
     meta: dict = field(default_factory=dict, compare=False)
 
 
@@ -68,23 +69,34 @@ def omega_grid(lo: float, hi: float, n: int) -> tuple:
     return tuple(float(w) for w in np.linspace(lo, hi, n))
 
 
-def sweep_spec(system, omegas, *, direction: str = "both", rk: bool = False) -> StudySpec:
+def sweep_spec(system, omegas, *, direction: str = "both", rk: bool = False,
+               classes: bool = True) -> StudySpec:  # fmt: skip
     """A warm-started sweep job of a system; the key depends on the parameters, so equal
-    systems of different figures (e.g. Figs 4, 5-A, 6(a), 10-internal) share one job."""
-    key = f"sweep:{_digest(_fingerprint(system), omegas, direction)}"
-    cost = len(omegas) * (2 if direction == "both" else 1) * (20.0 if rk else 1.0)
-    return StudySpec(key, "sweep", system, tuple(omegas), direction, cost=cost)
+    systems of different figures (e.g. Figs 4, 5-A, 6(a), 10-internal) share one job.
+
+    ``classes=False`` for a sweep whose figures and checks use amplitudes and contact
+    regimes only (overlays of Figs 5, 10, 30): no tangent dynamics, no classification and
+    no settling (class "undetermined" in its data), a third of the cost.
+    """
+    parts = (_fingerprint(system), omegas, direction) + (() if classes else ("noclass",))
+    key = f"sweep:{_digest(*parts)}"
+    n = len(omegas) * (2 if direction == "both" else 1)
+    # estimated seconds on one core: ~8 ms per classified point (settling included), a
+    # third without classes; the RK solver of the exact Hertzian bearing law ~15x that
+    cost = n * (0.008 if classes else 0.003) * (15.0 if rk else 1.0)
+    return StudySpec(key, "sweep", system, tuple(omegas), direction, cost=cost,
+                     classes=classes)  # fmt: skip
 
 
 def single_spec(system, omega: float, y0=None, tag: str = "") -> StudySpec:
     y = None if y0 is None else tuple(float(v) for v in y0)
     key = f"single:{_digest(_fingerprint(system), omega, y)}{tag}"
-    return StudySpec(key, "single", system, (float(omega),), y0=y, cost=8.0)
+    return StudySpec(key, "single", system, (float(omega),), y0=y, cost=0.1)
 
 
 def df_spec(system, omegas) -> StudySpec:
     key = f"df:{_digest(_fingerprint(system), omegas)}"
-    return StudySpec(key, "df", system, tuple(omegas), cost=2.0)
+    return StudySpec(key, "df", system, tuple(omegas), cost=0.5)
 
 
 def run_study(spec: StudySpec, cfg: RunConfig):
@@ -109,10 +121,12 @@ def _sweep(spec: StudySpec, cfg: RunConfig):
     from ..study import sweep
 
     n_keep = min(cfg.n_keep, cfg.periods)
+    c = spec.classes
     return sweep(
         spec.system, omega=np.asarray(spec.omega), direction=spec.direction, warm_start=True,
         transient=cfg.transient, periods=cfg.periods, per_period=cfg.per_period,
-        n_keep=n_keep, tangent=True, settle=cfg.settle, workers=1, progress=False,
+        n_keep=n_keep, tangent=c, classify=c, settle=cfg.settle if c else 0, workers=1,
+        progress=False,
     )  # fmt: skip
 
 

@@ -210,12 +210,13 @@ SETTLE_MARGIN = 1e-2
 SETTLE_RATE = 0.5
 
 
-def recurrence_residual(tr, max_period: int = 64) -> float:
+def recurrence_residual(tr, max_period: int = 64, enough: float = 0.0) -> float:
     """min over n <= min(max_period, N // 3) of max_k |x_{k+n} - x_k| / s (Poincare samples).
 
     ``s`` is the per-component size of the motion as :func:`geardyn.classify` measures it
     (range of the dense samples, floored at 1e-3 of the largest), so the residual is in the
-    units of the classification tolerance.
+    units of the classification tolerance. The search stops at the first n whose residual
+    is <= ``enough``.
     """
     x = np.asarray(tr.poincare, dtype=float)
     N = x.shape[0]
@@ -228,7 +229,7 @@ def recurrence_residual(tr, max_period: int = 64) -> float:
     best = math.inf
     for n in range(1, max(1, min(max_period, N // 3)) + 1):
         best = min(best, float(np.max(np.abs(x[n:] - x[:-n]) / s)))
-        if best == 0.0:
+        if best <= enough:
             break
     return best
 
@@ -284,9 +285,12 @@ def settle_simulate(system, omega, settings: Settings, y0=None, omega_T=None, to
     # when they share the period; otherwise rerun from y0 with the longer transient
     restart = omega_T is None or omega_T == omega or not system.has_external
     extra, chunk, prev = 0, max(settings.periods, settings.transient), math.inf
+    target = SETTLE_MARGIN * tol
     while tr.ok and extra < settings.settle:
-        r = recurrence_residual(tr)
-        if r <= SETTLE_MARGIN * tol or r > SETTLE_RATE * prev or _chaotic(tr):
+        r = recurrence_residual(tr, enough=target)
+        if r <= target or r > SETTLE_RATE * prev:
+            break
+        if _chaotic(tr):
             break
         c = min(chunk, settings.settle - extra)
         if restart:
@@ -312,14 +316,15 @@ def _record(a: dict, i: int, tr, s: Settings) -> str:
         return f"simulation did not finish: {tr.message}"
     m = measures(tr)
     a["measures"][i] = [m[n] for n in MEASURE_NAMES]
-    for name, r in contact_regimes(tr).items():
+    st = classify(tr) if s.classify else None
+    # classify() carries the contact regimes it computed: not computed twice
+    for name, r in (contact_regimes(tr) if st is None else st.regimes).items():
         j = COORDINATES.index(name)
         a["regime"][i, j] = REGIMES.index(r.regime)
         a["impacts_per_period"][i, j] = r.impacts_per_period
         a["back_impacts_per_period"][i, j] = r.back_impacts_per_period
-    if not s.classify:
+    if st is None:
         return "not classified (classify=False)"
-    st = classify(tr)
     a["kind"][i] = CLASSES.index(st.kind)
     a["period"][i] = -1 if st.period is None else st.period
     for name in ("lyapunov", "lyapunov_stderr", "distortion", "broadband", "poincare_points"):

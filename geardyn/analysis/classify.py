@@ -179,11 +179,15 @@ def distinct_points(poincare, *, tol: float = 1e-5, scale=None, cap: int = 2000)
     x = np.asarray(poincare, dtype=float)[-cap:]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
     y = x / s
-    reps = np.empty((0, x.shape[1]))
-    for p in y:
-        if reps.shape[0] == 0 or np.min(np.max(np.abs(reps - p), axis=1)) > tol:
-            reps = np.vstack([reps, p])
-    return int(reps.shape[0])
+    # greedy in order: a point is a new cluster when no earlier cluster's first point is
+    # within tol; marking what each new one covers visits only the clusters' points
+    covered = np.zeros(len(y), dtype=bool)
+    count = 0
+    for i in range(len(y)):
+        if not covered[i]:
+            count += 1
+            covered[i:] |= np.max(np.abs(y[i:] - y[i]), axis=1) <= tol
+    return count
 
 
 def classify_samples(

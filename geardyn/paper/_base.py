@@ -45,6 +45,7 @@ class RunConfig:
         21(a), 23(a): a third of the points); with the settling every such point of those
         sweeps classifies as a 20000-period run from the same start does (checked on a
         sample of points). The cap 2000 changes no class of those sweeps against 8000.
+        ``--quick`` (a smoke run) settles the single steady states only.
     """
 
     quick: bool = False
@@ -81,7 +82,7 @@ class RunConfig:
         return cls(quick=True, n_omega=32, n_omega_rk=12, n_bifurcation=40,
                    first_transient=200, transient=60, periods=24, per_period=16,
                    single_transient=400, single_periods=128, single_per_period=32,
-                   n_keep=24, settle=500, single_settle=2000)  # fmt: skip
+                   n_keep=24, settle=0, single_settle=2000)  # fmt: skip
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)

@@ -18,6 +18,8 @@ Definitions (every check states which it uses):
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..analysis import REGIMES
@@ -38,10 +40,21 @@ def amplitude(sw, observable: str, direction: str) -> np.ndarray:
 
 
 def linear_amplitude(system, omega, observable: str, excitation: str = "internal"):
+    """Amplitude of the corresponding linear model (eqs. 9-10) on ``omega``.
+
+    The response of every coordinate is solved once per (system, grid, excitation) and
+    cached: the checks, figures and datasets of an entry ask for it many times.
+    """
     if excitation == "auto":
         excitation = "external" if system.has_external and not system.has_internal \
             else "internal"  # fmt: skip
-    return linear_response(system, np.asarray(omega), excitation=excitation).of(observable)
+    w = np.asarray(omega, dtype=float).reshape(-1)
+    return _linear(system, w.tobytes(), excitation).of(observable)
+
+
+@lru_cache(maxsize=256)
+def _linear(system, omega_bytes: bytes, excitation: str):
+    return linear_response(system, np.frombuffer(omega_bytes), excitation=excitation)
 
 
 def peaks(system, lo: float, hi: float, observable: str, excitation="auto") -> np.ndarray:

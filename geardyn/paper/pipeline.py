@@ -24,6 +24,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from matplotlib.ticker import NullLocator
+
 from .._validate import ParameterError, check_int
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
 from .registry import EntryData, entries, entry
@@ -82,11 +84,33 @@ def _job(spec, cfg):
         return spec.key, None, traceback.format_exc(), time.perf_counter() - t
 
 
-def _build(key, cfg, data, out: Path, formats):
+def _safe(name) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
+
+
+def _owners(sel, cfg) -> dict:
+    """Job key -> data file (``data/<entry>-<label>.nc``) of the first selected entry that
+    writes it: a sweep shared by several figures (e.g. Figs 19-22 (a)) is written once
+    and listed by each (NetCDF encoding is ~0.3 s per sweep)."""
+    own: dict = {}
+    for e in sel:
+        if e.datasets is None:
+            for label, s in (e.specs(cfg) if e.specs else {}).items():
+                if not isinstance(s, (list, tuple)) and s.kind in ("sweep", "single"):
+                    own.setdefault(s.key, f"data/{e.key}-{_safe(label)}.nc")
+    return own
+
+
+def _build(key, cfg, data, out: Path, formats, owners=None):
     """Figures, data and checks of one entry (module level, for the pool)."""
     t = time.perf_counter()
     e = entry(key)
     D = EntryData(e, cfg, data)
+    owners = owners or {}
+    # panels whose data file another entry writes
+    shared = {lab: owners[s.key] for lab, s in D.specs.items()
+              if not isinstance(s, (list, tuple)) and s.key in owners
+              and owners[s.key] != f"data/{key}-{_safe(lab)}.nc"}  # fmt: skip
     missing = [lab for lab, s in D.specs.items() if data.get(s.key) is None]
     res = {"checks": [], "figures": [], "datasets": [], "errors": [], "table": None,
            "notes": ""}  # fmt: skip
@@ -110,10 +134,13 @@ def _build(key, cfg, data, out: Path, formats):
             res["errors"].append(traceback.format_exc())
     if not missing:
         try:
-            sets = e.datasets(D) if e.datasets is not None else D.default_datasets()
+            if e.datasets is not None:
+                sets, shared = e.datasets(D), {}
+            else:
+                sets = D.default_datasets(skip=shared)
+            res["datasets"].extend(shared.values())
             for name, ds in sets.items():
-                safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
-                path = out / "data" / f"{key}-{safe}.nc"
+                path = out / "data" / f"{key}-{_safe(name)}.nc"
                 ds.attrs.update(paper_item=key, panel=str(name), quick=int(cfg.quick))
                 ds.to_netcdf(path, engine="h5netcdf")
                 res["datasets"].append(str(path.relative_to(out)))
@@ -163,6 +190,11 @@ def _fixed_layout(fig) -> None:
     # None, not "none": a placeholder engine still costs a layout draw at every save
     fig.set_layout_engine(None)
     for ax in axes:
+        if ax.get_yscale() == "log":
+            # minor ticks of a log axis are a dozen tick objects per decade, drawn at
+            # every save (a fifth of the plotting time of Figs 11-18); the major
+            # decades stay
+            ax.yaxis.set_minor_locator(NullLocator())
         # a title placed explicitly skips the per-draw search for overlapping tick labels
         # (no axes here has ticks on top)
         t = ax.title
@@ -227,8 +259,9 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
             built = {}
             t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
                 if bar else None  # fmt: skip
+            owners = _owners(sel, cfg)
             for e in sel:
-                k, res = _build(e.key, cfg, _subset(e, cfg, data), out, formats)
+                k, res = _build(e.key, cfg, _subset(e, cfg, data), out, formats, owners)
                 built[k] = res
                 bar and bar.advance(t2)
         else:
@@ -286,6 +319,7 @@ def _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one)
     short ones.
     """
     needs = {e.key: {s.key for s in e.jobs(cfg)} for e in sel}
+    owners = _owners(sel, cfg)
     ready = [(s.cost, 0, s.key, s) for s in order]  # (cost, kind 0 job / 1 build, key, x)
     done_jobs: set = set()
 
@@ -305,7 +339,8 @@ def _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one)
                 if kind == 0:
                     f = pool.submit(_job, x, cfg)
                 else:
-                    f = pool.submit(_build, key, cfg, _subset(x, cfg, data), out, formats)
+                    f = pool.submit(_build, key, cfg, _subset(x, cfg, data), out, formats,
+                                    owners)  # fmt: skip
                 running[f] = kind
             fin, _ = wait(running, return_when=FIRST_COMPLETED)
             for f in fin:

@@ -102,9 +102,12 @@ class EntryData:
             return "zero initial conditions"
         return "initial state (" + ", ".join(f"{v:g}" for v in y0) + ")"
 
-    def default_datasets(self) -> dict:
+    def default_datasets(self, skip=()) -> dict:
+        """Every sweep and steady state by label (except the labels in ``skip``)."""
         out = {}
         for label, v in self.specs.items():
+            if label in skip:
+                continue
             if self.is_sweep(label):
                 ds = self.resp(label).to_xarray()
                 w = ds["omega"].values

@@ -163,6 +163,15 @@ DIFFERENT = {
     "fig10-internal": (0.41, 0.01),
     # from rest at 1.1 geardyn finds a period-one non-harmonic orbit, not period three
     "fig18-1.1": (1.0, 0.0),
+    # at 1.3 the orbit contracts by only 0.5 % per period: after 800 periods it still looks
+    # quasi-periodic, settled (6000+ periods more, as a 20000-period run) it is period one
+    "fig18-1.3": (1.0, 0.0),
+    # k-hat = 1 (Figs 23/24 (a)): settled, 97 % harmonic, the rest period-one non-harmonic
+    # (distortion > 5 %) near the first-peak jump; "all" is not met
+    "fig23a-harm": (0.97, 0.01),
+    # beyond the second peak at 1/4 load the settled points are harmonic (10000-period runs
+    # from the same warm states agree); the short window read them as quasi-periodic
+    "fig33-chaos": (0.05, 0.05),
 }
 
 
@@ -193,7 +202,7 @@ def test_full_recorded_differences(full, key):
                                  "fig10-order", "fig16-ratio", "fig17-1.5", "fig17-1.48",
                                  "fig17-1.44", "fig17-1.4", "fig19a-peaks", "fig20a-peaks",
                                  "fig19-sym", "fig27a-linear", "fig27b-double",
-                                 "fig30a", "fig30b"])  # fmt: skip
+                                 "fig30a", "fig30b", "fig21a-harm", "fig22a-harm"])  # fmt: skip
 def test_full_agreements(full, key):
     r = next(r for _, ck, _, r in full.checks() if ck == key)
     assert r.verdict == AGREES, r

@@ -182,11 +182,18 @@ def classes_in_range(
             good &= ~np.isin(names, forbidden)
         frac = float(good.mean()) if names.size else math.nan
         counts = ", ".join(f"{k} {v}" for k, v in M.class_counts(names).items())
+        sp = ds.data.get("settle_periods")
+        settled = "" if sp is None else (
+            f" Each point: {D.cfg.transient} transient periods (warm start from the previous "
+            f"point), then settled adaptively while still converging, up to "
+            f"{ds.settings.settle} periods more (used here: up to {int(sp[:, sel].max())}, "
+            f"{int((sp[:, sel] > 0).sum())} points), {ds.settings.periods} periods analysed."
+        )  # fmt: skip
         return CheckResult(
             verdict(names.size > 0 and frac >= min_fraction - 1e-12),
             f"{frac:.0%} of {names.size} points in {lo} < Omega_h < {hi} qualify ({counts})",
             f"classes of the {'/'.join(dirs)} sweep points; {what} required fraction "
-            f">= {min_fraction:.0%}.", frac,
+            f">= {min_fraction:.0%}.{settled}", frac,
         )  # fmt: skip
 
     return check

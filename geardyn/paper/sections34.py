@@ -224,10 +224,14 @@ _FIG3 = Entry(
 
 
 # -- Fig. 4: HBM vs simulation -----------------------------------------------------------------
+def _n_hbm(cfg) -> int:
+    return cfg.n_omega if cfg.quick else max(cfg.n_omega, 200)
+
+
 def _fig4_specs(cfg):
     return {
         "sim": sweep_spec(preset("fig4"), grid("fig4", cfg)),
-        "hbm": df_spec(preset("fig4"), grid("fig4", cfg, n=max(cfg.n_omega, 200))),
+        "hbm": df_spec(preset("fig4"), grid("fig4", cfg, n=_n_hbm(cfg))),
     }
 
 

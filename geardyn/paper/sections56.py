@@ -23,6 +23,8 @@ def _traj_figures(D, labels, observables, prefix):
     from ..plot.trajectory import plot_trajectory
 
     out = {}
+    if D.cfg.quick:
+        observables = observables[:1]  # a smoke run: one row of panels per figure
     for lab in labels:
         r = D.single(lab)
         if r["steady"] is not None:

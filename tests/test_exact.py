@@ -202,3 +202,23 @@ def test_bad_inputs_are_refused_before_any_kernel():
     roller = g.GearRotorSystem(bb2=1.0, bearing="roller", clamp=("y_g1",))
     with pytest.raises(g.ParameterError, match="method='rk'"):
         g.simulate(roller, 1.0, periods=1, method="exact")
+
+
+def test_mirror_subspace_is_kept_like_the_exact_flow():
+    """Identical bearings: y_g1 = -y_g2 is invariant. Fig. 12's period-two orbit lies on it
+    and is transversally unstable (multiplier ~1.1), so round-off must not leave it: exact
+    and RK (mirror-symmetric arithmetic) give the same orbit and exponent; a start off the
+    subspace is not projected and leaves the unstable orbit."""
+    s = g.preset("fig12")
+    kw = dict(periods=64, transient=800, save=16, tangent=True)
+    ex = g.simulate(s, 0.85, method="exact", **kw)
+    rk = g.simulate(s, 0.85, method="rk", rtol=1e-11, atol=1e-14, **kw)
+    for tr in (ex, rk):
+        assert np.array_equal(tr.poincare[:, 0], -tr.poincare[:, 1])
+        assert np.abs(tr.poincare[2:] - tr.poincare[:-2]).max() < 1e-9  # period two
+    assert np.abs(ex.poincare - rk.poincare).max() < 1e-8
+    lam_ex = g.lyapunov_from_jacobians(ex.jacobians).exponents[0]
+    lam_rk = g.lyapunov_from_jacobians(rk.jacobians).exponents[0]
+    assert lam_ex > 0.03 and abs(lam_ex - lam_rk) < 1e-6
+    off = g.simulate(s, 0.85, periods=64, transient=800, y0=[1e-6, 0, 0, 0, 0, 0])
+    assert np.abs(off.poincare[:, 0] + off.poincare[:, 1]).max() > 1e-3

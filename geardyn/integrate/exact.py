@@ -176,6 +176,44 @@ def prepare(core: CoreArrays, omega_h: float, omega_T: float):
     return regimes(core, omega_h, omega_T)
 
 
+def _mirror_invariant(core: CoreArrays, x0) -> bool:
+    """True if the 3-DOF system is mirror-symmetric and x0 lies on its invariant subspace.
+
+    With identical bearings (kappa11 = kappa22, kappa13 = kappa23, zeta11 = zeta22,
+    zeta13 = zeta23, F_b1 = F_b2, same clearance) eq. (3a) is equivariant under
+    S: (y_g1, y_g2, p) -> (-y_g2, -y_g1, p), so a motion that starts with y_g1 = -y_g2 keeps
+    it for ever (the paper's "y_g1a = y_g2a for a one-to-one gear ratio"). Round-off of the
+    modal arithmetic (the eigenvectors are not exactly S-symmetric) would leave that
+    subspace at 1e-14 and, where the symmetric orbit is transversally unstable (Fig. 12),
+    grow; the kernel projects back onto it at every switch and period end, which is what
+    the exact flow does. RK keeps it without help (its arithmetic is mirror-symmetric).
+    """
+    if core.n != 3:
+        return False
+    S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    for Mx in (core.Ci, core.Ki):
+        if not np.allclose(S @ Mx, Mx @ S, rtol=0.0, atol=1e-14 * (1.0 + np.abs(Mx).max())):
+            return False
+    for v in (core.F0i, core.Fhi, core.FTi):
+        if not np.allclose(S @ v, v, rtol=0.0, atol=1e-14 * (1.0 + np.abs(v).max())):
+            return False
+    if core.kind[0] != core.kind[1] or core.gap[0] != core.gap[1]:
+        return False
+    x0 = np.asarray(x0)
+    return bool(x0[0] == -x0[1] and x0[3] == -x0[4])
+
+
+@njit(cache=True)
+def _project_mirror(x):
+    """x <- (x + S x) / 2 on the mirror-invariant subspace y_g1 = -y_g2."""
+    y = 0.5 * (x[0] - x[1])
+    x[0] = y
+    x[1] = -y
+    v = 0.5 * (x[3] - x[4])
+    x[3] = v
+    x[4] = -v
+
+
 def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     """Integrate ``job`` with the closed-form event-driven kernel.
 
@@ -197,6 +235,7 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     counters = np.zeros(5, np.int64)
     jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
     switching = (core.kind == DEADZONE).astype(np.int64)
+    mirror = _mirror_invariant(core, job.x0)
     # grid tables: exp(lambda t_j) and exp(i Omega t_j) at the bracketing grid t_j = j T / n_sub,
     # so that a grid evaluation needs no exponential (segments fold exp(-lambda t_s) into
     # their amplitudes); refused when exp(-lambda t_s) could overflow (|Re lambda| T > 600)
@@ -219,6 +258,7 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
         job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Ph, PT,
+        mirror,
     )  # fmt: skip
     return KernelOutput(
         status=status, poincare=poincare, dense=dense, final=final,
@@ -423,7 +463,7 @@ def _dense_until(t_end, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph, bm
 def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, gap,
             phi_h, phi_T, om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub,
             max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
-            grid_ok, Lg, Ph, PT):  # fmt: skip
+            grid_ok, Lg, Ph, PT, mirror):  # fmt: skip
     n = switching.shape[0]
     ns = 2 * n
     x = x0.copy()
@@ -634,6 +674,15 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                    om_T, psi_T, eta, xa)  # fmt: skip
             if tangent and kept >= 0:
                 _propagate_tangent(r, t_hit - tau_s, V, W, lam, J, tmpc, tmpr)
+            if mirror:
+                # on the mirror subspace the two bearings switch together, on mirrored sides
+                tol = t_hit + 1e-13 * (1.0 + T)
+                if th_el[0] <= tol and th_el[1] > tol:
+                    th_el[1] = t_hit
+                    side_el[1] = 1 - side_el[0]
+                elif th_el[1] <= tol and th_el[0] > tol:
+                    th_el[0] = t_hit
+                    side_el[0] = 1 - side_el[1]
             for e in range(n):
                 fresh[e] = False
                 if th_el[e] > t_hit + 1e-13 * (1.0 + T):
@@ -655,6 +704,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         ev_i[n_log, 1] = old
                         ev_i[n_log, 2] = new
                         n_log += 1
+            if mirror:
+                _project_mirror(xa)
             r = 0
             for i in range(n):
                 r += (zone[i] + 1) * 3**i
@@ -683,6 +734,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
                 final[:] = xa
                 return RUNAWAY, max(kept, 0), n_log
+        if mirror:
+            _project_mirror(xa)
         x[:] = xa
         if tangent and kept >= 0:
             _propagate_tangent(r, T - tau_s, V, W, lam, J, tmpc, tmpr)

@@ -14,6 +14,7 @@ import math
 import click
 import numpy as np
 
+from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import simulate
 from ._common import dump_json, set_option, system_from
@@ -67,7 +68,7 @@ __all__ = ["simulate_cmd", "trajectory_dataset"]
     "out_path",
     type=click.Path(dir_okay=False),
     default=None,
-    help="Write the trajectory as NetCDF (.nc, engine h5netcdf).",
+    help="Write the trajectory as NetCDF-4 (.nc).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print class, evidence and measures as JSON.")
 def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent, assignments,
@@ -100,7 +101,7 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
         plot_trajectory(traj, steady).savefig(plot_path, dpi=120)
         click.echo(f"figure: {plot_path}", err=True)
     if out_path:
-        trajectory_dataset(traj, steady, meas).to_netcdf(out_path, engine="h5netcdf")
+        write_netcdf(trajectory_dataset(traj, steady, meas), out_path)
         click.echo(f"trajectory: {out_path}", err=True)
 
 

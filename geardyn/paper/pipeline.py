@@ -5,7 +5,7 @@ Two kinds of work, spread over one local process pool (both cores by default):
 1. **jobs**: the unique studies of the selected entries (sweeps shared between figure pairs
    such as Figs 6/7 are computed once);
 2. **entries**: per table or figure, the figures (PNG and SVG), the data (NetCDF, engine
-   h5netcdf) and the checks, from the job results.
+   NetCDF-4) and the checks, from the job results.
 
 On a pool both kinds share the workers: an entry is built as soon as its jobs are done,
 longest ready item first (:func:`_schedule`).
@@ -26,6 +26,7 @@ from pathlib import Path
 
 from matplotlib.ticker import NullLocator
 
+from .._io import write_netcdf
 from .._validate import ParameterError, check_int
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
 from .registry import EntryData, entries, entry
@@ -142,7 +143,7 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
             for name, ds in sets.items():
                 path = out / "data" / f"{key}-{_safe(name)}.nc"
                 ds.attrs.update(paper_item=key, panel=str(name), quick=int(cfg.quick))
-                ds.to_netcdf(path, engine="h5netcdf")
+                write_netcdf(ds, path)
                 res["datasets"].append(str(path.relative_to(out)))
         except Exception:  # noqa: BLE001
             res["errors"].append(traceback.format_exc())

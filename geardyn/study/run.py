@@ -3,7 +3,7 @@
 Results directory (``Study.out_dir``)::
 
     store/            resumable task store (geardyn.study.storage): rerun to resume
-    <output.netcdf>   the assembled dataset (default <name>.nc; engine h5netcdf)
+    <output.netcdf>   the assembled dataset (default <name>.nc, NetCDF-4)
     <output.zarr>     the same as Zarr (optional; Zarr format 2, whose string type is
                       specified, unlike Zarr 3's)
 
@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, clean_attr
@@ -136,7 +137,7 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
                     study_description=study.description)  # fmt: skip
     files = {}
     nc = out_dir / study.output.get("netcdf", f"{study.name}.nc")
-    ds.to_netcdf(nc, engine="h5netcdf")
+    write_netcdf(ds, nc)
     files["netcdf"] = nc
     if study.output.get("zarr"):
         z = out_dir / study.output["zarr"]

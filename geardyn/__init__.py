@@ -63,4 +63,4 @@ _export(
         "StudyFileError",
     ],
 )  # fmt: skip
-from . import hb  # noqa: E402  (geardyn.hb.describing_function)
+from . import hb  # noqa: E402, F401  (geardyn.hb.describing_function)

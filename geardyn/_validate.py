@@ -63,7 +63,9 @@ def check_positive(name: str, value, hint: str = "") -> float:
 def check_int(name: str, value, minimum: int = 0) -> int:
     """Return ``value`` as an int >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, int) and not (
-        hasattr(value, "dtype") and getattr(value, "shape", None) == () and float(value).is_integer()
+        hasattr(value, "dtype")
+        and getattr(value, "shape", None) == ()
+        and float(value).is_integer()
     ):
         raise ParameterError(f"`{name}` must be an integer >= {minimum} (got {value!r}).")
     value = int(value)

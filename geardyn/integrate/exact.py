@@ -751,7 +751,8 @@ def _hermite(s, g0, d0, g1, d1):
     """Cubic Hermite interpolant on [0, 1] (d0, d1 = slopes times the interval) and slope."""
     s2 = s * s
     s3 = s2 * s
-    H = (2 * s3 - 3 * s2 + 1) * g0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * g1 + (s3 - s2) * d1
+    H = (2 * s3 - 3 * s2 + 1) * g0 + (s3 - 2 * s2 + s) * d0
+    H += (3 * s2 - 2 * s3) * g1 + (s3 - s2) * d1
     dH = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
     return H, dH
 

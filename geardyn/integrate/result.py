@@ -43,7 +43,7 @@ _MESSAGES = {
 class SimulationError(GeardynError, RuntimeError):
     """A simulation ended with a status other than SUCCESS (raised when ``throw=True``)."""
 
-    def __init__(self, trajectory: "Trajectory"):
+    def __init__(self, trajectory: Trajectory):
         super().__init__(trajectory.message)
         self.trajectory = trajectory
 

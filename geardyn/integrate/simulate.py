@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .._validate import ParameterError, check_choice, check_finite, check_int, check_positive
+from .._validate import ParameterError, check_choice, check_int, check_positive
 from ..model.core import core_arrays
 from ..model.system import GearRotorSystem
 from ._common import Job
@@ -156,7 +156,6 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         max_events=max_events, max_log=save.max_log if save.events else 0, chatter=chatter,
         tangent=tangent, rtol=rtol, atol=atol, h0=0.0, max_steps=2**62,
     )  # fmt: skip
-    check_finite("omega_T", omega_T)
     return job, method, save
 
 

@@ -162,9 +162,10 @@ def linear_response(
     F0, Fh, FT = system.forcing()
 
     def force(w):
+        # complex amplitudes relative to the phase Omega t + phi_h of the internal excitation
         f = np.zeros(system.n_dof, dtype=complex)
         if excitation in ("internal", "both"):
-            f += Fh * w**2 * np.exp(1j * system.phi_h) * np.exp(-1j * system.phi_h)
+            f += Fh * w**2
         if excitation in ("external", "both"):
             f += FT * np.exp(1j * (system.phi_T - system.phi_h))
         return f

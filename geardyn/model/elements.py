@@ -213,7 +213,8 @@ def bearing_element(bb: float, law) -> Element:
         law = ROLLER if law == "roller" else BALL
     if not isinstance(law, RollingBearing):
         raise ParameterError(
-            f"`bearing` must be one of 'A', 'B', 'roller', 'ball' or a RollingBearing (got {law!r})."
+            "`bearing` must be one of 'A', 'B', 'roller', 'ball' or a RollingBearing "
+            f"(got {law!r})."
         )
     return Element(
         HERTZ,

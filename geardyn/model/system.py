@@ -132,7 +132,8 @@ class GearRotorSystem:
         for name in _POSITIVE:
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         for name in _NONNEG:
-            object.__setattr__(self, name, check_nonneg(name, getattr(self, name), hints.get(name, "")))
+            value = check_nonneg(name, getattr(self, name), hints.get(name, ""))
+            object.__setattr__(self, name, value)
         for name in _FINITE:
             object.__setattr__(self, name, check_finite(name, getattr(self, name)))
         clamp = self.clamp
@@ -150,12 +151,14 @@ class GearRotorSystem:
             if coord in clamp:
                 if getattr(self, f"Fb{i}") != 0:
                     raise ParameterError(
-                        f"`Fb{i}` must be 0 when {coord} is clamped (got {getattr(self, f'Fb{i}')}); "
+                        f"`Fb{i}` must be 0 when {coord} is clamped "
+                        f"(got {getattr(self, f'Fb{i}')}); "
                         "a clamped gear centre carries no bearing preload."
                     )
                 if getattr(self, f"bb{i}") != 0:
                     raise ParameterError(
-                        f"`bb{i}` must be 0 when {coord} is clamped (got {getattr(self, f'bb{i}')}); "
+                        f"`bb{i}` must be 0 when {coord} is clamped "
+                        f"(got {getattr(self, f'bb{i}')}); "
                         "a clamped gear centre has no bearing clearance."
                     )
         if not (isinstance(self.bearing, (str, RollingBearing))):
@@ -169,7 +172,7 @@ class GearRotorSystem:
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
-    def from_dimensionless(cls, **params) -> "GearRotorSystem":
+    def from_dimensionless(cls, **params) -> GearRotorSystem:
         """Build from the paper's dimensionless parameters (eq. 3a-k).
 
         Unknown keywords are refused with the list of accepted ones. Defaults are the
@@ -215,7 +218,7 @@ class GearRotorSystem:
         b_c: float | None = None,
         teeth: int | None = None,
         **kwargs,
-    ) -> "GearRotorSystem":
+    ) -> GearRotorSystem:
         """Build from SI quantities, converted by eqs. (1d-g) and (3c-k).
 
         Parameters
@@ -305,7 +308,7 @@ class GearRotorSystem:
             **kwargs,
         )
 
-    def replace(self, **changes) -> "GearRotorSystem":
+    def replace(self, **changes) -> GearRotorSystem:
         """A copy with some parameters changed (validated again)."""
         allowed = {f.name for f in dataclasses.fields(self)}
         for key in changes:

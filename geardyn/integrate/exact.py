@@ -164,9 +164,7 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
 
 def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
     """``""`` when the exact solver applies to this system and frequency, else the reason."""
-    if np.any((core.kind != LINEAR) & (core.kind != DEADZONE)):
-        return "the exact rolling-element bearing law is not piecewise linear"
-    return regimes(core, omega_h, omega_T)[1]
+    return prepare(core, omega_h, omega_T)[1]
 
 
 def prepare(core: CoreArrays, omega_h: float, omega_T: float):
@@ -272,7 +270,11 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
 def _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, out):
-    """Modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h)), ET alike."""
+    """Modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h)), ET alike.
+
+    ``cm`` here is the kernel's constant table (see :func:`run`): -c_k / lambda_k for a
+    decaying mode, the ramp rate c_k for a zero mode.
+    """
     ns = lam.shape[1]
     Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
     ETc = ET.conjugate()
@@ -635,9 +637,9 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         t0 = hi
                     else:
                         t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
-                    th = _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, A, c, lam, cm,
-                                     bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h, om_T,
-                                     psi_T, eta, xt, xd)  # fmt: skip
+                    th = _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, lam, cm, bph,
+                                     bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
+                                     eta)  # fmt: skip
                     if th - ta <= 1e-12 * (1.0 + T):
                         if fresh[i]:
                             counters[3] += 1  # grazing re-touch of the boundary just left
@@ -836,8 +838,8 @@ def _coord(r, i, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, ps
 
 
 @njit(cache=True)
-def _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT,
-                zero, gh, gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
+def _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
+                om_h, psi_h, om_T, psi_T, eta):  # fmt: skip
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
     Safeguarded Newton (rtsafe): Newton steps on the closed form (g' = u_i'), bisection

@@ -8,6 +8,7 @@ from ._validate import GeardynError, ParameterError
 from .model import (
     BALL,
     ROLLER,
+    CompiledLaw,
     GearRotorSystem,
     MissingScaleError,
     PhysicalScale,
@@ -19,6 +20,7 @@ __version__ = "0.1.0"
 __all__ = [
     "BALL",
     "ROLLER",
+    "CompiledLaw",
     "GearRotorSystem",
     "GeardynError",
     "MissingScaleError",

@@ -5,7 +5,8 @@ Integrates the first-order form of eq. (3a) of Kahraman & Singh (1991), x = (q, 
     q'' = -Ci q' - Ki f(q) + F0i + Fhi Omega_h^2 sin(Omega_h t + phi_h) + FTi sin(Omega_T t + phi_T)
 
 with the element laws (4)-(7) of :mod:`geardyn.model.elements`, for any law (the exact
-rolling-element law (6) included), and optionally the variational equations
+rolling-element law (6) included, and any user law given as compiled functions, see
+:class:`~geardyn.model.elements.CompiledLaw`), and optionally the variational equations
 dX/dt = J(t, x) X, J = [[0, I], [-Ki diag(f'(q)), -Ci]].
 
 Method
@@ -34,6 +35,19 @@ integrator restarts from the event point. The point kept is the bracket end just
 boundary, so the new zone's switching function starts non-negative (no spurious re-trigger).
 The Hertz law (6) is also non-smooth where further rolling elements enter contact
 (q = b / cos alpha_r); those points are not events and are left to the error control.
+A custom law with ``gap`` > 0 has the same three zones; each zone's piece is the user's
+function inside the zone and its tangent at the zone's boundary beyond it (the boundary
+values and one-sided slopes are computed once, when the law is built).
+
+Custom laws
+-----------
+The compiled functions of :class:`~geardyn.model.elements.CompiledLaw` elements reach the
+kernel as a tuple ``cf`` of six first-class function values, typed
+``FunctionType(float64(float64))`` whatever the law (forces of elements 0..2, then their
+slopes; unused slots hold a placeholder), and are called through their C wrapper addresses:
+no Python call per step, and a single compiled specialisation for every custom law, so it
+caches to disk like the rest. Without a custom law ``cf`` is None and the branch is pruned
+at compile time, as for ``hz``: the builtin laws keep their own specialisations.
 
 Time and phase
 --------------
@@ -75,7 +89,15 @@ import numpy as np
 from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
-from ..model.elements import DEADZONE, HERTZ, element_force, element_stiffness
+from ..model.elements import (
+    CUSTOM,
+    DEADZONE,
+    HERTZ,
+    element_force,
+    element_stiffness,
+    placeholder_function,
+    quiet_function_types,
+)
 from ._common import (
     CHATTER,
     MAX_EVENTS,
@@ -122,14 +144,19 @@ _TWO_PI = 2.0 * math.pi
 @njit(cache=True, inline="always")
 def _o(n, k):
     """Offset of block k of Mo: 0 Ci, 1 Ki (n x n each), then n-vectors 2 F0i, 3 Fhi, 4 FTi,
-    5 gap, 6 expo, 7 scale, 8 kind, 9 nelem, then 10 the scalars Omega_h, Omega_T, the
-    phases of the current period and n (last)."""
+    5 gap, 6 expo, 7 scale, 8 kind, 9 nelem, 10-15 the edge data of custom laws (f(-gap),
+    f(+gap), inner slopes at -gap, +gap, outer slopes at -gap, +gap), then 16 (``_OS``) the
+    scalars Omega_h, Omega_T, the phases of the current period and n (last)."""
     return k * n * n if k < 2 else 2 * n * n + (k - 2) * n
+
+
+#: block of the scalars in Mo
+_OS = 16
 
 
 @njit(cache=True)
 def _switches(kind, gap):
-    return kind == DEADZONE or (kind == HERTZ and gap > 0.0)
+    return kind == DEADZONE or ((kind == HERTZ or kind == CUSTOM) and gap > 0.0)
 
 
 @njit(cache=True)
@@ -143,8 +170,39 @@ def _zone_of(kind, gap, u):
     return 0
 
 
+@njit(cache=True)
+def _custom(Mo, n, i, zone, u, cf, stiffness):
+    """Custom law of element i: the user's function inside the current zone, its tangent at
+    the zone's boundary beyond it."""
+    gap = Mo[_o(n, 5) + i]
+    if gap > 0.0:
+        b = 0.0
+        if zone == 0:
+            if u > gap:
+                b, j = gap, 1
+            elif u < -gap:
+                b, j = -gap, 0
+            else:
+                j = -1
+            k = 12
+        else:
+            j = 1 if zone == 1 else 0
+            b = gap if zone == 1 else -gap
+            if zone * (u - b) >= 0.0:
+                j = -1
+            k = 14
+        if j >= 0:
+            slope = Mo[_o(n, k + j) + i]
+            if stiffness:
+                return slope
+            return Mo[_o(n, 10 + j) + i] + slope * (u - b)
+    if stiffness:
+        return cf[3 + i](u)
+    return cf[i](u)
+
+
 @njit(cache=True, inline="always")
-def _force(Mo, n, i, zone, u, hz, stiffness):
+def _force(Mo, n, i, zone, u, hz, cf, stiffness):
     """Force (or its slope) of element i under its zone's own smooth law, extended beyond
     the zone."""
     kind = int(Mo[_o(n, 8) + i])
@@ -152,6 +210,9 @@ def _force(Mo, n, i, zone, u, hz, stiffness):
         if zone == 0:
             return 0.0
         return 1.0 if stiffness else u - zone * Mo[_o(n, 5) + i]
+    if cf is not None:
+        if kind == CUSTOM:
+            return _custom(Mo, n, i, zone, u, cf, stiffness)
     if kind != HERTZ or hz is None:
         return 1.0 if stiffness else u
     gap = Mo[_o(n, 5) + i]
@@ -171,16 +232,16 @@ _NW = _NX + 6
 
 
 @njit(cache=True)
-def _rhs(tau, W, src, dst, m, Mo, hz):
+def _rhs(tau, W, src, dst, m, Mo, hz, cf):
     """W[dst] = dy/dtau (W[src]) at local time tau; y = (q, q', X row-major), m = 2n or
     2n + (2n)^2. Mo holds the model and the phases of the current period."""
     n = _n_of(Mo)
-    oci, oki, of0, ofh, oft, oph = _o(n, 0), _o(n, 1), _o(n, 2), _o(n, 3), _o(n, 4), _o(n, 10)
+    oci, oki, of0, ofh, oft, oph = _o(n, 0), _o(n, 1), _o(n, 2), _o(n, 3), _o(n, 4), _o(n, _OS)
     wh = Mo[oph]
     sh = wh * wh * math.sin(wh * tau + Mo[oph + 2])
     sT = math.sin(Mo[oph + 1] * tau + Mo[oph + 3])
     for i in range(n):
-        W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, False)
+        W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, cf, False)
     for i in range(n):
         acc = Mo[of0 + i] + Mo[ofh + i] * sh + Mo[oft + i] * sT
         for j in range(n):
@@ -190,7 +251,7 @@ def _rhs(tau, W, src, dst, m, Mo, hz):
     ns = 2 * n
     if m > ns:
         for i in range(n):
-            W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, True)
+            W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, cf, True)
         for c in range(ns):
             for r in range(n):
                 W[dst, ns + r * ns + c] = W[src, ns + (n + r) * ns + c]
@@ -306,7 +367,7 @@ def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
 
 
 @njit(cache=True)
-def _stages(W, tau, h, m, Mo, hz, A, C, s0, s1):
+def _stages(W, tau, h, m, Mo, hz, cf, A, C, s0, s1):
     """Stages s0..s1-1 of the step of size h from W[_RY] (stage 0 = W[_RF] already in W[0])."""
     for s in range(s0, s1):
         for c in range(m):
@@ -314,7 +375,7 @@ def _stages(W, tau, h, m, Mo, hz, A, C, s0, s1):
             for j in range(s):
                 acc += A[s, j] * W[j, c]
             W[_RYT, c] = W[_RY, c] + h * acc
-        _rhs(tau + C[s] * h, W, _RYT, s, m, Mo, hz)
+        _rhs(tau + C[s] * h, W, _RYT, s, m, Mo, hz, cf)
 
 
 @njit(cache=True)
@@ -356,7 +417,7 @@ def _first_event(W, F, h, tau, Mo):
 
 
 @njit(cache=True)
-def _initial_step(W, m, ns, T, Mo, hz, rtol, atol):
+def _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol):
     """SciPy's select_initial_step on the state part; W[_RF] holds f(0, y)."""
     d0 = 0.0
     d1 = 0.0
@@ -370,7 +431,7 @@ def _initial_step(W, m, ns, T, Mo, hz, rtol, atol):
     hh = min(hh, T)
     for c in range(m):
         W[_RYT, c] = W[_RY, c] + hh * W[_RF, c]
-    _rhs(hh, W, _RYT, _RYN, m, Mo, hz)
+    _rhs(hh, W, _RYT, _RYN, m, Mo, hz, cf)
     d2 = 0.0
     for c in range(ns):
         sc = atol + abs(W[_RY, c]) * rtol
@@ -386,7 +447,7 @@ def _initial_step(W, m, ns, T, Mo, hz, rtol, atol):
 @njit(cache=True)
 def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
     """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
-    oph = _o(ns // 2, 10)
+    oph = _o(ns // 2, _OS)
     Mo[oph + 2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
     Mo[oph + 3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
     if tangent_on:
@@ -396,7 +457,7 @@ def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
 
 
 @njit(cache=True)
-def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
+def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
             max_events, max_log, chatter, tangent, rtol, atol, h0, max_steps,
             A, B, C, E3, E5, D, poincare, dense, final, ev_t, ev_el, ev_from, ev_to,
             counters, jac):  # fmt: skip
@@ -435,11 +496,11 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
             dense[0, :] = W[_RY, :ns]
             next_j = 1
     _start_period(W, Mo, 0, ch, cT, phi_h, phi_T, ns, kept and tangent)
-    _rhs(0.0, W, _RY, _RF, m, Mo, hz)
+    _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
     if h0 > 0.0:
         h_abs = min(h0, T)
     else:
-        h_abs = _initial_step(W, m, ns, T, Mo, hz, rtol, atol)
+        h_abs = _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol)
     rejected_last = False
     while kp < n_total:
         # ---- one attempted step from tau ----
@@ -455,14 +516,14 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
             at_end = True
         for c in range(m):
             W[0, c] = W[_RF, c]
-        _stages(W, tau, h, m, Mo, hz, A, C, 1, nst)
+        _stages(W, tau, h, m, Mo, hz, cf, A, C, 1, nst)
         for c in range(m):
             acc = 0.0
             for j in range(nst):
                 acc += B[j] * W[j, c]
             W[_RYN, c] = W[_RY, c] + h * acc
         tau_end = T if at_end else tau + h
-        _rhs(tau_end, W, _RYN, nst, m, Mo, hz)
+        _rhs(tau_end, W, _RYN, nst, m, Mo, hz, cf)
         err = _error_norm(W, h, 0, ns, rtol, atol, E3, E5)
         if m > ns:
             err = max(err, _error_norm(W, h, ns, m, rtol, atol, E3, E5))
@@ -488,7 +549,7 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
         steps += 1
         # ---- dense output, needed for events and samples ----
         if any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end):
-            _stages(W, tau, h, m, Mo, hz, A, C, nst + 1, A.shape[0])
+            _stages(W, tau, h, m, Mo, hz, cf, A, C, nst + 1, A.shape[0])
             _dense_coeffs(W, F, h, m, nst, D)
         # ---- events: earliest boundary crossing on the interpolant; truncate there ----
         el = -1
@@ -545,7 +606,7 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
                 status = CHATTER
                 break
             if not at_end:
-                _rhs(tau, W, _RY, _RF, m, Mo, hz)
+                _rhs(tau, W, _RY, _RF, m, Mo, hz, cf)
         else:
             for c in range(m):
                 W[_RF, c] = W[nst, c]
@@ -570,7 +631,7 @@ def _kernel(Mo, hz, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense
                 dense[k * n_dense, :] = W[_RY, :ns]
                 next_j = 1
         _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, k >= 0 and tangent)
-        _rhs(0.0, W, _RY, _RF, m, Mo, hz)
+        _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
     final[:] = W[_RY, :ns]
     counters[0] = steps
     counters[1] = rejected
@@ -590,11 +651,36 @@ def _cycles(omega: float, T: float) -> float:
 
 def _pack(core: CoreArrays, job: Job) -> np.ndarray:
     """The model vector Mo (layout in :func:`_o`)."""
+    n = int(core.n)
+    edges = np.zeros((6, n))
+    for i, law in enumerate(core.laws):
+        if law is not None:
+            edges[:, i] = law.edges
     return np.concatenate([
         np.asarray(core.Ci, dtype=float).reshape(-1), np.asarray(core.Ki, dtype=float).reshape(-1),
         core.F0i, core.Fhi, core.FTi, core.gap, core.expo, core.scale, core.kind, core.nelem,
-        [job.omega_h, job.omega_T, 0.0, 0.0, core.n],
+        edges.reshape(-1), [job.omega_h, job.omega_T, 0.0, 0.0, core.n],
     ]).astype(np.float64)  # fmt: skip
+
+
+#: most elements a model has (one per coordinate); the size of the function tuple is 2x this
+_MAX_ELEMENTS = 3
+
+
+def _functions(core: CoreArrays):
+    """The tuple of compiled functions of the custom laws (forces, then slopes; the
+    placeholder in unused slots), or None when the model has no custom law."""
+    laws = tuple(core.laws)
+    if not any(law is not None for law in laws):
+        return None
+    ph = placeholder_function()
+    f = [ph] * (2 * _MAX_ELEMENTS)
+    for i, law in enumerate(laws):
+        if law is not None:
+            fv, sv = law.functions
+            f[i] = fv
+            f[_MAX_ELEMENTS + i] = ph if sv is None else sv
+    return tuple(f)
 
 
 def run(core: CoreArrays, job: Job) -> KernelOutput:
@@ -631,14 +717,20 @@ def run(core: CoreArrays, job: Job) -> KernelOutput:
     T = float(job.T)
     Mo = _pack(core, job)
     hz = np.zeros(1) if np.any(np.asarray(core.kind) == HERTZ) else None
-    status, done, n_log = _kernel(
-        Mo, hz, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
+    cf = _functions(core)
+    args = (
+        Mo, hz, cf, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
         float(core.phi_h), float(core.phi_T), np.ascontiguousarray(job.x0, dtype=np.float64),
         int(job.n_transient), npk, int(job.n_dense), int(job.max_events), nlog,
         int(job.chatter), bool(job.tangent), float(job.rtol), float(job.atol),
         float(job.h0), int(job.max_steps), _A, _B, _C, _E3, _E5, _D,
         poincare, dense, final, ev_t, ev_el, ev_from, ev_to, counters, jac,
     )  # fmt: skip
+    if cf is None:
+        status, done, n_log = _kernel(*args)
+    else:
+        with quiet_function_types():
+            status, done, n_log = _kernel(*args)
     return KernelOutput(
         status=int(status), poincare=poincare, dense=dense, final=final,
         ev_t=ev_t[:n_log].copy(), ev_el=ev_el[:n_log].copy(), ev_from=ev_from[:n_log].copy(),

@@ -1,11 +1,12 @@
 """Physics only: parameters, nonlinear elements, excitation, presets."""
 
 from .core import CoreArrays, core_arrays
-from .elements import BALL, ROLLER, Element, RollingBearing
+from .elements import BALL, ROLLER, CompiledLaw, Element, RollingBearing
 from .scale import MissingScaleError, PhysicalScale
 from .system import COORDINATES, DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
 __all__ = [
-    "BALL", "ROLLER", "COORDINATES", "DIMENSIONLESS_PARAMETERS", "CoreArrays", "Element",
+    "BALL", "ROLLER", "COORDINATES", "DIMENSIONLESS_PARAMETERS", "CompiledLaw", "CoreArrays",
+    "Element",
     "GearRotorSystem", "MissingScaleError", "PhysicalScale", "RollingBearing", "core_arrays",
 ]  # fmt: skip

@@ -26,13 +26,14 @@ class CoreArrays(NamedTuple):
     F0i: np.ndarray  # (n,) M^-1 F0
     Fhi: np.ndarray  # (n,) M^-1 Fh (multiplied by Omega_h^2 in the kernel)
     FTi: np.ndarray  # (n,) M^-1 FT
-    kind: np.ndarray  # (n,) int64 element law (LINEAR, DEADZONE, HERTZ)
+    kind: np.ndarray  # (n,) int64 element law (LINEAR, DEADZONE, HERTZ, CUSTOM)
     gap: np.ndarray  # (n,) float clearance half-width
     expo: np.ndarray  # (n,) float Hertz exponent
     scale: np.ndarray  # (n,) float Hertz scale
     nelem: np.ndarray  # (n,) int64 rolling elements
     phi_h: float
     phi_T: float
+    laws: tuple = ()  # (n,) the CompiledLaw of each CUSTOM element, None for the others
 
 
 def core_arrays(system: GearRotorSystem) -> CoreArrays:
@@ -55,4 +56,5 @@ def core_arrays(system: GearRotorSystem) -> CoreArrays:
         nelem=np.array([e.elements for e in els], dtype=np.int64),
         phi_h=float(system.phi_h),
         phi_T=float(system.phi_T),
+        laws=tuple(e.law for e in els),
     )

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .._validate import ParameterError, check_finite, check_nonneg, check_positive
-from .elements import RollingBearing, bearing_element, mesh_element
+from .elements import CompiledLaw, RollingBearing, bearing_element, custom_element, mesh_element
 from .scale import PhysicalScale
 
 __all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
@@ -77,14 +77,19 @@ class GearRotorSystem:
         Half backlash b_h / b_c (eq. 4); 0 is a linear mesh. >= 0.
     bb1, bb2 : float
         Half radial bearing clearances b_bi / b_c; 0 is a linear bearing (laws A, B). >= 0.
-    bearing : {"A", "B", "roller", "ball"} or RollingBearing
-        Bearing law: eq. (7) with clearance b_b (A) or 1.63 b_b (B), or the exact law (6).
+    bearing : {"A", "B", "roller", "ball"}, RollingBearing or CompiledLaw
+        Bearing law: eq. (7) with clearance b_b (A) or 1.63 b_b (B), the exact law (6), or a
+        user's compiled law for both bearings (then ``bb1`` = ``bb2`` = 0: the law's own
+        ``gap`` places its kinks).
     clamp : tuple of str
         Coordinates held at zero: ``()`` 3-DOF, ``("y_g1",)`` the 2-DOF model (11),
         ``("y_g1", "y_g2")`` the torsional gear pair. The parameters of a clamped
         coordinate (its kappa and zeta) are ignored; a preload or clearance on it is refused.
     phi_h, phi_T : float
         Excitation phases [rad].
+    mesh : CompiledLaw, optional
+        Mesh law: None (default) is the dead zone (4) of half-width ``bh``; a
+        :class:`~geardyn.model.elements.CompiledLaw` replaces it (then ``bh`` = 0).
     scale : PhysicalScale, optional
         SI quantities to convert results back (lengths, forces, Hz, rpm).
     name, description, statement : str
@@ -117,6 +122,7 @@ class GearRotorSystem:
     clamp: tuple = ()
     phi_h: float = 0.0
     phi_T: float = 0.0
+    mesh: Any = None
     scale: PhysicalScale | None = field(default=None, compare=False)
     name: str = field(default="", compare=False)
     description: str = field(default="", compare=False)
@@ -161,12 +167,31 @@ class GearRotorSystem:
                         f"(got {getattr(self, f'bb{i}')}); "
                         "a clamped gear centre has no bearing clearance."
                     )
-        if not (isinstance(self.bearing, (str, RollingBearing))):
+        if not (isinstance(self.bearing, (str, RollingBearing, CompiledLaw))):
             raise ParameterError(
-                "`bearing` must be one of 'A', 'B', 'roller', 'ball' or a RollingBearing "
-                f"(got {self.bearing!r})."
+                "`bearing` must be one of 'A', 'B', 'roller', 'ball', a CompiledLaw or a "
+                f"RollingBearing (got {self.bearing!r})."
             )
+        if isinstance(self.bearing, CompiledLaw):
+            for i in (1, 2):
+                if getattr(self, f"bb{i}") != 0:
+                    raise ParameterError(
+                        f"`bb{i}` must be 0 with the custom bearing law "
+                        f"{self.bearing.describe()} (got {getattr(self, f'bb{i}')}); the law's "
+                        "own `gap` places its kinks."
+                    )
         bearing_element(0.0, self.bearing)  # validates the name
+        if self.mesh is not None:
+            if not isinstance(self.mesh, CompiledLaw):
+                raise ParameterError(
+                    "`mesh` must be None (the dead zone of half-width `bh`) or a CompiledLaw "
+                    f"(got {self.mesh!r})."
+                )
+            if self.bh != 0:
+                raise ParameterError(
+                    f"`bh` must be 0 with the custom mesh law {self.mesh.describe()} "
+                    f"(got {self.bh}); the law's own `gap` places its kinks."
+                )
         if self.scale is not None and not isinstance(self.scale, PhysicalScale):
             raise ParameterError(f"`scale` must be a PhysicalScale or None (got {self.scale!r}).")
 
@@ -361,7 +386,8 @@ class GearRotorSystem:
         law = {
             "y_g1": lambda: bearing_element(self.bb1, self.bearing),
             "y_g2": lambda: bearing_element(self.bb2, self.bearing),
-            "p": lambda: mesh_element(self.bh),
+            "p": lambda: (mesh_element(self.bh) if self.mesh is None
+                          else custom_element(self.mesh)),  # fmt: skip
         }
         return tuple(law[c]() for c in self.dofs)
 
@@ -383,12 +409,33 @@ class GearRotorSystem:
         return self.FaT > 0
 
     def parameters(self) -> dict:
-        """Every dimensionless parameter, plus bearing law and clamping, as plain values."""
+        """Every dimensionless parameter, plus bearing law and clamping, as plain values
+        (and the mesh law, ``mesh``, when it is a custom one)."""
         out = {k: getattr(self, k) for k in DIMENSIONLESS_PARAMETERS}
         b = self.bearing
-        out["bearing"] = b if isinstance(b, str) else f"RollingBearing({b.exponent}, {b.elements})"
+        if isinstance(b, str):
+            out["bearing"] = b
+        elif isinstance(b, CompiledLaw):
+            out["bearing"] = b.describe()
+        else:
+            out["bearing"] = f"RollingBearing({b.exponent}, {b.elements})"
         out["clamp"] = ",".join(self.clamp)
+        if self.mesh is not None:
+            out["mesh"] = self.mesh.describe()
         return out
+
+    def law_description(self) -> str:
+        """Which laws are not piecewise linear, in words (for error messages); '' if none."""
+        parts = []
+        if self.mesh is not None:
+            parts.append(f"the mesh law {self.mesh.describe()} is a compiled custom law")
+        b = self.bearing
+        if any(c in self.dofs for c in ("y_g1", "y_g2")):
+            if isinstance(b, CompiledLaw):
+                parts.append(f"the bearing law {b.describe()} is a compiled custom law")
+            elif not isinstance(b, str) or b in ("roller", "ball"):
+                parts.append(f"the bearing law {b!r} is the exact rolling-element law")
+        return " and ".join(parts)
 
     def static_te(self, t, omega):
         """Dimensionless static transmission error e(t) = F_ah sin(Omega_h t + phi_h)."""
@@ -396,7 +443,13 @@ class GearRotorSystem:
 
     def __str__(self):
         label = self.name or "GearRotorSystem"
-        return f"{label} ({self.n_dof}-DOF: {', '.join(self.dofs)})"
+        laws = []
+        if isinstance(self.bearing, CompiledLaw):
+            laws.append(f"bearing law {self.bearing.name!r}")
+        if self.mesh is not None:
+            laws.append(f"mesh law {self.mesh.name!r}")
+        extra = f"; {', '.join(laws)}" if laws else ""
+        return f"{label} ({self.n_dof}-DOF: {', '.join(self.dofs)}{extra})"
 
 
 def _damping(cname, c, zname, zeta, factor):

@@ -12,7 +12,8 @@ integrals of (q -+ b) phi_j over the contact intervals are closed forms of produ
 trigonometric functions. The Jacobian d Fhat / d Q is the Gram matrix of the contact set
 (the boundary terms vanish because the force is continuous). So the dead-zone harmonic
 balance has no aliasing error, unlike sampled AFT. Laws that are not piecewise linear (the
-exact rolling-element bearing) use sampled AFT: f and df/dq at N time points, projected back.
+exact rolling-element bearing, custom compiled laws) use sampled AFT: f and df/dq at N time
+points, projected back.
 """
 
 from __future__ import annotations
@@ -241,10 +242,18 @@ def _sample_law(kind, gap, n, scale, Z, u):
 def sampled_hb(basis: Basis, Q, element, E, Ep):
     """Sampled AFT: f and df/dq at the N points of ``E``, projected back by ``Ep``."""
     q = E @ Q
-    f, k = _sample_law(
+    f, k = sample_law(element, q)
+    return Ep @ f, (Ep * k[None, :]) @ E
+
+
+def sample_law(element, q):
+    """(f(q), f'(q)) of one element at the samples ``q`` (compiled loops)."""
+    if element.law is not None:  # custom law: the user's compiled functions
+        return element.force(q), element.stiffness(q)
+    q = np.ascontiguousarray(q, dtype=float)
+    return _sample_law(
         element.kind, element.gap, element.exponent, element.scale, element.elements, q
     )
-    return Ep @ f, (Ep * k[None, :]) @ E
 
 
 _SAMPLING: dict = {}

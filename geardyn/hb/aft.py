@@ -12,7 +12,8 @@ sin(Omega_h t + phi_h) + FTi sin(Omega_T t + phi_T), and projected on the basis:
 
 with D the derivative operator on the coefficients and Fhat the Fourier coefficients of the
 element forces: exact closed-form integrals for dead zones (see :mod:`._fourier`), sampled
-AFT for the exact bearing law. Newton uses the analytic Jacobian
+AFT for the exact bearing law and for custom compiled laws (their functions are called on
+the sample arrays). Newton uses the analytic Jacobian
 dR/dQ = I (x) D^2 + Ci (x) D + [Ki_ij dFhat_j/dQ_j]. The excitations must be harmonics of w:
 Omega_h = nu w, Omega_T = r Omega_h with r nu an integer.
 """
@@ -84,9 +85,16 @@ class HBModel:
         check_choice("aft", aft, ("auto", "exact", "sampled"))
         if aft == "exact" and not system.is_piecewise_linear:
             raise ParameterError(
-                "`aft`='exact' needs piecewise-linear elements (dead zones), but the bearing law "
-                f"{system.bearing!r} is the exact rolling-element law; use aft='sampled'."
+                "`aft`='exact' needs piecewise-linear elements (dead zones), but "
+                f"{system.law_description()}; use aft='sampled'."
             )
+        for el in system.elements:
+            if el.law is not None and el.law.stiffness is None:
+                raise ParameterError(
+                    "harmonic balance needs the slope df/du of every element (Newton's "
+                    f"Jacobian), but the custom law {el.law.describe()} has no `stiffness`; "
+                    "pass it as CompiledLaw(..., stiffness=...)."
+                )
         self.aft = ("exact" if system.is_piecewise_linear else "sampled") if aft == "auto" else aft
         self.ratio_T = check_positive("omega_T / omega", ratio_T)
         mT = self.ratio_T * self.nu

@@ -191,6 +191,11 @@ def _check_system(system):
             f"describing_function needs no backlash, `bh` = 0 (got {system.bh}); the paper's "
             "section 4.2 balances the bearing dead zone only. Use geardyn.solve_hb."
         )
+    if system.mesh is not None:
+        raise ParameterError(
+            f"describing_function needs the linear mesh of section 4.2 (got the custom mesh "
+            f"law {system.mesh.describe()}); use geardyn.solve_hb."
+        )
     el = system.elements[0]
     if el.kind != DEADZONE:
         raise ParameterError(

@@ -7,9 +7,9 @@ The variational equation of eq. (3a) along the HB orbit q*(t) is
 (no saltation: the clearance forces are continuous). For dead zones f' is piecewise
 constant, so A(t) is constant between the crossings of q*(t) = +-b and the monodromy is the
 exact product of matrix exponentials over those intervals (one eigen-decomposition per
-contact regime, cached). The exact rolling-element law has a smoothly varying f'; the period
-is then cut into sub-steps with the exponential midpoint rule (second order). Stability: all
-|mu| < 1.
+contact regime, cached). The exact rolling-element law (and a custom compiled law) has a
+smoothly varying f'; the period is then cut into sub-steps with the exponential midpoint
+rule (second order). Stability: all |mu| < 1.
 
 The multipliers are those of the linearisation along the *truncated* HB orbit: with few
 harmonics (H = 1, the describing-function balance) they can disagree with the true
@@ -23,8 +23,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from ..model.elements import HERTZ
-from ._fourier import _sample_law
+from ._fourier import sample_law
 
 __all__ = ["hb_monodromy"]
 
@@ -54,7 +53,7 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     U = np.asarray(u, dtype=float).reshape(n, model.m)
     _, _, times = model.element_terms(U, basis)
     T = basis.T
-    hertz = any(el.kind == HERTZ for el in model.elements)
+    hertz = not all(el.is_piecewise_linear for el in model.elements)  # smoothly varying f'
     edges = np.unique(np.concatenate([[0.0, T], *[np.asarray(t) for t in times]]))
     if hertz:
         edges = np.unique(np.concatenate([edges, np.linspace(0.0, T, substeps + 1)]))
@@ -65,7 +64,7 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     qm = basis.matrix(0.5 * (t1 + t2)) @ U.T  # (intervals, n)
     kmat = np.empty_like(qm)
     for i, el in enumerate(model.elements):
-        _, k = _sample_law(el.kind, el.gap, el.exponent, el.scale, el.elements, qm[:, i].copy())
+        _, k = sample_law(el, qm[:, i].copy())
         kmat[:, i] = k
     c = model.core
     Phi = np.eye(2 * n)

@@ -62,7 +62,8 @@ def simulate(
     method : {"auto", "exact", "rk"}
         ``"exact"``: event-driven closed-form solver, piecewise-linear laws only (no
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
-        law. ``"auto"``: exact where it applies, else rk.
+        law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
+        exact where it applies, else rk.
     save : SaveAt or int, optional
         Dense output; an int n means ``SaveAt(per_period=n)``.
     tangent : bool
@@ -120,8 +121,8 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
     check_choice("method", method, METHODS)
     if method == "exact" and not system.is_piecewise_linear:
         raise ParameterError(
-            "`method`='exact' needs piecewise-linear elements, but the bearing law "
-            f"{system.bearing!r} is the exact rolling-element law; use method='rk'."
+            f"`method`='exact' needs piecewise-linear elements, but {system.law_description()}; "
+            "use method='rk'."
         )
     if save is None:
         save = SaveAt()
@@ -149,6 +150,14 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         raise ParameterError(f"`rtol` must be >= 1e-15 (got {rtol}).")
     if not isinstance(tangent, bool):
         raise ParameterError(f"`tangent` must be True or False (got {tangent!r}).")
+    if tangent:
+        for el in system.elements:
+            if el.law is not None and el.law.stiffness is None:
+                raise ParameterError(
+                    f"`tangent`=True needs the slope df/du of every element, but the custom law "
+                    f"{el.law.describe()} has no `stiffness`; pass it as "
+                    "CompiledLaw(..., stiffness=...)."
+                )
     T = forcing_period(system, omega, omega_T)
     job = Job(
         omega_h=omega, omega_T=omega_T, T=T, x0=np.ascontiguousarray(x0),

@@ -272,7 +272,7 @@ class CompiledLaw:
                            "a smooth law")  # fmt: skip
         fv = _compiled("force", force)
         sv = None if stiffness is None else _compiled("stiffness", stiffness)
-        probe = sorted({0.0, gap, -gap, gap + 1.0, -gap - 1.0})
+        probe = dict.fromkeys((0.0, gap, -gap, gap + 1.0, -gap - 1.0))  # u = 0 first
         for u in probe:
             _call("force", force, u)
             if stiffness is not None:

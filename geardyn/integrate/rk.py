@@ -170,7 +170,7 @@ def _zone_of(kind, gap, u):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _custom(Mo, n, i, zone, u, cf, stiffness):
     """Custom law of element i: the user's function inside the current zone, its tangent at
     the zone's boundary beyond it."""

@@ -263,14 +263,16 @@ class GearRotorSystem:
         e_amp : static transmission error amplitude e bar [m]
         b_c : characteristic length [m]; default b_h, else the larger b_bi
         teeth : tooth count of gear 1, for speeds in rpm
-        **kwargs : ``bearing``, ``clamp``, ``phi_h``, ``phi_T``, ``name``, ``description``
+        **kwargs : ``bearing``, ``mesh``, ``clamp``, ``phi_h``, ``phi_T``, ``name``,
+            ``description``
 
         Notes
         -----
         Eq. (1g) as printed, F_aT = m_c1 T_g1a / (2 I_g1), is not a force; the torsional
         equation gives F_aT = m_c1 d_g1 T_g1a / (2 I_g1), which is used here.
         """
-        extra_ok = ("bearing", "clamp", "phi_h", "phi_T", "name", "description", "statement")
+        extra_ok = ("bearing", "mesh", "clamp", "phi_h", "phi_T", "name", "description",
+                    "statement")  # fmt: skip
         for key in kwargs:  # refuse unknown keywords as a ParameterError, not a TypeError
             if key not in extra_ok:
                 raise ParameterError(

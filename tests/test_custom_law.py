@@ -99,6 +99,28 @@ def test_dead_zone_replica_on_the_bearings_matches_builtin_and_exact():
     assert np.abs(c.mesh_force - a.mesh_force).max() <= 1e-8
 
 
+@numba.njit
+def identity(u):
+    return u
+
+
+@numba.njit
+def one(u):
+    return 1.0
+
+
+def test_three_custom_elements_and_their_tangent_match_the_builtin_model():
+    """Every function slot of the kernel: custom bearings (linear, as fig17's) and mesh."""
+    s0 = preset("fig17")
+    s1 = s0.replace(bh=0.0, mesh=DZ, bearing=CompiledLaw(identity, one, name="linear"))
+    assert all(e.kind == CUSTOM for e in s1.elements)
+    kw = dict(periods=3, transient=10, tangent=True, **RK)
+    a = simulate(s0, 1.48, **kw)
+    c = simulate(s1, 1.48, **kw)
+    assert np.abs(c.poincare - a.poincare).max() <= 1e-10
+    assert np.abs(c.monodromy - a.monodromy).max() <= 1e-8 * np.abs(a.monodromy).max()
+
+
 def test_smooth_hardening_mesh_matches_scipy():
     law = CompiledLaw(hardening, hardening_slope, name="hardening")
     s = preset("fig17").replace(bh=0.0, mesh=law)

@@ -73,6 +73,23 @@ def _zone_sets(core: CoreArrays):
     return [s[1:] for s in sets]
 
 
+def _conjugate_halves(lam):
+    """Indices of the modes the kernel keeps, and their weights.
+
+    A real regime matrix has real eigenvalues and complex-conjugate pairs whose
+    eigenvectors (LAPACK returns them exactly conjugate) and modal coordinates are
+    conjugate too, so the pair contributes 2 Re(V_k eta_k) to the state: the kernel keeps
+    the member with Im lambda > 0 at weight 2 and every real mode at weight 1, which halves
+    its complex arithmetic.
+    """
+    keep = [k for k in range(len(lam)) if lam[k].imag >= 0.0]
+    n_pos = sum(1 for x in lam if x.imag > 0.0)
+    if n_pos != sum(1 for x in lam if x.imag < 0.0):  # cannot happen for a real matrix
+        keep = list(range(len(lam)))
+        return keep, np.ones(len(keep))
+    return keep, np.array([2.0 if lam[k].imag > 0.0 else 1.0 for k in keep])
+
+
 _EIG_CACHE: dict = {}
 _EIG_CACHE_SIZE = 128
 
@@ -95,6 +112,7 @@ def _eigen_tables(core: CoreArrays):
     cm = np.zeros((R, ns), complex)
     zero = np.zeros((R, ns), np.bool_)
     valid = np.zeros(R, np.bool_)
+    nm = np.zeros(R, np.int64)  # modes kept per regime (one of each conjugate pair)
     problem = ""
     w_max = 0.0
     for zones in _zone_sets(core):
@@ -116,10 +134,16 @@ def _eigen_tables(core: CoreArrays):
             continue
         Wr = np.linalg.inv(Vr)
         w_max = max(w_max, float(np.max(np.abs(lr.imag))))
-        V[r], W[r], A[r], c[r], lam[r], valid[r] = Vr, Wr, Ar, cr, lr, True
-        cm[r] = Wr @ cr
-        zero[r] = np.abs(lr) < 1e-13 * max(1.0, float(np.max(np.abs(lr))))
-    tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max)
+        keep, weight = _conjugate_halves(lr)
+        m = len(keep)
+        V[r, :, :m] = Vr[:, keep] * weight[None, :]
+        W[r, :m, :] = Wr[keep, :]
+        lam[r, :m] = lr[keep]
+        A[r], c[r], valid[r], nm[r] = Ar, cr, True, m
+        cm[r, :m] = Wr[keep, :] @ cr
+        zero[r, :m] = np.abs(lr[keep]) < 1e-13 * max(1.0, float(np.max(np.abs(lr))))
+    tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max,
+                  nm=nm)  # fmt: skip
     if len(_EIG_CACHE) >= _EIG_CACHE_SIZE:
         _EIG_CACHE.pop(next(iter(_EIG_CACHE)))
     _EIG_CACHE[key] = (tables, problem)
@@ -221,7 +245,8 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     tab, problem = tables if tables is not None else regimes(core, job.omega_h, job.omega_T)
     if problem:
         raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
-    ns = 2 * core.n
+    n = core.n
+    ns = 2 * n
     h_max = 2.0 * math.pi / tab["w_max"] / _SUBDIVISION
     n_sub = max(8, math.ceil(job.T / h_max))
     n_log = job.max_log
@@ -234,28 +259,52 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
     switching = (core.kind == DEADZONE).astype(np.int64)
     mirror = _mirror_invariant(core, job.x0)
+    lam, zero, valid = tab["lam"], tab["zero"], tab["valid"]
     # grid tables: exp(lambda t_j) and exp(i Omega t_j) at the bracketing grid t_j = j T / n_sub,
     # so that a grid evaluation needs no exponential (segments fold exp(-lambda t_s) into
     # their amplitudes); refused when exp(-lambda t_s) could overflow (|Re lambda| T > 600)
     tj = np.arange(n_sub + 1) * (job.T / n_sub)
     tj[-1] = job.T
-    lam = tab["lam"]
     grid_ok = bool(np.max(np.abs(lam.real)) * job.T < 600.0)
     Lg = np.exp(lam[:, None, :] * tj[None, :, None]) if grid_ok else np.ones((1, 1, 1), complex)
-    Ph = np.exp(1j * job.omega_h * tj)
-    PT = np.exp(1j * job.omega_T * tj)
+    Pg = np.stack([np.exp(1j * job.omega_h * tj), np.exp(1j * job.omega_T * tj)])
     # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
     # for a zero mode), so the kernel divides nothing
     with np.errstate(divide="ignore", invalid="ignore"):
-        pc = np.where(tab["zero"], tab["cm"], -tab["cm"] / np.where(tab["zero"], 1.0, lam))
-    pc = np.where(tab["valid"][:, None], pc, 0)
+        pc = np.where(zero, tab["cm"], -tab["cm"] / np.where(zero | (lam == 0), 1.0, lam))
+    pc = np.where(valid[:, None], pc, 0)
+    Mt = np.stack([lam, pc, tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"],
+                   zero.astype(complex)], axis=1)  # fmt: skip
+    V = tab["V"]
+    VW = np.concatenate([V, tab["W"]], axis=1)
+    Ac = np.concatenate([tab["A"], tab["c"][:, :, None]], axis=2)
+    G = np.stack([tab["gh"], tab["gT"]])
+    # hom-free parts of the range bound of _no_crossing, per regime and element
+    amp = np.abs(tab["bph"]) + np.abs(tab["bmh"]) + np.abs(tab["bpT"]) + np.abs(tab["bmT"])
+    Vabs = np.abs(V[:, :n, :])
+    R = len(valid)
+    decaying = valid & np.all(lam.real <= 0.0, axis=1)
+    Bt = np.zeros((R, 5 + ns, n))
+    Bt[:, 0] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, 0, pc)).real
+    Bt[:, 1] = np.einsum("rik,rk->ri", Vabs, amp)
+    Bt[:, 2] = (decaying & ~np.any(zero & (pc != 0), axis=1))[:, None]
+    # |u_i''| <= sum_k |V_{n+i,k} lambda_k| |hom_k e^{lambda_k d}| + |forced part of u_i''|,
+    # and |hom_k e^{lambda_k d}| only decreases along a segment when Re lambda <= 0
+    Bt[:, 3] = decaying[:, None]
+    Vv = V[:, n:, :]  # velocity rows
+    forced = [np.einsum("rik,rk->ri", Vv, tab["bp" + e]) + np.conj(
+        np.einsum("rik,rk->ri", Vv, tab["bm" + e])) for e in "hT"]  # fmt: skip
+    ramp = np.einsum("rik,rk->ri", Vv, np.where(zero, pc, 0)).real
+    Bt[:, 4] = job.omega_h * np.abs(forced[0]) + job.omega_T * np.abs(forced[1]) + np.abs(ramp)
+    Bt[:, 5:] = np.transpose(np.abs(Vv * lam[:, None, :]), (0, 2, 1))
+    # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
+    wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
     status, done, n_logged = _kernel(
-        tab["V"], tab["W"], tab["A"], tab["c"], tab["lam"], pc,
-        tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"], tab["zero"], tab["gh"], tab["gT"],
+        Mt, VW, tab["nm"], Ac, G, Vabs, Bt, wjet,
         switching, core.gap, core.phi_h, core.phi_T,
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
-        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Ph, PT,
+        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg,
         mirror,
     )  # fmt: skip
     return KernelOutput(
@@ -268,146 +317,142 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 # ---------------------------------------------------------------------------------------------
 # Compiled kernel
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True)
-def _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, out):
-    """Modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h)), ET alike.
+# Regime r keeps m = nm[r] modes, one of each conjugate pair with its weight folded into V
+# (see _conjugate_halves), so every modal loop runs over k < m and the state is
+# x = Re(V_r eta).
+#
+# The tables travel packed, because every array handed to a compiled helper costs a pair of
+# atomic reference-count updates per call (measured: half the kernel time with one array
+# per quantity):
+#   Mt[r, q, k]  complex modal table: q = _LAM lambda_k, _CM the constant of the particular
+#                solution (-c_k / lambda_k; the ramp rate c_k for a zero mode), _BPH/_BMH/
+#                _BPT/_BMT the sinusoid amplitudes b+-h, b+-T, _ZERO 1 for a zero mode;
+#   VW[r]        V_r (rows 0 .. ns-1, weights folded in) over W_r = V_r^-1 (rows ns .. 2ns-1);
+#   Z[q, k]      complex work rows: _ETA, _ETAD modal state and rate, _HOM homogeneous
+#                amplitudes of the segment, _HOMG the same times exp(-lambda t_s), _EROOT and
+#                _EHIT modal states at roots, _JET .. _JET+4 derivatives at a root iterate;
+#   U[q, i]      real work rows per element: _UA, _VA, _AA, _MA (u, u', u'' and a bound on
+#                |u''| for all later times of the segment, at the interval start), _UB, _VB,
+#                _AB, _MB (the same at its end);
+#   Bt[r, q, i]  real per-regime bounds: q = 0, 1 the hom-free parts of _no_crossing's range
+#                bound, 2 (1 where that bound applies), 3 (1 where the |u''| bound of the
+#                grid skip applies), 4 the hom-free part of that bound, 5 + k its factor of
+#                |hom_k|.
+_LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO = range(7)
+_ETA, _ETAD, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(7)
+_NZ = _JET + 5
+_UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
-    ``cm`` here is the kernel's constant table (see :func:`run`): -c_k / lambda_k for a
-    decaying mode, the ramp rate c_k for a zero mode.
-    """
-    ns = lam.shape[1]
+
+@njit(cache=True)
+def _phasors(tau, om_h, psi_h, om_T, psi_T):
+    """exp(i(Omega_h tau + psi_h)) and exp(i(Omega_T tau + psi_T))."""
+    return cmath.exp(1j * (om_h * tau + psi_h)), cmath.exp(1j * (om_T * tau + psi_T))
+
+
+@njit(cache=True)
+def _particular(r, m, tau, Mt, Eh, ET, Z, row):
+    """Z[row] = modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h))."""
     Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
     ETc = ET.conjugate()
-    for k in range(ns):
-        if zero[r, k]:
-            p = cm[r, k] * tau
-        else:
-            p = cm[r, k]  # -c_k / lambda_k, precomputed (see run)
-        out[k] = p + bph[r, k] * Eh + bmh[r, k] * Ehc + bpT[r, k] * ET + bmT[r, k] * ETc
+    for k in range(m):
+        p = Mt[r, _CM, k] * tau if Mt[r, _ZERO, k].real != 0.0 else Mt[r, _CM, k]
+        Z[row, k] = (p + Mt[r, _BPH, k] * Eh + Mt[r, _BMH, k] * Ehc + Mt[r, _BPT, k] * ET
+                     + Mt[r, _BMT, k] * ETc)  # fmt: skip
 
 
 @njit(cache=True)
-def _state(r, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
-           eta, x):  # fmt: skip
-    """x(tau) of regime r from the homogeneous modal amplitudes ``hom`` fixed at tau_s."""
-    ns = x.shape[0]
-    Eh = cmath.exp(1j * (om_h * tau + psi_h))
-    ET = cmath.exp(1j * (om_T * tau + psi_T))
-    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
-    d = tau - tau_s
-    for k in range(ns):
-        eta[k] += cmath.exp(lam[r, k] * d) * hom[k]
-    _to_state(r, V, eta, x)
-
-
-@njit(cache=True)
-def _to_state(r, V, eta, x):
-    """x = Re(V_r eta): modal to physical state."""
+def _to_state(r, m, VW, Z, row, x):
+    """x = Re(V_r Z[row]): modal to physical state."""
     ns = x.shape[0]
     for i in range(ns):
         s = 0.0
-        for k in range(ns):
-            s += (V[r, i, k] * eta[k]).real
+        for k in range(m):
+            s += (VW[r, i, k] * Z[row, k]).real
         x[i] = s
 
 
 @njit(cache=True)
-def _coords_grid(r, j, tau, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg, Eh, ET, om_h, om_T,
-                 switching, eta, etad, ub, vb, accb):  # fmt: skip
-    """(u, u', u'') of every switching coordinate at grid point j, from the modal form.
-
-    Only the rows the bracketing needs are formed (no full state, no exponential): modal
-    state eta = P(t) + Lg homg and modal rate eta' = P'(t) + lambda Lg homg.
-    """
-    ns = eta.shape[0]
-    n = ns // 2
-    Ehc = Eh.conjugate()
-    ETc = ET.conjugate()
-    for k in range(ns):
-        hk = Lg[r, j, k] * homg[k]
-        if zero[r, k]:
-            p = cm[r, k] * tau
-            pd = cm[r, k]
-        else:
-            p = cm[r, k]
-            pd = 0j
-        ah = bph[r, k] * Eh
-        bh = bmh[r, k] * Ehc
-        aT = bpT[r, k] * ET
-        bT = bmT[r, k] * ETc
-        eta[k] = p + ah + bh + aT + bT + hk
-        etad[k] = pd + 1j * om_h * (ah - bh) + 1j * om_T * (aT - bT) + lam[r, k] * hk
-    for i in range(n):
-        if not switching[i]:
-            continue
-        u = 0.0
-        v = 0.0
-        a = 0.0
-        for k in range(ns):
-            u += (V[r, i, k] * eta[k]).real
-            v += (V[r, n + i, k] * eta[k]).real
-            a += (V[r, n + i, k] * etad[k]).real
-        ub[i] = u
-        vb[i] = v
-        accb[i] = a
+def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
+    """x(tau) of regime r from the homogeneous amplitudes Z[_HOM] fixed at tau_s."""
+    Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
+    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA)
+    d = tau - tau_s
+    for k in range(m):
+        Z[_ETA, k] += cmath.exp(Mt[r, _LAM, k] * d) * Z[_HOM, k]
+    _to_state(r, m, VW, Z, _ETA, x)
 
 
 @njit(cache=True)
-def _rate(r, tau, x, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd):
-    """x' = A_r x + c_r + forcing (real arithmetic)."""
+def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
+    """x(T) at the period end, and Z[_HOM] carried over to a segment restarting at tau = 0.
+
+    The particular solution depends on the absolute phase only (continuous across the period
+    boundary), so the new amplitudes are the old ones propagated to T: hom_k e^{lambda_k
+    (T - tau_s)}, or hom_k + c_k T for a zero mode, whose ramp c_k tau restarts at tau = 0.
+    Continuing the segment saves the restart W x - P(0) of every period.
+    """
+    Eh, ET = _phasors(T, om_h, psi_h, om_T, psi_T)
+    _particular(r, m, T, Mt, Eh, ET, Z, _ETA)
+    d = T - tau_s
+    for k in range(m):
+        if Mt[r, _ZERO, k].real != 0.0:
+            Z[_ETA, k] += Z[_HOM, k]
+            Z[_HOM, k] += Mt[r, _CM, k] * T
+        else:
+            hk = cmath.exp(Mt[r, _LAM, k] * d) * Z[_HOM, k]
+            Z[_ETA, k] += hk
+            Z[_HOM, k] = hk
+    _to_state(r, m, VW, Z, _ETA, x)
+
+
+@njit(cache=True)
+def _rate(r, x, Ac, G, sh, sT, xd):
+    """x' = A_r x + c_r + gh sh + gT sT (real arithmetic; sh, sT the excitation sines)."""
     ns = x.shape[0]
-    sh = math.sin(om_h * tau + psi_h)
-    sT = math.sin(om_T * tau + psi_T)
     for i in range(ns):
-        s = c[r, i] + gh[i] * sh + gT[i] * sT
+        s = Ac[r, i, ns] + G[0, i] * sh + G[1, i] * sT
         for j in range(ns):
-            s += A[r, i, j] * x[j]
+            s += Ac[r, i, j] * x[j]
         xd[i] = s
 
 
 @njit(cache=True)
-def _start_segment(r, tau, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
-                   tmp, hom):  # fmt: skip
-    """Homogeneous modal amplitudes hom = W x - P(tau) for a segment starting at tau."""
+def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
+    """Homogeneous amplitudes Z[_HOM] = W x - P(tau) for a segment starting at tau."""
     ns = x.shape[0]
-    Eh = cmath.exp(1j * (om_h * tau + psi_h))
-    ET = cmath.exp(1j * (om_T * tau + psi_T))
-    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, tmp)
-    for k in range(ns):
+    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA)
+    for k in range(m):
         s = 0j
         for j in range(ns):
-            s += W[r, k, j] * x[j]
-        hom[k] = s - tmp[k]
+            s += VW[r, ns + k, j] * x[j]
+        Z[_HOM, k] = s - Z[_ETA, k]
 
 
 @njit(cache=True)
-def _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, gap):
+def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
     """True if no switching function of regime r can reach a boundary, ever.
 
     Rigorous range bound of the closed form: u_i(t) = ubar_i + sum_k Re(V_ik (e^{lambda_k d}
     hom_k + periodic_k(t))) with |e^{lambda d}| <= 1 (Re lambda <= 0), so
-    |u_i - ubar_i| <= sum_k |V_ik| (|hom_k| + |b+h_k| + |b-h_k| + |b+T_k| + |b-T_k|).
-    A drifting zero mode (constant forcing on lambda = 0) or a growing mode defeats the bound.
-    This is what makes no-impact responses cost one evaluation per period.
+    |u_i - ubar_i| <= sum_k |V_ik| (|hom_k| + |b+h_k| + |b-h_k| + |b+T_k| + |b-T_k|); the
+    hom-free parts (Bt[r, 0] ubar, Bt[r, 1] bound) are tabulated per regime in run(). A
+    drifting zero mode (constant forcing on lambda = 0) or a growing mode defeats the bound
+    (Bt[r, 2] = 0). This is what makes no-impact responses cost one evaluation per period.
     """
+    if Bt[r, 2, 0] == 0.0:
+        return False
     n = switching.shape[0]
-    ns = 2 * n
-    for k in range(ns):
-        if lam[r, k].real > 0.0 or (zero[r, k] and cm[r, k] != 0.0):
-            return False
     for i in range(n):
         if not switching[i]:
             continue
-        ubar = 0.0
-        bound = 0.0
-        for k in range(ns):
-            a = abs(V[r, i, k])
-            if zero[r, k]:
-                ubar += (V[r, i, k] * hom[k]).real
+        ubar = Bt[r, 0, i]
+        bound = Bt[r, 1, i]
+        for k in range(m):
+            if Mt[r, _ZERO, k].real != 0.0:
+                ubar += (VW[r, i, k] * Z[_HOM, k]).real
             else:
-                ubar += (V[r, i, k] * cm[r, k]).real
-                bound += a * abs(hom[k])
-            bound += a * (abs(bph[r, k]) + abs(bmh[r, k]) + abs(bpT[r, k]) + abs(bmT[r, k]))
+                bound += Vabs[r, i, k] * abs(Z[_HOM, k])
         margin = 1e-12 * (1.0 + gap[i] + abs(ubar))
         lo = ubar - bound - margin
         hi = ubar + bound + margin
@@ -421,14 +466,43 @@ def _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, 
 
 
 @njit(cache=True)
-def _propagate_tangent(r, d, V, W, lam, J, tmpc, tmpr):
+def _reach_time(U, switching, zone, gap):
+    """Time before which no switching coordinate can reach a boundary of its zone.
+
+    From u, u' at ta and M >= |u''| for all later times of the segment (U[_MA]),
+    |u(ta + s) - u(ta)| <= |u'| s + M s^2 / 2, so the boundary at distance d is out of reach
+    for s < 2 d / (|u'| + sqrt(u'^2 + 2 M d)). The kernel jumps over the grid points before
+    that time: no bracketing is needed there, which is most of a free flight or a contact.
+    """
+    s_min = math.inf
+    for i in range(switching.shape[0]):
+        if not switching[i]:
+            continue
+        u = U[_UA, i]
+        if zone[i] == 0:
+            d = min(gap[i] - u, u + gap[i])
+        elif zone[i] == 1:
+            d = u - gap[i]
+        else:
+            d = -gap[i] - u
+        if not d > 0.0:
+            return 0.0
+        v = abs(U[_VA, i])
+        s = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
+        if s < s_min:
+            s_min = s
+    return s_min
+
+
+@njit(cache=True)
+def _propagate_tangent(r, m, d, Mt, VW, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
     for i in range(ns):
         for j in range(ns):
             s = 0j
-            for k in range(ns):
-                s += V[r, i, k] * cmath.exp(lam[r, k] * d) * W[r, k, j]
+            for k in range(m):
+                s += VW[r, i, k] * cmath.exp(Mt[r, _LAM, k] * d) * VW[r, ns + k, j]
             tmpc[i, j] = s
     for i in range(ns):
         for j in range(ns):
@@ -450,45 +524,35 @@ def _sign_with_rate(g, gd, gdd):
 
 
 @njit(cache=True)
-def _dense_until(t_end, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT,
-                 zero, om_h, psi_h, om_T, psi_T, eta, xt, dense):  # fmt: skip
+def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T,
+                 xt, dense):  # fmt: skip
     """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment."""
     while nd < n_dense and nd * T / n_dense <= t_end:
-        _state(r, nd * T / n_dense, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h,
-               psi_h, om_T, psi_T, eta, xt)  # fmt: skip
+        _state(r, m, nd * T / n_dense, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
         dense[kept * n_dense + nd, :] = xt
         nd += 1
     return nd
 
 
 @njit(cache=True)
-def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, gap,
-            phi_h, phi_T, om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub,
-            max_events, chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
-            grid_ok, Lg, Ph, PT, mirror):  # fmt: skip
+def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
+            n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
+            dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror):  # fmt: skip
     n = switching.shape[0]
     ns = 2 * n
     x = x0.copy()
     xa = np.zeros(ns)
-    xb = np.zeros(ns)
     xd = np.zeros(ns)
     xt = np.zeros(ns)
-    eta = np.zeros(ns, np.complex128)
-    hom = np.zeros(ns, np.complex128)
-    homg = np.zeros(ns, np.complex128)  # hom * exp(-lambda t_s), for grid evaluations
-    etad = np.zeros(ns, np.complex128)
-    ua = np.zeros(n)  # switching coordinates, rates at the interval ends
-    va = np.zeros(n)
-    ub = np.zeros(n)
-    vb = np.zeros(n)
+    Z = np.zeros((_NZ, ns), np.complex128)
+    U = np.zeros((8, n))
+    habs = np.zeros(ns)
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
     fresh = np.zeros(n, np.bool_)
     th_el = np.zeros(n)  # earliest crossing time of each element in the current interval
     side_el = np.zeros(n, np.int64)
-    aa = np.zeros(n)  # accelerations of the coordinates at the interval ends
-    ab = np.zeros(n)
     # initial zones
     zone = np.ones(n, np.int64)
     for i in range(n):
@@ -506,6 +570,8 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
     n_events = 0
     n_log = 0
     dt_sub = T / n_sub
+    restart = True  # the segment must be formed from x at the period start
+    safe = False
     for kp in range(n_total):
         kept = kp - n_transient
         psi_h = theta_h + phi_h
@@ -524,59 +590,111 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
         r = 0
         for i in range(n):
             r += (zone[i] + 1) * 3**i
+        m = nm[r]
         tau_s = 0.0
-        _start_segment(r, 0.0, x, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-                       psi_T, eta, hom)  # fmt: skip
         eph = cmath.exp(1j * psi_h)
         epT = cmath.exp(1j * psi_T)
+        if restart:
+            _start_segment(r, m, 0.0, x, Mt, VW, Z, eph, epT)
+            safe = False
+        if not safe:  # (a safe segment carried over stays safe: its bound only shrinks)
+            safe = _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap)
         if grid_ok:
-            homg[:] = hom  # segment starts at 0: exp(-lambda 0) = 1
+            for k in range(m):
+                Z[_HOMG, k] = Z[_HOM, k]  # segment starts at 0: exp(-lambda 0) = 1
+        sh_a = eph.imag
+        sT_a = epT.imag
         ta = 0.0
         xa[:] = x
         for i in range(n):
             fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
         a_valid = False
-        end_full = True  # xa holds the full state at ta
         j = 0
-        safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone, gap)
         while j < n_sub:
             if safe:
                 # no boundary reachable in this regime: jump to the end of the period
-                nd = _dense_until(T, nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm, bph,
-                                  bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt,
-                                  dense)  # fmt: skip
-                _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
-                       om_T, psi_T, eta, xa)  # fmt: skip
+                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_h,
+                                  om_T, psi_T, xt, dense)  # fmt: skip
                 counters[0] += 1
-                end_full = True
                 break
-            tb = (j + 1) * dt_sub
-            if j + 1 == n_sub:
+            if not a_valid:  # values at ta (kept from the previous interval otherwise)
+                _rate(r, xa, Ac, G, sh_a, sT_a, xd)
+                for i in range(n):
+                    U[_UA, i] = xa[i]
+                    U[_VA, i] = xa[n + i]
+                    U[_AA, i] = xd[n + i]
+                    if switching[i]:  # bound on |u''| from here on (the segment starts at ta)
+                        b = Bt[r, 4, i]
+                        for k in range(m):
+                            b += Bt[r, 5 + k, i] * abs(Z[_HOM, k])
+                        U[_MA, i] = b
+                a_valid = True
+            # next grid point: j + 1, or further when no boundary can be reached before it
+            jt = j + 1
+            skipping = False
+            if grid_ok and Bt[r, 3, 0] != 0.0:
+                s_min = _reach_time(U, switching, zone, gap)
+                jn = int((ta + 0.999 * s_min) / dt_sub)
+                if jn > j:
+                    jt = min(jn, n_sub)
+                    skipping = True
+            tb = jt * dt_sub
+            if jt == n_sub:
                 tb = T
             if grid_ok:
-                _coords_grid(r, j + 1, tb, homg, V, lam, cm, bph, bmh, bpT, bmT, zero, Lg,
-                             Ph[j + 1] * eph, PT[j + 1] * epT, om_h, om_T, switching, eta,
-                             etad, ub, vb, ab)  # fmt: skip
+                # (u, u', u'') of the switching coordinates at grid point jt from the modal
+                # form, no exponential: eta = P(t) + Lg homg, eta' = P'(t) + lambda Lg homg,
+                # and the bound on |u''| after tb. Written out here, not in a helper: each
+                # array handed to a compiled call costs atomic reference counting, which was
+                # most of this step's time.
+                Eh = Pg[0, jt] * eph
+                ET = Pg[1, jt] * epT
+                Ehc = Eh.conjugate()
+                ETc = ET.conjugate()
+                for k in range(m):
+                    hk = Lg[r, jt, k] * Z[_HOMG, k]
+                    habs[k] = abs(hk)
+                    ah = Mt[r, _BPH, k] * Eh
+                    bh = Mt[r, _BMH, k] * Ehc
+                    aT = Mt[r, _BPT, k] * ET
+                    bT = Mt[r, _BMT, k] * ETc
+                    rate = 1j * om_h * (ah - bh) + 1j * om_T * (aT - bT) + Mt[r, _LAM, k] * hk
+                    if Mt[r, _ZERO, k].real != 0.0:  # ramp c_k t of a zero mode
+                        Z[_ETA, k] = Mt[r, _CM, k] * tb + ah + bh + aT + bT + hk
+                        Z[_ETAD, k] = Mt[r, _CM, k] + rate
+                    else:
+                        Z[_ETA, k] = Mt[r, _CM, k] + ah + bh + aT + bT + hk
+                        Z[_ETAD, k] = rate
+                for i in range(n):
+                    if switching[i]:
+                        u = 0.0
+                        v = 0.0
+                        a = 0.0
+                        b = Bt[r, 4, i]
+                        for k in range(m):
+                            u += (VW[r, i, k] * Z[_ETA, k]).real
+                            v += (VW[r, n + i, k] * Z[_ETA, k]).real
+                            a += (VW[r, n + i, k] * Z[_ETAD, k]).real
+                            b += Bt[r, 5 + k, i] * habs[k]
+                        U[_UB, i] = u
+                        U[_VB, i] = v
+                        U[_AB, i] = a
+                        U[_MB, i] = b
             else:
-                _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
-                       om_T, psi_T, eta, xb)  # fmt: skip
-                _rate(r, tb, xb, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
+                _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
+                _rate(r, xt, Ac, G, math.sin(om_h * tb + psi_h), math.sin(om_T * tb + psi_T),
+                      xd)  # fmt: skip
                 for i in range(n):
-                    ub[i] = xb[i]
-                    vb[i] = xb[n + i]
-                    ab[i] = xd[n + i]
-            if not a_valid:  # values at ta (kept from the previous interval otherwise)
-                _rate(r, ta, xa, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
-                for i in range(n):
-                    ua[i] = xa[i]
-                    va[i] = xa[n + i]
-                    aa[i] = xd[n + i]
+                    U[_UB, i] = xt[i]
+                    U[_VB, i] = xt[n + i]
+                    U[_AB, i] = xd[n + i]
             # --- earliest crossing of every element in (ta, tb] ------------------------------
             t_hit = 2.0 * T
+            t_eta = 3.0 * T  # time at which Z[_EHIT] holds the modal state (none yet)
             for i in range(n):
                 th_el[i] = 2.0 * T
-                if not switching[i]:
+                if not switching[i] or skipping:
                     continue
                 for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
                     if zone[i] == 1 and side == 1:
@@ -584,14 +702,14 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                     if zone[i] == -1 and side == 0:
                         continue
                     off = gap[i] if side == 0 else -gap[i]
-                    g0 = ua[i] - off
-                    g1 = ub[i] - off
-                    v0 = va[i]
-                    v1 = vb[i]
+                    g0 = U[_UA, i] - off
+                    g1 = U[_UB, i] - off
+                    v0 = U[_VA, i]
+                    v1 = U[_VB, i]
                     if abs(g0) <= 1e-15 * (1.0 + gap[i]):
                         # on the boundary (just switched, or two elements switched together):
                         # the side the motion goes to is given by the rates
-                        s0 = _sign_with_rate(0.0, v0, aa[i])
+                        s0 = _sign_with_rate(0.0, v0, U[_AA, i])
                         if v0 == 0.0:
                             v0 = s0
                     else:
@@ -617,14 +735,12 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                         # M = max|u''| on the interval. M is bounded by the sum of the end
                         # values (h is 1/16 of the fastest period: u'' cannot vanish at both
                         # ends and peak between); a factor 2 of safety on top.
-                        reach = (abs(aa[i]) + abs(ab[i])) * (tb - ta) ** 2 / 4.0
+                        reach = (abs(U[_AA, i]) + abs(U[_AB, i])) * (tb - ta) ** 2 / 4.0
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
                             t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
-                            te = _root_rate(r, i, ta, tb, v0, t0, tau_s, hom, V, A, c, lam,
-                                            cm, bph, bmh, bpT, bmT, zero, gh, gT, om_h, psi_h,
-                                            om_T, psi_T, eta, xt, xd)  # fmt: skip
-                            _state(r, te, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
-                                   om_h, psi_h, om_T, psi_T, eta, xt)  # fmt: skip
+                            te = _root_rate(r, m, i, ta, tb, v0, t0, tau_s, Mt, VW, Z, om_h,
+                                            psi_h, om_T, psi_T)  # fmt: skip
+                            _state(r, m, te, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
                             if s0 * (xt[i] - off) < 0.0:
                                 hi = te
                                 g1 = xt[i] - off
@@ -633,49 +749,54 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
                     if not found:
                         continue
                     if abs(g0) <= 1e-15 * (1.0 + gap[i]):
-                        # on the boundary at lo: Newton from the far end, away from that root
+                        # on the boundary at lo: iterate from the far end, away from that root
                         t0 = hi
                     else:
                         t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
-                    th = _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, lam, cm, bph,
-                                     bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T,
-                                     eta)  # fmt: skip
+                    th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z,
+                                               om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
                     if th - ta <= 1e-12 * (1.0 + T):
                         if fresh[i]:
                             counters[3] += 1  # grazing re-touch of the boundary just left
                             continue
                         th = ta  # crossing now (it missed a simultaneous switch by round-off)
+                        have_eta = False
                     if th < th_el[i]:
                         th_el[i] = th
                         side_el[i] = side
+                        if have_eta and th < t_eta:
+                            t_eta = th
+                            for k in range(m):
+                                Z[_EHIT, k] = Z[_EROOT, k]
                 if th_el[i] < t_hit:
                     t_hit = th_el[i]
             # dense samples of the current segment up to the switch (or the grid point)
-            nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, tau_s, hom, V, lam, cm,
-                              bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T, psi_T, eta, xt,
-                              dense)  # fmt: skip
+            if nd < n_dense:
+                nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z,
+                                  om_h, psi_h, om_T, psi_T, xt, dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
                 for i in range(n):
-                    ua[i] = ub[i]
-                    va[i] = vb[i]
-                    aa[i] = ab[i]
+                    U[_UA, i] = U[_UB, i]
+                    U[_VA, i] = U[_VB, i]
+                    U[_AA, i] = U[_AB, i]
+                    U[_MA, i] = U[_MB, i]
                     fresh[i] = False
-                    if not abs(ub[i]) <= RUNAWAY_LIMIT:  # also catches NaN
-                        _state(r, tb, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h,
-                               psi_h, om_T, psi_T, eta, final)  # fmt: skip
+                    if not abs(U[_UB, i]) <= RUNAWAY_LIMIT:  # also catches NaN
+                        _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, final)
                         return RUNAWAY, max(kept, 0), n_log
-                a_valid = True
+                a_valid = grid_ok  # (without the grid the bound row _MA is not formed)
                 counters[0] += 1
                 ta = tb
-                j += 1
-                end_full = False
+                j = jt
                 continue
             # --- switches at t_hit (all elements crossing within round-off of it) ------------
-            _state(r, t_hit, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
-                   om_T, psi_T, eta, xa)  # fmt: skip
+            if t_eta == t_hit:  # the root finder's Taylor sum gave the modal state there
+                _to_state(r, m, VW, Z, _EHIT, xa)
+            else:
+                _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
             if tangent and kept >= 0:
-                _propagate_tangent(r, t_hit - tau_s, V, W, lam, J, tmpc, tmpr)
+                _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, J, tmpc, tmpr)
             if mirror:
                 # on the mirror subspace the two bearings switch together, on mirrored sides
                 tol = t_hit + 1e-13 * (1.0 + T)
@@ -711,36 +832,37 @@ def _kernel(V, W, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh, gT, switching, ga
             r = 0
             for i in range(n):
                 r += (zone[i] + 1) * 3**i
+            m = nm[r]
             ta = t_hit
             tau_s = t_hit
             a_valid = False
-            end_full = True
-            _start_segment(r, ta, xa, W, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-                           psi_T, eta, hom)  # fmt: skip
+            Eh, ET = _phasors(ta, om_h, psi_h, om_T, psi_T)
+            sh_a = Eh.imag
+            sT_a = ET.imag
+            _start_segment(r, m, ta, xa, Mt, VW, Z, Eh, ET)
             if grid_ok:
-                for k in range(ns):
-                    homg[k] = hom[k] * cmath.exp(-lam[r, k] * ta)
-            safe = _no_crossing(r, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, switching, zone,
-                                gap)  # fmt: skip
+                for k in range(m):
+                    Z[_HOMG, k] = Z[_HOM, k] * cmath.exp(-Mt[r, _LAM, k] * ta)
+            safe = _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap)
             if n_events >= max_events:
                 final[:] = xa
                 return MAX_EVENTS, max(kept, 0), n_log
             if ev_period > chatter:
                 final[:] = xa
                 return CHATTER, max(kept, 0), n_log
-        # end of period
-        if not end_full:  # the last grid step formed only the switching rows
-            _state(r, T, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-                   psi_T, eta, xa)  # fmt: skip
+        # end of period: state at T, and the segment carried into the next period
+        _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
         for i in range(ns):
             if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
                 final[:] = xa
                 return RUNAWAY, max(kept, 0), n_log
+        restart = False
         if mirror:
             _project_mirror(xa)
+            restart = True  # the projection moved x off the carried segment
         x[:] = xa
         if tangent and kept >= 0:
-            _propagate_tangent(r, T - tau_s, V, W, lam, J, tmpc, tmpr)
+            _propagate_tangent(r, m, T - tau_s, Mt, VW, J, tmpc, tmpr)
             jac[kept, :, :] = J
         theta_h = np.fmod(theta_h + om_h * T, 2.0 * math.pi)
         theta_T = np.fmod(theta_T + om_T * T, 2.0 * math.pi)
@@ -763,30 +885,29 @@ def _hermite(s, g0, d0, g1, d1):
 def _guess_root(lo, hi, s0, g0, v0, g1, v1):
     """Initial guess for the root in (lo, hi) from the Hermite cubic of the end data.
 
-    Bisection on the cubic (no state evaluations), then two Newton steps on it; the true
-    root finder then needs only a couple of closed-form evaluations. ``s0`` is the sign just
-    after ``lo`` (g0 may be zero there).
+    Safeguarded Newton on the cubic (no state evaluations) from the secant point, bisection
+    when a step leaves the bracket; the true root finder then needs a single closed-form
+    evaluation, as a rule. ``s0`` is the sign just after ``lo``.
     """
     h = hi - lo
     d0 = v0 * h
     d1 = v1 * h
     a = 0.0
     b = 1.0
-    for _ in range(12):
-        m = 0.5 * (a + b)
-        H, _ = _hermite(m, g0, d0, g1, d1)
-        if H * s0 > 0.0:
-            a = m
-        else:
-            b = m
-    s = 0.5 * (a + b)
-    for _ in range(2):
+    s = g0 / (g0 - g1) if g0 != g1 else 0.5
+    if not (0.0 < s < 1.0):
+        s = 0.5
+    for _ in range(30):
         H, dH = _hermite(s, g0, d0, g1, d1)
-        if dH == 0.0:
-            break
-        sn = s - H / dH
-        if not (a <= sn <= b):
-            break
+        if H * s0 > 0.0:
+            a = s
+        else:
+            b = s
+        sn = s - H / dH if dH != 0.0 else 0.5 * (a + b)
+        if not (a < sn < b):
+            sn = 0.5 * (a + b)
+        if abs(sn - s) <= 1e-9 or b - a <= 1e-9:
+            return lo + sn * h
         s = sn
     return lo + s * h
 
@@ -819,85 +940,130 @@ def _guess_extremum(lo, hi, g0, v0, g1, v1):
 
 
 @njit(cache=True)
-def _coord(r, i, tau, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-           psi_T, eta):  # fmt: skip
-    """(u_i, u_i') at tau: the two rows of the closed form that a root search needs."""
-    ns = eta.shape[0]
-    n = ns // 2
-    Eh = cmath.exp(1j * (om_h * tau + psi_h))
-    ET = cmath.exp(1j * (om_T * tau + psi_T))
-    _particular(r, tau, lam, cm, bph, bmh, bpT, bmT, zero, Eh, ET, eta)
+def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
+    """Z[_JET + q, k] = d^q eta_k / dtau^q at tau, q = 0 .. 4, from the closed form.
+
+    Every term of the modal solution is an exponential, so each derivative multiplies it by
+    its rate (lambda_k, +-i Omega): one exponential per mode for the whole jet.
+    """
+    Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
+    Ehc = Eh.conjugate()
+    ETc = ET.conjugate()
+    wh = 1j * om_h
+    wT = 1j * om_T
     d = tau - tau_s
-    u = 0.0
-    ud = 0.0
-    for k in range(ns):
-        e = eta[k] + cmath.exp(lam[r, k] * d) * hom[k]
-        u += (V[r, i, k] * e).real
-        ud += (V[r, n + i, k] * e).real
-    return u, ud
+    for k in range(m):
+        lk = Mt[r, _LAM, k]
+        hk = cmath.exp(lk * d) * Z[_HOM, k]
+        ah = Mt[r, _BPH, k] * Eh
+        bh = Mt[r, _BMH, k] * Ehc
+        aT = Mt[r, _BPT, k] * ET
+        bT = Mt[r, _BMT, k] * ETc
+        if Mt[r, _ZERO, k].real != 0.0:
+            Z[_JET, k] = Mt[r, _CM, k] * tau + ah + bh + aT + bT + hk
+            p1 = Mt[r, _CM, k]
+        else:
+            Z[_JET, k] = Mt[r, _CM, k] + ah + bh + aT + bT + hk
+            p1 = 0j
+        for q in range(1, 5):
+            ah *= wh
+            bh *= -wh
+            aT *= wT
+            bT *= -wT
+            hk *= lk
+            Z[_JET + q, k] = ah + bh + aT + bT + hk
+        Z[_JET + 1, k] += p1
 
 
 @njit(cache=True)
-def _root_value(r, i, off, lo, hi, s0, t0, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero,
-                om_h, psi_h, om_T, psi_T, eta):  # fmt: skip
+def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, wjet):
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
-    Safeguarded Newton (rtsafe): Newton steps on the closed form (g' = u_i'), bisection
-    whenever a step leaves the bracket. It stops when the step is below round-off, or when
-    the quadratic-convergence estimate K dx^2 (K = |g''| / 2|g'| from the last two slopes)
-    says the next step would be.
+    Each iterate evaluates the jet of the closed form (u_i and four derivatives, one
+    exponential per mode) and steps to the root of its cubic Taylor polynomial; the quartic
+    term |u''''| s^4 / 24 / |g'| estimates the error of that step, and the iteration stops
+    when the estimate is below round-off. From the Hermite-cubic guess that is one
+    evaluation, as a rule. Steps that leave the bracket are replaced by bisection.
+
+    Returns (root, have_eta). When the last step is short (|s| wjet <= 1e-3) the modal
+    state at the root is the Taylor sum of the jet, exact to round-off, written to
+    Z[_EROOT].
     """
     t = t0 if lo < t0 < hi else hi
-    t_prev = t
-    gd_prev = 0.0
-    newton = False
     for _ in range(100):
-        u, gd = _coord(r, i, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h,
-                       om_T, psi_T, eta)  # fmt: skip
-        g = u - off
+        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        u0 = 0.0
+        u1 = 0.0
+        u2 = 0.0
+        u3 = 0.0
+        u4 = 0.0
+        for k in range(m):
+            vk = VW[r, i, k]
+            u0 += (vk * Z[_JET, k]).real
+            u1 += (vk * Z[_JET + 1, k]).real
+            u2 += (vk * Z[_JET + 2, k]).real
+            u3 += (vk * Z[_JET + 3, k]).real
+            u4 += (vk * Z[_JET + 4, k]).real
+        g = u0 - off
         if abs(g) <= 2e-16 * (1.0 + abs(off)):  # at the round-off level of the closed form
-            return t
+            for k in range(m):
+                Z[_EROOT, k] = Z[_JET, k]
+            return t, True
         if g * s0 > 0.0:
             lo = t
         else:
             hi = t
-        tn = t - g / gd if gd != 0.0 else 0.5 * (lo + hi)
-        stepped = lo < tn < hi
-        if not stepped:
-            tn = 0.5 * (lo + hi)
-        dx = abs(tn - t)
         tol = 2e-16 * max(abs(t), 1.0)
-        if dx <= tol or hi - lo <= 2.0 * tol:
-            return tn
-        if stepped and newton and t != t_prev:
-            K = abs((gd - gd_prev) / (t - t_prev)) / (2.0 * abs(gd))
-            if K * dx * dx <= tol:
-                return tn
-        newton = stepped
-        t_prev = t
-        gd_prev = gd
+        # root of the cubic Taylor polynomial near s = 0 (Newton on the polynomial)
+        s = -g / u1 if u1 != 0.0 else 0.0
+        dp = u1
+        for _ in range(4):
+            p = g + s * (u1 + s * (0.5 * u2 + s * u3 / 6.0))
+            dp = u1 + s * (u2 + 0.5 * s * u3)
+            if dp == 0.0:
+                break
+            s -= p / dp
+        tn = t + s
+        if not (lo < tn < hi) or s == 0.0:  # (also NaN) bisect
+            tn = 0.5 * (lo + hi)
+            if hi - lo <= 2.0 * tol:
+                return tn, False
+            t = tn
+            continue
+        err = abs(u4) * s**4 / 24.0 / abs(dp) if dp != 0.0 else math.inf
+        if err <= tol or abs(s) <= tol:
+            if abs(s) * wjet <= 1e-3:
+                for k in range(m):
+                    Z[_EROOT, k] = Z[_JET, k] + s * (Z[_JET + 1, k] + s / 2.0 * (
+                        Z[_JET + 2, k] + s / 3.0 * (Z[_JET + 3, k] + s / 4.0 * Z[_JET + 4, k])))
+                return tn, True
+            return tn, False
+        if hi - lo <= 2.0 * tol:
+            return tn, False
         t = tn
-    return t
+    return t, False
 
 
 @njit(cache=True)
-def _root_rate(r, i, lo, hi, v0, t0, tau_s, hom, V, A, c, lam, cm, bph, bmh, bpT, bmT, zero, gh,
-               gT, om_h, psi_h, om_T, psi_T, eta, xt, xd):  # fmt: skip
-    """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i)."""
-    n = xt.shape[0] // 2
+def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T):
+    """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i).
+
+    Safeguarded Newton, u_i' and u_i'' from the jet of the closed form.
+    """
     t = t0 if lo < t0 < hi else 0.5 * (lo + hi)
     for _ in range(100):
-        _state(r, t, tau_s, hom, V, lam, cm, bph, bmh, bpT, bmT, zero, om_h, psi_h, om_T,
-               psi_T, eta, xt)  # fmt: skip
-        v = xt[n + i]
+        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        v = 0.0
+        a = 0.0
+        for k in range(m):
+            v += (VW[r, i, k] * Z[_JET + 1, k]).real
+            a += (VW[r, i, k] * Z[_JET + 2, k]).real
         if v == 0.0:
             return t
         if v * v0 > 0.0:
             lo = t
         else:
             hi = t
-        _rate(r, t, xt, A, c, gh, gT, om_h, psi_h, om_T, psi_T, xd)
-        a = xd[n + i]
         tn = t - v / a if a != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)

@@ -273,18 +273,28 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     with np.errstate(divide="ignore", invalid="ignore"):
         pc = np.where(zero, tab["cm"], -tab["cm"] / np.where(zero | (lam == 0), 1.0, lam))
     pc = np.where(valid[:, None], pc, 0)
-    Mt = np.stack([lam, pc, tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"],
-                   zero.astype(complex)], axis=1)  # fmt: skip
     V = tab["V"]
+    R = len(valid)
+    # physical rows of the particular solution for the switching coordinates u_i (row i) and
+    # their rates (row n + i): Re sum_k V_ik (b+_k E + b-_k conj(E)) = Re(P_i E) with
+    # P_i = sum_k (V_ik b+_k + conj(V_ik b-_k)); the grid step needs no modal arithmetic
+    rows = np.zeros((R, 6, ns), complex)
+    for q, (e, w) in enumerate((("h", job.omega_h), ("T", job.omega_T))):
+        P = np.einsum("rik,rk->ri", V, tab["bp" + e]) + np.conj(
+            np.einsum("rik,rk->ri", V, tab["bm" + e]))  # fmt: skip
+        rows[:, 3 * q, :n] = P[:, :n]  # u_i
+        rows[:, 3 * q + 1, :n] = P[:, n:]  # u_i'
+        rows[:, 3 * q + 2, :n] = 1j * w * P[:, n:]  # u_i''
+    Mt = np.concatenate([np.stack([lam, pc, tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"],
+                                   zero.astype(complex)], axis=1), rows], axis=1)  # fmt: skip
     VW = np.concatenate([V, tab["W"]], axis=1)
     Ac = np.concatenate([tab["A"], tab["c"][:, :, None]], axis=2)
     G = np.stack([tab["gh"], tab["gT"]])
     # hom-free parts of the range bound of _no_crossing, per regime and element
     amp = np.abs(tab["bph"]) + np.abs(tab["bmh"]) + np.abs(tab["bpT"]) + np.abs(tab["bmT"])
     Vabs = np.abs(V[:, :n, :])
-    R = len(valid)
     decaying = valid & np.all(lam.real <= 0.0, axis=1)
-    Bt = np.zeros((R, 5 + ns, n))
+    Bt = np.zeros((R, _B_VL + ns, n))
     Bt[:, 0] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, 0, pc)).real
     Bt[:, 1] = np.einsum("rik,rk->ri", Vabs, amp)
     Bt[:, 2] = (decaying & ~np.any(zero & (pc != 0), axis=1))[:, None]
@@ -296,11 +306,16 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
         np.einsum("rik,rk->ri", Vv, tab["bm" + e])) for e in "hT"]  # fmt: skip
     ramp = np.einsum("rik,rk->ri", Vv, np.where(zero, pc, 0)).real
     Bt[:, 4] = job.omega_h * np.abs(forced[0]) + job.omega_T * np.abs(forced[1]) + np.abs(ramp)
-    Bt[:, 5:] = np.transpose(np.abs(Vv * lam[:, None, :]), (0, 2, 1))
+    Bt[:, _B_VL:] = np.transpose(np.abs(Vv * lam[:, None, :]), (0, 2, 1))
+    # constants and zero-mode ramps c_k t of the switching rows (u_i = ubar + ramp t + ...)
+    Bt[:, _B_RU] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, pc, 0)).real
+    Bt[:, _B_CV] = np.einsum("rik,rk->ri", Vv, np.where(zero, 0, pc)).real
+    Bt[:, _B_RV] = ramp
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
+    Lga = np.abs(Lg)
     status, done, n_logged = _kernel(
-        Mt, VW, tab["nm"], Ac, G, Vabs, Bt, wjet,
+        Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet,
         switching, core.gap, core.phi_h, core.phi_T,
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
@@ -327,6 +342,9 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #   Mt[r, q, k]  complex modal table: q = _LAM lambda_k, _CM the constant of the particular
 #                solution (-c_k / lambda_k; the ramp rate c_k for a zero mode), _BPH/_BMH/
 #                _BPT/_BMT the sinusoid amplitudes b+-h, b+-T, _ZERO 1 for a zero mode;
+#                and, indexed by element i instead of mode k, the physical amplitudes of the
+#                particular solution in u_i, u_i', u_i'' (_PUH, _PVH, _PAH for Omega_h,
+#                _PUT, _PVT, _PAT for Omega_T);
 #   VW[r]        V_r (rows 0 .. ns-1, weights folded in) over W_r = V_r^-1 (rows ns .. 2ns-1);
 #   Z[q, k]      complex work rows: _ETA, _ETAD modal state and rate, _HOM homogeneous
 #                amplitudes of the segment, _HOMG the same times exp(-lambda t_s), _EROOT and
@@ -336,9 +354,11 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                _AB, _MB (the same at its end);
 #   Bt[r, q, i]  real per-regime bounds: q = 0, 1 the hom-free parts of _no_crossing's range
 #                bound, 2 (1 where that bound applies), 3 (1 where the |u''| bound of the
-#                grid skip applies), 4 the hom-free part of that bound, 5 + k its factor of
-#                |hom_k|.
-_LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO = range(7)
+#                grid skip applies), 4 the hom-free part of that bound, _B_RU the zero-mode
+#                ramp rate of u_i, _B_CV, _B_RV the constant and ramp rate of u_i', and
+#                _B_VL + k the factor of |hom_k| in the |u''| bound.
+_LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
+_B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _ETAD, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(7)
 _NZ = _JET + 5
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
@@ -466,35 +486,6 @@ def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
 
 
 @njit(cache=True)
-def _reach_time(U, switching, zone, gap):
-    """Time before which no switching coordinate can reach a boundary of its zone.
-
-    From u, u' at ta and M >= |u''| for all later times of the segment (U[_MA]),
-    |u(ta + s) - u(ta)| <= |u'| s + M s^2 / 2, so the boundary at distance d is out of reach
-    for s < 2 d / (|u'| + sqrt(u'^2 + 2 M d)). The kernel jumps over the grid points before
-    that time: no bracketing is needed there, which is most of a free flight or a contact.
-    """
-    s_min = math.inf
-    for i in range(switching.shape[0]):
-        if not switching[i]:
-            continue
-        u = U[_UA, i]
-        if zone[i] == 0:
-            d = min(gap[i] - u, u + gap[i])
-        elif zone[i] == 1:
-            d = u - gap[i]
-        else:
-            d = -gap[i] - u
-        if not d > 0.0:
-            return 0.0
-        v = abs(U[_VA, i])
-        s = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
-        if s < s_min:
-            s_min = s
-    return s_min
-
-
-@njit(cache=True)
 def _propagate_tangent(r, m, d, Mt, VW, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
@@ -535,7 +526,7 @@ def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_
 
 
 @njit(cache=True)
-def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
+def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
             n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
             dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror):  # fmt: skip
     n = switching.shape[0]
@@ -546,7 +537,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
     xt = np.zeros(ns)
     Z = np.zeros((_NZ, ns), np.complex128)
     U = np.zeros((8, n))
-    habs = np.zeros(ns)
+    C = np.zeros((3, n, ns), np.complex128)  # segment coefficients of u_i, u_i', u_i''
+    Cm = np.zeros((n, ns))  # and of the |u''| bound
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
@@ -570,8 +562,10 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
     n_events = 0
     n_log = 0
     dt_sub = T / n_sub
+    inv_dt = n_sub / T
     restart = True  # the segment must be formed from x at the period start
     safe = False
+    ev_period = 0  # switches in the current (at its start: the previous) period
     for kp in range(n_total):
         kept = kp - n_transient
         psi_h = theta_h + phi_h
@@ -597,7 +591,10 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
         if restart:
             _start_segment(r, m, 0.0, x, Mt, VW, Z, eph, epT)
             safe = False
-        if not safe:  # (a safe segment carried over stays safe: its bound only shrinks)
+            ev_period = 0
+        if not safe and ev_period == 0:
+            # (a safe segment carried over stays safe, as its bound only shrinks; after a
+            # period with switches the bound of the last switch is recent enough)
             safe = _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap)
         if grid_ok:
             for k in range(m):
@@ -610,6 +607,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
             fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
         a_valid = False
+        seg_new = True
         j = 0
         while j < n_sub:
             if safe:
@@ -627,15 +625,43 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
                     if switching[i]:  # bound on |u''| from here on (the segment starts at ta)
                         b = Bt[r, 4, i]
                         for k in range(m):
-                            b += Bt[r, 5 + k, i] * abs(Z[_HOM, k])
+                            b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
                         U[_MA, i] = b
+                if grid_ok and seg_new:  # coefficients of the switching rows in this segment
+                    for i in range(n):
+                        if switching[i]:
+                            for k in range(m):
+                                hg = Z[_HOMG, k]
+                                C[0, i, k] = VW[r, i, k] * hg
+                                C[1, i, k] = VW[r, n + i, k] * hg
+                                C[2, i, k] = VW[r, n + i, k] * Mt[r, _LAM, k] * hg
+                                Cm[i, k] = Bt[r, _B_VL + k, i] * abs(hg)
+                    seg_new = False
                 a_valid = True
             # next grid point: j + 1, or further when no boundary can be reached before it
             jt = j + 1
             skipping = False
             if grid_ok and Bt[r, 3, 0] != 0.0:
-                s_min = _reach_time(U, switching, zone, gap)
-                jn = int((ta + 0.999 * s_min) / dt_sub)
+                # From u, u' at ta and M >= |u''| for all later times of the segment (U[_MA]),
+                # |u(ta + s) - u(ta)| <= |u'| s + M s^2 / 2, so a boundary at distance d is
+                # out of reach for s < 2 d / (|u'| + sqrt(u'^2 + 2 M d)): the grid points
+                # before that need no bracketing (most of a free flight or a contact).
+                s_min = math.inf
+                for i in range(n):
+                    if switching[i]:
+                        u = U[_UA, i]
+                        if zone[i] == 0:
+                            d = min(gap[i] - u, u + gap[i])
+                        elif zone[i] == 1:
+                            d = u - gap[i]
+                        else:
+                            d = -gap[i] - u
+                        v = abs(U[_VA, i])
+                        s_i = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
+                        if not s_i < s_min:  # (also NaN, d <= 0 gives s_i <= 0)
+                            continue
+                        s_min = s_i
+                jn = int((ta + 0.999 * s_min) * inv_dt)
                 if jn > j:
                     jt = min(jn, n_sub)
                     skipping = True
@@ -643,40 +669,28 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
             if jt == n_sub:
                 tb = T
             if grid_ok:
-                # (u, u', u'') of the switching coordinates at grid point jt from the modal
-                # form, no exponential: eta = P(t) + Lg homg, eta' = P'(t) + lambda Lg homg,
-                # and the bound on |u''| after tb. Written out here, not in a helper: each
-                # array handed to a compiled call costs atomic reference counting, which was
-                # most of this step's time.
+                # (u, u', u'') of the switching coordinates at grid point jt, and the bound on
+                # |u''| after it: physical rows of the particular solution plus the segment's
+                # coefficients C times the tabulated exp(lambda t_j), no exponential and no
+                # modal state. Written out here, not in a helper: each array handed to a
+                # compiled call costs atomic reference counting.
                 Eh = Pg[0, jt] * eph
                 ET = Pg[1, jt] * epT
-                Ehc = Eh.conjugate()
-                ETc = ET.conjugate()
-                for k in range(m):
-                    hk = Lg[r, jt, k] * Z[_HOMG, k]
-                    habs[k] = abs(hk)
-                    ah = Mt[r, _BPH, k] * Eh
-                    bh = Mt[r, _BMH, k] * Ehc
-                    aT = Mt[r, _BPT, k] * ET
-                    bT = Mt[r, _BMT, k] * ETc
-                    rate = 1j * om_h * (ah - bh) + 1j * om_T * (aT - bT) + Mt[r, _LAM, k] * hk
-                    if Mt[r, _ZERO, k].real != 0.0:  # ramp c_k t of a zero mode
-                        Z[_ETA, k] = Mt[r, _CM, k] * tb + ah + bh + aT + bT + hk
-                        Z[_ETAD, k] = Mt[r, _CM, k] + rate
-                    else:
-                        Z[_ETA, k] = Mt[r, _CM, k] + ah + bh + aT + bT + hk
-                        Z[_ETAD, k] = rate
                 for i in range(n):
                     if switching[i]:
-                        u = 0.0
-                        v = 0.0
-                        a = 0.0
+                        u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
+                             + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
+                        v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
+                             + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
+                        a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh).real
+                             + (Mt[r, _PAT, i] * ET).real)  # fmt: skip
                         b = Bt[r, 4, i]
                         for k in range(m):
-                            u += (VW[r, i, k] * Z[_ETA, k]).real
-                            v += (VW[r, n + i, k] * Z[_ETA, k]).real
-                            a += (VW[r, n + i, k] * Z[_ETAD, k]).real
-                            b += Bt[r, 5 + k, i] * habs[k]
+                            L = Lg[r, jt, k]
+                            u += (C[0, i, k] * L).real
+                            v += (C[1, i, k] * L).real
+                            a += (C[2, i, k] * L).real
+                            b += Cm[i, k] * Lga[r, jt, k]
                         U[_UB, i] = u
                         U[_VB, i] = v
                         U[_AB, i] = a
@@ -836,6 +850,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
             ta = t_hit
             tau_s = t_hit
             a_valid = False
+            seg_new = True
             Eh, ET = _phasors(ta, om_h, psi_h, om_T, psi_T)
             sh_a = Eh.imag
             sT_a = ET.imag
@@ -851,7 +866,24 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, wjet, switching, gap, phi_h, phi_T, om_
                 final[:] = xa
                 return CHATTER, max(kept, 0), n_log
         # end of period: state at T, and the segment carried into the next period
-        _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
+        if grid_ok:  # the same as _state_carry, from the grid tables (no exponential)
+            Eh = Pg[0, n_sub] * eph
+            ET = Pg[1, n_sub] * epT
+            Ehc = Eh.conjugate()
+            ETc = ET.conjugate()
+            for k in range(m):
+                hk = Lg[r, n_sub, k] * Z[_HOMG, k]
+                f = (Mt[r, _BPH, k] * Eh + Mt[r, _BMH, k] * Ehc + Mt[r, _BPT, k] * ET
+                     + Mt[r, _BMT, k] * ETc)  # fmt: skip
+                if Mt[r, _ZERO, k].real != 0.0:
+                    Z[_ETA, k] = Mt[r, _CM, k] * T + f + hk
+                    Z[_HOM, k] = hk + Mt[r, _CM, k] * T
+                else:
+                    Z[_ETA, k] = Mt[r, _CM, k] + f + hk
+                    Z[_HOM, k] = hk
+            _to_state(r, m, VW, Z, _ETA, xa)
+        else:
+            _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
         for i in range(ns):
             if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
                 final[:] = xa

@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from ..model.core import CoreArrays
-from ..model.elements import DEADZONE, LINEAR
+from ..model.elements import DEADZONE, HERTZ, LINEAR
 from ._common import (
     CHATTER,
     MAX_EVENTS,
@@ -90,14 +90,26 @@ def _conjugate_halves(lam):
     return keep, np.array([2.0 if lam[k].imag > 0.0 else 1.0 for k in keep])
 
 
-_EIG_CACHE: dict = {}
-_EIG_CACHE_SIZE = 128
+_EIG_CACHE: dict = {}  # eigen-decompositions per system (a sweep reuses them)
+_REG_CACHE: dict = {}  # regime tables per system and frequency (shooting, restarts reuse them)
+_CACHE_SIZE = 128
+
+
+def _core_key(core: CoreArrays) -> tuple:
+    return tuple(np.ascontiguousarray(a).tobytes() for a in (core.Ci, core.Ki, core.F0i,
+                                                             core.gap, core.kind))  # fmt: skip
+
+
+def _remember(cache: dict, key, value):
+    if len(cache) >= _CACHE_SIZE:
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+    return value
 
 
 def _eigen_tables(core: CoreArrays):
     """Frequency-independent part of the regime tables (cached: a sweep reuses it)."""
-    key = tuple(np.ascontiguousarray(a).tobytes() for a in (core.Ci, core.Ki, core.F0i,
-                                                             core.gap, core.kind))  # fmt: skip
+    key = _core_key(core)
     hit = _EIG_CACHE.get(key)
     if hit is not None:
         return hit
@@ -144,18 +156,21 @@ def _eigen_tables(core: CoreArrays):
         zero[r, :m] = np.abs(lr[keep]) < 1e-13 * max(1.0, float(np.max(np.abs(lr))))
     tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max,
                   nm=nm)  # fmt: skip
-    if len(_EIG_CACHE) >= _EIG_CACHE_SIZE:
-        _EIG_CACHE.pop(next(iter(_EIG_CACHE)))
-    _EIG_CACHE[key] = (tables, problem)
-    return tables, problem
+    return _remember(_EIG_CACHE, key, (tables, problem))
 
 
 def regimes(core: CoreArrays, omega_h: float, omega_T: float):
     """Tables of every contact regime: eigen-decomposition and particular-solution terms.
 
     Returns a dict of arrays indexed by regime number sum_i (z_i + 1) 3^i, and ``problem``,
-    a message when the closed form does not apply (else ``""``).
+    a message when the closed form does not apply (else ``""``). Cached per system and
+    frequency; the arrays are shared, not to be modified.
     """
+    key = (_core_key(core), core.Fhi.tobytes(), core.FTi.tobytes(), float(omega_h),
+           float(omega_T))  # fmt: skip
+    hit = _REG_CACHE.get(key)
+    if hit is not None:
+        return hit
     eig, problem = _eigen_tables(core)
     n = core.n
     ns = 2 * n
@@ -183,7 +198,7 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
         if np.any(g != 0):
             w_max = max(w_max, w)
     tables["w_max"] = max(w_max, 1e-3)
-    return tables, problem
+    return _remember(_REG_CACHE, key, (tables, problem))
 
 
 def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
@@ -193,8 +208,11 @@ def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
 
 def prepare(core: CoreArrays, omega_h: float, omega_T: float):
     """(tables, problem): the regime tables, or the reason the exact solver does not apply."""
-    if np.any((core.kind != LINEAR) & (core.kind != DEADZONE)):
-        return None, "the exact rolling-element bearing law is not piecewise linear"
+    other = (core.kind != LINEAR) & (core.kind != DEADZONE)
+    if np.any(other):
+        what = ("the exact rolling-element bearing law" if np.any(core.kind[other] == HERTZ)
+                else "a user-supplied compiled law")  # fmt: skip
+        return None, f"{what} is not piecewise linear"
     return regimes(core, omega_h, omega_T)
 
 
@@ -212,17 +230,17 @@ def _mirror_invariant(core: CoreArrays, x0) -> bool:
     """
     if core.n != 3:
         return False
-    S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    for Mx in (core.Ci, core.Ki):
-        if not np.allclose(S @ Mx, Mx @ S, rtol=0.0, atol=1e-14 * (1.0 + np.abs(Mx).max())):
-            return False
-    for v in (core.F0i, core.Fhi, core.FTi):
-        if not np.allclose(S @ v, v, rtol=0.0, atol=1e-14 * (1.0 + np.abs(v).max())):
-            return False
+    x0 = np.asarray(x0)
+    if not (x0[0] == -x0[1] and x0[3] == -x0[4]):
+        return False
     if core.kind[0] != core.kind[1] or core.gap[0] != core.gap[1]:
         return False
-    x0 = np.asarray(x0)
-    return bool(x0[0] == -x0[1] and x0[3] == -x0[4])
+    S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    for a, b in ((S @ core.Ci, core.Ci @ S), (S @ core.Ki, core.Ki @ S), (S @ core.F0i, core.F0i),
+                 (S @ core.Fhi, core.Fhi), (S @ core.FTi, core.FTi)):  # fmt: skip
+        if np.abs(a - b).max() > 1e-14 * (1.0 + np.abs(b).max()):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -236,29 +254,16 @@ def _project_mirror(x):
     x[4] = -v
 
 
-def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
-    """Integrate ``job`` with the closed-form event-driven kernel.
-
-    ``tables`` is the result of :func:`regimes` for this core and frequency, if the caller
-    has it already (``simulate`` checks applicability with it).
-    """
-    tab, problem = tables if tables is not None else regimes(core, job.omega_h, job.omega_T)
-    if problem:
-        raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
+def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
+    """Arrays the kernel reads, derived from the regime tables for this period (cached)."""
+    memo = tab.setdefault("_kernel", {})
+    hit = memo.get(job.T)
+    if hit is not None:
+        return hit
     n = core.n
     ns = 2 * n
     h_max = 2.0 * math.pi / tab["w_max"] / _SUBDIVISION
     n_sub = max(8, math.ceil(job.T / h_max))
-    n_log = job.max_log
-    poincare = np.zeros((job.n_periods, ns))
-    dense = np.zeros((job.n_periods * job.n_dense, ns))
-    final = np.zeros(ns)
-    ev_t = np.zeros(n_log)
-    ev_i = np.zeros((n_log, 3), np.int64)
-    counters = np.zeros(5, np.int64)
-    jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
-    switching = (core.kind == DEADZONE).astype(np.int64)
-    mirror = _mirror_invariant(core, job.x0)
     lam, zero, valid = tab["lam"], tab["zero"], tab["valid"]
     # grid tables: exp(lambda t_j) and exp(i Omega t_j) at the bracketing grid t_j = j T / n_sub,
     # so that a grid evaluation needs no exponential (segments fold exp(-lambda t_s) into
@@ -314,8 +319,36 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
     Lga = np.abs(Lg)
+    out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg)
+    if len(memo) >= 8:
+        memo.pop(next(iter(memo)))
+    memo[job.T] = out
+    return out
+
+
+def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
+    """Integrate ``job`` with the closed-form event-driven kernel.
+
+    ``tables`` is the result of :func:`regimes` for this core and frequency, if the caller
+    has it already (``simulate`` checks applicability with it).
+    """
+    tab, problem = tables if tables is not None else regimes(core, job.omega_h, job.omega_T)
+    if problem:
+        raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
+    ns = 2 * core.n
+    n_log = job.max_log
+    poincare = np.zeros((job.n_periods, ns))
+    dense = np.zeros((job.n_periods * job.n_dense, ns))
+    final = np.zeros(ns)
+    ev_t = np.empty(n_log)  # (only the entries the kernel writes are read)
+    ev_i = np.empty((n_log, 3), np.int64)
+    counters = np.zeros(5, np.int64)
+    jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
+    switching = (core.kind == DEADZONE).astype(np.int64)
+    mirror = _mirror_invariant(core, job.x0)
+    Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg = _kernel_tables(core, job, tab)
     status, done, n_logged = _kernel(
-        Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet,
+        Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet,
         switching, core.gap, core.phi_h, core.phi_T,
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
@@ -646,7 +679,11 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 # |u(ta + s) - u(ta)| <= |u'| s + M s^2 / 2, so a boundary at distance d is
                 # out of reach for s < 2 d / (|u'| + sqrt(u'^2 + 2 M d)): the grid points
                 # before that need no bracketing (most of a free flight or a contact).
+                # A skip is tried only when the boundaries are out of reach for two grid
+                # intervals (multiplications only): near a boundary, as a rule, they are not,
+                # and the square root and divisions of the reach time would be wasted.
                 s_min = math.inf
+                d2 = (j + 2) * dt_sub - ta
                 for i in range(n):
                     if switching[i]:
                         u = U[_UA, i]
@@ -657,14 +694,17 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                         else:
                             d = -gap[i] - u
                         v = abs(U[_VA, i])
+                        if not (v + 0.5 * U[_MA, i] * d2) * d2 < d:  # (also NaN)
+                            s_min = 0.0
+                            break
                         s_i = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
-                        if not s_i < s_min:  # (also NaN, d <= 0 gives s_i <= 0)
-                            continue
-                        s_min = s_i
-                jn = int((ta + 0.999 * s_min) * inv_dt)
-                if jn > j:
-                    jt = min(jn, n_sub)
-                    skipping = True
+                        if s_i < s_min:
+                            s_min = s_i
+                if s_min > 0.0:
+                    jn = int((ta + 0.999 * s_min) * inv_dt)
+                    if jn > j:
+                        jt = min(jn, n_sub)
+                        skipping = True
             tb = jt * dt_sub
             if jt == n_sub:
                 tb = T

@@ -159,10 +159,13 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
                     "CompiledLaw(..., stiffness=...)."
                 )
     T = forcing_period(system, omega, omega_T)
+    # no run can log more than this: at most chatter + n_dof switches per kept period
+    max_log = min(save.max_log, max_events, periods * (chatter + system.n_dof))
+    max_log = max_log if save.events else 0
     job = Job(
         omega_h=omega, omega_T=omega_T, T=T, x0=np.ascontiguousarray(x0),
         n_transient=transient, n_periods=periods, n_dense=save.per_period,
-        max_events=max_events, max_log=save.max_log if save.events else 0, chatter=chatter,
+        max_events=max_events, max_log=max_log, chatter=chatter,
         tangent=tangent, rtol=rtol, atol=atol, h0=0.0, max_steps=2**62,
     )  # fmt: skip
     return job, method, save

@@ -632,8 +632,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
         if grid_ok:
             for k in range(m):
                 Z[_HOMG, k] = Z[_HOM, k]  # segment starts at 0: exp(-lambda 0) = 1
-        sh_a = eph.imag
-        sT_a = epT.imag
+        Eh_a = eph  # excitation phasors at ta
+        ET_a = epT
         ta = 0.0
         xa[:] = x
         for i in range(n):
@@ -650,16 +650,25 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 counters[0] += 1
                 break
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
-                _rate(r, xa, Ac, G, sh_a, sT_a, xd)
+                if not grid_ok:
+                    _rate(r, xa, Ac, G, Eh_a.imag, ET_a.imag, xd)
                 for i in range(n):
                     U[_UA, i] = xa[i]
                     U[_VA, i] = xa[n + i]
-                    U[_AA, i] = xd[n + i]
-                    if switching[i]:  # bound on |u''| from here on (the segment starts at ta)
-                        b = Bt[r, 4, i]
+                    if not switching[i]:
+                        continue
+                    if grid_ok:  # u_i'' at ta from the switching row (the segment starts at ta)
+                        a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh_a).real
+                             + (Mt[r, _PAT, i] * ET_a).real)  # fmt: skip
                         for k in range(m):
-                            b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
-                        U[_MA, i] = b
+                            a += (VW[r, n + i, k] * Mt[r, _LAM, k] * Z[_HOM, k]).real
+                        U[_AA, i] = a
+                    else:
+                        U[_AA, i] = xd[n + i]
+                    b = Bt[r, 4, i]  # bound on |u''| from here on
+                    for k in range(m):
+                        b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
+                    U[_MA, i] = b
                 if grid_ok and seg_new:  # coefficients of the switching rows in this segment
                     for i in range(n):
                         if switching[i]:
@@ -891,14 +900,14 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             tau_s = t_hit
             a_valid = False
             seg_new = True
-            Eh, ET = _phasors(ta, om_h, psi_h, om_T, psi_T)
-            sh_a = Eh.imag
-            sT_a = ET.imag
-            _start_segment(r, m, ta, xa, Mt, VW, Z, Eh, ET)
+            Eh_a, ET_a = _phasors(ta, om_h, psi_h, om_T, psi_T)
+            _start_segment(r, m, ta, xa, Mt, VW, Z, Eh_a, ET_a)
             if grid_ok:
                 for k in range(m):
                     Z[_HOMG, k] = Z[_HOM, k] * cmath.exp(-Mt[r, _LAM, k] * ta)
-            safe = _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap)
+            # the range bound is checked at the start of the next period without switches
+            # (a period late at worst): right after a switch it holds hardly ever
+            safe = False
             if n_events >= max_events:
                 final[:] = xa
                 return MAX_EVENTS, max(kept, 0), n_log

@@ -294,3 +294,21 @@ def test_describing_function_refuses_a_custom_mesh():
     s = preset("fig4").replace(mesh=CompiledLaw(hardening, hardening_slope))
     with pytest.raises(ParameterError, match=r"describing_function needs the linear mesh"):
         describing_function(s, [0.6])
+
+
+def test_study_fingerprint_tells_laws_with_one_name_apart():
+    # stored study results are found by fingerprint: two different laws that share a name
+    # and a gap must not be confused, and a system without custom laws keeps its fingerprint
+    from geardyn.study._task import Settings, Task
+
+    soft = CompiledLaw(hardening, hardening_slope, name="law")
+    dz = CompiledLaw(dead_zone, dead_zone_slope, name="law")
+    assert soft.digest != dz.digest
+    assert soft.digest == CompiledLaw(hardening, hardening_slope, name="other").digest
+    base = preset("fig17")
+
+    def fp(system):
+        return Task("a", ((system, 1.4, None),), Settings()).fingerprint()
+
+    assert fp(base.replace(bh=0.0, mesh=soft)) != fp(base.replace(bh=0.0, mesh=dz))
+    assert "laws" not in str(base.parameters())

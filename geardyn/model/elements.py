@@ -346,6 +346,20 @@ class CompiledLaw:
         """Short label: ``CompiledLaw('name', gap=...)``."""
         return f"CompiledLaw({self._name!r}, gap={self._gap!r})"
 
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the Python code of ``force`` and ``stiffness`` (bytecode and constants),
+        so that stored study results of two different laws with one name never mix. Globals
+        the functions read are not part of it."""
+        import hashlib
+        import marshal
+
+        h = hashlib.sha256()
+        for fn in (self._force, self._stiffness):
+            code = getattr(getattr(fn, "py_func", None), "__code__", None)
+            h.update(marshal.dumps(code) if code is not None else b"-")
+        return h.hexdigest()
+
 
 def _edge_data(force, stiffness, gap: float) -> np.ndarray:
     """f(-gap), f(+gap), inner slopes at -gap, +gap, outer slopes at -gap, +gap; the force

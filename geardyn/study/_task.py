@@ -133,7 +133,8 @@ class Task:
         pts = [
             {**{k: repr(v) for k, v in s.parameters().items()}, "omega": repr(float(w)),
              "omega_T": repr(None if wT is None else float(wT)),
-             "scale": repr(s.scale)}  # the *_um / *_N measures depend on it
+             "scale": repr(s.scale),  # the *_um / *_N measures depend on it
+             **_law_digests(s)}
             for s, w, wT in self.points
         ]  # fmt: skip
         settings = self.settings.to_dict()
@@ -361,3 +362,13 @@ def run_task(task: Task, callback=None) -> TaskResult:
         if callback is not None:
             callback()
     return TaskResult(task.key, task.fingerprint(), a, reasons)
+
+
+def _law_digests(system) -> dict:
+    """Code digests of the system's compiled custom laws (none: {}, so the fingerprints of
+    systems with the paper's laws, and the results stored under them, stay as they were)."""
+    from ..model.elements import CompiledLaw
+
+    laws = (getattr(system, "mesh", None), system.bearing)
+    digests = [law.digest for law in laws if isinstance(law, CompiledLaw)]
+    return {"laws": ",".join(digests)} if digests else {}

@@ -576,7 +576,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)
     fresh = np.zeros(n, np.bool_)
-    th_el = np.zeros(n)  # earliest crossing time of each element in the current interval
+    th_el = np.full(n, 2.0 * T)  # earliest crossing time of each element in an interval
+    sw = np.flatnonzero(switching)
     side_el = np.zeros(n, np.int64)
     # initial zones
     zone = np.ones(n, np.int64)
@@ -670,14 +671,13 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                         b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
                     U[_MA, i] = b
                 if grid_ok and seg_new:  # coefficients of the switching rows in this segment
-                    for i in range(n):
-                        if switching[i]:
-                            for k in range(m):
-                                hg = Z[_HOMG, k]
-                                C[0, i, k] = VW[r, i, k] * hg
-                                C[1, i, k] = VW[r, n + i, k] * hg
-                                C[2, i, k] = VW[r, n + i, k] * Mt[r, _LAM, k] * hg
-                                Cm[i, k] = Bt[r, _B_VL + k, i] * abs(hg)
+                    for i in sw:  # (the switching elements)
+                        for k in range(m):
+                            hg = Z[_HOMG, k]
+                            C[0, i, k] = VW[r, i, k] * hg
+                            C[1, i, k] = VW[r, n + i, k] * hg
+                            C[2, i, k] = VW[r, n + i, k] * Mt[r, _LAM, k] * hg
+                            Cm[i, k] = Bt[r, _B_VL + k, i] * abs(hg)
                     seg_new = False
                 a_valid = True
             # next grid point: j + 1, or further when no boundary can be reached before it
@@ -693,22 +693,21 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 # and the square root and divisions of the reach time would be wasted.
                 s_min = math.inf
                 d2 = (j + 2) * dt_sub - ta
-                for i in range(n):
-                    if switching[i]:
-                        u = U[_UA, i]
-                        if zone[i] == 0:
-                            d = min(gap[i] - u, u + gap[i])
-                        elif zone[i] == 1:
-                            d = u - gap[i]
-                        else:
-                            d = -gap[i] - u
-                        v = abs(U[_VA, i])
-                        if not (v + 0.5 * U[_MA, i] * d2) * d2 < d:  # (also NaN)
-                            s_min = 0.0
-                            break
-                        s_i = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
-                        if s_i < s_min:
-                            s_min = s_i
+                for i in sw:  # (the switching elements)
+                    u = U[_UA, i]
+                    if zone[i] == 0:
+                        d = min(gap[i] - u, u + gap[i])
+                    elif zone[i] == 1:
+                        d = u - gap[i]
+                    else:
+                        d = -gap[i] - u
+                    v = abs(U[_VA, i])
+                    if not (v + 0.5 * U[_MA, i] * d2) * d2 < d:  # (also NaN)
+                        s_min = 0.0
+                        break
+                    s_i = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
+                    if s_i < s_min:
+                        s_min = s_i
                 if s_min > 0.0:
                     jn = int((ta + 0.999 * s_min) * inv_dt)
                     if jn > j:
@@ -725,25 +724,24 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 # compiled call costs atomic reference counting.
                 Eh = Pg[0, jt] * eph
                 ET = Pg[1, jt] * epT
-                for i in range(n):
-                    if switching[i]:
-                        u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
-                             + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
-                        v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
-                             + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
-                        a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh).real
-                             + (Mt[r, _PAT, i] * ET).real)  # fmt: skip
-                        b = Bt[r, 4, i]
-                        for k in range(m):
-                            L = Lg[r, jt, k]
-                            u += (C[0, i, k] * L).real
-                            v += (C[1, i, k] * L).real
-                            a += (C[2, i, k] * L).real
-                            b += Cm[i, k] * Lga[r, jt, k]
-                        U[_UB, i] = u
-                        U[_VB, i] = v
-                        U[_AB, i] = a
-                        U[_MB, i] = b
+                for i in sw:  # (the switching elements)
+                    u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
+                         + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
+                    v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
+                         + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
+                    a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh).real
+                         + (Mt[r, _PAT, i] * ET).real)  # fmt: skip
+                    b = Bt[r, 4, i]
+                    for k in range(m):
+                        L = Lg[r, jt, k]
+                        u += (C[0, i, k] * L).real
+                        v += (C[1, i, k] * L).real
+                        a += (C[2, i, k] * L).real
+                        b += Cm[i, k] * Lga[r, jt, k]
+                    U[_UB, i] = u
+                    U[_VB, i] = v
+                    U[_AB, i] = a
+                    U[_MB, i] = b
             else:
                 _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
                 _rate(r, xt, Ac, G, math.sin(om_h * tb + psi_h), math.sin(om_T * tb + psi_T),
@@ -755,9 +753,9 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             # --- earliest crossing of every element in (ta, tb] ------------------------------
             t_hit = 2.0 * T
             t_eta = 3.0 * T  # time at which Z[_EHIT] holds the modal state (none yet)
-            for i in range(n):
+            for i in sw:
                 th_el[i] = 2.0 * T
-                if not switching[i] or skipping:
+                if skipping:
                     continue
                 for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
                     if zone[i] == 1 and side == 1:
@@ -839,7 +837,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                                   om_h, psi_h, om_T, psi_T, xt, dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
-                for i in range(n):
+                for i in sw:
                     U[_UA, i] = U[_UB, i]
                     U[_VA, i] = U[_VB, i]
                     U[_AA, i] = U[_AB, i]

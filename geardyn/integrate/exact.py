@@ -381,7 +381,8 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #   VW[r]        V_r (rows 0 .. ns-1, weights folded in) over W_r = V_r^-1 (rows ns .. 2ns-1);
 #   Z[q, k]      complex work rows: _ETA, _ETAD modal state and rate, _HOM homogeneous
 #                amplitudes of the segment, _HOMG the same times exp(-lambda t_s), _EROOT and
-#                _EHIT modal states at roots, _JET .. _JET+4 derivatives at a root iterate;
+#                _EHIT modal states at roots, _JET .. _JET+4 derivatives at a root iterate,
+#                _EPH the excitation phasors there;
 #   U[q, i]      real work rows per element: _UA, _VA, _AA, _MA (u, u', u'' and a bound on
 #                |u''| for all later times of the segment, at the interval start), _UB, _VB,
 #                _AB, _MB (the same at its end);
@@ -393,7 +394,8 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
 _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _ETAD, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(7)
-_NZ = _JET + 5
+_EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
+_NZ = _EPH + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
 
@@ -597,6 +599,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     n_log = 0
     dt_sub = T / n_sub
     inv_dt = n_sub / T
+    Eh_hit = 1.0 + 0j  # phasors at the earliest root of an interval
+    ET_hit = 1.0 + 0j
     restart = True  # the segment must be formed from x at the period start
     safe = False
     ev_period = 0  # switches in the current (at its start: the previous) period
@@ -829,6 +833,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                             t_eta = th
                             for k in range(m):
                                 Z[_EHIT, k] = Z[_EROOT, k]
+                            Eh_hit = Z[_EPH, 0]
+                            ET_hit = Z[_EPH, 1]
                 if th_el[i] < t_hit:
                     t_hit = th_el[i]
             # dense samples of the current segment up to the switch (or the grid point)
@@ -852,7 +858,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 j = jt
                 continue
             # --- switches at t_hit (all elements crossing within round-off of it) ------------
-            if t_eta == t_hit:  # the root finder's Taylor sum gave the modal state there
+            at_root = t_eta == t_hit
+            if at_root:  # the root finder's Taylor sum gave the modal state there
                 _to_state(r, m, VW, Z, _EHIT, xa)
             else:
                 _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
@@ -898,7 +905,11 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             tau_s = t_hit
             a_valid = False
             seg_new = True
-            Eh_a, ET_a = _phasors(ta, om_h, psi_h, om_T, psi_T)
+            if at_root:  # (and the phasors)
+                Eh_a = Eh_hit
+                ET_a = ET_hit
+            else:
+                Eh_a, ET_a = _phasors(ta, om_h, psi_h, om_T, psi_T)
             _start_segment(r, m, ta, xa, Mt, VW, Z, Eh_a, ET_a)
             if grid_ok:
                 for k in range(m):
@@ -1026,6 +1037,8 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
     its rate (lambda_k, +-i Omega): one exponential per mode for the whole jet.
     """
     Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
+    Z[_EPH, 0] = Eh
+    Z[_EPH, 1] = ET
     Ehc = Eh.conjugate()
     ETc = ET.conjugate()
     wh = 1j * om_h
@@ -1052,6 +1065,13 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
             hk *= lk
             Z[_JET + q, k] = ah + bh + aT + bT + hk
         Z[_JET + 1, k] += p1
+
+
+@njit(cache=True)
+def _expi_small(x):
+    """exp(i x) for |x| <= 1e-3 by its Taylor series (remainder below x^6 / 720 < 2e-21)."""
+    x2 = x * x
+    return complex(1.0 - x2 / 2.0 + x2 * x2 / 24.0, x * (1.0 - x2 / 6.0 + x2 * x2 / 120.0))
 
 
 @njit(cache=True)
@@ -1115,6 +1135,8 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
                 for k in range(m):
                     Z[_EROOT, k] = Z[_JET, k] + s * (Z[_JET + 1, k] + s / 2.0 * (
                         Z[_JET + 2, k] + s / 3.0 * (Z[_JET + 3, k] + s / 4.0 * Z[_JET + 4, k])))
+                Z[_EPH, 0] *= _expi_small(om_h * s)
+                Z[_EPH, 1] *= _expi_small(om_T * s)
                 return tn, True
             return tn, False
         if hi - lo <= 2.0 * tol:

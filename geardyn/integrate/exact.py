@@ -18,11 +18,21 @@ Switching times are roots of the smooth function u_i(t) -+ b_i of the closed for
 forcing period is cut into sub-intervals no longer than 1/16 of the fastest period present
 (modes and excitations); in each sub-interval a root is bracketed by a sign change of the
 switching function, and a possible double crossing (or a grazing touch) by a sign change of
-its derivative: the extremum is located and tested. Roots are refined by safeguarded
-Newton (derivative from the closed form) to round-off. The vector field is continuous across
-every boundary (the element forces are continuous), so the state and the tangent flow pass
+its derivative: the extremum is located and tested. Roots are refined to round-off on the
+closed form: from a Hermite-cubic guess, each iterate evaluates the jet (the function and
+four derivatives, one exponential per mode) and steps to the root of its Taylor cubic; the
+state at the root is the jet's Taylor sum. The vector field is continuous across every
+boundary (the element forces are continuous), so the state and the tangent flow pass
 through a switch unchanged (no saltation); the per-period Jacobian is the product of the
 regime propagators V exp(lambda d) V^-1.
+
+Cost (what makes it ~1000x faster than SciPy with events): one mode per conjugate pair; grid
+points evaluated from tabulated exp(lambda t_j), exp(i Omega t_j) and per-segment
+coefficients of the switching rows only (no exponential, no full state); grid points skipped
+while a rigorous bound on |u''| proves no boundary reachable; a rigorous range bound that
+ends the search for a period without switches; segments carried across period ends;
+tables packed in few arrays, since every array handed to a compiled helper costs atomic
+reference counting.
 
 There is no truncation error: the result is the accuracy reference for the RK solver.
 Limits (checked before the kernel runs, see :func:`applicable`): each regime matrix must be

@@ -313,15 +313,15 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     Bt[:, 0] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, 0, pc)).real
     Bt[:, 1] = np.einsum("rik,rk->ri", Vabs, amp)
     Bt[:, 2] = (decaying & ~np.any(zero & (pc != 0), axis=1))[:, None]
-    # |u_i''| <= sum_k |V_{n+i,k} lambda_k| |hom_k e^{lambda_k d}| + |forced part of u_i''|,
-    # and |hom_k e^{lambda_k d}| only decreases along a segment when Re lambda <= 0
+    # |u_i'''| <= sum_k |V_{n+i,k} lambda_k^2| |hom_k e^{lambda_k d}| + |forced part|, and
+    # |hom_k e^{lambda_k d}| only decreases along a segment when Re lambda <= 0
     Bt[:, 3] = decaying[:, None]
     Vv = V[:, n:, :]  # velocity rows
     forced = [np.einsum("rik,rk->ri", Vv, tab["bp" + e]) + np.conj(
         np.einsum("rik,rk->ri", Vv, tab["bm" + e])) for e in "hT"]  # fmt: skip
     ramp = np.einsum("rik,rk->ri", Vv, np.where(zero, pc, 0)).real
-    Bt[:, 4] = job.omega_h * np.abs(forced[0]) + job.omega_T * np.abs(forced[1]) + np.abs(ramp)
-    Bt[:, _B_VL:] = np.transpose(np.abs(Vv * lam[:, None, :]), (0, 2, 1))
+    Bt[:, 4] = job.omega_h**2 * np.abs(forced[0]) + job.omega_T**2 * np.abs(forced[1])
+    Bt[:, _B_VL:] = np.transpose(np.abs(Vv * lam[:, None, :] ** 2), (0, 2, 1))
     # constants and zero-mode ramps c_k t of the switching rows (u_i = ubar + ramp t + ...)
     Bt[:, _B_RU] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, pc, 0)).real
     Bt[:, _B_CV] = np.einsum("rik,rk->ri", Vv, np.where(zero, 0, pc)).real
@@ -400,7 +400,7 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                bound, 2 (1 where that bound applies), 3 (1 where the |u''| bound of the
 #                grid skip applies), 4 the hom-free part of that bound, _B_RU the zero-mode
 #                ramp rate of u_i, _B_CV, _B_RV the constant and ramp rate of u_i', and
-#                _B_VL + k the factor of |hom_k| in the |u''| bound.
+#                _B_VL + k the factor of |hom_k| in the |u'''| bound.
 _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
 _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _ETAD, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(7)
@@ -608,7 +608,6 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     n_events = 0
     n_log = 0
     dt_sub = T / n_sub
-    inv_dt = n_sub / T
     Eh_hit = 1.0 + 0j  # phasors at the earliest root of an interval
     ET_hit = 1.0 + 0j
     restart = True  # the segment must be formed from x at the period start
@@ -680,7 +679,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                         U[_AA, i] = a
                     else:
                         U[_AA, i] = xd[n + i]
-                    b = Bt[r, 4, i]  # bound on |u''| from here on
+                    b = Bt[r, 4, i]  # bound on |u'''| from here on
                     for k in range(m):
                         b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
                     U[_MA, i] = b
@@ -698,35 +697,35 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             jt = j + 1
             skipping = False
             if grid_ok and Bt[r, 3, 0] != 0.0:
-                # From u, u' at ta and M >= |u''| for all later times of the segment (U[_MA]),
-                # |u(ta + s) - u(ta)| <= |u'| s + M s^2 / 2, so a boundary at distance d is
-                # out of reach for s < 2 d / (|u'| + sqrt(u'^2 + 2 M d)): the grid points
-                # before that need no bracketing (most of a free flight or a contact).
-                # A skip is tried only when the boundaries are out of reach for two grid
-                # intervals (multiplications only): near a boundary, as a rule, they are not,
-                # and the square root and divisions of the reach time would be wasted.
-                s_min = math.inf
-                d2 = (j + 2) * dt_sub - ta
-                for i in sw:  # (the switching elements)
-                    u = U[_UA, i]
-                    if zone[i] == 0:
-                        d = min(gap[i] - u, u + gap[i])
-                    elif zone[i] == 1:
-                        d = u - gap[i]
-                    else:
-                        d = -gap[i] - u
-                    v = abs(U[_VA, i])
-                    if not (v + 0.5 * U[_MA, i] * d2) * d2 < d:  # (also NaN)
-                        s_min = 0.0
+                # Taylor with remainder: u(ta + D) = u + u' D + u'' D^2 / 2 + R, |R| <= M D^3 / 6
+                # with M >= |u'''| for all later times of the segment (U[_MA]); each term is
+                # monotone in D, so u stays inside its zone on [ta, ta + D] if the worst case
+                # of every term at D keeps it inside. The grid points before the first D that
+                # fails need no bracketing (most of a free flight or a contact).
+                jn = j
+                while jn < n_sub:
+                    D = (jn + 1) * dt_sub - ta
+                    ok = True
+                    for i in sw:  # (the switching elements)
+                        v = U[_VA, i] * D
+                        a = U[_AA, i] * D * D * 0.5
+                        rem = U[_MA, i] * D * D * D / 6.0 + 1e-12 * (1.0 + gap[i])
+                        lo = U[_UA, i] + min(v, 0.0) + min(a, 0.0) - rem
+                        hi = U[_UA, i] + max(v, 0.0) + max(a, 0.0) + rem
+                        if zone[i] == 1:
+                            ok = lo > gap[i]
+                        elif zone[i] == -1:
+                            ok = hi < -gap[i]
+                        else:
+                            ok = hi < gap[i] and lo > -gap[i]
+                        if not ok:
+                            break
+                    if not ok:
                         break
-                    s_i = 2.0 * d / (v + math.sqrt(v * v + 2.0 * U[_MA, i] * d))
-                    if s_i < s_min:
-                        s_min = s_i
-                if s_min > 0.0:
-                    jn = int((ta + 0.999 * s_min) * inv_dt)
-                    if jn > j:
-                        jt = min(jn, n_sub)
-                        skipping = True
+                    jn += 1
+                if jn > j:
+                    jt = jn
+                    skipping = True
             tb = jt * dt_sub
             if jt == n_sub:
                 tb = T

@@ -110,9 +110,13 @@ def _core_key(core: CoreArrays) -> tuple:
                                                              core.gap, core.kind))  # fmt: skip
 
 
-def _remember(cache: dict, key, value):
-    if len(cache) >= _CACHE_SIZE:
-        cache.pop(next(iter(cache)))
+def _remember(cache: dict, key, value, size: int = _CACHE_SIZE):
+    """cache[key] = value, evicting the oldest entry beyond ``size`` (safe under threads)."""
+    if len(cache) >= size:
+        try:
+            cache.pop(next(iter(cache)), None)
+        except (RuntimeError, StopIteration):  # another thread changed it meanwhile
+            pass
     cache[key] = value
     return value
 
@@ -330,10 +334,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
     Lga = np.abs(Lg)
     out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg)
-    if len(memo) >= 8:
-        memo.pop(next(iter(memo)))
-    memo[job.T] = out
-    return out
+    return _remember(memo, job.T, out, 8)
 
 
 def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
@@ -389,21 +390,21 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                particular solution in u_i, u_i', u_i'' (_PUH, _PVH, _PAH for Omega_h,
 #                _PUT, _PVT, _PAT for Omega_T);
 #   VW[r]        V_r (rows 0 .. ns-1, weights folded in) over W_r = V_r^-1 (rows ns .. 2ns-1);
-#   Z[q, k]      complex work rows: _ETA, _ETAD modal state and rate, _HOM homogeneous
+#   Z[q, k]      complex work rows: _ETA modal state, _HOM homogeneous
 #                amplitudes of the segment, _HOMG the same times exp(-lambda t_s), _EROOT and
 #                _EHIT modal states at roots, _JET .. _JET+4 derivatives at a root iterate,
 #                _EPH the excitation phasors there;
 #   U[q, i]      real work rows per element: _UA, _VA, _AA, _MA (u, u', u'' and a bound on
-#                |u''| for all later times of the segment, at the interval start), _UB, _VB,
+#                |u'''| for all later times of the segment, at the interval start), _UB, _VB,
 #                _AB, _MB (the same at its end);
 #   Bt[r, q, i]  real per-regime bounds: q = 0, 1 the hom-free parts of _no_crossing's range
-#                bound, 2 (1 where that bound applies), 3 (1 where the |u''| bound of the
+#                bound, 2 (1 where that bound applies), 3 (1 where the |u'''| bound of the
 #                grid skip applies), 4 the hom-free part of that bound, _B_RU the zero-mode
 #                ramp rate of u_i, _B_CV, _B_RV the constant and ramp rate of u_i', and
 #                _B_VL + k the factor of |hom_k| in the |u'''| bound.
 _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
 _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
-_ETA, _ETAD, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(7)
+_ETA, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(6)
 _EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
 _NZ = _EPH + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
@@ -583,7 +584,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     Z = np.zeros((_NZ, ns), np.complex128)
     U = np.zeros((8, n))
     C = np.zeros((3, n, ns), np.complex128)  # segment coefficients of u_i, u_i', u_i''
-    Cm = np.zeros((n, ns))  # and of the |u''| bound
+    Cm = np.zeros((n, ns))  # and of the |u'''| bound
     tmpc = np.zeros((ns, ns), np.complex128)
     tmpr = np.zeros((ns, ns))
     J = np.eye(ns)

@@ -199,3 +199,29 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_tasks(tmp_path):
     kept = len(list(tasks.glob("*.npz")))
     assert 2 <= kept < 200
     assert not list(tasks.glob(".tmp-*"))
+
+
+def test_results_stored_before_a_field_existed_still_assemble():
+    # a store written by an older version lacks `settle_periods` in some results: maps and
+    # sweeps assemble with the field's missing value instead of failing or reading garbage
+    import importlib
+    from types import SimpleNamespace
+
+    maps = importlib.import_module("geardyn.study.maps")
+    sweep = importlib.import_module("geardyn.study.sweep")  # (the package exports the function)
+
+    def res(with_settle):
+        arrays = {"kind": np.array([1, 2]), "lyapunov": np.array([0.1, 0.2])}
+        if with_settle:
+            arrays["settle_periods"] = np.array([5, 7])
+        return SimpleNamespace(arrays=arrays, reason=np.array(["", ""], dtype=object))
+
+    rows = {"row-00000": res(False), "row-00001": res(True)}
+    data, _ = maps._assemble(rows, 2, 2, True)
+    assert data["settle_periods"].tolist() == [[0, 0], [5, 7]]
+    assert data["kind"].tolist() == [[1, 2], [1, 2]]
+    pts = {"pt-00000": res(True), "pt-00001": res(False)}
+    pts = {k: SimpleNamespace(arrays={a: v[:1] for a, v in r.arrays.items()}, reason=r.reason[:1])
+           for k, r in pts.items()}  # fmt: skip
+    data, _ = sweep.assemble(pts, 2, ["up"], False)
+    assert data["settle_periods"].tolist() == [[5, 0]]

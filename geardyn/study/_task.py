@@ -160,6 +160,19 @@ _SCALARS = {
 }  # fmt: skip
 
 
+def blank_arrays(shape: tuple, like: dict) -> dict:
+    """Arrays of ``shape`` (plus each array's own trailing axes) for every per-point field of
+    ``like`` (a result's ``arrays``) and every known scalar field, filled with its missing
+    value, so that results stored before a field existed (``settle_periods``) assemble."""
+    out = {}
+    for a, v in like.items():
+        fill = _SCALARS[a][1] if a in _SCALARS else (math.nan if v.dtype.kind in "fc" else 0)
+        out[a] = np.full(shape + v.shape[1:], fill, dtype=v.dtype)
+    for a, (dt, fill) in _SCALARS.items():
+        out.setdefault(a, np.full(shape, fill, dtype=dt))
+    return out
+
+
 @dataclass
 class TaskResult:
     """Per-point arrays of one task (first axis: the task's points, in run order)."""

@@ -24,7 +24,7 @@ from ..model.system import COORDINATES, GearRotorSystem
 from . import params as P
 from ._dataset import attrs_for, point_dataset
 from ._engine import execute
-from ._task import Settings, Task
+from ._task import Settings, Task, blank_arrays
 from .sweep import _check_y0, settings_from
 
 __all__ = ["RegimeMap", "regime_map"]
@@ -189,9 +189,9 @@ def _assemble(results, nx, ny, rows):
             else:
                 r, k = results[f"cell-{iy:05d}-{ix:05d}"], 0
             if data is None:
-                data = {a: np.empty((ny, nx) + v.shape[1:], dtype=v.dtype)
-                        for a, v in r.arrays.items()}  # fmt: skip
+                data = blank_arrays((ny, nx), r.arrays)
             for a, v in r.arrays.items():
-                data[a][iy, ix] = v[k]
+                if a in data:  # (a field unknown to the first result is dropped)
+                    data[a][iy, ix] = v[k]
             reason[iy, ix] = r.reason[k]
     return data, reason.astype(str)

@@ -24,7 +24,7 @@ from ..model.system import GearRotorSystem
 from . import params as P
 from ._dataset import attrs_for, point_dataset
 from ._engine import execute
-from ._task import STATE_NAMES, Settings, Task
+from ._task import STATE_NAMES, Settings, Task, blank_arrays
 
 __all__ = ["Sweep", "Jump", "sweep", "BifurcationDiagram", "bifurcation_diagram",
            "settings_from", "OBSERVABLES"]  # fmt: skip
@@ -300,10 +300,9 @@ def assemble(results, n, dirs, warm_start):
             else:
                 r, k = results[f"pt-{i:05d}"], 0
             if data is None:
-                data = {a: np.zeros((len(dirs), n) + v.shape[1:], dtype=v.dtype)
-                        for a, v in r.arrays.items()}  # fmt: skip
+                data = blank_arrays((len(dirs), n), r.arrays)
             for a in data:
-                # a result stored before an array existed (settle_periods) keeps 0
+                # a result stored before an array existed (settle_periods) keeps its fill
                 if a in r.arrays:
                     data[a][d, i] = r.arrays[a][k]
             reason[d, i] = r.reason[k]

@@ -257,7 +257,7 @@ def _mirror_invariant(core: CoreArrays, x0) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _project_mirror(x):
     """x <- (x + S x) / 2 on the mirror-invariant subspace y_g1 = -y_g2."""
     y = 0.5 * (x[0] - x[1])
@@ -410,13 +410,13 @@ _NZ = _EPH + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _phasors(tau, om_h, psi_h, om_T, psi_T):
     """exp(i(Omega_h tau + psi_h)) and exp(i(Omega_T tau + psi_T))."""
     return cmath.exp(1j * (om_h * tau + psi_h)), cmath.exp(1j * (om_T * tau + psi_T))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _particular(r, m, tau, Mt, Eh, ET, Z, row):
     """Z[row] = modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h))."""
     Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
@@ -427,7 +427,7 @@ def _particular(r, m, tau, Mt, Eh, ET, Z, row):
                      + Mt[r, _BMT, k] * ETc)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _to_state(r, m, VW, Z, row, x):
     """x = Re(V_r Z[row]): modal to physical state."""
     ns = x.shape[0]
@@ -438,7 +438,7 @@ def _to_state(r, m, VW, Z, row, x):
         x[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     """x(tau) of regime r from the homogeneous amplitudes Z[_HOM] fixed at tau_s."""
     Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
@@ -449,7 +449,7 @@ def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     _to_state(r, m, VW, Z, _ETA, x)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     """x(T) at the period end, and Z[_HOM] carried over to a segment restarting at tau = 0.
 
@@ -472,7 +472,7 @@ def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     _to_state(r, m, VW, Z, _ETA, x)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rate(r, x, Ac, G, sh, sT, xd):
     """x' = A_r x + c_r + gh sh + gT sT (real arithmetic; sh, sT the excitation sines)."""
     ns = x.shape[0]
@@ -483,7 +483,7 @@ def _rate(r, x, Ac, G, sh, sT, xd):
         xd[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
     """Homogeneous amplitudes Z[_HOM] = W x - P(tau) for a segment starting at tau."""
     ns = x.shape[0]
@@ -495,7 +495,7 @@ def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
         Z[_HOM, k] = s - Z[_ETA, k]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
     """True if no switching function of regime r can reach a boundary, ever.
 
@@ -531,7 +531,7 @@ def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _propagate_tangent(r, m, d, Mt, VW, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
@@ -547,10 +547,12 @@ def _propagate_tangent(r, m, d, Mt, VW, J, tmpc, tmpr):
             for k in range(ns):
                 s += tmpc[i, k].real * J[k, j]
             tmpr[i, j] = s
-    J[:, :] = tmpr
+    for i in range(ns):
+        for j in range(ns):
+            J[i, j] = tmpr[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _sign_with_rate(g, gd, gdd):
     """Sign of g just after a point where g may be exactly zero (use the rates then)."""
     if g != 0.0:
@@ -560,21 +562,30 @@ def _sign_with_rate(g, gd, gdd):
     return 1.0 if gdd >= 0.0 else -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T,
                  xt, dense):  # fmt: skip
     """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment."""
     while nd < n_dense and nd * T / n_dense <= t_end:
         _state(r, m, nd * T / n_dense, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
-        dense[kept * n_dense + nd, :] = xt
+        for i in range(xt.shape[0]):
+            dense[kept * n_dense + nd, i] = xt[i]
         nd += 1
     return nd
+
+
+@njit(cache=True, _nrt=False)
+def _copy(dst, src):
+    """dst[:] = src without a slice (see _integrate)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
 
 
 @njit(cache=True)
 def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
             n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
             dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror):  # fmt: skip
+    """Allocate the work arrays and run :func:`_integrate`."""
     n = switching.shape[0]
     ns = 2 * n
     x = x0.copy()
@@ -592,8 +603,29 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     th_el = np.full(n, 2.0 * T)  # earliest crossing time of each element in an interval
     sw = np.flatnonzero(switching)
     side_el = np.zeros(n, np.int64)
-    # initial zones
     zone = np.ones(n, np.int64)
+    return _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T,
+                      om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub, max_events,
+                      chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
+                      grid_ok, Lg, Pg, mirror, x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh,
+                      th_el, sw, side_el, zone)  # fmt: skip
+
+
+@njit(cache=True, _nrt=False)
+def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T,
+               T, x0, n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent,
+               poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror, x, xa,
+               xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh, th_el, sw, side_el, zone):  # fmt: skip
+    """The event-driven integration, on work arrays allocated by :func:`_kernel`.
+
+    Compiled without Numba's reference counting (``_nrt=False``: nothing here creates an
+    array, slices are written out as loops), which otherwise costs two atomic updates for
+    every array a call or a loop touches, a sixth of the run time. Its helpers likewise.
+    """
+    n = switching.shape[0]
+    ns = 2 * n
+    n_sw = sw.shape[0]  # (sw is indexed, never iterated)
+    # initial zones
     for i in range(n):
         if switching[i]:
             u, v = x[i], x[n + i]
@@ -619,9 +651,11 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
         psi_h = theta_h + phi_h
         psi_T = theta_T + phi_T
         if kept >= 0:
-            poincare[kept, :] = x
+            for i in range(ns):
+                poincare[kept, i] = x[i]
             if n_dense > 0:
-                dense[kept * n_dense, :] = x
+                for i in range(ns):
+                    dense[kept * n_dense, i] = x[i]
             if tangent:
                 for i in range(ns):
                     for jj in range(ns):
@@ -650,7 +684,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
         Eh_a = eph  # excitation phasors at ta
         ET_a = epT
         ta = 0.0
-        xa[:] = x
+        for i in range(ns):
+            xa[i] = x[i]
         for i in range(n):
             fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
@@ -685,7 +720,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                         b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
                     U[_MA, i] = b
                 if grid_ok and seg_new:  # coefficients of the switching rows in this segment
-                    for i in sw:  # (the switching elements)
+                    for q in range(n_sw):  # (the switching elements)
+                        i = sw[q]
                         for k in range(m):
                             hg = Z[_HOMG, k]
                             C[0, i, k] = VW[r, i, k] * hg
@@ -707,7 +743,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 while jn < n_sub:
                     D = (jn + 1) * dt_sub - ta
                     ok = True
-                    for i in sw:  # (the switching elements)
+                    for q in range(n_sw):  # (the switching elements)
+                        i = sw[q]
                         v = U[_VA, i] * D
                         a = U[_AA, i] * D * D * 0.5
                         rem = U[_MA, i] * D * D * D / 6.0 + 1e-12 * (1.0 + gap[i])
@@ -738,7 +775,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                 # compiled call costs atomic reference counting.
                 Eh = Pg[0, jt] * eph
                 ET = Pg[1, jt] * epT
-                for i in sw:  # (the switching elements)
+                for q in range(n_sw):  # (the switching elements)
+                    i = sw[q]
                     u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
                          + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
                     v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
@@ -767,7 +805,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             # --- earliest crossing of every element in (ta, tb] ------------------------------
             t_hit = 2.0 * T
             t_eta = 3.0 * T  # time at which Z[_EHIT] holds the modal state (none yet)
-            for i in sw:
+            for q in range(n_sw):
+                i = sw[q]
                 th_el[i] = 2.0 * T
                 if skipping:
                     continue
@@ -853,7 +892,8 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                                   om_h, psi_h, om_T, psi_T, xt, dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
-                for i in sw:
+                for q in range(n_sw):
+                    i = sw[q]
                     U[_UA, i] = U[_UB, i]
                     U[_VA, i] = U[_VB, i]
                     U[_AA, i] = U[_AB, i]
@@ -928,10 +968,10 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             # (a period late at worst): right after a switch it holds hardly ever
             safe = False
             if n_events >= max_events:
-                final[:] = xa
+                _copy(final, xa)
                 return MAX_EVENTS, max(kept, 0), n_log
             if ev_period > chatter:
-                final[:] = xa
+                _copy(final, xa)
                 return CHATTER, max(kept, 0), n_log
         # end of period: state at T, and the segment carried into the next period
         if grid_ok:  # the same as _state_carry, from the grid tables (no exponential)
@@ -954,23 +994,26 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
             _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
         for i in range(ns):
             if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
-                final[:] = xa
+                _copy(final, xa)
                 return RUNAWAY, max(kept, 0), n_log
         restart = False
         if mirror:
             _project_mirror(xa)
             restart = True  # the projection moved x off the carried segment
-        x[:] = xa
+        for i in range(ns):
+            x[i] = xa[i]
         if tangent and kept >= 0:
             _propagate_tangent(r, m, T - tau_s, Mt, VW, J, tmpc, tmpr)
-            jac[kept, :, :] = J
+            for i in range(ns):
+                for jj in range(ns):
+                    jac[kept, i, jj] = J[i, jj]
         theta_h = np.fmod(theta_h + om_h * T, 2.0 * math.pi)
         theta_T = np.fmod(theta_T + om_T * T, 2.0 * math.pi)
-    final[:] = x
+    _copy(final, x)
     return SUCCESS, n_periods, n_log
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _hermite(s, g0, d0, g1, d1):
     """Cubic Hermite interpolant on [0, 1] (d0, d1 = slopes times the interval) and slope."""
     s2 = s * s
@@ -981,7 +1024,7 @@ def _hermite(s, g0, d0, g1, d1):
     return H, dH
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _guess_root(lo, hi, s0, g0, v0, g1, v1):
     """Initial guess for the root in (lo, hi) from the Hermite cubic of the end data.
 
@@ -1012,7 +1055,7 @@ def _guess_root(lo, hi, s0, g0, v0, g1, v1):
     return lo + s * h
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _guess_extremum(lo, hi, g0, v0, g1, v1):
     """Zero of the Hermite cubic's slope in (lo, hi) (a quadratic), else the midpoint."""
     h = hi - lo
@@ -1039,7 +1082,7 @@ def _guess_extremum(lo, hi, g0, v0, g1, v1):
     return lo + best * h
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
     """Z[_JET + q, k] = d^q eta_k / dtau^q at tau, q = 0 .. 4, from the closed form.
 
@@ -1077,14 +1120,14 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
         Z[_JET + 1, k] += p1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _expi_small(x):
     """exp(i x) for |x| <= 1e-3 by its Taylor series (remainder below x^6 / 720 < 2e-21)."""
     x2 = x * x
     return complex(1.0 - x2 / 2.0 + x2 * x2 / 24.0, x * (1.0 - x2 / 6.0 + x2 * x2 / 120.0))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, wjet):
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
@@ -1155,7 +1198,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
     return t, False
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T):
     """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i).
 

@@ -268,10 +268,18 @@ def _project_mirror(x):
     x[4] = -v
 
 
+def _exp_table(lam, valid, t):
+    """exp(lambda_k t_j) per regime, time and mode; only the regimes that exist (with one
+    switching element of three, 3 of the 27 regime slots) are computed, the others are 1."""
+    out = np.ones((lam.shape[0], len(t), lam.shape[1]), complex)
+    out[valid] = np.exp(lam[valid][:, None, :] * t[None, :, None])
+    return out
+
+
 def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     """Arrays the kernel reads, derived from the regime tables for this period (cached)."""
     memo = tab.setdefault("_kernel", {})
-    hit = memo.get(job.T)
+    hit = memo.get((job.T, job.n_dense))
     if hit is not None:
         return hit
     n = core.n
@@ -285,7 +293,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     tj = np.arange(n_sub + 1) * (job.T / n_sub)
     tj[-1] = job.T
     grid_ok = bool(np.max(np.abs(lam.real)) * job.T < 600.0)
-    Lg = np.exp(lam[:, None, :] * tj[None, :, None]) if grid_ok else np.ones((1, 1, 1), complex)
+    Lg = _exp_table(lam, valid, tj) if grid_ok else np.ones((1, 1, 1), complex)
     Pg = np.stack([np.exp(1j * job.omega_h * tj), np.exp(1j * job.omega_T * tj)])
     # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
     # for a zero mode), so the kernel divides nothing
@@ -333,8 +341,12 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
     Lga = np.abs(Lg)
-    out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg)
-    return _remember(memo, job.T, out, 8)
+    # the same at the dense sample times j T / n_dense
+    td = np.arange(job.n_dense) * (job.T / max(job.n_dense, 1))
+    Ld = _exp_table(lam, valid, td) if grid_ok and job.n_dense else np.ones((1, 1, 1), complex)
+    Pd = np.stack([np.exp(1j * job.omega_h * td), np.exp(1j * job.omega_T * td)])
+    out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg, Ld, Pd)
+    return _remember(memo, (job.T, job.n_dense), out, 8)
 
 
 def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
@@ -357,14 +369,15 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
     switching = (core.kind == DEADZONE).astype(np.int64)
     mirror = _mirror_invariant(core, job.x0)
-    Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg = _kernel_tables(core, job, tab)
+    tables = _kernel_tables(core, job, tab)
+    Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg, Ld, Pd = tables
     status, done, n_logged = _kernel(
         Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet,
         switching, core.gap, core.phi_h, core.phi_T,
         job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
         job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
         job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg,
-        mirror,
+        Ld, Pd, mirror,
     )  # fmt: skip
     return KernelOutput(
         status=status, poincare=poincare, dense=dense, final=final,
@@ -406,7 +419,8 @@ _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = r
 _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(6)
 _EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
-_NZ = _EPH + 1
+_EXPK = _EPH + 1  # exp(lambda_k d) of the tangent propagator
+_NZ = _EXPK + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
 
@@ -532,14 +546,16 @@ def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
 
 
 @njit(cache=True, _nrt=False)
-def _propagate_tangent(r, m, d, Mt, VW, J, tmpc, tmpr):
+def _propagate_tangent(r, m, d, Mt, VW, Z, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
+    for k in range(m):
+        Z[_EXPK, k] = cmath.exp(Mt[r, _LAM, k] * d)
     for i in range(ns):
         for j in range(ns):
             s = 0j
             for k in range(m):
-                s += VW[r, i, k] * cmath.exp(Mt[r, _LAM, k] * d) * VW[r, ns + k, j]
+                s += VW[r, i, k] * Z[_EXPK, k] * VW[r, ns + k, j]
             tmpc[i, j] = s
     for i in range(ns):
         for j in range(ns):
@@ -563,13 +579,35 @@ def _sign_with_rate(g, gd, gdd):
 
 
 @njit(cache=True, _nrt=False)
-def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T,
-                 xt, dense):  # fmt: skip
-    """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment."""
+def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd, eph, epT,
+                 grid_ok, om_h, psi_h, om_T, psi_T, xt, dense):  # fmt: skip
+    """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment.
+
+    From the tables of exp(lambda t_j), exp(i Omega t_j) at the sample times (``Ld``, ``Pd``)
+    and the physical rows of the particular solution, like a grid step: no exponential.
+    """
+    n = xt.shape[0] // 2
     while nd < n_dense and nd * T / n_dense <= t_end:
-        _state(r, m, nd * T / n_dense, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
-        for i in range(xt.shape[0]):
-            dense[kept * n_dense + nd, i] = xt[i]
+        row = kept * n_dense + nd
+        t = nd * T / n_dense
+        if grid_ok:
+            Eh = Pd[0, nd] * eph
+            ET = Pd[1, nd] * epT
+            for i in range(n):
+                u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * t + (Mt[r, _PUH, i] * Eh).real
+                     + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
+                v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * t + (Mt[r, _PVH, i] * Eh).real
+                     + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
+                for k in range(m):
+                    L = Ld[r, nd, k] * Z[_HOMG, k]
+                    u += (VW[r, i, k] * L).real
+                    v += (VW[r, n + i, k] * L).real
+                dense[row, i] = u
+                dense[row, n + i] = v
+        else:
+            _state(r, m, t, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
+            for i in range(xt.shape[0]):
+                dense[row, i] = xt[i]
         nd += 1
     return nd
 
@@ -584,7 +622,7 @@ def _copy(dst, src):
 @njit(cache=True)
 def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
             n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
-            dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror):  # fmt: skip
+            dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror):  # fmt: skip
     """Allocate the work arrays and run :func:`_integrate`."""
     n = switching.shape[0]
     ns = 2 * n
@@ -607,15 +645,16 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     return _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T,
                       om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub, max_events,
                       chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
-                      grid_ok, Lg, Pg, mirror, x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh,
-                      th_el, sw, side_el, zone)  # fmt: skip
+                      grid_ok, Lg, Pg, Ld, Pd, mirror, x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr,
+                      J, fresh, th_el, sw, side_el, zone)  # fmt: skip
 
 
 @njit(cache=True, _nrt=False)
 def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T,
                T, x0, n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent,
-               poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, mirror, x, xa,
-               xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh, th_el, sw, side_el, zone):  # fmt: skip
+               poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror,
+               x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh, th_el, sw, side_el,
+               zone):  # fmt: skip
     """The event-driven integration, on work arrays allocated by :func:`_kernel`.
 
     Compiled without Numba's reference counting (``_nrt=False``: nothing here creates an
@@ -695,8 +734,9 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
         while j < n_sub:
             if safe:
                 # no boundary reachable in this regime: jump to the end of the period
-                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, om_h, psi_h,
-                                  om_T, psi_T, xt, dense)  # fmt: skip
+                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd,
+                                  eph, epT, grid_ok, om_h, psi_h, om_T, psi_T, xt,
+                                  dense)  # fmt: skip
                 counters[0] += 1
                 break
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
@@ -889,7 +929,8 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
             # dense samples of the current segment up to the switch (or the grid point)
             if nd < n_dense:
                 nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z,
-                                  om_h, psi_h, om_T, psi_T, xt, dense)  # fmt: skip
+                                  Bt, Ld, Pd, eph, epT, grid_ok, om_h, psi_h, om_T, psi_T, xt,
+                                  dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
                 for q in range(n_sw):
@@ -914,7 +955,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
             else:
                 _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
             if tangent and kept >= 0:
-                _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, J, tmpc, tmpr)
+                _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, Z, J, tmpc, tmpr)
             if mirror:
                 # on the mirror subspace the two bearings switch together, on mirrored sides
                 tol = t_hit + 1e-13 * (1.0 + T)
@@ -1003,7 +1044,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
         for i in range(ns):
             x[i] = xa[i]
         if tangent and kept >= 0:
-            _propagate_tangent(r, m, T - tau_s, Mt, VW, J, tmpc, tmpr)
+            _propagate_tangent(r, m, T - tau_s, Mt, VW, Z, J, tmpc, tmpr)
             for i in range(ns):
                 for jj in range(ns):
                     jac[kept, i, jj] = J[i, jj]

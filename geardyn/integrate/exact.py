@@ -642,11 +642,12 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
     sw = np.flatnonzero(switching)
     side_el = np.zeros(n, np.int64)
     zone = np.ones(n, np.int64)
+    stk = np.zeros((64, 8))  # pieces of an interval under test (_hidden_crossing)
     return _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T,
                       om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub, max_events,
                       chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
                       grid_ok, Lg, Pg, Ld, Pd, mirror, x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr,
-                      J, fresh, th_el, sw, side_el, zone)  # fmt: skip
+                      J, fresh, th_el, sw, side_el, zone, stk)  # fmt: skip
 
 
 @njit(cache=True, _nrt=False)
@@ -654,7 +655,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                T, x0, n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent,
                poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror,
                x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh, th_el, sw, side_el,
-               zone):  # fmt: skip
+               zone, stk):  # fmt: skip
     """The event-driven integration, on work arrays allocated by :func:`_kernel`.
 
     Compiled without Numba's reference counting (``_nrt=False``: nothing here creates an
@@ -774,28 +775,25 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
             jt = j + 1
             skipping = False
             if grid_ok and Bt[r, 3, 0] != 0.0:
-                # Taylor with remainder: u(ta + D) = u + u' D + u'' D^2 / 2 + R, |R| <= M D^3 / 6
-                # with M >= |u'''| for all later times of the segment (U[_MA]); each term is
-                # monotone in D, so u stays inside its zone on [ta, ta + D] if the worst case
-                # of every term at D keeps it inside. The grid points before the first D that
-                # fails need no bracketing (most of a free flight or a contact).
+                # Taylor with remainder: u(ta + x) = u + u' x + u'' x^2 / 2 + R, |R| <= M x^3 / 6
+                # with M >= |u'''| for all later times of the segment (U[_MA]); _side_bound
+                # turns that into a bound for every x <= D on each side. The grid points
+                # before the first D that fails need no bracketing (most of a free flight or
+                # a contact).
                 jn = j
                 while jn < n_sub:
                     D = (jn + 1) * dt_sub - ta
                     ok = True
                     for q in range(n_sw):  # (the switching elements)
                         i = sw[q]
-                        v = U[_VA, i] * D
-                        a = U[_AA, i] * D * D * 0.5
-                        rem = U[_MA, i] * D * D * D / 6.0 + 1e-12 * (1.0 + gap[i])
-                        lo = U[_UA, i] + min(v, 0.0) + min(a, 0.0) - rem
-                        hi = U[_UA, i] + max(v, 0.0) + max(a, 0.0) + rem
-                        if zone[i] == 1:
-                            ok = lo > gap[i]
-                        elif zone[i] == -1:
-                            ok = hi < -gap[i]
-                        else:
-                            ok = hi < gap[i] and lo > -gap[i]
+                        u, v, a, M3 = U[_UA, i], U[_VA, i], U[_AA, i], U[_MA, i]
+                        margin = 1e-12 * (1.0 + gap[i])
+                        if zone[i] != -1:  # stays above -b (zone 0) or +b (zone 1)
+                            b_lo = -gap[i] if zone[i] == 0 else gap[i]
+                            ok = _side_bound(u - b_lo, v, a, M3, D)[0] > margin
+                        if ok and zone[i] != 1:  # stays below +b (zone 0) or -b (zone -1)
+                            b_hi = gap[i] if zone[i] == 0 else -gap[i]
+                            ok = _side_bound(b_hi - u, -v, -a, M3, D)[0] > margin
                         if not ok:
                             break
                     if not ok:
@@ -882,13 +880,27 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                     found = False
                     if s0 * g1 <= 0.0:
                         found = True
+                    elif grid_ok:
+                        # same sign at both ends: a double crossing or a touch inside is ruled
+                        # out, or bracketed, rigorously (Taylor bounds with the |u'''| bound)
+                        gh0 = 0.0 if abs(g0) <= 1e-15 * (1.0 + gap[i]) else g0  # (on it)
+                        st = _hidden_crossing(r, m, i, off, s0, ta, gh0, v0, U[_AA, i], tb, g1,
+                                              v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
+                                              om_h, psi_h, om_T, psi_T, stk)  # fmt: skip
+                        if st == 1:
+                            lo, g0, v0 = stk[0, 0], stk[0, 1], stk[0, 2]
+                            hi, g1, v1 = stk[0, 4], stk[0, 5], stk[0, 6]
+                            found = True
+                        elif st == 2:
+                            counters[3] += 1  # a touch of the boundary within round-off
                     else:
                         # same sign: an extremum (sign change of u') may cross and return.
                         # With u'(te) = 0 inside, |g(te) - g(end)| <= M d^2 / 2 from the
                         # nearer end (d <= h/2), so a crossing needs min|g_end| <= M h^2 / 8,
                         # M = max|u''| on the interval. M is bounded by the sum of the end
                         # values (h is 1/16 of the fastest period: u'' cannot vanish at both
-                        # ends and peak between); a factor 2 of safety on top.
+                        # ends and peak between); a factor 2 of safety on top. (Used only
+                        # without the grid tables, where the |u'''| bound is not formed.)
                         reach = (abs(U[_AA, i]) + abs(U[_AB, i])) * (tb - ta) ** 2 / 4.0
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
                             t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
@@ -1237,6 +1249,73 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
             return tn, False
         t = tn
     return t, False
+
+
+@njit(cache=True, _nrt=False)
+def _side_bound(sg, sv, sa, M, D):
+    """Lower bound of s g on (0, D] from s g, s g', s g'' at the start and M >= |g'''|.
+
+    s g(t + x) >= s g + x c(x) with c(x) = s g' + min(0, s g'') x / 2 - M x^2 / 6, and c
+    decreases in x; returns (bound, c(D)): the bound holds for every x in (0, D].
+    """
+    c = sv + min(0.0, sa) * D * 0.5 - M * D * D / 6.0
+    return sg + min(0.0, c) * D, c
+
+
+@njit(cache=True, _nrt=False)
+def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau_s, Mt, VW, Z,
+                     om_h, psi_h, om_T, psi_T, stk):  # fmt: skip
+    """Rigorous test of (ta, tb) for a sign change of g = u_i - off between ends of sign s0.
+
+    Each piece is cleared when the Taylor bounds from both of its ends (with M >= |u_i'''|)
+    keep s0 g > 0 up to its midpoint; otherwise it is split at the midpoint, where the jet of
+    the closed form gives g, g', g''. Pieces are examined left to right, so the first sign
+    change found is the earliest. Returns 1 with the bracket (t, g, g') of its ends in
+    stk[0, 0:3] and stk[0, 4:7]; 0 when (ta, tb) is clear; 2 when a piece shrank to
+    round-off without being cleared (the motion touches the boundary within round-off:
+    a grazing contact, no switch).
+    """
+    depth = stk.shape[0]
+    stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3] = ta, g0, v0, a0
+    stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7] = tb, g1, v1, a1
+    top = 1
+    tiny = 1e-13 * (1.0 + T)
+    touched = False
+    while top > 0:
+        top -= 1
+        t0, g0, v0, a0 = stk[top, 0], stk[top, 1], stk[top, 2], stk[top, 3]
+        t1, g1, v1, a1 = stk[top, 4], stk[top, 5], stk[top, 6], stk[top, 7]
+        D = 0.5 * (t1 - t0)
+        lo0, c0 = _side_bound(s0 * g0, s0 * v0, s0 * a0, M, D)
+        lo1, c1 = _side_bound(s0 * g1, -s0 * v1, s0 * a1, M, D)
+        left_ok = lo0 > 0.0 or (s0 * g0 >= 0.0 and c0 > 0.0)
+        right_ok = lo1 > 0.0 or (s0 * g1 >= 0.0 and c1 > 0.0)
+        if left_ok and right_ok:
+            continue
+        if D <= tiny or top + 2 > depth:
+            touched = True
+            continue
+        tm = t0 + D
+        _jet(r, m, tm, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        gm = -off
+        vm = 0.0
+        am = 0.0
+        for k in range(m):
+            vk = VW[r, i, k]
+            gm += (vk * Z[_JET, k]).real
+            vm += (vk * Z[_JET + 1, k]).real
+            am += (vk * Z[_JET + 2, k]).real
+        if s0 * gm <= 0.0:  # sign change in (t0, tm]: the earliest, as pieces go in order
+            stk[0, 0], stk[0, 1], stk[0, 2] = t0, g0, v0
+            stk[0, 4], stk[0, 5], stk[0, 6] = tm, gm, vm
+            return 1
+        # right half below the left half: the left one is examined first
+        stk[top, 0], stk[top, 1], stk[top, 2], stk[top, 3] = tm, gm, vm, am
+        stk[top, 4], stk[top, 5], stk[top, 6], stk[top, 7] = t1, g1, v1, a1
+        stk[top + 1, 0], stk[top + 1, 1], stk[top + 1, 2], stk[top + 1, 3] = t0, g0, v0, a0
+        stk[top + 1, 4], stk[top + 1, 5], stk[top + 1, 6], stk[top + 1, 7] = tm, gm, vm, am
+        top += 2
+    return 2 if touched else 0
 
 
 @njit(cache=True, _nrt=False)

@@ -222,3 +222,23 @@ def test_mirror_subspace_is_kept_like_the_exact_flow():
     assert lam_ex > 0.03 and abs(lam_ex - lam_rk) < 1e-6
     off = g.simulate(s, 0.85, periods=64, transient=800, y0=[1e-6, 0, 0, 0, 0, 0])
     assert np.abs(off.poincare[:, 0] + off.poincare[:, 1]).max() > 1e-3
+
+
+@pytest.mark.parametrize("changes, omega", [
+    (dict(zeta33=40.0, Fah=400.0, Fm=0.0), 0.3),  # heavy mesh damping
+    (dict(zeta11=60.0, zeta22=60.0, Fah=20.0), 0.5),  # heavy bearing damping
+])  # fmt: skip
+def test_heavily_damped_regimes_without_grid_tables_match_rk(changes, omega):
+    # |Re lambda| T > 600: exp(-lambda t_s) could overflow, so the kernel evaluates the closed
+    # form directly instead of from its grid tables; the switches must still be exact
+    from geardyn.integrate import exact
+    from geardyn.model.core import core_arrays
+
+    s = g.preset("fig17").replace(**changes)
+    tab, _ = exact.regimes(core_arrays(s), omega, omega)
+    assert np.max(np.abs(tab["lam"].real)) * 2 * np.pi / omega > 600.0
+    a = g.simulate(s, omega, periods=20, method="exact", save=4)
+    b = g.simulate(s, omega, periods=20, method="rk", rtol=1e-12, atol=1e-14, save=4)
+    assert a.stats["events"] == b.stats["events"] > 40
+    assert np.abs(a.poincare - b.poincare).max() < 1e-10
+    assert np.abs(a.dense - b.dense).max() < 1e-10

@@ -807,7 +807,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                 tb = T
             if grid_ok:
                 # (u, u', u'') of the switching coordinates at grid point jt, and the bound on
-                # |u''| after it: physical rows of the particular solution plus the segment's
+                # |u'''| after it: physical rows of the particular solution plus the segment's
                 # coefficients C times the tabulated exp(lambda t_j), no exponential and no
                 # modal state. Written out here, not in a helper: each array handed to a
                 # compiled call costs atomic reference counting.
@@ -880,9 +880,10 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                     found = False
                     if s0 * g1 <= 0.0:
                         found = True
-                    elif grid_ok:
+                    elif grid_ok and Bt[r, 3, 0] != 0.0:
                         # same sign at both ends: a double crossing or a touch inside is ruled
-                        # out, or bracketed, rigorously (Taylor bounds with the |u'''| bound)
+                        # out, or bracketed, rigorously (Taylor bounds with the |u'''| bound,
+                        # which needs Re lambda <= 0 in the regime)
                         gh0 = 0.0 if abs(g0) <= 1e-15 * (1.0 + gap[i]) else g0  # (on it)
                         st = _hidden_crossing(r, m, i, off, s0, ta, gh0, v0, U[_AA, i], tb, g1,
                                               v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
@@ -900,7 +901,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                         # M = max|u''| on the interval. M is bounded by the sum of the end
                         # values (h is 1/16 of the fastest period: u'' cannot vanish at both
                         # ends and peak between); a factor 2 of safety on top. (Used only
-                        # without the grid tables, where the |u'''| bound is not formed.)
+                        # where the |u'''| bound is not formed or does not hold.)
                         reach = (abs(U[_AA, i]) + abs(U[_AB, i])) * (tb - ta) ** 2 / 4.0
                         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
                             t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
@@ -955,7 +956,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                     if not abs(U[_UB, i]) <= RUNAWAY_LIMIT:  # also catches NaN
                         _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, final)
                         return RUNAWAY, max(kept, 0), n_log
-                a_valid = grid_ok  # (without the grid the bound row _MA is not formed)
+                a_valid = True
                 counters[0] += 1
                 ta = tb
                 j = jt

@@ -242,3 +242,17 @@ def test_heavily_damped_regimes_without_grid_tables_match_rk(changes, omega):
     assert a.stats["events"] == b.stats["events"] > 40
     assert np.abs(a.poincare - b.poincare).max() < 1e-10
     assert np.abs(a.dense - b.dense).max() < 1e-10
+
+
+def test_slow_crossing_bracket_verified_earliest_matches_rk():
+    # fig8a at Omega 1.094 from rest meets a bracket in which the switching coordinate is not
+    # provably monotone (a slow crossing): the root found there is checked to be the earliest
+    # by the rigorous interval test; the switch sequence and the state must match RK
+    s = g.preset("fig8a")
+    a = g.simulate(s, 1.094, periods=20, method="exact")
+    b = g.simulate(s, 1.094, periods=20, method="rk", rtol=1e-12, atol=1e-14)
+    assert a.stats["events"] == b.stats["events"] == 27
+    assert np.abs(a.poincare - b.poincare).max() < 1e-8
+    ea, eb = a.events, b.events
+    assert np.array_equal(ea["element"], eb["element"])
+    assert np.abs(ea["t"] - eb["t"]).max() < 1e-8

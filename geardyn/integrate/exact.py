@@ -420,7 +420,8 @@ _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(6)
 _EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
 _EXPK = _EPH + 1  # exp(lambda_k d) of the tangent propagator
-_NZ = _EXPK + 1
+_JT = _EXPK + 1  # the time of the jet (entry 0)
+_NZ = _JT + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
 
@@ -915,13 +916,44 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                                 found = True
                     if not found:
                         continue
-                    if abs(g0) <= 1e-15 * (1.0 + gap[i]):
-                        # on the boundary at lo: iterate from the far end, away from that root
-                        t0 = hi
-                    else:
-                        t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
-                    th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z,
-                                               om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
+                    a_lo = U[_AA, i]
+                    a_hi = U[_AB, i]
+                    if lo != ta or hi != tb:  # (a bracket from _hidden_crossing)
+                        a_lo = stk[0, 3]
+                        a_hi = stk[0, 7]
+                    for _ in range(8):
+                        if abs(g0) <= 1e-15 * (1.0 + gap[i]):
+                            # on the boundary at lo: iterate from the far end, away from it
+                            t0 = hi
+                        else:
+                            t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
+                        th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW,
+                                                   Z, om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
+                        if not (grid_ok and Bt[r, 3, 0] != 0.0):
+                            break
+                        # the root is the earliest if g is strictly monotone on the bracket
+                        # (Taylor bounds on -s0 g' from both ends, |g'''| <= M), else if
+                        # (lo, th) has no sign change either (the rigorous test up to th)
+                        D = 0.5 * (hi - lo)
+                        M3 = U[_MA, i]
+                        w0 = -s0 * v0 + D * min(0.0, -s0 * a_lo) - M3 * D * D * 0.5
+                        w1 = -s0 * v1 + D * min(0.0, s0 * a_hi) - M3 * D * D * 0.5
+                        if (w0 > 0.0 and w1 > 0.0) or th - lo <= 1e-12 * (1.0 + T):
+                            break
+                        vt, at_ = _rates_at(r, m, i, th, Z, VW, om_h, om_T)
+                        st = _hidden_crossing(r, m, i, off, s0, lo, g0, v0, a_lo, th, 0.0, vt,
+                                              at_, M3, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T,
+                                              psi_T, stk)  # fmt: skip
+                        if st != 1:
+                            if st == 2:
+                                counters[3] += 1  # a touch before the crossing: no switch
+                            # (the root's jet in Z was overwritten: recompute the state)
+                            th, have_eta = _root_value(r, m, i, off, lo, hi, s0, th, tau_s, Mt,
+                                                       VW, Z, om_h, psi_h, om_T, psi_T,
+                                                       wjet)  # fmt: skip
+                            break
+                        lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
+                        hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
                     if th - ta <= 1e-12 * (1.0 + T):
                         if fresh[i]:
                             counters[3] += 1  # grazing re-touch of the boundary just left
@@ -1146,6 +1178,7 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
     Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
     Z[_EPH, 0] = Eh
     Z[_EPH, 1] = ET
+    Z[_JT, 0] = tau
     Ehc = Eh.conjugate()
     ETc = ET.conjugate()
     wh = 1j * om_h
@@ -1271,8 +1304,8 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
     Each piece is cleared when the Taylor bounds from both of its ends (with M >= |u_i'''|)
     keep s0 g > 0 up to its midpoint; otherwise it is split at the midpoint, where the jet of
     the closed form gives g, g', g''. Pieces are examined left to right, so the first sign
-    change found is the earliest. Returns 1 with the bracket (t, g, g') of its ends in
-    stk[0, 0:3] and stk[0, 4:7]; 0 when (ta, tb) is clear; 2 when a piece shrank to
+    change found is the earliest. Returns 1 with the bracket (t, g, g', g'') of its ends in
+    stk[0, 0:4] and stk[0, 4:8]; 0 when (ta, tb) is clear; 2 when a piece shrank to
     round-off without being cleared (the motion touches the boundary within round-off:
     a grazing contact, no switch).
     """
@@ -1307,8 +1340,8 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
             vm += (vk * Z[_JET + 1, k]).real
             am += (vk * Z[_JET + 2, k]).real
         if s0 * gm <= 0.0:  # sign change in (t0, tm]: the earliest, as pieces go in order
-            stk[0, 0], stk[0, 1], stk[0, 2] = t0, g0, v0
-            stk[0, 4], stk[0, 5], stk[0, 6] = tm, gm, vm
+            stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3] = t0, g0, v0, a0
+            stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7] = tm, gm, vm, am
             return 1
         # right half below the left half: the left one is examined first
         stk[top, 0], stk[top, 1], stk[top, 2], stk[top, 3] = tm, gm, vm, am
@@ -1317,6 +1350,26 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
         stk[top + 1, 4], stk[top + 1, 5], stk[top + 1, 6], stk[top + 1, 7] = tm, gm, vm, am
         top += 2
     return 2 if touched else 0
+
+
+@njit(cache=True, _nrt=False)
+def _rates_at(r, m, i, t, Z, VW, om_h, om_T):
+    """(u_i', u_i'') at t from the jet of the root finder's last iterate (Z[_JET ..], taken
+    at the time Z[_JT, 0]): Taylor shift by s = t - t_iterate, which the
+    root finder keeps below 1e-3 / wjet, so the terms left out are far below the margins of
+    the bounds that use these rates."""
+    u1 = 0.0
+    u2 = 0.0
+    u3 = 0.0
+    u4 = 0.0
+    for k in range(m):
+        vk = VW[r, i, k]
+        u1 += (vk * Z[_JET + 1, k]).real
+        u2 += (vk * Z[_JET + 2, k]).real
+        u3 += (vk * Z[_JET + 3, k]).real
+        u4 += (vk * Z[_JET + 4, k]).real
+    s = t - Z[_JT, 0].real
+    return u1 + s * (u2 + 0.5 * s * u3), u2 + s * (u3 + 0.5 * s * u4)
 
 
 @njit(cache=True, _nrt=False)

@@ -17,8 +17,13 @@ and eta_k(t) = exp(lambda_k (t - t_s)) (eta_k(t_s) - P_k(t_s)) + P_k(t).
 Switching times are roots of the smooth function u_i(t) -+ b_i of the closed form. Each
 forcing period is cut into sub-intervals no longer than 1/16 of the fastest period present
 (modes and excitations); in each sub-interval a root is bracketed by a sign change of the
-switching function, and a possible double crossing (or a grazing touch) by a sign change of
-its derivative: the extremum is located and tested. Roots are refined to round-off on the
+switching function. An interval whose ends lie on one side is tested rigorously for a
+hidden double crossing or a touch: with M >= |u'''| for the rest of the segment (from the
+modal amplitudes, which only decay), Taylor bounds from both ends either keep u on its side
+or the interval is split at its midpoint, in order, until it is cleared or a sign change is
+bracketed; a root is accepted as the earliest when u is provably monotone on its bracket,
+else after the same test on the part before it. (Regimes with |Re lambda| T > 600 fall back
+to locating an extremum where u' changes sign.) Roots are refined to round-off on the
 closed form: from a Hermite-cubic guess, each iterate evaluates the jet (the function and
 four derivatives, one exponential per mode) and steps to the root of its Taylor cubic; the
 state at the root is the jet's Taylor sum. The vector field is continuous across every
@@ -29,10 +34,10 @@ regime propagators V exp(lambda d) V^-1.
 Cost (what makes it ~1000x faster than SciPy with events): one mode per conjugate pair; grid
 points evaluated from tabulated exp(lambda t_j), exp(i Omega t_j) and per-segment
 coefficients of the switching rows only (no exponential, no full state); grid points skipped
-while a rigorous bound on |u''| proves no boundary reachable; a rigorous range bound that
+while the same Taylor bounds prove no boundary reachable; a rigorous range bound that
 ends the search for a period without switches; segments carried across period ends;
-tables packed in few arrays, since every array handed to a compiled helper costs atomic
-reference counting.
+tables packed in few arrays and the loop compiled without reference counting, which cost
+two atomic updates for every array handed to a compiled helper.
 
 There is no truncation error: the result is the accuracy reference for the RK solver.
 Limits (checked before the kernel runs, see :func:`applicable`): each regime matrix must be

@@ -470,15 +470,23 @@ def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
 
 
 @njit(cache=True, _nrt=False)
-def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
+def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, Lg, Pg, eph,
+                 epT, x):  # fmt: skip
     """x(T) at the period end, and Z[_HOM] carried over to a segment restarting at tau = 0.
 
     The particular solution depends on the absolute phase only (continuous across the period
     boundary), so the new amplitudes are the old ones propagated to T: hom_k e^{lambda_k
     (T - tau_s)}, or hom_k + c_k T for a zero mode, whose ramp c_k tau restarts at tau = 0.
-    Continuing the segment saves the restart W x - P(0) of every period.
+    Continuing the segment saves the restart W x - P(0) of every period. With the grid
+    tables the propagation is exp(lambda T) homg and the phasors are tabulated too (no
+    exponential); without them it is the closed form.
     """
-    Eh, ET = _phasors(T, om_h, psi_h, om_T, psi_T)
+    n_sub = Lg.shape[1] - 1
+    if grid_ok:
+        Eh = Pg[0, n_sub] * eph
+        ET = Pg[1, n_sub] * epT
+    else:
+        Eh, ET = _phasors(T, om_h, psi_h, om_T, psi_T)
     _particular(r, m, T, Mt, Eh, ET, Z, _ETA)
     d = T - tau_s
     for k in range(m):
@@ -486,7 +494,10 @@ def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
             Z[_ETA, k] += Z[_HOM, k]
             Z[_HOM, k] += Mt[r, _CM, k] * T
         else:
-            hk = cmath.exp(Mt[r, _LAM, k] * d) * Z[_HOM, k]
+            if grid_ok:
+                hk = Lg[r, n_sub, k] * Z[_HOMG, k]
+            else:
+                hk = cmath.exp(Mt[r, _LAM, k] * d) * Z[_HOM, k]
             Z[_ETA, k] += hk
             Z[_HOM, k] = hk
     _to_state(r, m, VW, Z, _ETA, x)
@@ -945,7 +956,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                         w1 = -s0 * v1 + D * min(0.0, s0 * a_hi) - M3 * D * D * 0.5
                         if (w0 > 0.0 and w1 > 0.0) or th - lo <= 1e-12 * (1.0 + T):
                             break
-                        vt, at_ = _rates_at(r, m, i, th, Z, VW, om_h, om_T)
+                        vt, at_ = _rates_at(r, m, i, th, Z, VW)
                         st = _hidden_crossing(r, m, i, off, s0, lo, g0, v0, a_lo, th, 0.0, vt,
                                               at_, M3, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T,
                                               psi_T, stk)  # fmt: skip
@@ -1065,24 +1076,8 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                 _copy(final, xa)
                 return CHATTER, max(kept, 0), n_log
         # end of period: state at T, and the segment carried into the next period
-        if grid_ok:  # the same as _state_carry, from the grid tables (no exponential)
-            Eh = Pg[0, n_sub] * eph
-            ET = Pg[1, n_sub] * epT
-            Ehc = Eh.conjugate()
-            ETc = ET.conjugate()
-            for k in range(m):
-                hk = Lg[r, n_sub, k] * Z[_HOMG, k]
-                f = (Mt[r, _BPH, k] * Eh + Mt[r, _BMH, k] * Ehc + Mt[r, _BPT, k] * ET
-                     + Mt[r, _BMT, k] * ETc)  # fmt: skip
-                if Mt[r, _ZERO, k].real != 0.0:
-                    Z[_ETA, k] = Mt[r, _CM, k] * T + f + hk
-                    Z[_HOM, k] = hk + Mt[r, _CM, k] * T
-                else:
-                    Z[_ETA, k] = Mt[r, _CM, k] + f + hk
-                    Z[_HOM, k] = hk
-            _to_state(r, m, VW, Z, _ETA, xa)
-        else:
-            _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
+        _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, Lg, Pg,
+                     eph, epT, xa)  # fmt: skip
         for i in range(ns):
             if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
                 _copy(final, xa)
@@ -1213,6 +1208,15 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
 
 
 @njit(cache=True, _nrt=False)
+def _jet_row(r, m, i, q, VW, Z):
+    """d^q u_i / dtau^q at the jet's time: Re sum_k V_ik Z[_JET + q, k] (u_i = row i)."""
+    s = 0.0
+    for k in range(m):
+        s += (VW[r, i, k] * Z[_JET + q, k]).real
+    return s
+
+
+@njit(cache=True, _nrt=False)
 def _expi_small(x):
     """exp(i x) for |x| <= 1e-3 by its Taylor series (remainder below x^6 / 720 < 2e-21)."""
     x2 = x * x
@@ -1236,19 +1240,11 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
     t = t0 if lo < t0 < hi else hi
     for _ in range(100):
         _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
-        u0 = 0.0
-        u1 = 0.0
-        u2 = 0.0
-        u3 = 0.0
-        u4 = 0.0
-        for k in range(m):
-            vk = VW[r, i, k]
-            u0 += (vk * Z[_JET, k]).real
-            u1 += (vk * Z[_JET + 1, k]).real
-            u2 += (vk * Z[_JET + 2, k]).real
-            u3 += (vk * Z[_JET + 3, k]).real
-            u4 += (vk * Z[_JET + 4, k]).real
-        g = u0 - off
+        u1 = _jet_row(r, m, i, 1, VW, Z)
+        u2 = _jet_row(r, m, i, 2, VW, Z)
+        u3 = _jet_row(r, m, i, 3, VW, Z)
+        u4 = _jet_row(r, m, i, 4, VW, Z)
+        g = _jet_row(r, m, i, 0, VW, Z) - off
         if abs(g) <= 2e-16 * (1.0 + abs(off)):  # at the round-off level of the closed form
             for k in range(m):
                 Z[_EROOT, k] = Z[_JET, k]
@@ -1336,14 +1332,9 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
             continue
         tm = t0 + D
         _jet(r, m, tm, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
-        gm = -off
-        vm = 0.0
-        am = 0.0
-        for k in range(m):
-            vk = VW[r, i, k]
-            gm += (vk * Z[_JET, k]).real
-            vm += (vk * Z[_JET + 1, k]).real
-            am += (vk * Z[_JET + 2, k]).real
+        gm = _jet_row(r, m, i, 0, VW, Z) - off
+        vm = _jet_row(r, m, i, 1, VW, Z)
+        am = _jet_row(r, m, i, 2, VW, Z)
         if s0 * gm <= 0.0:  # sign change in (t0, tm]: the earliest, as pieces go in order
             stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3] = t0, g0, v0, a0
             stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7] = tm, gm, vm, am
@@ -1358,21 +1349,15 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
 
 
 @njit(cache=True, _nrt=False)
-def _rates_at(r, m, i, t, Z, VW, om_h, om_T):
+def _rates_at(r, m, i, t, Z, VW):
     """(u_i', u_i'') at t from the jet of the root finder's last iterate (Z[_JET ..], taken
     at the time Z[_JT, 0]): Taylor shift by s = t - t_iterate, which the
     root finder keeps below 1e-3 / wjet, so the terms left out are far below the margins of
     the bounds that use these rates."""
-    u1 = 0.0
-    u2 = 0.0
-    u3 = 0.0
-    u4 = 0.0
-    for k in range(m):
-        vk = VW[r, i, k]
-        u1 += (vk * Z[_JET + 1, k]).real
-        u2 += (vk * Z[_JET + 2, k]).real
-        u3 += (vk * Z[_JET + 3, k]).real
-        u4 += (vk * Z[_JET + 4, k]).real
+    u1 = _jet_row(r, m, i, 1, VW, Z)
+    u2 = _jet_row(r, m, i, 2, VW, Z)
+    u3 = _jet_row(r, m, i, 3, VW, Z)
+    u4 = _jet_row(r, m, i, 4, VW, Z)
     s = t - Z[_JT, 0].real
     return u1 + s * (u2 + 0.5 * s * u3), u2 + s * (u3 + 0.5 * s * u4)
 
@@ -1386,11 +1371,8 @@ def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi
     t = t0 if lo < t0 < hi else 0.5 * (lo + hi)
     for _ in range(100):
         _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
-        v = 0.0
-        a = 0.0
-        for k in range(m):
-            v += (VW[r, i, k] * Z[_JET + 1, k]).real
-            a += (VW[r, i, k] * Z[_JET + 2, k]).real
+        v = _jet_row(r, m, i, 1, VW, Z)
+        a = _jet_row(r, m, i, 2, VW, Z)
         if v == 0.0:
             return t
         if v * v0 > 0.0:

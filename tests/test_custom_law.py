@@ -8,6 +8,7 @@ import pickle
 import numba
 import numpy as np
 import pytest
+from _flow import fd_flow_jacobian
 from scipy.integrate import solve_ivp
 
 from geardyn import CompiledLaw, ParameterError, simulate, solve_hb
@@ -152,14 +153,7 @@ def test_tangent_with_a_kinked_custom_law_matches_finite_differences():
     x0 = simulate(s, w, periods=1, transient=20, method="rk").poincare[0]
     tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw)
     assert tr.stats["events_kept"] > 0  # the Jacobian crosses the kinks
-    eps = 1e-6
-    Jfd = np.empty((6, 6))
-    for j in range(6):
-        e = np.zeros(6)
-        e[j] = eps
-        a = simulate(s, w, periods=2, y0=x0 + e, **kw).final_state
-        b = simulate(s, w, periods=2, y0=x0 - e, **kw).final_state
-        Jfd[:, j] = (a - b) / (2 * eps)
+    Jfd = fd_flow_jacobian(s, w, x0, 2, 1e-6, **kw)
     assert np.abs(tr.monodromy - Jfd).max() < 5e-8 * np.abs(Jfd).max()
 
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from _flow import fd_flow_jacobian
 from scipy.optimize import brentq
 
 import geardyn as g
@@ -134,14 +135,7 @@ def test_tangent_flow_matches_finite_differences():
     base = g.simulate(s, 1.48, periods=1, transient=200)
     x0 = base.final_state
     tr = g.simulate(s, 1.48, periods=3, y0=x0, tangent=True)
-    h = 1e-6
-    fd = np.empty((6, 6))
-    for j in range(6):
-        dx = np.zeros(6)
-        dx[j] = h
-        xp = g.simulate(s, 1.48, periods=3, y0=x0 + dx).final_state
-        xm = g.simulate(s, 1.48, periods=3, y0=x0 - dx).final_state
-        fd[:, j] = (xp - xm) / (2 * h)
+    fd = fd_flow_jacobian(s, 1.48, x0, 3, 1e-6)
     assert np.allclose(tr.monodromy, fd, rtol=1e-6, atol=1e-7)
     assert np.allclose(tr.monodromy, tr.jacobians[2] @ tr.jacobians[1] @ tr.jacobians[0])
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from _flow import fd_flow_jacobian
 
 from geardyn.integrate import Status, simulate
 from geardyn.integrate._common import Job
@@ -158,14 +159,7 @@ def test_tangent_matches_finite_differences():
     tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw)
     assert tr.stats["events_kept"] > 0  # the Jacobian crosses contact switches
     assert tr.jacobians.shape == (2, 6, 6)
-    eps = 1e-6
-    Jfd = np.empty((6, 6))
-    for j in range(6):
-        e = np.zeros(6)
-        e[j] = eps
-        a = simulate(s, w, periods=2, y0=x0 + e, **kw).final_state
-        b = simulate(s, w, periods=2, y0=x0 - e, **kw).final_state
-        Jfd[:, j] = (a - b) / (2 * eps)
+    Jfd = fd_flow_jacobian(s, w, x0, 2, 1e-6, **kw)
     assert np.abs(tr.monodromy - Jfd).max() < 5e-8 * np.abs(Jfd).max()
     # the per-period Jacobians compose: second period maps the first period's end
     tr1 = simulate(s, w, periods=1, y0=tr.poincare[1], tangent=True, **kw)
@@ -288,12 +282,5 @@ def test_tangent_with_exact_roller_law_matches_finite_differences():
     x0 = simulate(s, 0.6, periods=1, transient=50, method="rk").poincare[0]
     kw = dict(method="rk", rtol=1e-13, atol=1e-15)
     J = simulate(s, 0.6, periods=1, y0=x0, tangent=True, **kw).monodromy
-    eps = 1e-5
-    Jfd = np.empty((4, 4))
-    for j in range(4):
-        e = np.zeros(4)
-        e[j] = eps
-        a = simulate(s, 0.6, periods=1, y0=x0 + e, **kw).final_state
-        b = simulate(s, 0.6, periods=1, y0=x0 - e, **kw).final_state
-        Jfd[:, j] = (a - b) / (2 * eps)
+    Jfd = fd_flow_jacobian(s, 0.6, x0, 1, 1e-5, **kw)
     assert np.abs(J - Jfd).max() < 1e-8 * np.abs(Jfd).max()

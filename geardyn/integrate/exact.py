@@ -126,9 +126,9 @@ def _remember(cache: dict, key, value, size: int = _CACHE_SIZE):
     return value
 
 
-def _eigen_tables(core: CoreArrays):
-    """Frequency-independent part of the regime tables (cached: a sweep reuses it)."""
-    key = _core_key(core)
+def _eigen_tables(core: CoreArrays, key: tuple):
+    """Frequency-independent part of the regime tables (cached under ``key``, the
+    :func:`_core_key` of ``core``: a sweep reuses it)."""
     hit = _EIG_CACHE.get(key)
     if hit is not None:
         return hit
@@ -185,12 +185,12 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
     a message when the closed form does not apply (else ``""``). Cached per system and
     frequency; the arrays are shared, not to be modified.
     """
-    key = (_core_key(core), core.Fhi.tobytes(), core.FTi.tobytes(), float(omega_h),
-           float(omega_T))  # fmt: skip
+    ckey = _core_key(core)
+    key = (ckey, core.Fhi.tobytes(), core.FTi.tobytes(), float(omega_h), float(omega_T))
     hit = _REG_CACHE.get(key)
     if hit is not None:
         return hit
-    eig, problem = _eigen_tables(core)
+    eig, problem = _eigen_tables(core, ckey)
     n = core.n
     ns = 2 * n
     lam, W, valid = eig["lam"], eig["W"], eig["valid"]
@@ -894,6 +894,8 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                         continue
                     lo = ta
                     hi = tb
+                    a_lo = U[_AA, i]  # u'' at the bracket ends
+                    a_hi = U[_AB, i]
                     found = False
                     if s0 * g1 <= 0.0:
                         found = True
@@ -906,8 +908,8 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                                               v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
                                               om_h, psi_h, om_T, psi_T, stk)  # fmt: skip
                         if st == 1:
-                            lo, g0, v0 = stk[0, 0], stk[0, 1], stk[0, 2]
-                            hi, g1, v1 = stk[0, 4], stk[0, 5], stk[0, 6]
+                            lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
+                            hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
                             found = True
                         elif st == 2:
                             counters[3] += 1  # a touch of the boundary within round-off
@@ -932,11 +934,6 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
                                 found = True
                     if not found:
                         continue
-                    a_lo = U[_AA, i]
-                    a_hi = U[_AB, i]
-                    if lo != ta or hi != tb:  # (a bracket from _hidden_crossing)
-                        a_lo = stk[0, 3]
-                        a_hi = stk[0, 7]
                     for _ in range(8):
                         if abs(g0) <= 1e-15 * (1.0 + gap[i]):
                             # on the boundary at lo: iterate from the far end, away from it

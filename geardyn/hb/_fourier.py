@@ -155,7 +155,7 @@ def _phase_tables(H, n_grid):
     return (k, typ, D1, E, E @ D1, kj + kl, np.abs(kj - kl), np.sign(kj - kl), tj, tl)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _trig(Q, k, typ, w, t, order):
     """q^(order)(t) and q^(order+1)(t) of the trigonometric polynomial."""
     f = 0.0
@@ -176,7 +176,7 @@ def _trig(Q, k, typ, w, t, order):
     return f, d
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _refine(Q, k, typ, w, lo, hi, level, deriv):
     order = 1 if deriv else 0
     out = np.empty(lo.size)
@@ -229,7 +229,7 @@ def deadzone_hb(basis: Basis, Q, gap: float):
     return basis.W * rhs, basis.W[:, None] * G, times
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sample_law(kind, gap, n, scale, Z, u):
     f = np.empty(u.size)
     k = np.empty(u.size)

@@ -262,7 +262,7 @@ def _mirror_invariant(core: CoreArrays, x0) -> bool:
     return True
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _project_mirror(x):
     """x <- (x + S x) / 2 on the mirror-invariant subspace y_g1 = -y_g2."""
     y = 0.5 * (x[0] - x[1])
@@ -430,13 +430,13 @@ _NZ = _JT + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _phasors(tau, om_h, psi_h, om_T, psi_T):
     """exp(i(Omega_h tau + psi_h)) and exp(i(Omega_T tau + psi_T))."""
     return cmath.exp(1j * (om_h * tau + psi_h)), cmath.exp(1j * (om_T * tau + psi_T))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _particular(r, m, tau, Mt, Eh, ET, Z, row):
     """Z[row] = modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h))."""
     Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
@@ -447,7 +447,7 @@ def _particular(r, m, tau, Mt, Eh, ET, Z, row):
                      + Mt[r, _BMT, k] * ETc)  # fmt: skip
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _to_state(r, m, VW, Z, row, x):
     """x = Re(V_r Z[row]): modal to physical state."""
     ns = x.shape[0]
@@ -458,7 +458,7 @@ def _to_state(r, m, VW, Z, row, x):
         x[i] = s
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     """x(tau) of regime r from the homogeneous amplitudes Z[_HOM] fixed at tau_s."""
     Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
@@ -469,7 +469,7 @@ def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
     _to_state(r, m, VW, Z, _ETA, x)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, Lg, Pg, eph,
                  epT, x):  # fmt: skip
     """x(T) at the period end, and Z[_HOM] carried over to a segment restarting at tau = 0.
@@ -503,7 +503,7 @@ def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, L
     _to_state(r, m, VW, Z, _ETA, x)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _rate(r, x, Ac, G, sh, sT, xd):
     """x' = A_r x + c_r + gh sh + gT sT (real arithmetic; sh, sT the excitation sines)."""
     ns = x.shape[0]
@@ -514,7 +514,7 @@ def _rate(r, x, Ac, G, sh, sT, xd):
         xd[i] = s
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
     """Homogeneous amplitudes Z[_HOM] = W x - P(tau) for a segment starting at tau."""
     ns = x.shape[0]
@@ -526,7 +526,7 @@ def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
         Z[_HOM, k] = s - Z[_ETA, k]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
     """True if no switching function of regime r can reach a boundary, ever.
 
@@ -562,7 +562,7 @@ def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
     return True
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _propagate_tangent(r, m, d, Mt, VW, Z, J, tmpc, tmpr):
     """J <- Re(V exp(lambda d) W) J."""
     ns = J.shape[0]
@@ -585,7 +585,7 @@ def _propagate_tangent(r, m, d, Mt, VW, Z, J, tmpc, tmpr):
             J[i, j] = tmpr[i, j]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _sign_with_rate(g, gd, gdd):
     """Sign of g just after a point where g may be exactly zero (use the rates then)."""
     if g != 0.0:
@@ -595,7 +595,7 @@ def _sign_with_rate(g, gd, gdd):
     return 1.0 if gdd >= 0.0 else -1.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd, eph, epT,
                  grid_ok, om_h, psi_h, om_T, psi_T, xt, dense):  # fmt: skip
     """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment.
@@ -629,14 +629,14 @@ def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd
     return nd
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _copy(dst, src):
     """dst[:] = src without a slice (see _integrate)."""
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
             n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
             dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror):  # fmt: skip
@@ -667,7 +667,7 @@ def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T
                       J, fresh, th_el, sw, side_el, zone, stk)  # fmt: skip
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T,
                T, x0, n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent,
                poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror,
@@ -1096,7 +1096,7 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
     return SUCCESS, n_periods, n_log
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _hermite(s, g0, d0, g1, d1):
     """Cubic Hermite interpolant on [0, 1] (d0, d1 = slopes times the interval) and slope."""
     s2 = s * s
@@ -1107,7 +1107,7 @@ def _hermite(s, g0, d0, g1, d1):
     return H, dH
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _guess_root(lo, hi, s0, g0, v0, g1, v1):
     """Initial guess for the root in (lo, hi) from the Hermite cubic of the end data.
 
@@ -1138,7 +1138,7 @@ def _guess_root(lo, hi, s0, g0, v0, g1, v1):
     return lo + s * h
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _guess_extremum(lo, hi, g0, v0, g1, v1):
     """Zero of the Hermite cubic's slope in (lo, hi) (a quadratic), else the midpoint."""
     h = hi - lo
@@ -1165,7 +1165,7 @@ def _guess_extremum(lo, hi, g0, v0, g1, v1):
     return lo + best * h
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
     """Z[_JET + q, k] = d^q eta_k / dtau^q at tau, q = 0 .. 4, from the closed form.
 
@@ -1204,7 +1204,7 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
         Z[_JET + 1, k] += p1
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _jet_row(r, m, i, q, VW, Z):
     """d^q u_i / dtau^q at the jet's time: Re sum_k V_ik Z[_JET + q, k] (u_i = row i)."""
     s = 0.0
@@ -1213,14 +1213,14 @@ def _jet_row(r, m, i, q, VW, Z):
     return s
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _expi_small(x):
     """exp(i x) for |x| <= 1e-3 by its Taylor series (remainder below x^6 / 720 < 2e-21)."""
     x2 = x * x
     return complex(1.0 - x2 / 2.0 + x2 * x2 / 24.0, x * (1.0 - x2 / 6.0 + x2 * x2 / 120.0))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, wjet):
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
@@ -1283,7 +1283,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
     return t, False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _side_bound(sg, sv, sa, M, D):
     """Lower bound of s g on (0, D] from s g, s g', s g'' at the start and M >= |g'''|.
 
@@ -1294,7 +1294,7 @@ def _side_bound(sg, sv, sa, M, D):
     return sg + min(0.0, c) * D, c
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau_s, Mt, VW, Z,
                      om_h, psi_h, om_T, psi_T, stk):  # fmt: skip
     """Rigorous test of (ta, tb) for a sign change of g = u_i - off between ends of sign s0.
@@ -1345,7 +1345,7 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
     return 2 if touched else 0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _rates_at(r, m, i, t, Z, VW):
     """(u_i', u_i'') at t from the jet of the root finder's last iterate (Z[_JET ..], taken
     at the time Z[_JT, 0]): Taylor shift by s = t - t_iterate, which the
@@ -1359,7 +1359,7 @@ def _rates_at(r, m, i, t, Z, VW):
     return u1 + s * (u2 + 0.5 * s * u3), u2 + s * (u3 + 0.5 * s * u4)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T):
     """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i).
 

@@ -84,7 +84,7 @@ ROLLER = RollingBearing(10.0 / 9.0, 15, "roller")
 BALL = RollingBearing(1.5, 9, "ball")
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _hertz_sum(u, gap, n, Z):
     """Unscaled eq. (6): returns (f, df/du) for u >= 0."""
     f = 0.0
@@ -99,7 +99,7 @@ def _hertz_sum(u, gap, n, Z):
     return f, df
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def element_force(kind, gap, n, scale, Z, u):
     """Dimensionless force f(u) of one element (compiled; no validation)."""
     if kind == LINEAR:
@@ -114,7 +114,7 @@ def element_force(kind, gap, n, scale, Z, u):
     return scale * f if u >= 0.0 else -scale * f
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def element_stiffness(kind, gap, n, scale, Z, u):
     """Tangent stiffness df/du of one element (compiled; no validation)."""
     if kind == LINEAR:
@@ -170,7 +170,7 @@ class _FunctionValue(WrapperAddressProtocol):
         return LAW_SIGNATURE
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _nan_law(u):  # placeholder for the function slots of elements without a custom law
     return math.nan
 
@@ -392,7 +392,7 @@ def _edge_data(force, stiffness, gap: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _apply(fn, u, out):
     for i in range(u.size):
         out[i] = fn(u[i])
@@ -451,7 +451,7 @@ class Element:
         return out.reshape(u.shape)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _forces(kind, gap, n, scale, Z, u, out, derivative):
     for i in range(u.size):
         if derivative:

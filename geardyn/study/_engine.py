@@ -7,7 +7,14 @@ import time
 from contextlib import contextmanager
 
 from .._validate import ParameterError
-from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
+from .executors import (
+    EXECUTORS,
+    SerialExecutor,
+    ThreadExecutor,
+    estimate_seconds,
+    is_executor,
+    make_executor,
+)
 from .storage import Store
 
 __all__ = ["execute", "progress_bar"]
@@ -37,15 +44,26 @@ def progress_bar(total: int, label: str, enabled: bool):
         yield lambda n=1: bar.advance(tid, n)
 
 
-def _executor(executor, workers, scheduler, n_tasks):
-    if executor is not None:
-        if not isinstance(executor, (SerialExecutor, LocalExecutor, DaskExecutor)):
-            raise ParameterError(
-                "`executor` must be a SerialExecutor, LocalExecutor or DaskExecutor "
-                f"(got {type(executor).__name__})."
-            )
+def check_executor(executor):
+    """``executor`` as given: None, one of :data:`EXECUTORS`, or an executor instance."""
+    if executor is None or is_executor(executor):
+        return executor
+    if isinstance(executor, str) and executor in EXECUTORS:
+        return executor
+    raise ParameterError(
+        f"`executor` must be one of {', '.join(repr(k) for k in EXECUTORS)}, or a "
+        "SerialExecutor, ThreadExecutor, ProcessExecutor or DaskExecutor "
+        f"(got {executor!r})."
+    )
+
+
+def _executor(executor, workers, scheduler, todo):
+    executor = check_executor(executor)
+    if executor is not None and not isinstance(executor, str):
         return executor, False
-    return make_executor(workers, scheduler, n_tasks), True
+    kind = executor or "threads"
+    work = estimate_seconds(todo) if workers is None else None
+    return make_executor(workers, scheduler, len(todo), kind, work), True
 
 
 def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
@@ -71,12 +89,13 @@ def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
         else:
             results[t.key] = r
     total = sum(len(t.points) for t in tasks)
-    ex, own = _executor(executor, workers, scheduler, len(todo))
+    ex, own = _executor(executor, workers, scheduler, todo)
     computed = 0
     try:
         with progress_bar(total, label, progress) as advance:
             advance(total - sum(len(t.points) for t in todo))
-            serial = isinstance(ex, SerialExecutor)
+            # in-process executors report every point; the others every finished task
+            serial = isinstance(ex, (SerialExecutor, ThreadExecutor))
             for r in ex.run(todo, on_point=advance if serial else None):
                 if st is not None:
                     st.save(r)

@@ -34,8 +34,8 @@ from ..analysis import (
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
-__all__ = ["Settings", "Task", "TaskResult", "run_task", "settle_simulate", "STATE_NAMES",
-           "STATUS_NAMES", "ERROR"]  # fmt: skip
+__all__ = ["Settings", "Task", "TaskResult", "Cancelled", "run_task", "settle_simulate", "STATE_NAMES",
+           "STATUS_NAMES", "ERROR", "system_identity"]  # fmt: skip
 
 #: full 3-DOF state (clamped coordinates are stored as zeros)
 STATE_NAMES = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
@@ -131,10 +131,8 @@ class Task:
         Parameters, bearing law, clamping, physical scale, frequencies, settings, start.
         """
         pts = [
-            {**{k: repr(v) for k, v in s.parameters().items()}, "omega": repr(float(w)),
-             "omega_T": repr(None if wT is None else float(wT)),
-             "scale": repr(s.scale),  # the *_um / *_N measures depend on it
-             **_law_digests(s)}
+            {**system_identity(s), "omega": repr(float(w)),
+             "omega_T": repr(None if wT is None else float(wT))}
             for s, w, wT in self.points
         ]  # fmt: skip
         settings = self.settings.to_dict()
@@ -348,20 +346,30 @@ def _record(a: dict, i: int, tr, s: Settings) -> str:
     return st.reason
 
 
-def run_task(task: Task, callback=None) -> TaskResult:
+class Cancelled(Exception):
+    """A task stopped between two points because its study was cancelled."""
+
+
+def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
     """Run a task's points in order (module level, so process pools and Dask can ship it).
 
     A point that fails is recorded with its status (never raised): with ``warm=True`` the
     next point starts from the last *successful* final state (zeros before the first one),
     since a failed run's final state may be non-physical. ``callback()`` is called after
-    each point (progress of in-process runs).
+    each point (progress of in-process runs). ``cancel`` (a ``threading.Event``) is looked
+    at before each point: once set, the task raises :class:`Cancelled` (nothing of it is
+    kept, so a resumed study recomputes the whole task).
     """
+    if not isinstance(task, Task):  # another kind of job (e.g. the paper's): it runs itself
+        return task.run(callback, cancel)
     s = task.settings
     n = len(task.points)
     a = _empty(n, s)
     reasons = []
     y_warm = None if task.y0 is None else np.asarray(task.y0, dtype=float)
     for i, (system, omega, omega_T) in enumerate(task.points):
+        if cancel is not None and cancel.is_set():
+            raise Cancelled(task.key)
         y0 = y_warm if (task.warm or i == 0) else None
         try:
             tr, extra = settle_simulate(system, omega, s, y0, omega_T)
@@ -375,6 +383,14 @@ def run_task(task: Task, callback=None) -> TaskResult:
         if callback is not None:
             callback()
     return TaskResult(task.key, task.fingerprint(), a, reasons)
+
+
+def system_identity(system) -> dict:
+    """Everything a result depends on about a system, as strings (floats by exact repr):
+    its parameters, its physical scale (the *_um / *_N measures depend on it) and the code
+    digests of its custom laws. The one definition behind every study fingerprint."""
+    return {**{k: repr(v) for k, v in system.parameters().items()},
+            "scale": repr(system.scale), **_law_digests(system)}  # fmt: skip
 
 
 def _law_digests(system) -> dict:

@@ -1,31 +1,55 @@
-"""Where the tasks of a study run: in this process, a local process pool, or Dask.
+"""Where the tasks of a study run: in this thread, local threads, local processes, or Dask.
 
-Every executor has one method, ``run(tasks)``, yielding each :class:`TaskResult` as soon as
-its task finishes (in completion order; the study puts them back in order by key). The unit
-of work is always one :class:`~geardyn.study._task.Task` run by
-:func:`~geardyn.study._task.run_task`, whatever the executor and the number of workers, so
+Every executor has one method, ``run(tasks, on_point=None)``, yielding each
+:class:`TaskResult` as soon as its task finishes (in completion order; the study puts them
+back in order by key). The unit of work is always one :class:`~geardyn.study._task.Task` run
+by :func:`~geardyn.study._task.run_task`, whatever the executor and the number of workers, so
 the numbers never depend on them.
 
-* :class:`SerialExecutor`: in this process (``workers=1``), with per-point progress.
-* :class:`LocalExecutor`: ``concurrent.futures.ProcessPoolExecutor`` with the *spawn* start
-  method (safe with threads and on every OS; the caller's ``__main__`` must be importable,
-  i.e. scripts need the usual ``if __name__ == "__main__":`` guard). A worker process
-  compiles each Numba kernel at most once: kernels are ``cache=True``, so it loads them from
-  the on-disk cache at its first task and keeps them for all the following ones. Workers
-  ignore SIGINT; Ctrl-C in the parent cancels queued tasks, ends the workers and re-raises
-  ``KeyboardInterrupt``, so the finished tasks already saved are kept.
+* :class:`SerialExecutor`: in this thread (``workers=1``, or a study too small to share).
+* :class:`ThreadExecutor` (the local default): a pool of threads in this process. The
+  integration kernels are compiled with ``nogil=True`` and release the GIL for the whole run
+  of a point, which is most of its cost; the Python analysis after it holds the GIL for
+  less than the integration, so two threads overlap one's integration with the other's
+  analysis. No process start-up, no pickling, and no ``if __name__ == "__main__":`` guard:
+  it works the same in a plain script, from standard input, in a notebook, in a server and
+  in a test. Ctrl-C cancels the queued tasks and stops a running warm branch at its next
+  point; killing the process by any signal ends every worker with it (they are threads).
+* :class:`ProcessExecutor` (``executor="processes"``): a *spawn* process pool, for work
+  that holds the GIL (custom analysis in Python). The caller's ``__main__`` must be
+  importable (scripts need the usual main guard). Workers ignore SIGINT and end themselves
+  when the parent process dies, whatever killed it (``PR_SET_PDEATHSIG`` on Linux, and a
+  watchdog thread that polls the parent everywhere).
 * :class:`DaskExecutor`: ``distributed.Client(address)`` (or a given ``Client``); the same
   tasks are submitted with ``pure=False`` and gathered as they complete.
+
+:func:`make_executor` picks one: a scheduler means Dask; otherwise ``workers`` threads, but
+with ``workers=None`` (all cores) a study whose estimated work is below
+:data:`SERIAL_BELOW_S` runs serially, so the default is never slower than ``workers=1``.
 """
 
 from __future__ import annotations
 
 import os
+import threading
 
 from .._validate import ParameterError, check_int
 from ._task import run_task
 
-__all__ = ["SerialExecutor", "LocalExecutor", "DaskExecutor", "make_executor", "default_workers"]
+__all__ = ["SerialExecutor", "ThreadExecutor", "ProcessExecutor", "LocalExecutor",
+           "DaskExecutor", "make_executor", "default_workers", "estimate_seconds",
+           "is_executor", "EXECUTORS", "SERIAL_BELOW_S"]  # fmt: skip
+
+#: names accepted by ``executor=``
+EXECUTORS = ("serial", "threads", "processes")
+#: with ``workers=None``, studies estimated below this many seconds of work run serially
+#: (handing a point to a thread costs ~50 us, but a pool only pays where there is enough
+#: work to share and to hide the Python analysis that holds the GIL)
+SERIAL_BELOW_S = 0.05
+#: estimated cost of one forcing period (exact solver, RK solver) and of the analysis of
+#: one point, in seconds on one core (fig17 at the default settings; see bench_sweep.py)
+_PERIOD_S = {"exact": 2.5e-6, "rk": 3e-5}
+_POINT_S = 1e-3
 
 
 def default_workers() -> int:
@@ -36,8 +60,23 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def estimate_seconds(tasks) -> float:
+    """Estimated single-core seconds of ``tasks`` (periods integrated and points analysed)."""
+    total = 0.0
+    for t in tasks:
+        if hasattr(t, "estimate_s"):  # a job that knows its own cost
+            total += t.estimate_s
+            continue
+        s = t.settings
+        for system, _, _ in t.points:
+            exact = s.method == "exact" or (s.method == "auto" and system.is_piecewise_linear)
+            per = _PERIOD_S["exact" if exact else "rk"] * (2.0 if s.tangent else 1.0)
+            total += (s.transient + s.periods) * per + _POINT_S
+    return total
+
+
 class SerialExecutor:
-    """Run tasks one after the other in this process."""
+    """Run tasks one after the other in this thread."""
 
     workers = 1
 
@@ -48,21 +87,108 @@ class SerialExecutor:
     def close(self):
         pass
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     def __repr__(self):
         return "SerialExecutor()"
 
 
-def _ignore_sigint():
+class ThreadExecutor:
+    """A pool of ``workers`` threads in this process, kept open until :meth:`close`.
+
+    Keep one open across several studies if you like; starting one costs microseconds.
+    """
+
+    def __init__(self, workers: int | None = None):
+        self.workers = default_workers() if workers is None else check_int("workers", workers, 1)
+        self._pool = None
+
+    def _get_pool(self):
+        if self._pool is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(max_workers=self.workers,
+                                            thread_name_prefix="geardyn-study")  # fmt: skip
+        return self._pool
+
+    def run(self, tasks, on_point=None):
+        from concurrent.futures import as_completed
+
+        pool = self._get_pool()
+        cancel = threading.Event()
+        futures = [pool.submit(run_task, t, on_point, cancel) for t in tasks]
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        except BaseException:  # Ctrl-C, or the consumer stopped early / failed
+            cancel.set()  # running warm branches stop at their next point
+            for f in futures:
+                f.cancel()
+            for f in futures:  # the points in flight end within one point's time
+                if not f.cancelled():
+                    try:
+                        f.exception()
+                    except BaseException:  # noqa: BLE001 -- a second Ctrl-C: stop waiting
+                        break
+            raise
+
+    def close(self):
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self):
+        return f"ThreadExecutor(workers={self.workers})"
+
+
+def _worker_init(parent: int):
+    """Process-pool worker set-up: ignore Ctrl-C (the parent handles it) and end with the
+    parent, however it ends (SIGKILL included)."""
     import signal
+    import sys
+    import time
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+            pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+    def watchdog():
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watchdog, daemon=True, name="geardyn-parent-watchdog").start()
 
 
-class LocalExecutor:
+def _run_task_process(task):
+    return run_task(task)
+
+
+class ProcessExecutor:
     """A spawn-safe process pool of ``workers`` processes, kept open until :meth:`close`.
 
-    Keep one open across several studies to pay the worker start-up (interpreter, imports,
-    loading the cached kernels, about a second each) once.
+    Only for work that holds the GIL; the default :class:`ThreadExecutor` is faster for
+    geardyn's own pipeline. Keep one open across several studies to pay the worker start-up
+    (interpreter, imports, loading the cached kernels, about a second each) once.
     """
 
     def __init__(self, workers: int | None = None):
@@ -76,7 +202,7 @@ class LocalExecutor:
 
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=mp.get_context("spawn"),
-                initializer=_ignore_sigint,
+                initializer=_worker_init, initargs=(os.getpid(),),
             )  # fmt: skip
         return self._pool
 
@@ -84,7 +210,7 @@ class LocalExecutor:
         from concurrent.futures import as_completed
 
         pool = self._get_pool()
-        futures = [pool.submit(run_task, t) for t in tasks]
+        futures = [pool.submit(_run_task_process, t) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()
@@ -116,7 +242,11 @@ class LocalExecutor:
         self.close()
 
     def __repr__(self):
-        return f"LocalExecutor(workers={self.workers})"
+        return f"ProcessExecutor(workers={self.workers})"
+
+
+#: the process pool under its earlier name (scripts written for geardyn 0.1)
+LocalExecutor = ProcessExecutor
 
 
 class DaskExecutor:
@@ -126,9 +256,11 @@ class DaskExecutor:
     ----------
     scheduler : str or distributed.Client
         Scheduler address (``"tcp://host:8786"``) or an existing client (not closed here).
+    timeout : float
+        Seconds to wait for the scheduler before giving up with a clear error.
     """
 
-    def __init__(self, scheduler):
+    def __init__(self, scheduler, timeout: float = 10.0):
         try:
             import distributed
         except ImportError:  # pragma: no cover - optional extra
@@ -138,7 +270,14 @@ class DaskExecutor:
         if isinstance(scheduler, distributed.Client):
             self.client, self._own = scheduler, False
         elif isinstance(scheduler, str) and scheduler:
-            self.client, self._own = distributed.Client(scheduler), True
+            try:
+                self.client, self._own = distributed.Client(scheduler, timeout=timeout), True
+            except (OSError, TimeoutError, ValueError, TypeError) as e:
+                raise ParameterError(
+                    f"`scheduler` {scheduler!r}: no Dask scheduler answered within "
+                    f"{timeout:g} s ({type(e).__name__}: {e}); start one with "
+                    "`dask scheduler` or leave `scheduler` out to run locally."
+                ) from None
         else:
             raise ParameterError(
                 f"`scheduler` must be an address like 'tcp://host:8786' or a "
@@ -161,19 +300,50 @@ class DaskExecutor:
         if self._own:
             self.client.close()
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     def __repr__(self):
         return f"DaskExecutor({self.client.scheduler.address!r})"
 
 
-def make_executor(workers=None, scheduler=None, n_tasks: int | None = None):
-    """The executor for ``workers`` / ``scheduler`` (see module docs).
+_CLASSES = (SerialExecutor, ThreadExecutor, ProcessExecutor, DaskExecutor)
 
-    ``scheduler`` wins over ``workers``; ``workers=None`` means all local cores; a process
-    pool is never larger than the number of tasks, and one worker (or one task) runs here.
+
+def is_executor(x) -> bool:
+    return isinstance(x, _CLASSES)
+
+
+def make_executor(workers=None, scheduler=None, n_tasks: int | None = None,
+                  kind: str = "threads", work_s: float | None = None):  # fmt: skip
+    """The executor for ``workers`` / ``scheduler`` / ``kind`` (see module docs).
+
+    ``scheduler`` wins over ``workers``; ``workers=None`` means all local cores, except
+    that an estimated ``work_s`` below :data:`SERIAL_BELOW_S` runs serially; a pool is never
+    larger than the number of tasks, and one worker (or one task) runs in this thread.
+    ``kind`` is ``"threads"`` (default), ``"processes"`` or ``"serial"``.
     """
+    if kind not in EXECUTORS:
+        raise ParameterError(
+            f"`executor` must be one of {', '.join(repr(k) for k in EXECUTORS)}, or a "
+            f"SerialExecutor, ThreadExecutor, ProcessExecutor or DaskExecutor (got {kind!r})."
+        )
     if scheduler is not None:
         return DaskExecutor(scheduler)
-    n = default_workers() if workers is None else check_int("workers", workers, 1)
+    if kind == "serial":
+        return SerialExecutor()
+    if workers is None:
+        n = default_workers()
+        if work_s is not None and work_s < SERIAL_BELOW_S:
+            n = 1
+    else:
+        n = check_int("workers", workers, 1)
     if n_tasks is not None:
         n = min(n, max(1, n_tasks))
-    return SerialExecutor() if n == 1 else LocalExecutor(n)
+    if n == 1:
+        return SerialExecutor()
+    return ProcessExecutor(n) if kind == "processes" else ThreadExecutor(n)
+

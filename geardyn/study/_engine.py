@@ -67,8 +67,14 @@ def _executor(executor, workers, scheduler, todo):
 
 
 def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
-            progress: bool = True, label: str = "study", manifest: dict | None = None):  # fmt: skip
+            progress: bool = True, label: str = "study", manifest: dict | None = None,
+            on_result=None):  # fmt: skip
     """Results of every task by key, and run statistics.
+
+    ``on_result(result, loaded)``, if given, is called in this thread with each result as
+    it becomes available: first every task loaded from the store (``loaded=True``), then
+    each computed one as it finishes (after it is saved), so a caller can use results
+    while the rest still run (the paper builds its figures meanwhile).
 
     Returns
     -------
@@ -88,6 +94,9 @@ def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
             todo.append(t)
         else:
             results[t.key] = r
+    if on_result is not None:
+        for r in results.values():
+            on_result(r, True)
     total = sum(len(t.points) for t in tasks)
     ex, own = _executor(executor, workers, scheduler, todo)
     computed = 0
@@ -103,6 +112,8 @@ def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
                 computed += 1
                 if not serial:
                     advance(r.n_points)
+                if on_result is not None:
+                    on_result(r, False)
     finally:
         if own:
             ex.close()

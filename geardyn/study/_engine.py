@@ -4,7 +4,7 @@ as it arrives, and show progress. Shared by sweeps, bifurcation diagrams and map
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 from .._validate import ParameterError
 from .executors import (
@@ -15,7 +15,7 @@ from .executors import (
     is_executor,
     make_executor,
 )
-from .storage import Store
+from .storage import Store, tasks_fingerprint
 
 __all__ = ["execute", "progress_bar"]
 
@@ -84,21 +84,40 @@ def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
         ``elapsed_s``.
     """
     t_start = time.perf_counter()
-    st = None if store is None else (store if isinstance(store, Store) else Store(store))
-    if st is not None and manifest is not None:
-        st.write_manifest({**manifest, "tasks": [t.key for t in tasks]})
-    results, todo = {}, []
-    for t in tasks:
-        r = st.load(t.key, t.fingerprint()) if st is not None else None
-        if r is None:
-            todo.append(t)
-        else:
-            results[t.key] = r
-    if on_result is not None:
-        for r in results.values():
-            on_result(r, True)
+    st, fps = _open_store(store, tasks, manifest)
+    with st.locked() if st is not None else nullcontext():
+        results, todo = {}, []
+        for t, fp in zip(tasks, fps):
+            r = st.load(t.key, fp) if st is not None else None
+            if r is None:
+                todo.append(t)
+            else:
+                results[t.key] = r
+        if on_result is not None:
+            for r in results.values():
+                on_result(r, True)
+        return _compute(tasks, todo, results, st, manifest, t_start, workers=workers,
+                        scheduler=scheduler, executor=executor, progress=progress,
+                        label=label, on_result=on_result)  # fmt: skip
+
+
+def _open_store(store, tasks, manifest):
+    """The store (checked and marked before its first byte is written) and the tasks'
+    fingerprints. A path is opened for this study (:func:`tasks_fingerprint`): a store of
+    another study is refused; a :class:`Store` instance is used as its opener made it."""
+    fps = [t.fingerprint() for t in tasks]
+    if store is None or isinstance(store, Store):
+        return store, fps
+    kind = (manifest or {}).get("kind", "study")
+    return Store(store, tasks_fingerprint(kind, tasks, fps), field="store"), fps
+
+
+def _compute(tasks, todo, results, st, manifest, t_start, *, workers, scheduler, executor,
+             progress, label, on_result):  # fmt: skip
     total = sum(len(t.points) for t in tasks)
     ex, own = _executor(executor, workers, scheduler, todo)
+    if st is not None and manifest is not None:  # every check passed: now write
+        st.write_manifest({**manifest, "tasks": [t.key for t in tasks]})
     computed = 0
     try:
         with progress_bar(total, label, progress) as advance:

@@ -1,7 +1,9 @@
-"""Resumable storage of a study: one small file per finished task plus a manifest.
+"""Resumable storage of a study, and the rules that keep geardyn's outputs safe.
 
 Layout of a store directory::
 
+    .geardyn-study.json    marker: role "store", the study fingerprint, geardyn's version
+    .geardyn-lock          lock file (fcntl.flock) with the holder while a run writes
     manifest.json          what the study is (kind, parameters, task keys), for people
     tasks/<key>.npz        one finished task: its fingerprint, per-point arrays, reasons
 
@@ -15,55 +17,720 @@ differs belongs to another study and is refused rather than silently reused.
 
 Files are plain ``.npz`` (no pickle): numbers as float64/int64 arrays, text as unicode
 arrays, so a result reads back bit for bit.
+
+Safety rules (shared by ``geardyn run``, :func:`~geardyn.study.run.run_study`,
+``sweep(store=...)``, ``regime_map(store=...)`` and ``geardyn paper``)
+----------------------------------------------------------------------------------------
+* **Markers.** Every directory geardyn writes (a results directory, a store, a Zarr folder)
+  carries :data:`MARKER`, a small JSON file with its role and the *study fingerprint*
+  (:func:`study_fingerprint`, :func:`tasks_fingerprint`). geardyn never deletes or replaces a
+  file or folder it did not create: a non-empty directory without the marker is *foreign*
+  and refused (:class:`ForeignDirectoryError`); a marker of another study is refused
+  (:class:`StoreMismatchError`) unless the caller passes ``overwrite=True``.
+* **What overwrite replaces.** Only geardyn's own files: the task files and manifest of the
+  store (``tasks/*.npz``, ``manifest.json``), the output files this study names, and Zarr
+  folders that carry geardyn's marker. Unknown files and folders are never deleted, with or
+  without ``overwrite``; a folder without the marker in the place of a Zarr output is refused.
+* **Paths.** Every output name (:func:`safe_output_path`) is resolved inside its results
+  directory: no absolute path, no ``..``, no symlink leading out, no empty name, no control
+  character, none of geardyn's reserved names (the marker, the lock, ``store``).
+* **Check, then write.** :func:`claim_results_dir` checks the location (missing parent,
+  a regular file in the way, read-only), the marker and every output before it writes its
+  first byte; a store checks the same before its first byte.
+* **Lock.** :class:`DirLock` holds ``fcntl.flock`` on :data:`LOCK` while a run writes, with
+  the holder's pid, host, command and start time written in the file; a second run gets
+  :class:`DirectoryBusyError` naming the holder. The kernel releases the lock of a killed
+  process, so a stale lock file never blocks.
 """
 
 from __future__ import annotations
 
+import datetime as _dt
+import hashlib
 import json
 import os
 import re
+import shutil
+import socket
+import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from .._validate import GeardynError
-from ._task import TaskResult
+from .._validate import GeardynError, ParameterError
+from ._task import TaskResult, system_identity
 
-__all__ = ["Store", "StoreMismatchError"]
+try:  # POSIX; elsewhere the lock is advisory only (see DirLock)
+    import fcntl
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None
 
-_KEY = re.compile(r"^[A-Za-z0-9_.-]+$")
+__all__ = [
+    "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
+    "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_location",
+    "claim_results_dir", "read_marker", "safe_dir_name", "safe_output_path",
+    "study_fingerprint", "tasks_fingerprint", "write_marker",
+]  # fmt: skip
+
+#: marker file of every directory geardyn creates (JSON: role, fingerprint, version, files)
+MARKER = ".geardyn-study.json"
+#: lock file of a directory being written (JSON: pid, host, command, started)
+LOCK = ".geardyn-lock"
+#: the store's folder inside a results directory
+STORE_DIR = "store"
+_TMP = ".tmp-"
+_RESERVED = (MARKER, LOCK)
+_KEY = re.compile(r"[A-Za-z0-9_.-]+")
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
 class StoreMismatchError(GeardynError):
-    """A store holds results of a different study under the same task key."""
+    """A store or results directory holds results of a different study."""
 
 
-class Store:
-    """A results directory for one study.
+class ForeignDirectoryError(GeardynError):
+    """A directory (or file) in the way was not created by geardyn for this study."""
+
+
+class DirectoryBusyError(GeardynError):
+    """Another run holds the lock of the results directory."""
+
+
+class OutputLocationError(ParameterError):
+    """An output path escapes its results directory, or its location cannot be written."""
+
+
+# -- fingerprints -----------------------------------------------------------------------------
+def _canon(obj):
+    """A JSON-ready canonical form: floats by exact repr, arrays and tuples as lists."""
+    if isinstance(obj, dict):
+        return {str(k): _canon(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(obj, np.ndarray):
+        return [_canon(v) for v in obj.tolist()]
+    if isinstance(obj, (list, tuple)):
+        return [_canon(v) for v in obj]
+    if isinstance(obj, (bool, str)) or obj is None:
+        return obj
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return repr(float(obj))
+    if hasattr(obj, "parameters") and hasattr(obj, "scale"):  # a GearRotorSystem
+        return system_identity(obj)
+    if hasattr(obj, "to_dict"):
+        return _canon(obj.to_dict())
+    return repr(obj)
+
+
+def _sha(doc) -> str:
+    return hashlib.sha256(json.dumps(_canon(doc), sort_keys=True).encode()).hexdigest()
+
+
+def study_fingerprint(kind: str, system, plan: dict, settings) -> str:
+    """SHA-256 of everything a study's results depend on.
+
+    Parameters
+    ----------
+    kind : str
+        ``"simulate"``, ``"sweep"``, ``"bifurcation"``, ``"map"`` (or any label of the
+        caller's own, e.g. a paper job).
+    system : GearRotorSystem
+        Through :func:`geardyn.study._task.system_identity`: every parameter, the physical
+        scale and the code digests of custom laws.
+    plan : dict
+        The varied and fixed values (arrays, tuples, floats by exact repr).
+    settings : Settings or dict
+        Solver and analysis settings.
+
+    Returns
+    -------
+    str
+        64 hex digits; equal for equal studies in any process, on any machine.
+    """
+    return _sha({"kind": kind, "system": system_identity(system), "plan": plan,
+                 "settings": settings})  # fmt: skip
+
+
+def tasks_fingerprint(kind: str, tasks, fingerprints=None) -> str:
+    """SHA-256 of a study given as its tasks: kind and every ``(key, Task.fingerprint())``.
+
+    ``fingerprints`` (one per task) saves recomputing them. This is the fingerprint that
+    ``sweep(store=...)`` and ``regime_map(store=...)`` write into their store's marker.
+    """
+    fps = fingerprints if fingerprints is not None else [t.fingerprint() for t in tasks]
+    return _sha({"kind": kind, "tasks": [[t.key, f] for t, f in zip(tasks, fps)]})
+
+
+# -- paths ------------------------------------------------------------------------------------
+def _check_text(name, field: str, what: str) -> str:
+    if isinstance(name, os.PathLike):
+        name = os.fspath(name)
+    if not isinstance(name, str) or not name.strip():
+        raise OutputLocationError(f"`{field}` must be a non-empty {what} (got {name!r}).")
+    if _CONTROL.search(name):
+        raise OutputLocationError(
+            f"`{field}` must not contain control characters such as a newline or tab "
+            f"(got {name!r})."
+        )
+    return name
+
+
+def safe_dir_name(name, field: str) -> Path:
+    """A relative directory path without ``..`` (``output.dir`` of a study file).
+
+    Raises
+    ------
+    OutputLocationError
+        Empty, absolute, with a ``..`` component or a control character.
+    """
+    name = _check_text(name, field, "directory name")
+    p = Path(name)
+    if p.is_absolute() or p.drive or ".." in p.parts:
+        raise OutputLocationError(
+            f"`{field}` must be a relative directory without '..' (got {name!r}); give an "
+            "absolute location on the command line (--out) instead."
+        )
+    return p
+
+
+def safe_output_path(root, name, field: str, *, check_links: bool = True) -> Path:
+    """``root / name``, refused unless it stays inside ``root``.
+
+    Parameters
+    ----------
+    root : str or Path
+        The results directory (need not exist yet).
+    name : str
+        A file or folder name relative to ``root``; sub-folders (``figs/a.png``) are allowed.
+    field : str
+        What the user wrote it as (``"output.netcdf"``, ``"--plot"``), for the message.
+    check_links : bool
+        Also resolve symbolic links (``root`` and what exists of the path) and refuse a path
+        that leads out of ``root``.
+
+    Returns
+    -------
+    Path
+        ``Path(root) / name`` (not resolved).
+
+    Raises
+    ------
+    OutputLocationError
+        Empty, absolute, ``..``, a control character, a reserved name (the marker, the lock
+        file, ``store``, ``.tmp-*``), the directory itself, or a symlink leading out.
+    """
+    name = _check_text(name, field, "file name inside the results directory")
+    p = Path(name)
+    parts = [q for q in p.parts if q != "."]
+    if p.is_absolute() or p.drive or ".." in parts or not parts:
+        raise OutputLocationError(
+            f"`{field}` must be a file name inside the results directory (got {name!r}): "
+            "no '..', no absolute path."
+        )
+    if parts[0] == STORE_DIR or any(q in _RESERVED or q.startswith(_TMP) for q in parts):
+        raise OutputLocationError(
+            f"`{field}` = {name!r} is reserved by geardyn (the store, its marker "
+            f"{MARKER}, its lock {LOCK}, temporary {_TMP}* files); choose another name."
+        )
+    target = Path(root).joinpath(*parts)
+    if check_links:
+        real_root = Path(root).resolve()
+        real = target.resolve()
+        if real != real_root and real_root not in real.parents:
+            raise OutputLocationError(
+                f"`{field}` = {name!r} leads out of the results directory {str(root)!r} "
+                f"(through a symbolic link, to {str(real)!r})."
+            )
+    return target
+
+
+def check_location(path, field: str = "--out") -> None:
+    """Refuse a directory that cannot be created or written, before anything is written.
+
+    ``path`` may exist (it must then be a directory) or not (its nearest existing ancestor
+    must be a writable directory).
+
+    Raises
+    ------
+    OutputLocationError
+    """
+    path = Path(path)
+    _check_text(str(path), field, "directory")
+    probe = path
+    while not probe.exists() and not probe.is_symlink():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.is_symlink() and not probe.exists():
+        raise OutputLocationError(f"`{field}`: {str(probe)!r} is a broken symbolic link.")
+    if not probe.is_dir():
+        where = "is" if probe == path else f"is inside {str(probe)!r}, which is"
+        raise OutputLocationError(
+            f"`{field}` = {str(path)!r} {where} not a directory; choose another location."
+        )
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputLocationError(
+            f"`{field}` = {str(path)!r}: {str(probe)!r} is not writable (read-only or no "
+            "permission); choose another location."
+        )
+
+
+def _mkdir(path: Path, field: str) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputLocationError(f"`{field}` = {str(path)!r} cannot be created: "
+                                  f"{e.strerror or e}.") from None  # fmt: skip
+
+
+# -- markers ----------------------------------------------------------------------------------
+def read_marker(path) -> dict | None:
+    """The marker of directory ``path`` (a dict), or None when it has none (or no JSON)."""
+    f = Path(path) / MARKER
+    try:
+        doc = json.loads(f.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return doc if isinstance(doc, dict) and "role" in doc else None
+
+
+def write_marker(path, role: str, fingerprint: str | None, **info) -> dict:
+    """Write (atomically) the marker of directory ``path``; returns what was written."""
+    from .. import __version__
+
+    doc = {"role": role, "fingerprint": fingerprint, "geardyn_version": __version__,
+           "updated": _now(), **info}  # fmt: skip
+    _atomic(Path(path) / MARKER, json.dumps(doc, indent=1, sort_keys=True, default=str).encode())
+    return doc
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def _entries(path: Path) -> list[Path]:
+    """What a directory holds, less geardyn's lock and temporary files."""
+    try:
+        return [e for e in path.iterdir() if e.name != LOCK and not e.name.startswith(_TMP)]
+    except FileNotFoundError:
+        return []
+
+
+def _short(fp) -> str:
+    return "none" if fp is None else str(fp)[:12]
+
+
+# -- lock -------------------------------------------------------------------------------------
+class DirLock:
+    """An exclusive, non-blocking lock of a directory (``fcntl.flock`` on :data:`LOCK`).
+
+    Re-entrant within one object (a nested ``with`` is a no-op). The lock file holds the
+    holder's pid, host, command and start time while locked; the kernel drops the lock when
+    the holder exits, however it ends, so a stale file never blocks a later run. Without
+    ``fcntl`` (Windows) the lock is not enforced.
 
     Parameters
     ----------
     path : str or Path
-        Created if missing.
+        An existing directory.
+    command : str, optional
+        What holds it, shown to a second run (default: this process's command line).
+
+    Raises
+    ------
+    DirectoryBusyError
+        On ``acquire``/``with``: another process holds the lock; the message names it.
     """
 
-    def __init__(self, path):
+    def __init__(self, path, command: str | None = None):
+        self.path = Path(path)
+        self.command = command or " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])
+        self._fd = None
+        self._depth = 0
+
+    def acquire(self) -> DirLock:
+        if self._depth:
+            self._depth += 1
+            return self
+        fd = os.open(self.path / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 4096).decode(errors="replace")
+                os.close(fd)
+                raise DirectoryBusyError(
+                    f"{str(self.path)!r} is in use by another run ({_holder(holder)}); wait "
+                    "for it to finish or choose another directory."
+                ) from None
+        info = {"pid": os.getpid(), "host": socket.gethostname(), "command": self.command,
+                "started": _now()}  # fmt: skip
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+        self._fd, self._depth = fd, 1
+        return self
+
+    def release(self) -> None:
+        if not self._depth:
+            return
+        self._depth -= 1
+        if self._depth:
+            return
+        fd, self._fd = self._fd, None
+        try:
+            os.ftruncate(fd, 0)  # no stale holder shown once released
+        finally:
+            os.close(fd)  # closing the descriptor drops the flock
+
+    @property
+    def held(self) -> bool:
+        return self._depth > 0
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def _holder(text: str) -> str:
+    try:
+        h = json.loads(text)
+        return (f"pid {h['pid']} on {h['host']}, since {h['started']}: "
+                f"{h['command']}")  # fmt: skip
+    except (ValueError, KeyError, TypeError):
+        return "holder unknown"
+
+
+# -- results directory ------------------------------------------------------------------------
+class ResultsDir:
+    """A claimed, locked results directory (made by :func:`claim_results_dir`).
+
+    Use as a context manager: the lock is held inside the ``with`` block. Write outputs
+    with :meth:`write_file` / :meth:`write_tree` (atomic, recorded in the marker).
+
+    Attributes
+    ----------
+    path : Path
+    fingerprint : str
+    previous : dict or None
+        The marker found before the claim (None: a new or empty directory).
+    """
+
+    def __init__(self, path: Path, fingerprint: str, previous, lock: DirLock, info: dict):
+        self.path, self.fingerprint, self.previous = path, fingerprint, previous
+        self.lock, self._info = lock, info
+        same = previous is not None and previous.get("fingerprint") == fingerprint
+        self.files = set(previous.get("files", [])) if same else set()
+
+    def __repr__(self):
+        return f"ResultsDir({str(self.path)!r}, fingerprint={_short(self.fingerprint)})"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.lock.release()
+
+    def _record(self, target: Path) -> None:
+        self.files.add(target.relative_to(self.path).as_posix())
+        write_marker(self.path, "results", self.fingerprint, files=sorted(self.files),
+                     **self._info)  # fmt: skip
+
+    def write_file(self, target, write) -> Path:
+        """Call ``write(tmp_path)`` (a name in the same folder with ``target``'s suffix),
+        then rename it onto ``target`` atomically and record it in the marker."""
+        target = Path(target)
+        _mkdir(target.parent, "output")
+        fd, tmp = tempfile.mkstemp(prefix=_TMP, suffix=target.suffix, dir=target.parent)
+        os.close(fd)
+        try:
+            write(Path(tmp))
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self._record(target)
+        return target
+
+    def write_tree(self, target, write) -> Path:
+        """Like :meth:`write_file` for a folder (Zarr): ``write(tmp_dir)`` into a fresh
+        folder, marked; the old folder (checked to carry geardyn's marker) is removed only
+        once the new one is complete."""
+        target = Path(target)
+        _mkdir(target.parent, "output")
+        tmp = Path(tempfile.mkdtemp(prefix=_TMP, dir=target.parent))
+        try:
+            shutil.rmtree(tmp)  # writers like to create their folder themselves
+            write(tmp)
+            write_marker(tmp, "zarr", self.fingerprint)
+            if target.exists():
+                m = read_marker(target)
+                if m is None or m.get("role") != "zarr":  # checked at the claim; re-checked
+                    raise ForeignDirectoryError(f"{str(target)!r} was not made by geardyn; "
+                                                "it is left as it is.")  # fmt: skip
+                old = target.with_name(f"{_TMP}old-{target.name}")
+                os.replace(target, old)
+                os.replace(tmp, target)
+                shutil.rmtree(old)
+            else:
+                os.replace(tmp, target)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        self._record(target)
+        return target
+
+
+def _check_output(root: Path, rel: str, field: str, folder: bool, fingerprint: str,
+                  previous, overwrite: bool) -> None:  # fmt: skip
+    target = safe_output_path(root, rel, field)
+    if not target.exists() and not target.is_symlink():
+        return
+    ours = previous is not None and previous.get("fingerprint") == fingerprint and \
+        Path(rel).as_posix() in previous.get("files", [])  # fmt: skip
+    if folder:
+        m = read_marker(target) if target.is_dir() and not target.is_symlink() else None
+        if m is None or m.get("role") != "zarr":
+            raise ForeignDirectoryError(
+                f"`{field}` = {rel!r}: {str(target)!r} exists and was not made by geardyn; "
+                "geardyn never deletes it (not even with --overwrite): remove it yourself or "
+                "choose another name."
+            )
+        if m.get("fingerprint") != fingerprint and not overwrite:
+            raise StoreMismatchError(
+                f"`{field}` = {rel!r}: {str(target)!r} holds another study's results; pass "
+                "--overwrite (overwrite=True) to replace it, or choose another name."
+            )
+        return
+    if target.is_dir() and not target.is_symlink():
+        raise ForeignDirectoryError(
+            f"`{field}` = {rel!r}: {str(target)!r} is a directory; choose another name."
+        )
+    if not ours and not overwrite:
+        raise ForeignDirectoryError(
+            f"`{field}` = {rel!r}: {str(target)!r} exists and was not written by this study; "
+            "pass --overwrite (overwrite=True) to replace it, or choose another name."
+        )
+
+
+def _check_claim(path: Path, fingerprint: str, overwrite: bool, field: str):
+    """The marker found in ``path`` (None if new/empty); refuses foreign/other studies."""
+    check_location(path, field)
+    if not path.exists():
+        return None
+    marker = read_marker(path)
+    if marker is None:
+        if _entries(path) and not overwrite:
+            raise ForeignDirectoryError(
+                f"`{field}` = {str(path)!r} is not empty and was not made by geardyn (no "
+                f"{MARKER}); choose an empty or new directory, or pass --overwrite "
+                "(overwrite=True) to write geardyn's outputs into it (other files are kept)."
+            )
+        return None
+    if marker.get("role") != "results":
+        raise ForeignDirectoryError(
+            f"`{field}` = {str(path)!r} is a geardyn {marker.get('role')!r} folder, not a "
+            "results directory; choose another directory."
+        )
+    if marker.get("fingerprint") != fingerprint and not overwrite:
+        what = f"study {marker.get('study')!r} ({marker.get('kind')})" if marker.get(
+            "study") else "another study"  # fmt: skip
+        raise StoreMismatchError(
+            f"`{field}` = {str(path)!r} holds the results of {what}, fingerprint "
+            f"{_short(marker.get('fingerprint'))}, not of this one ({_short(fingerprint)}); "
+            "choose another directory, or pass --overwrite (overwrite=True) to replace "
+            "geardyn's outputs there."
+        )
+    return marker
+
+
+def claim_results_dir(path, fingerprint: str, *, overwrite: bool = False, outputs=(),
+                      command: str | None = None, field: str = "--out",
+                      **info) -> ResultsDir:  # fmt: skip
+    """Check, create, lock and mark a results directory, in that order.
+
+    Everything that can be refused is checked before the first byte is written: the
+    location (a regular file in the way, a read-only parent), the marker (a foreign
+    non-empty directory, another study) and every output path. Then the directory is
+    created, locked (:class:`DirLock`), re-checked under the lock and marked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results directory; a trusted location (``--out``), created if missing.
+    fingerprint : str
+        The study's fingerprint (:func:`study_fingerprint`).
+    overwrite : bool
+        Take over a foreign directory or one of another study: geardyn's outputs named in
+        ``outputs`` are replaced, other files are kept (see the module docs).
+    outputs : iterable of (name, field, is_folder)
+        Output names relative to ``path``, with the field that named them, checked with
+        :func:`safe_output_path` and against what exists.
+    command : str, optional
+        Shown to a second run that finds the directory locked.
+    **info
+        Extra JSON-ready entries for the marker (``study``, ``kind``, ...).
+
+    Returns
+    -------
+    ResultsDir
+        Locked; use it as a context manager to release the lock.
+
+    Raises
+    ------
+    OutputLocationError, ForeignDirectoryError, StoreMismatchError, DirectoryBusyError
+    """
+    path = Path(path)
+    outputs = list(outputs)
+    marker = _check_claim(path, fingerprint, overwrite, field)
+    for rel, f, folder in outputs:
+        _check_output(path, rel, f, folder, fingerprint, marker, overwrite)
+    _mkdir(path, field)
+    lock = DirLock(path, command).acquire()
+    try:
+        marker = _check_claim(path, fingerprint, overwrite, field)  # a run may have just ended
+        for rel, f, folder in outputs:
+            _check_output(path, rel, f, folder, fingerprint, marker, overwrite)
+        rd = ResultsDir(path, fingerprint, marker, lock, info)
+        try:
+            write_marker(path, "results", fingerprint, files=sorted(rd.files), **info)
+        except OSError as e:
+            raise OutputLocationError(f"`{field}` = {str(path)!r} cannot be written: "
+                                      f"{e.strerror or e}.") from None  # fmt: skip
+        return rd
+    except BaseException:
+        lock.release()
+        raise
+
+
+# -- the store --------------------------------------------------------------------------------
+def _legacy_store(path: Path) -> bool:
+    """A store made before markers existed: only manifest.json and tasks/*.npz."""
+    for e in _entries(path):
+        if e.name == "manifest.json" and e.is_file():
+            continue
+        if e.name == "tasks" and e.is_dir() and not e.is_symlink():
+            if all(t.suffix == ".npz" or t.name.startswith(_TMP) for t in e.iterdir()):
+                continue
+        return False
+    return True
+
+
+class Store:
+    """A resumable task store for one study (see the module docs).
+
+    Parameters
+    ----------
+    path : str or Path
+        Created if missing (with its parents).
+    fingerprint : str, optional
+        The study this store is for (:func:`tasks_fingerprint` or :func:`study_fingerprint`).
+        A store marked for another study is refused (:class:`StoreMismatchError`) unless
+        ``overwrite``. None: a store shared by several studies (``geardyn paper``), or just
+        opened to read; every task file is still checked against its task's fingerprint.
+    overwrite : bool
+        With a marker of another study (or an old store without a marker): delete its task
+        files and manifest (geardyn's own files only) and start afresh.
+    field : str
+        How the caller names the location, for messages.
+
+    Raises
+    ------
+    OutputLocationError
+        The location cannot be created or written (checked before any byte is written).
+    ForeignDirectoryError
+        A non-empty directory that is not a geardyn store (never written into).
+    StoreMismatchError
+        A store of another study, without ``overwrite``.
+    """
+
+    def __init__(self, path, fingerprint: str | None = None, *, overwrite: bool = False,
+                 field: str = "store"):  # fmt: skip
         self.path = Path(path)
         self.tasks_dir = self.path / "tasks"
-        self.tasks_dir.mkdir(parents=True, exist_ok=True)
+        self.fingerprint = fingerprint
+        self.field = field
+        marker = self.check(self.path, fingerprint, overwrite=overwrite, field=field)
+        _mkdir(self.tasks_dir, field)
+        self._lock = DirLock(self.path)
+        if marker is None or (fingerprint is not None and marker.get("fingerprint") not in
+                              (fingerprint, None)):  # fmt: skip
+            if marker is not None or overwrite:
+                self._clear()
+            try:
+                write_marker(self.path, "store", fingerprint)
+            except OSError as e:
+                raise OutputLocationError(f"`{field}` = {str(self.path)!r} cannot be "
+                                          f"written: {e.strerror or e}.") from None  # fmt: skip
+        self._probe()
         for d in (self.path, self.tasks_dir):
-            for stray in d.glob(".tmp-*"):  # left by a killed run
-                stray.unlink(missing_ok=True)
+            for stray in d.glob(_TMP + "*"):  # left by a killed run
+                if stray.is_file():
+                    stray.unlink(missing_ok=True)
+
+    @staticmethod
+    def check(path, fingerprint: str | None = None, *, overwrite: bool = False,
+              field: str = "store") -> dict | None:  # fmt: skip
+        """Refuse what :class:`Store` would refuse, writing nothing; returns the marker."""
+        path = Path(path)
+        check_location(path, field)
+        if not path.exists():
+            return None
+        marker = read_marker(path)
+        if marker is None:
+            if _entries(path) and not _legacy_store(path):
+                raise ForeignDirectoryError(
+                    f"`{field}` = {str(path)!r} is not empty and is not a geardyn store (no "
+                    f"{MARKER}); geardyn does not write into it: choose another directory."
+                )
+            return None
+        if marker.get("role") != "store":
+            raise ForeignDirectoryError(f"`{field}` = {str(path)!r} is a geardyn "
+                                        f"{marker.get('role')!r} folder, not a store.")  # fmt: skip
+        old = marker.get("fingerprint")
+        if fingerprint is not None and old is not None and old != fingerprint and not overwrite:
+            raise StoreMismatchError(
+                f"the results directory {str(path)!r} holds a different study (fingerprint "
+                f"{_short(old)}, this one {_short(fingerprint)}: other parameters or "
+                "settings); use a new directory, or delete it (or pass --overwrite) to start "
+                "again."
+            )
+        return marker
+
+    def _clear(self) -> None:
+        """Delete geardyn's own files of a store of another study (task files, manifest)."""
+        for f in self.tasks_dir.glob("*.npz"):
+            f.unlink(missing_ok=True)
+        (self.path / "manifest.json").unlink(missing_ok=True)
+
+    def _probe(self) -> None:
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=_TMP + "probe-", dir=self.tasks_dir)
+            os.close(fd)
+            os.unlink(tmp)
+        except OSError as e:
+            raise OutputLocationError(f"`{self.field}` = {str(self.tasks_dir)!r} is not "
+                                      f"writable: {e.strerror or e}.") from None  # fmt: skip
 
     def __repr__(self):
         return f"Store({str(self.path)!r}, finished={len(self.keys())})"
 
+    @contextmanager
+    def locked(self, command: str | None = None):
+        """Hold the store's lock (re-entrant); see :class:`DirLock`."""
+        if command and not self._lock.held:
+            self._lock.command = command
+        with self._lock:
+            yield self
+
     # -- manifest ---------------------------------------------------------------------------
     def write_manifest(self, info: dict) -> None:
         """Write ``manifest.json`` (atomically); the description of the study."""
-        self._atomic(self.path / "manifest.json",
-                     json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
+        _atomic(self.path / "manifest.json",
+                json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
 
     def manifest(self) -> dict:
         f = self.path / "manifest.json"
@@ -71,7 +738,7 @@ class Store:
 
     # -- tasks ------------------------------------------------------------------------------
     def _file(self, key: str) -> Path:
-        if not _KEY.match(key):
+        if not _KEY.fullmatch(key):
             raise GeardynError(f"task key {key!r} is not a safe file name")  # programming error
         return self.tasks_dir / f"{key}.npz"
 
@@ -87,7 +754,7 @@ class Store:
         arrays = {f"a_{k}": v for k, v in result.arrays.items()}
         np.savez(buf, fingerprint=np.array(result.fingerprint), key=np.array(result.key),
                  reason=np.array(result.reason, dtype=str), **arrays)  # fmt: skip
-        self._atomic(self._file(result.key), buf.getvalue())
+        _atomic(self._file(result.key), buf.getvalue())
 
     def load(self, key: str, fingerprint: str) -> TaskResult | None:
         """The stored result of task ``key``, or None when it is not finished.
@@ -112,14 +779,15 @@ class Store:
             reason = [str(r) for r in z["reason"]] if z["reason"].size else []
         return TaskResult(key, stored, arrays, reason)
 
-    def _atomic(self, target: Path, data: bytes) -> None:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=target.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+
+def _atomic(target: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=_TMP, dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

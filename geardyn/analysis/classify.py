@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import ParameterError, check_int, check_positive
+from ._kernels import column_ranges, first_period, greedy_clusters
 from .lyapunov import lyapunov_from_jacobians
 from .spectrum import harmonic_distortion, line_content
 
@@ -142,7 +143,7 @@ class SteadyState:
 
 def _scales(poincare, dense):
     src = dense if dense is not None and len(dense) else poincare
-    s = np.ptp(src, axis=0)
+    s = column_ranges(np.ascontiguousarray(src, dtype=float))
     if dense is None or not len(dense):
         s = np.maximum(s, np.max(np.abs(poincare), axis=0))
     top = float(s.max()) if s.size else 0.0
@@ -168,26 +169,17 @@ def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int 
     N = x.shape[0]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
     nmax = N // 3 if max_period is None else min(max_period, N - 1)
-    for n in range(1, nmax + 1):
-        if np.all(np.abs(x[n:] - x[:-n]) <= tol * s):
-            return n
-    return None
+    n = first_period(np.ascontiguousarray(x), np.ascontiguousarray(tol * s), int(nmax))
+    return n or None
 
 
 def distinct_points(poincare, *, tol: float = 1e-5, scale=None, cap: int = 2000) -> int:
     """Number of Poincare points that differ by more than tol * scale (greedy clusters)."""
     x = np.asarray(poincare, dtype=float)[-cap:]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
-    y = x / s
     # greedy in order: a point is a new cluster when no earlier cluster's first point is
-    # within tol; marking what each new one covers visits only the clusters' points
-    covered = np.zeros(len(y), dtype=bool)
-    count = 0
-    for i in range(len(y)):
-        if not covered[i]:
-            count += 1
-            covered[i:] |= np.max(np.abs(y[i:] - y[i]), axis=1) <= tol
-    return count
+    # within tol (compiled, see _kernels.greedy_clusters)
+    return int(greedy_clusters(np.ascontiguousarray(x / s), float(tol)))
 
 
 def classify_samples(
@@ -320,7 +312,8 @@ def _spectral(x, D, per_period, cols, s):
     src, n = (D, per_period) if D is not None else (x, 1)
     if src.shape[0] < 16:
         return {}
-    results = [line_content(src[:, c], n) for c in cols if np.ptp(src[:, c]) > 1e-3 * s[c]]
+    rng = column_ranges(np.ascontiguousarray(src))
+    results = [line_content(src[:, c], n) for c in cols if rng[c] > 1e-3 * s[c]]
     if not results:
         return {"spectral_lines": 0, "broadband": 0.0}
     return {
@@ -354,7 +347,7 @@ def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
 
 def _distortion(D, per_period, cols):
     """Largest distortion over the tested components that move."""
-    amp = np.ptp(D[:, cols], axis=0)
+    amp = column_ranges(np.ascontiguousarray(D))[cols]
     top = amp.max()
     if top == 0.0:
         return 0.0

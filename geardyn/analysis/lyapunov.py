@@ -21,6 +21,7 @@ tests check this independence to round-off.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -93,7 +94,7 @@ class LyapunovResult:
         )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _benettin(jac, Q0, r, logs):
     """QR iteration over ``jac`` (N, d, d) with ``k`` vectors; fills logs (n_blocks, k).
 
@@ -199,9 +200,7 @@ def lyapunov_from_jacobians(
     k = check_int("k", k, minimum=1)
     if k > d:
         raise ParameterError(f"`k` must be <= the state dimension {d} (got {k}).")
-    rng = np.random.default_rng(seed)
-    Q0, _ = np.linalg.qr(rng.standard_normal((d, d)))
-    Q0 = np.ascontiguousarray(Q0[:, :k])
+    Q0 = _initial_frame(d, k, int(seed))
     n_blocks = -(-J.shape[0] // r)
     logs = np.zeros((n_blocks, k))
     _benettin(J, Q0, r, logs)
@@ -213,6 +212,16 @@ def lyapunov_from_jacobians(
         exponent=float(exps[0]), exponents=exps, period=float(period),
         stderr=_block_stderr(logs[:, 0], iters), running=running, periods=N, renormalize=r,
     )  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _initial_frame(d: int, k: int, seed: int) -> np.ndarray:
+    """The random orthonormal frame of ``seed`` (d x k), computed once per (d, k, seed)."""
+    rng = np.random.default_rng(seed)
+    Q0, _ = np.linalg.qr(rng.standard_normal((d, d)))
+    Q0 = np.ascontiguousarray(Q0[:, :k])
+    Q0.flags.writeable = False  # shared by every call (the kernel copies it)
+    return Q0
 
 
 def _block_stderr(logs, iters, n_blocks=10) -> float:

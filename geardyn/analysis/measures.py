@@ -23,7 +23,8 @@ import math
 import numpy as np
 
 from .._validate import GeardynError
-from .spectrum import _per_period, harmonic_coefficients
+from ._kernels import signal_stats
+from .spectrum import _per_period
 
 __all__ = ["measures", "MEASURE_NAMES"]
 
@@ -39,18 +40,23 @@ MEASURE_NAMES = (
 )  # fmt: skip
 
 
-def _stats(prefix, x, n, t_first, omega, phi_h, a_key):
-    c = harmonic_coefficients(x, n, 1)
+def _stats(X, K, t_first, omega, phi_h) -> dict:
+    """Half range, mean, RMS and first harmonic of the columns p, y_g1, y_g2, dte of ``X``
+    (one compiled pass, :func:`geardyn.analysis._kernels.signal_stats`)."""
+    st, c1 = signal_stats(X, K)
     # phase in the convention of LinearResponse: x = mean + |X| sin(Omega t + phi_h + arg X)
-    X = 1j * c[1] * np.exp(-1j * (omega * t_first + phi_h))
-    alt = x - x.mean()
-    return {
-        a_key: 0.5 * float(x.max() - x.min()),
-        f"{prefix}_mean": float(x.mean()),
-        f"{prefix}_rms": float(math.sqrt(np.mean(alt * alt))),
-        f"{prefix}_h1": float(abs(X)),
-        f"{prefix}_h1_phase": float(np.angle(X)),
-    }
+    H = 1j * c1 * np.exp(-1j * (omega * t_first + phi_h))
+    out = {}
+    for c, (prefix, a_key) in enumerate(_SIGNALS):
+        out[a_key] = 0.5 * float(st[0, c] - st[1, c])
+        out[f"{prefix}_mean"] = float(st[2, c])
+        out[f"{prefix}_rms"] = float(st[3, c])
+        out[f"{prefix}_h1"] = float(abs(H[c]))
+        out[f"{prefix}_h1_phase"] = float(np.angle(H[c]))
+    return out
+
+
+_SIGNALS = (("p", "p_a"), ("y_g1", "y_g1a"), ("y_g2", "y_g2a"), ("dte", "dte_a"))
 
 
 def measures(trajectory) -> dict[str, float]:
@@ -90,10 +96,13 @@ def measures(trajectory) -> dict[str, float]:
         raise GeardynError(f"measures need >= 4 dense samples per period (got {n}).")
     s = tr.system
     t_first = float(tr.t[0])
-    out = {}
-    for name, key in (("p", "p_a"), ("y_g1", "y_g1a"), ("y_g2", "y_g2a"), ("dte", "dte_a")):
-        x = tr.dte if name == "dte" else tr.coordinate(name)
-        out.update(_stats(name, x, n, t_first, tr.omega, s.phi_h, key))
+    p = tr.coordinate("p")
+    X = np.empty((p.size, 4))
+    X[:, 0] = p
+    X[:, 1] = tr.coordinate("y_g1")
+    X[:, 2] = tr.coordinate("y_g2")
+    X[:, 3] = p + tr.static_te
+    out = _stats(X, p.size // n, t_first, tr.omega, s.phi_h)
     del out["dte_mean"]
     f = tr.mesh_force
     out["mesh_force_peak"] = float(f.max())

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import ParameterError
+from ._kernels import regime_spans
 
 __all__ = ["ContactRegime", "contact_regimes", "regimes_from_events", "zone_of"]
 
@@ -114,37 +115,27 @@ def regimes_from_events(events, *, n_elements: int, t0: float, t1: float, zone0,
 
 
 def _one(name, e, t0, t1, z, drive, periods):
-    if len(e):
-        # the log is authoritative: a Poincare sample within round-off of a boundary may
-        # give the wrong initial zone
-        z = int(e["from_zone"][0])
-    span = {-1: 0.0, 0: 0.0, 1: 0.0}
-    visited = {z}
-    t = t0
-    impacts = back = 0
-    for k in range(len(e)):
-        tk = min(max(float(e["t"][k]), t0), t1)
-        span[z] += tk - t
-        t = tk
-        z = int(e["to_zone"][k])
-        visited.add(z)
-        if z != 0:
-            impacts += 1
-            back += z == -drive
-    span[z] += t1 - t
-    T = t1 - t0
-    if visited == {drive}:
+    # the log is authoritative: a Poincare sample within round-off of a boundary may give
+    # the wrong initial zone (regime_spans starts from the first switch's from_zone)
+    cols = [np.ascontiguousarray(e[f] if len(e) else (), dtype=dt) for f, dt in
+            (("t", np.float64), ("to_zone", np.int64), ("from_zone", np.int64))]  # fmt: skip
+    spans, visited, impacts, back = regime_spans(*cols, float(t0), float(t1), int(z),
+                                                 int(drive))  # fmt: skip
+    span = {-1: spans[0], 0: spans[1], 1: spans[2]}
+    if visited[drive + 1] and visited.sum() == 1:
         regime = "no impact"
-    elif -drive in visited:
+    elif visited[-drive + 1]:
         regime = "double-sided impact"
-    elif drive in visited:
+    elif visited[drive + 1]:
         regime = "single-sided impact"
     else:
         regime = "no contact"
+    T = t1 - t0
     return ContactRegime(
-        element=name, regime=regime, drive_side=drive, drive=span[drive] / T, free=span[0] / T,
-        back=span[-drive] / T, impacts_per_period=impacts / periods,
-        back_impacts_per_period=back / periods, switches=len(e),
+        element=name, regime=regime, drive_side=drive, drive=float(span[drive] / T),
+        free=float(span[0] / T), back=float(span[-drive] / T),
+        impacts_per_period=impacts / periods, back_impacts_per_period=back / periods,
+        switches=len(e),
     )  # fmt: skip
 
 

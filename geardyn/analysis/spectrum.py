@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import GeardynError, ParameterError, check_int
+from ._kernels import hann, line_stats
 
 __all__ = [
     "Spectrum",
@@ -153,26 +154,15 @@ def line_content(
     x, per_period = _as_signal(x, per_period)
     x = x - x.mean()
     M = x.size
-    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(M) / M)
+    w = hann(M)
     P = np.abs(np.fft.rfft(x * w)) ** 2
     P[0] = 0.0
     total = P.sum()
     if total == 0.0 or M < 8:
         return 0, 0.0
-    n = P.size
-    pad = np.pad(P, halfwidth, mode="reflect")
-    from numpy.lib.stride_tricks import sliding_window_view
-
-    left = np.concatenate([[0.0], P[:-1]])
-    right = np.concatenate([P[1:], [0.0]])
-    cand = np.flatnonzero((P >= left) & (P >= right) & (P > floor * P.max()))
-    # the running median only at the candidate maxima (the costly part; same result)
-    med = np.median(sliding_window_view(pad, 2 * halfwidth + 1)[cand], axis=1)
-    idx = cand[P[cand] > contrast * med]
-    covered = np.zeros(n, dtype=bool)
-    for j in idx:
-        covered[max(0, j - 2) : j + 3] = True
-    return int(idx.size), float(P[~covered].sum() / total)
+    # the running median only at the candidate maxima (compiled, see _kernels.line_stats)
+    lines, broadband = line_stats(P, float(contrast), float(floor), int(halfwidth))
+    return int(lines), float(broadband)
 
 
 def spectrum(trajectory, observable: str = "p", *, window: str = "rect", periods=None) -> Spectrum:

@@ -31,6 +31,7 @@ from ..analysis import (
     lyapunov_from_jacobians,
     measures,
 )
+from ..analysis._kernels import column_ranges
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
@@ -233,7 +234,7 @@ def recurrence_residual(tr, max_period: int = 64, enough: float = 0.0) -> float:
     x = np.asarray(tr.poincare, dtype=float)
     N = x.shape[0]
     dense = tr.dense if tr.dense is not None and len(tr.dense) else x
-    s = np.ptp(dense, axis=0)
+    s = column_ranges(np.ascontiguousarray(dense, dtype=float))
     top = float(s.max()) if s.size else 0.0
     if N < 2 or top == 0.0:
         return 0.0

@@ -39,7 +39,7 @@ import numpy as np
 from .._validate import ParameterError, check_int, check_positive
 from ._kernels import column_ranges, first_period, greedy_clusters
 from .lyapunov import lyapunov_from_jacobians
-from .spectrum import harmonic_distortion, line_content
+from .spectrum import harmonic_distortion, line_content_columns
 
 __all__ = ["CLASSES", "SteadyState", "classify", "classify_samples", "poincare_period",
            "distinct_points"]  # fmt: skip
@@ -313,7 +313,8 @@ def _spectral(x, D, per_period, cols, s):
     if src.shape[0] < 16:
         return {}
     rng = column_ranges(np.ascontiguousarray(src))
-    results = [line_content(src[:, c], n) for c in cols if rng[c] > 1e-3 * s[c]]
+    moving = [c for c in cols if rng[c] > 1e-3 * s[c]]
+    results = line_content_columns(src[:, moving], n) if moving else []
     if not results:
         return {"spectral_lines": 0, "broadband": 0.0}
     return {

@@ -24,6 +24,7 @@ __all__ = [
     "harmonic_coefficients",
     "harmonic_distortion",
     "line_content",
+    "line_content_columns",
     "spectrum",
 ]
 
@@ -152,17 +153,31 @@ def line_content(
         Fraction of the alternating energy outside the main lobes of the lines (0..1).
     """
     x, per_period = _as_signal(x, per_period)
-    x = x - x.mean()
-    M = x.size
-    w = hann(M)
-    P = np.abs(np.fft.rfft(x * w)) ** 2
+    return line_content_columns(x[:, None], per_period, contrast=contrast, floor=floor,
+                                halfwidth=halfwidth)[0]  # fmt: skip
+
+
+def line_content_columns(X, per_period: int = 1, *, contrast: float = 1e3,
+                         floor: float = 1e-6, halfwidth: int = 16) -> list[tuple[int, float]]:
+    """:func:`line_content` of every column of ``X`` (shape (M, m)), with one FFT call."""
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2:
+        raise ParameterError(f"`X` must be two-dimensional (got shape {X.shape}).")
+    for c in range(X.shape[1]):  # the checks of a one-column signal
+        _as_signal(X[:, c], per_period)
+    M = X.shape[0]
+    Xc = X - X.mean(axis=0)
+    P = np.abs(np.fft.rfft(Xc * hann(M)[:, None], axis=0)) ** 2
     P[0] = 0.0
-    total = P.sum()
-    if total == 0.0 or M < 8:
-        return 0, 0.0
-    # the running median only at the candidate maxima (compiled, see _kernels.line_stats)
-    lines, broadband = line_stats(P, float(contrast), float(floor), int(halfwidth))
-    return int(lines), float(broadband)
+    out = []
+    for c in range(X.shape[1]):
+        Pc = np.ascontiguousarray(P[:, c])
+        if Pc.sum() == 0.0 or M < 8:
+            out.append((0, 0.0))
+            continue
+        lines, bb = line_stats(Pc, float(contrast), float(floor), int(halfwidth))
+        out.append((int(lines), float(bb)))
+    return out
 
 
 def spectrum(trajectory, observable: str = "p", *, window: str = "rect", periods=None) -> Spectrum:

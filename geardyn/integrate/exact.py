@@ -273,6 +273,16 @@ def _project_mirror(x):
     x[4] = -v
 
 
+def _phasor_table(omega_h, omega_T, t):
+    """exp(i Omega_h t_j) and exp(i Omega_T t_j), shape (2, len(t)) (one exponential per
+    sample when the two frequencies are equal, as they are unless a torque excitation
+    has its own frequency)."""
+    out = np.empty((2, len(t)), complex)
+    out[0] = np.exp(1j * omega_h * t)
+    out[1] = out[0] if omega_T == omega_h else np.exp(1j * omega_T * t)
+    return out
+
+
 def _exp_table(lam, valid, t):
     """exp(lambda_k t_j) per regime, time and mode; only the regimes that exist (with one
     switching element of three, 3 of the 27 regime slots) are computed, the others are 1."""
@@ -299,7 +309,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     tj[-1] = job.T
     grid_ok = bool(np.max(np.abs(lam.real)) * job.T < 600.0)
     Lg = _exp_table(lam, valid, tj) if grid_ok else np.ones((1, 1, 1), complex)
-    Pg = np.stack([np.exp(1j * job.omega_h * tj), np.exp(1j * job.omega_T * tj)])
+    Pg = _phasor_table(job.omega_h, job.omega_T, tj)
     # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
     # for a zero mode), so the kernel divides nothing
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -349,7 +359,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     # the same at the dense sample times j T / n_dense
     td = np.arange(job.n_dense) * (job.T / max(job.n_dense, 1))
     Ld = _exp_table(lam, valid, td) if grid_ok and job.n_dense else np.ones((1, 1, 1), complex)
-    Pd = np.stack([np.exp(1j * job.omega_h * td), np.exp(1j * job.omega_T * td)])
+    Pd = _phasor_table(job.omega_h, job.omega_T, td)
     out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg, Ld, Pd)
     return _remember(memo, (job.T, job.n_dense), out, 8)
 

@@ -37,7 +37,22 @@ class CoreArrays(NamedTuple):
 
 
 def core_arrays(system: GearRotorSystem) -> CoreArrays:
-    """The arrays the kernels need, in contiguous float64 / int64."""
+    """The arrays the kernels need, in contiguous float64 / int64.
+
+    Computed once per system object (systems are immutable; a sweep over Omega runs every
+    point on one) and shared: the arrays are read-only.
+    """
+    hit = system.__dict__.get("_core_arrays")
+    if hit is None:
+        hit = _core_arrays(system)
+        for a in hit:
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+        system.__dict__["_core_arrays"] = hit  # (a frozen dataclass: not through setattr)
+    return hit
+
+
+def _core_arrays(system: GearRotorSystem) -> CoreArrays:
     M, C, K = system.matrices()
     F0, Fh, FT = system.forcing()
     Mi = np.linalg.inv(M)

@@ -20,6 +20,7 @@ with p = x + y_g1 - y_g2 - e (eq. 2a), the dynamic minus the static transmission
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -346,21 +347,21 @@ class GearRotorSystem:
         return dataclasses.replace(self, **changes)
 
     # -- derived views -----------------------------------------------------------------------
-    @property
+    @functools.cached_property
     def dofs(self) -> tuple[str, ...]:
         """Active coordinates, in the order of eq. (3a)."""
         return tuple(c for c in COORDINATES if c not in self.clamp)
 
-    @property
+    @functools.cached_property
     def n_dof(self) -> int:
         return len(self.dofs)
 
-    @property
+    @functools.cached_property
     def state_names(self) -> tuple[str, ...]:
         """Names of the first-order state: displacements, then velocities."""
         return self.dofs + tuple(f"{c}_dot" for c in self.dofs)
 
-    @property
+    @functools.cached_property
     def _index(self) -> list[int]:
         return [COORDINATES.index(c) for c in self.dofs]
 
@@ -382,7 +383,7 @@ class GearRotorSystem:
         FT = np.array([0.0, 0.0, self.FaT])[self._index]
         return F0, Fh, FT
 
-    @property
+    @functools.cached_property
     def elements(self):
         """One :class:`~geardyn.model.elements.Element` per active coordinate."""
         law = {
@@ -393,12 +394,12 @@ class GearRotorSystem:
         }
         return tuple(law[c]() for c in self.dofs)
 
-    @property
+    @functools.cached_property
     def is_piecewise_linear(self) -> bool:
         """True when every element is linear or a dead zone (the exact solver applies)."""
         return all(e.is_piecewise_linear for e in self.elements)
 
-    @property
+    @functools.cached_property
     def is_linear(self) -> bool:
         return not any(e.switches for e in self.elements)
 

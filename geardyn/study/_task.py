@@ -109,7 +109,11 @@ class Settings:
         check_int("settle", self.settle, minimum=0)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        hit = self.__dict__.get("_dict")  # frozen: computed once (fingerprints ask per task)
+        if hit is None:
+            hit = asdict(self)
+            self.__dict__["_dict"] = hit
+        return dict(hit)
 
 
 @dataclass(frozen=True)
@@ -390,8 +394,12 @@ def system_identity(system) -> dict:
     """Everything a result depends on about a system, as strings (floats by exact repr):
     its parameters, its physical scale (the *_um / *_N measures depend on it) and the code
     digests of its custom laws. The one definition behind every study fingerprint."""
-    return {**{k: repr(v) for k, v in system.parameters().items()},
-            "scale": repr(system.scale), **_law_digests(system)}  # fmt: skip
+    hit = system.__dict__.get("_identity")  # systems are immutable: computed once each
+    if hit is None:
+        hit = {**{k: repr(v) for k, v in system.parameters().items()},
+               "scale": repr(system.scale), **_law_digests(system)}  # fmt: skip
+        system.__dict__["_identity"] = hit
+    return dict(hit)
 
 
 def _law_digests(system) -> dict:

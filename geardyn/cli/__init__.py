@@ -8,16 +8,23 @@ Errors: a user mistake (unknown preset, bad value, bad option) is reported as on
 ``error: ...`` on stderr with exit status 2, never a traceback. That holds for every
 :class:`geardyn.GeardynError` (including :class:`geardyn.ParameterError`) raised inside a
 command and for every click usage error, at any depth of subcommands. Anything else is a
-bug and keeps its traceback.
+bug: one line ``internal error: ...; please report`` with exit status 1 (set the
+environment variable ``GEARDYN_DEBUG=1`` to see the traceback). Ctrl-C outside a command's
+own handling exits with status 130.
 """
 
 from __future__ import annotations
+
+import os
 
 import click
 
 from .._validate import GeardynError
 
-__all__ = ["CliError", "GeardynGroup", "main"]
+__all__ = ["CliError", "GeardynGroup", "InternalError", "main"]
+
+#: set (to anything but "" or "0") to re-raise unexpected exceptions with their traceback
+DEBUG_ENV = "GEARDYN_DEBUG"
 
 
 def _one_line(text: str) -> str:
@@ -31,6 +38,29 @@ class CliError(click.ClickException):
 
     def show(self, file=None) -> None:
         click.echo(f"error: {_one_line(self.message)}", err=True)
+
+
+class InternalError(click.ClickException):
+    """A bug, shown as a single ``internal error: ...; please report`` line (exit status 1)."""
+
+    exit_code = 1
+
+    def show(self, file=None) -> None:
+        click.echo(f"internal error: {_one_line(self.message)}; please report it (set "
+                   f"{DEBUG_ENV}=1 for the traceback).", err=True)  # fmt: skip
+
+
+class Interrupted(click.ClickException):
+    """Ctrl-C: one line, exit status 130."""
+
+    exit_code = 130
+
+    def show(self, file=None) -> None:
+        click.echo("interrupted.", err=True)
+
+
+def _debug() -> bool:
+    return os.environ.get(DEBUG_ENV, "") not in ("", "0")
 
 
 def _usage_message(e: click.UsageError) -> str:
@@ -60,6 +90,14 @@ class GeardynGroup(click.Group):
             raise CliError(e.format_message()) from e
         except GeardynError as e:
             raise CliError(str(e)) from e
+        except (click.exceptions.Exit, click.Abort, SystemExit):
+            raise
+        except KeyboardInterrupt as e:
+            raise Interrupted("") from e
+        except Exception as e:  # noqa: BLE001 -- a bug: one line, not a traceback
+            if _debug():
+                raise
+            raise InternalError(f"{type(e).__name__}: {e}") from e
 
 
 def _version() -> str:

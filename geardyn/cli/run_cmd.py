@@ -21,33 +21,40 @@ __all__ = ["run_cmd"]
 _MAP_LAYERS = ("class", "lyapunov", "regime_p", "regime_y_g1", "regime_y_g2")
 
 
-def _figures(res, paths) -> list:
+def _figure(res, i):
+    """The i-th figure of ``output.figures`` (saved by :func:`run_study` under its lock)."""
     kind, r = res.study.kind, res.result
-    done = []
-    for i, path in enumerate(paths):
-        if kind == "sweep":
-            from ..plot.response import plot_response
+    if kind == "sweep":
+        from ..plot.response import plot_response
 
-            fig = plot_response(r, res.study.output.get("measure", "p_a"))
-        elif kind == "bifurcation":
-            from ..plot.response import plot_bifurcation
+        return plot_response(r, res.study.output.get("measure", "p_a"))
+    if kind == "bifurcation":
+        from ..plot.response import plot_bifurcation
 
-            fig = plot_bifurcation(r)
-        elif kind == "map":
-            from ..plot.response import plot_regime_map
+        return plot_bifurcation(r)
+    if kind == "map":
+        from ..plot.response import plot_regime_map
 
-            fig = plot_regime_map(r, _MAP_LAYERS[i % len(_MAP_LAYERS)])
-        else:
-            from ..plot.trajectory import plot_trajectory
+        return plot_regime_map(r, _MAP_LAYERS[i % len(_MAP_LAYERS)])
+    from ..plot.trajectory import plot_trajectory
 
-            fig = plot_trajectory(r, res.steady)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        done.append(path)
-    return done
+    return plot_trajectory(r, res.steady)
 
 
-@click.command("run")
+#: exit statuses of ``geardyn run`` (also in its --help and the README)
+EXIT_DONE, EXIT_INTERNAL, EXIT_USER, EXIT_FAILED_POINTS, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+@click.command("run", epilog="""\b
+Exit status:
+  0    done, every point SUCCESS
+  1    internal error (a bug: one line; GEARDYN_DEBUG=1 shows the traceback)
+  2    user error: one 'error:' line naming the field (study file, option, output
+       directory refused: foreign, another study, locked, read-only)
+  3    done, but some points did not reach SUCCESS (all points are kept; see the
+       'points:' line and the status variable of the NetCDF)
+  130  interrupted (Ctrl-C); finished tasks are kept, rerun to resume
+""")
 @click.argument("study_file", metavar="STUDY.toml", type=click.Path(dir_okay=False))
 @click.option(
     "--scheduler",
@@ -60,14 +67,21 @@ def _figures(res, paths) -> list:
     "-j",
     type=click.IntRange(min=1),
     default=None,
-    help="Local worker processes (default: run.workers of the file, else all cores).",
+    help="Local worker threads (default: run.workers of the file, else all cores).",
 )
 @click.option(
     "--out",
     "out_dir",
     type=click.Path(file_okay=False),
     default=None,
-    help="Results directory (default: output.dir of the file, else the study name).",
+    help="Results directory, anywhere (default: output.dir of the file, else the study "
+    "name, relative to the current directory).",
+)
+@click.option(
+    "--overwrite",
+    is_flag=True,
+    help="Take over a results directory without geardyn's marker or of another study: "
+    "its store and the outputs this study names are replaced; other files are kept.",
 )
 @click.option(
     "--progress/--no-progress",
@@ -76,30 +90,37 @@ def _figures(res, paths) -> list:
     help="Progress bar with ETA on stderr.",
 )
 @click.option("--check", is_flag=True, help="Only validate the study file and exit.")
-def run_cmd(study_file, scheduler, workers, out_dir, progress, check) -> None:  # fmt: skip
+def run_cmd(study_file, scheduler, workers, out_dir, overwrite, progress, check) -> None:
     """Run the study described by STUDY.toml (simulate, sweep, bifurcation or map).
+
+    Every output name of the file stays inside the results directory; the study file, the
+    directory (geardyn's marker, the study fingerprint, the lock) and every output are
+    checked before anything is computed or written.
 
     Example: geardyn run examples/sweep.toml --workers 2 --out results/
     """
     from ..study import load_study, run_study
-    from ..study.run import figure_paths
 
     study = load_study(study_file)
     if check:
         click.echo(f"{study_file}: valid {study.kind} study {study.name!r} on {study.system}")
         return
+    command = " ".join(["geardyn run", study_file] + (["--out", out_dir] if out_dir else []))
     try:
         res = run_study(study, workers=workers, scheduler=scheduler, out=out_dir,
-                        progress=progress)  # fmt: skip
+                        progress=progress, overwrite=overwrite, figures=_figure,
+                        command=command)  # fmt: skip
     except KeyboardInterrupt:
         where = study.out_dir(out_dir) / "store"
         click.echo(f"interrupted: finished tasks are kept in {where}; run the same command "
                    "again to compute only the missing ones.", err=True)  # fmt: skip
-        raise SystemExit(130) from None
-    figs = _figures(res, figure_paths(study, out_dir))
+        raise SystemExit(EXIT_INTERRUPTED) from None
     for line in res.summary():
         click.echo(line)
+    click.echo(res.status_line())
     for name, path in res.files.items():
-        click.echo(f"{name}: {path}")
-    for path in figs:
-        click.echo(f"figure: {path}")
+        click.echo(f"{name.split()[0]}: {path}")
+    if res.failed:
+        click.echo(f"warning: {res.failed} point(s) did not reach SUCCESS; every point is "
+                   f"kept (exit status {EXIT_FAILED_POINTS}).", err=True)  # fmt: skip
+        raise SystemExit(EXIT_FAILED_POINTS)

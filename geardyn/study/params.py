@@ -17,6 +17,18 @@ Derived parameters (:data:`DERIVED`)
 ``Fah_ratio``
     F_ah / F_m, the excitation-to-load ratio of section 5.3.1 (Figs 23-24): sets
     F_ah = value * F_m of the system being varied.
+
+Caps (:data:`CAPS`)
+-------------------
+So that no study can exhaust memory or run without bound by mistake, the sizes that set the
+work are capped, and checked before any array or task is built: at most
+:data:`MAX_VALUES` = 100,000 values on one axis (points of a sweep), :data:`MAX_CELLS` =
+100,000 cells of a map, frequencies ``omega``/``omega_T`` in [:data:`OMEGA_MIN`,
+:data:`OMEGA_MAX`] = [1e-3, 1e3] (dimensionless, in units of omega_n; the paper's range is
+0.1-3), and for the solver settings of a study ``transient`` <= 10**8 periods,
+``periods`` <= 10**6, ``per_period`` <= 4096, ``periods * per_period`` <= 10**7 samples per
+point, ``max_events`` and ``chatter`` <= 10**9. A bigger study is split into several
+(e.g. one per range of Omega, each with its own results directory).
 """
 
 from __future__ import annotations
@@ -28,8 +40,20 @@ import numpy as np
 from .._validate import ParameterError
 from ..model.system import DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
-__all__ = ["DERIVED", "SOLVER_PARAMETERS", "allowed_parameters", "apply", "check_parameter",
-           "parse_values"]  # fmt: skip
+__all__ = ["CAPS", "DERIVED", "MAX_CELLS", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
+           "SOLVER_PARAMETERS", "allowed_parameters", "apply", "check_cells", "check_frequency",
+           "check_settings_caps", "check_parameter", "parse_values"]  # fmt: skip
+
+#: most values on one axis of a study (points of a sweep)
+MAX_VALUES = 100_000
+#: most cells of a regime map
+MAX_CELLS = 100_000
+#: bounds of a dimensionless excitation frequency (units of omega_n)
+OMEGA_MIN, OMEGA_MAX = 1e-3, 1e3
+#: upper bounds of the solver settings of a study (see the module docs)
+CAPS = {"transient": 10**8, "periods": 10**6, "per_period": 4096, "max_events": 10**9,
+        "chatter": 10**9, "settle": 10**8, "samples": 10**7}  # fmt: skip
+_SPLIT = "split the study into several (e.g. one per range of values)"
 
 #: frequencies passed to simulate, not system fields
 SOLVER_PARAMETERS = ("omega", "omega_T")
@@ -93,11 +117,19 @@ def parse_values(name: str, values) -> np.ndarray:
         num = values["num"]
         if isinstance(num, bool) or not isinstance(num, (int, np.integer)) or num < 1:
             raise ParameterError(f"`{name}.num` must be an integer >= 1 (got {num!r}).")
-        values = np.linspace(float(values["start"]), float(values["stop"]), int(num))
+        _check_count(f"{name}.num", int(num))
+        start = finite_scalar(f"{name}.start", values["start"])
+        stop = finite_scalar(f"{name}.stop", values["stop"])
+        values = np.linspace(start, stop, int(num))
+    elif hasattr(values, "__len__") and not isinstance(values, (str, bytes)):
+        _check_count(name, len(values))
+    if isinstance(values, (str, bytes)) or _has_text(values):
+        raise ParameterError(f"`{name}` values must be numbers (got {_brief(values)}).")
     try:
         arr = np.asarray(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ParameterError(f"`{name}` values must be numbers (got {values!r}).") from None
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raise ParameterError(f"`{name}` values must be numbers (got {_brief(values)}).") from None
+    _check_count(name, arr.size)
     if arr.size == 0:
         raise ParameterError(f"`{name}` needs at least one value (got none).")
     if not np.all(np.isfinite(arr)):
@@ -107,7 +139,66 @@ def parse_values(name: str, values) -> np.ndarray:
         raise ParameterError(f"`{name}` values must be distinct (got {arr}).")
     if name in SOLVER_PARAMETERS and arr[0] <= 0:
         raise ParameterError(f"`{name}` values must be > 0 (got {arr[0]:g}).")
+    if name in SOLVER_PARAMETERS:
+        check_frequency(name, arr[0])
+        check_frequency(name, arr[-1])
     return arr
+
+
+def _brief(values) -> str:
+    text = repr(values)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _has_text(values) -> bool:
+    return isinstance(values, (list, tuple)) and any(
+        isinstance(v, (str, bytes, bool)) for v in values)  # fmt: skip
+
+
+def _check_count(name: str, n: int) -> None:
+    if n > MAX_VALUES:
+        raise ParameterError(
+            f"`{name}`: {n:,} values is more than the cap of {MAX_VALUES:,} points per "
+            f"axis; {_SPLIT}."
+        )
+
+
+def check_cells(nx: int, ny: int, name: str = "map") -> None:
+    """Refuse a map of more than :data:`MAX_CELLS` cells (before any task is built)."""
+    if nx * ny > MAX_CELLS:
+        raise ParameterError(
+            f"`{name}`: {nx:,} x {ny:,} = {nx * ny:,} cells is more than the cap of "
+            f"{MAX_CELLS:,} cells; {_SPLIT}."
+        )
+
+
+def check_frequency(name: str, value) -> float:
+    """``value`` as a float in [:data:`OMEGA_MIN`, :data:`OMEGA_MAX`] (a dimensionless
+    excitation frequency; outside it the forcing is not physical for this model)."""
+    v = finite_scalar(name, value)
+    if not OMEGA_MIN <= v <= OMEGA_MAX:
+        raise ParameterError(
+            f"`{name}` must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (got {v:g}): a dimensionless "
+            "excitation frequency in units of omega_n (the paper's range is 0.1-3)."
+        )
+    return v
+
+
+def check_settings_caps(settings: dict, where: str = "") -> None:
+    """Refuse solver settings above :data:`CAPS` (integers only; the types are checked by
+    :class:`~geardyn.study._task.Settings`)."""
+    for k, cap in CAPS.items():
+        v = settings.get(k)
+        if isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > cap:
+            raise ParameterError(f"`{where}{k}` must be <= {cap:,} (got {v:,}); {_SPLIT}.")
+    per, n = settings.get("per_period", 64), settings.get("periods", 64)
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in (per, n)) and \
+            per * n > CAPS["samples"]:  # fmt: skip
+        raise ParameterError(
+            f"`{where}periods` x `{where}per_period` = {n:,} x {per:,} = {n * per:,} samples "
+            f"per point is more than the cap of {CAPS['samples']:,}; keep fewer periods or "
+            "fewer samples per period."
+        )
 
 
 def is_array(value) -> bool:
@@ -120,9 +211,12 @@ def is_array(value) -> bool:
 
 
 def finite_scalar(name: str, value) -> float:
+    """``value`` as a finite float (a Python or numpy number; text and bool refused)."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise ParameterError(f"`{name}` must be a number (got {value!r}).")
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"`{name}` must be a number (got {value!r}).") from None
     if not math.isfinite(v):
         raise ParameterError(f"`{name}` must be finite (got {value!r}).")

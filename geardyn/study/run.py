@@ -2,12 +2,22 @@
 
 Results directory (``Study.out_dir``)::
 
-    store/            resumable task store (geardyn.study.storage): rerun to resume
-    <output.netcdf>   the assembled dataset (default <name>.nc, NetCDF-4)
-    <output.zarr>     the same as Zarr (optional; Zarr format 2, whose string type is
-                      specified, unlike Zarr 3's)
+    .geardyn-study.json  marker: the study fingerprint and the files this study wrote
+    .geardyn-lock        held (fcntl.flock) while a run writes; names the holder
+    store/               resumable task store (geardyn.study.storage): rerun to resume
+    <output.netcdf>      the assembled dataset (default <name>.nc, NetCDF-4)
+    <output.zarr>        the same as Zarr (optional; Zarr format 2, whose string type is
+                         specified, unlike Zarr 3's), with geardyn's marker inside
+    <output.figures>     drawn by the caller's ``figures`` hook (``geardyn run``), which
+                         sits above the plotting layer
 
-Figures are drawn by the CLI (``geardyn run``), which sits above the plotting layer.
+Safety (:mod:`geardyn.study.storage`): every output name stays inside the results
+directory; the location, the marker (a foreign directory, another study) and every output
+are checked before the first byte is written; the directory is locked while the run writes;
+outputs are written to a temporary name and renamed into place. ``overwrite=True`` lets a
+run take over a directory without a marker or of another study: the store's task files and
+manifest, and the outputs this study names, are replaced; other files are never touched, and
+a folder in the place of the Zarr output that geardyn did not make is refused even then.
 """
 
 from __future__ import annotations
@@ -15,6 +25,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +34,9 @@ from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, clean_attr
+from ._task import STATUS_NAMES
 from .maps import regime_map
+from .storage import STORE_DIR, Store, check_results_dir, claim_results_dir, safe_output_path
 from .studyfile import Study
 from .sweep import bifurcation_diagram, sweep
 
@@ -39,6 +52,26 @@ class StudyResult:
     stats: dict
     files: dict = field(default_factory=dict)
     steady: object = None  # SteadyState of a "simulate" study
+    dataset: object = None  # the xarray Dataset written to the NetCDF file
+
+    def status_counts(self) -> dict:
+        """``{status name: points}`` over every point (``SUCCESS``, ``CHATTER``, ``ERROR``,
+        ...), most frequent first."""
+        if self.study.kind == "simulate":
+            return {self.result.status.name: 1}
+        sw = self.result.sweep if hasattr(self.result, "sweep") else self.result
+        codes, n = np.unique(np.asarray(sw.data["status"]).ravel(), return_counts=True)
+        counts = {STATUS_NAMES.get(int(c), f"status {int(c)}"): int(k) for c, k in zip(codes, n)}
+        return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+    @property
+    def failed(self) -> int:
+        """Points whose status is not ``SUCCESS`` (kept in the results all the same)."""
+        return sum(n for k, n in self.status_counts().items() if k != "SUCCESS")
+
+    def status_line(self) -> str:
+        """``"points: 38 SUCCESS, 2 CHATTER"``."""
+        return "points: " + ", ".join(f"{n} {k}" for k, n in self.status_counts().items())
 
     def summary(self) -> list[str]:
         """Lines for the terminal: counts per class, jumps found, time."""
@@ -96,8 +129,9 @@ def trajectory_dataset(tr, steady, settings):
 
 
 def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress: bool = True,
-              executor=None) -> StudyResult:  # fmt: skip
-    """Run ``study`` (resuming from its store) and write its NetCDF / Zarr files.
+              executor=None, overwrite: bool = False, figures=None,
+              command: str | None = None) -> StudyResult:  # fmt: skip
+    """Run ``study`` (resuming from its store) and write its NetCDF / Zarr files and figures.
 
     Parameters
     ----------
@@ -105,14 +139,78 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
         Override ``run.workers`` / ``run.scheduler`` of the file.
     out : str or Path, optional
         Results directory (default: ``output.dir`` of the file, else the study name).
+    overwrite : bool
+        Take over a results directory without geardyn's marker or of another study (see
+        the module docs for what is replaced; unknown files are never deleted).
+    figures : callable, optional
+        ``figures(result, i)`` returns the figure (anything with ``savefig(path)``) for the
+        i-th entry of ``output.figures``; saved inside the results directory under its lock.
+    command : str, optional
+        Shown to a second run that finds the directory locked.
+
+    Returns
+    -------
+    StudyResult
+        ``files`` maps ``"netcdf"``, ``"zarr"`` and ``"figure i"`` to the paths written.
+
+    Raises
+    ------
+    OutputLocationError, ForeignDirectoryError, StoreMismatchError, DirectoryBusyError
+        Before anything is computed or written (:mod:`geardyn.study.storage`).
     """
     out_dir = study.out_dir(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    fp = study.fingerprint()
+    outputs = study.outputs()
+    field = "--out" if out is not None else ("output.dir" if study.output.get("dir")
+                                               else "name")  # fmt: skip
+    # every check before the first byte: paths, the store, then the directory and outputs
+    for rel, f, _ in outputs:
+        safe_output_path(out_dir, rel, f)
+    check_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field)
+    store_path = out_dir / STORE_DIR
+    if study.kind != "simulate":
+        Store.check(store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")
+    with claim_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field,
+                           command=command, study=study.name, kind=study.kind) as rd:  # fmt: skip
+        store = None if study.kind == "simulate" else Store(
+            store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")  # fmt: skip
+        res = _run(study, workers, scheduler, executor, store, progress)
+        _write(res, rd, figures)
+    return res
+
+
+def _write(res: StudyResult, rd, figures) -> None:
+    study, out_dir = res.study, rd.path
+    ds = res.dataset
+    rel = {f: n for n, f, _ in study.outputs() if f != "output.figures"}
+    res.files["netcdf"] = rd.write_file(out_dir / rel["output.netcdf"],
+                                        lambda tmp: write_netcdf(ds, tmp))  # fmt: skip
+    if "output.zarr" in rel:
+        res.files["zarr"] = rd.write_tree(
+            out_dir / rel["output.zarr"],
+            lambda tmp: ds.to_zarr(tmp, mode="w-", zarr_format=2, consolidated=True))  # fmt: skip
+    if figures is not None:
+        for i, name in enumerate(study.output.get("figures", [])):
+            fig = figures(res, i)
+            res.files[f"figure {i}"] = rd.write_file(out_dir / name, partial(fig.savefig, dpi=120))
+            _close(fig)
+
+
+def _close(fig) -> None:
+    try:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    except (ImportError, TypeError, AttributeError):  # not a matplotlib figure
+        pass
+
+
+def _run(study: Study, workers, scheduler, executor, store, progress) -> StudyResult:
     workers = workers if workers is not None else study.workers
     scheduler = scheduler if scheduler is not None else study.scheduler
     p, s = study.plan, study.settings
     common = dict(settings=s, workers=workers, scheduler=scheduler, executor=executor,
-                  store=out_dir / "store", progress=progress, y0=p.get("y0"))  # fmt: skip
+                  store=store, progress=progress, y0=p.get("y0"))  # fmt: skip
     steady = None
     if study.kind == "simulate":
         result, steady, stats = _simulate(study, progress)
@@ -134,18 +232,14 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
         result = regime_map(study.system, p["x"], p["y"], warm_start=ws, **common, **p["fixed"])
         stats, ds = result.stats, result.to_xarray()
     ds.attrs.update(study_name=study.name, study_file=str(study.source),
-                    study_description=study.description)  # fmt: skip
-    files = {}
-    nc = out_dir / study.output.get("netcdf", f"{study.name}.nc")
-    write_netcdf(ds, nc)
-    files["netcdf"] = nc
-    if study.output.get("zarr"):
-        z = out_dir / study.output["zarr"]
-        ds.to_zarr(z, mode="w", zarr_format=2, consolidated=True)
-        files["zarr"] = z
-    return StudyResult(study, result, stats, files, steady)
+                    study_description=study.description,
+                    study_fingerprint=study.fingerprint())  # fmt: skip
+    res = StudyResult(study, result, stats, {}, steady)
+    res.dataset = ds
+    return res
 
 
 def figure_paths(study: Study, out=None) -> list[Path]:
-    """Where the figures of a study go (inside the results directory)."""
-    return [study.out_dir(out) / Path(f) for f in study.output.get("figures", [])]
+    """Where the figures of a study go (inside the results directory; checked)."""
+    root = study.out_dir(out)
+    return [safe_output_path(root, f, "output.figures") for f in study.output.get("figures", [])]

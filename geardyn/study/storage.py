@@ -70,7 +70,7 @@ except ImportError:  # pragma: no cover - Windows
 __all__ = [
     "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
     "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_location",
-    "claim_results_dir", "read_marker", "safe_dir_name", "safe_output_path",
+    "check_results_dir", "claim_results_dir", "read_marker", "safe_dir_name", "safe_output_path",
     "study_fingerprint", "tasks_fingerprint", "write_marker",
 ]  # fmt: skip
 
@@ -447,6 +447,7 @@ class ResultsDir:
         fd, tmp = tempfile.mkstemp(prefix=_TMP, suffix=target.suffix, dir=target.parent)
         os.close(fd)
         try:
+            os.chmod(tmp, _FILE_MODE)
             write(Path(tmp))
             os.replace(tmp, target)
         except BaseException:
@@ -463,7 +464,7 @@ class ResultsDir:
         _mkdir(target.parent, "output")
         tmp = Path(tempfile.mkdtemp(prefix=_TMP, dir=target.parent))
         try:
-            shutil.rmtree(tmp)  # writers like to create their folder themselves
+            shutil.rmtree(tmp)  # writers like to create their folder themselves (umask)
             write(tmp)
             write_marker(tmp, "zarr", self.fingerprint)
             if target.exists():
@@ -547,6 +548,23 @@ def _check_claim(path: Path, fingerprint: str, overwrite: bool, field: str):
     return marker
 
 
+def check_results_dir(path, fingerprint: str, *, overwrite: bool = False, outputs=(),
+                      field: str = "--out") -> dict | None:  # fmt: skip
+    """Refuse what :func:`claim_results_dir` would refuse, writing nothing.
+
+    Returns
+    -------
+    dict or None
+        The marker found (None: a new or empty directory, or a foreign one with
+        ``overwrite``).
+    """
+    path = Path(path)
+    marker = _check_claim(path, fingerprint, overwrite, field)
+    for rel, f, folder in outputs:
+        _check_output(path, rel, f, folder, fingerprint, marker, overwrite)
+    return marker
+
+
 def claim_results_dir(path, fingerprint: str, *, overwrite: bool = False, outputs=(),
                       command: str | None = None, field: str = "--out",
                       **info) -> ResultsDir:  # fmt: skip
@@ -585,15 +603,13 @@ def claim_results_dir(path, fingerprint: str, *, overwrite: bool = False, output
     """
     path = Path(path)
     outputs = list(outputs)
-    marker = _check_claim(path, fingerprint, overwrite, field)
-    for rel, f, folder in outputs:
-        _check_output(path, rel, f, folder, fingerprint, marker, overwrite)
+    check_results_dir(path, fingerprint, overwrite=overwrite, outputs=outputs, field=field)
     _mkdir(path, field)
     lock = DirLock(path, command).acquire()
     try:
-        marker = _check_claim(path, fingerprint, overwrite, field)  # a run may have just ended
-        for rel, f, folder in outputs:
-            _check_output(path, rel, f, folder, fingerprint, marker, overwrite)
+        # again under the lock: another run may have claimed it since the first check
+        marker = check_results_dir(path, fingerprint, overwrite=overwrite, outputs=outputs,
+                                   field=field)  # fmt: skip
         rd = ResultsDir(path, fingerprint, marker, lock, info)
         try:
             write_marker(path, "results", fingerprint, files=sorted(rd.files), **info)
@@ -780,9 +796,20 @@ class Store:
         return TaskResult(key, stored, arrays, reason)
 
 
+def _umask() -> int:
+    old = os.umask(0o022)  # read it the only way POSIX offers, then put it back
+    os.umask(old)
+    return old
+
+
+#: permissions of the files geardyn writes (mkstemp makes them 0600; honour the umask)
+_FILE_MODE = 0o666 & ~_umask()
+
+
 def _atomic(target: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=_TMP, dir=target.parent)
     try:
+        os.chmod(tmp, _FILE_MODE)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

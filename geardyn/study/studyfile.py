@@ -44,7 +44,11 @@ import numpy as np
 from .._validate import ParameterError
 from . import params as P
 from ._task import Settings
+from .storage import safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
+
+#: largest study file read (bytes): a study is a page of TOML
+_MAX_FILE = 1_000_000
 
 __all__ = ["Study", "StudyFileError", "load_study", "parse_study", "KINDS"]
 
@@ -109,10 +113,28 @@ class Study:
     source: str = ""
 
     def out_dir(self, out=None) -> Path:
-        """Where results go: ``--out`` if given, else ``output.dir``, else ``name``."""
+        """Where results go: ``--out`` if given, else ``output.dir``, else ``name``
+        (both relative to the current directory)."""
         if out is not None:
             return Path(out)
         return Path(self.output.get("dir") or self.name or "study")
+
+    def fingerprint(self) -> str:
+        """SHA-256 of the whole study (:func:`geardyn.study.storage.study_fingerprint`):
+        kind, system (parameters, physical scale, custom-law digests), plan values and
+        settings; not the name, description or outputs."""
+        from .storage import study_fingerprint
+
+        return study_fingerprint(self.kind, self.system, self.plan, self.settings)
+
+    def outputs(self) -> list[tuple[str, str, bool]]:
+        """``(name, field, is_folder)`` of every output file, relative to the results
+        directory: the NetCDF, the Zarr folder (if any) and the figures."""
+        outs = [(self.output.get("netcdf") or f"{self.name}.nc", "output.netcdf", False)]
+        if self.output.get("zarr"):
+            outs.append((self.output["zarr"], "output.zarr", True))
+        outs += [(f, "output.figures", False) for f in self.output.get("figures", [])]
+        return outs
 
 
 def _system(tab: dict):
@@ -167,7 +189,35 @@ def _fixed(tab, where: str) -> dict:
     _keys(tab, P.allowed_parameters(), where)
     for k, v in tab.items():
         _type(v, (int, float), f"{where}.{k}", "a number")
-    return {k: float(v) for k, v in tab.items()}
+        if k in P.SOLVER_PARAMETERS:
+            _frequency(v, f"{where}.{k}")
+    try:
+        return {k: P.finite_scalar(f"{where}.{k}", v) for k, v in tab.items()}
+    except ParameterError as e:
+        _fail(str(e))
+
+
+def _frequency(v, where: str) -> float:
+    _type(v, (int, float), where, "a number > 0")
+    try:
+        return P.check_frequency(where, v)
+    except ParameterError as e:
+        _fail(str(e))
+
+
+#: largest |y0| entry (units of b_c): far beyond any clearance, below overflow
+_Y0_MAX = 1e6
+
+
+def _y0(v, where: str):
+    if v is None:
+        return None
+    if not isinstance(v, list) or not v or len(v) > 6 or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):  # fmt: skip
+        _fail(f"`{where}` must be a list of up to 6 numbers, the start state (got {v!r}).")
+    if not all(abs(float(x)) <= _Y0_MAX for x in v):  # also refuses nan and inf
+        _fail(f"`{where}` entries must be finite with |y0| <= {_Y0_MAX:g} (got {v!r}).")
+    return [float(x) for x in v]
 
 
 def _choice(v, allowed, where: str):
@@ -181,14 +231,12 @@ def _plan(kind: str, tab: dict) -> dict:
     for k in _REQUIRED[kind]:
         if k not in tab:
             _fail(f"`{kind}.{k}` is required (keys of [{kind}]: {', '.join(_SECTION[kind])}).")
-    plan = {"y0": tab.get("y0"), "fixed": _fixed(tab.get("fixed", {}), f"{kind}.fixed")}
+    plan = {"y0": _y0(tab.get("y0"), f"{kind}.y0"),
+            "fixed": _fixed(tab.get("fixed", {}), f"{kind}.fixed")}  # fmt: skip
     if kind == "simulate":
-        plan["omega"] = float(_type(tab["omega"], (int, float), "simulate.omega", "a number > 0"))
-        if plan["omega"] <= 0:
-            _fail(f"`simulate.omega` must be > 0 (got {plan['omega']}).")
+        plan["omega"] = _frequency(tab["omega"], "simulate.omega")
         if "omega_T" in tab:
-            plan["omega_T"] = float(_type(tab["omega_T"], (int, float), "simulate.omega_T",
-                                          "a number > 0"))  # fmt: skip
+            plan["omega_T"] = _frequency(tab["omega_T"], "simulate.omega_T")
         return plan
     if kind == "map":
         for ax in ("x", "y"):
@@ -197,6 +245,10 @@ def _plan(kind: str, tab: dict) -> dict:
                 _fail(f"`map.{ax}` needs `parameter` and `values` (got {', '.join(a)}).")
             name = _param(a["parameter"], f"map.{ax}.parameter")
             plan[ax] = (name, _values(a["values"], f"map.{ax}.values", name))
+        try:
+            P.check_cells(plan["x"][1].size, plan["y"][1].size)
+        except ParameterError as e:
+            _fail(str(e))
         plan["warm_start"] = _choice(tab.get("warm_start", "none"), ("none", "rows"),
                                      "map.warm_start")  # fmt: skip
         return plan
@@ -213,6 +265,10 @@ def _plan(kind: str, tab: dict) -> dict:
 
 def _settings(tab: dict) -> Settings:
     _keys(tab, _SOLVER, "solver")
+    try:
+        P.check_settings_caps(tab, "solver.")
+    except ParameterError as e:
+        _fail(str(e))
     try:
         return settings_from(**tab)
     except ParameterError as e:
@@ -233,8 +289,22 @@ def _output(tab: dict) -> dict:
     for f in figs:
         if Path(f).suffix.lower() not in (".png", ".pdf", ".svg"):
             _fail(f"`output.figures` entry {f!r} must end in .png, .pdf or .svg.")
-    if tab.get("netcdf") and not tab["netcdf"].endswith(".nc"):
+    if "netcdf" in tab and not tab["netcdf"].endswith(".nc"):
         _fail(f"`output.netcdf` must end in .nc (got {tab['netcdf']!r}).")
+    try:  # the names alone; links are resolved against the results directory at run time
+        if "dir" in tab:
+            safe_dir_name(tab["dir"], "output.dir")
+        for k in ("netcdf", "zarr"):
+            if k in tab:
+                safe_output_path(".", tab[k], f"output.{k}", check_links=False)
+        for f in figs:
+            safe_output_path(".", f, "output.figures", check_links=False)
+    except ParameterError as e:
+        _fail(str(e))
+    names = [tab.get("netcdf"), tab.get("zarr"), *figs]
+    names = [Path(n).as_posix() for n in names if n]
+    if len(set(names)) < len(names):
+        _fail(f"`output`: two outputs have the same name ({', '.join(names)}).")
     if "measure" in tab:
         from ..analysis import MEASURE_NAMES
 
@@ -251,7 +321,7 @@ def parse_study(doc: dict, source: str = "") -> Study:
             _fail(f"table [{other}] does not belong to a study of kind {kind!r}.")
     name = _type(doc.get("name", Path(source).stem if source else "study"), (str,), "name",
                  "a string")  # fmt: skip
-    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.strip(".") == "":
         _fail(f"`name` must be letters, digits, '_', '-', '.' (got {name!r}).")
     if "system" not in doc:
         _fail("table [system] is required (preset, dimensionless or physical).")
@@ -312,9 +382,25 @@ def load_study(path) -> Study:
     """
     path = Path(path)
     try:
-        doc = tomllib.loads(path.read_text())
+        size = path.stat().st_size
+        if size > _MAX_FILE:
+            raise StudyFileError(f"study file {str(path)!r} is {size:,} bytes; a study file "
+                                 f"is at most {_MAX_FILE:,} bytes.")  # fmt: skip
+        doc = tomllib.loads(path.read_bytes().decode("utf-8"))
     except FileNotFoundError:
         raise StudyFileError(f"study file {str(path)!r} does not exist.") from None
+    except UnicodeDecodeError as e:
+        raise StudyFileError(f"study file {str(path)!r} is not UTF-8 text (byte "
+                             f"{e.start}); TOML files are UTF-8.") from None  # fmt: skip
     except tomllib.TOMLDecodeError as e:
         raise StudyFileError(f"study file {str(path)!r} is not valid TOML: {e}") from None
-    return parse_study(doc, str(path))
+    except RecursionError:
+        raise StudyFileError(f"study file {str(path)!r} nests arrays or tables too deeply "
+                             "to read.") from None  # fmt: skip
+    except OSError as e:
+        raise StudyFileError(f"study file {str(path)!r} cannot be read: "
+                             f"{e.strerror or e}.") from None  # fmt: skip
+    try:
+        return parse_study(doc, str(path))
+    except RecursionError:
+        raise StudyFileError(f"study file {str(path)!r} nests values too deeply.") from None

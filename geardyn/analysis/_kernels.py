@@ -110,7 +110,24 @@ def first_period(x, bound, nmax):
     return 0
 
 
-@njit(cache=True, nogil=True)
+_TWIDDLES: dict = {}
+
+
+def twiddles(M: int, K: int):
+    """cos and sin of 2 pi (K j mod M) / M, j < M (once per (M, K), read-only): the DFT
+    bin K of M samples, with the phase reduced exactly so it is accurate for every j."""
+    hit = _TWIDDLES.get((M, K))
+    if hit is None:
+        a = 2.0 * np.pi * ((K * np.arange(M, dtype=np.int64)) % M) / M
+        hit = (np.cos(a), np.sin(a))
+        for v in hit:
+            v.flags.writeable = False
+        if len(_TWIDDLES) > 32:
+            _TWIDDLES.clear()
+        _TWIDDLES[(M, K)] = hit
+    return hit
+
+
 def signal_stats(X, K):
     """Per column of ``X`` (M samples over K whole periods): max, min, mean, RMS of the
     alternating part, and the complex first-harmonic coefficient c_1 (bin K of the DFT,
@@ -122,17 +139,17 @@ def signal_stats(X, K):
         Rows max, min, mean, rms.
     c1 : ndarray of complex, shape (columns,)
     """
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    cs, sn = twiddles(X.shape[0], int(K))
+    return _signal_stats(X, cs, sn)
+
+
+@njit(cache=True, nogil=True)
+def _signal_stats(X, cs, sn):
+    """The loop of :func:`signal_stats` (twiddles given)."""
     M, m = X.shape
     out = np.empty((4, m))
     c1 = np.empty(m, np.complex128)
-    # twiddles exp(-2 pi i K j / M) from the exact residue (K j) mod M, so the phase is
-    # accurate for every j
-    cs = np.empty(M)
-    sn = np.empty(M)
-    for j in range(M):
-        a = 2.0 * math.pi * ((K * j) % M) / M
-        cs[j] = math.cos(a)
-        sn[j] = math.sin(a)
     for c in range(m):
         hi = -math.inf
         lo = math.inf

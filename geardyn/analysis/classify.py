@@ -39,7 +39,7 @@ import numpy as np
 from .._validate import ParameterError, check_int, check_positive
 from ._kernels import column_ranges, first_period, greedy_clusters
 from .lyapunov import lyapunov_from_jacobians
-from .spectrum import harmonic_distortion, line_content_columns
+from .spectrum import distortions, line_content_columns
 
 __all__ = ["CLASSES", "SteadyState", "classify", "classify_samples", "poincare_period",
            "distinct_points"]  # fmt: skip
@@ -352,8 +352,8 @@ def _distortion(D, per_period, cols):
     top = amp.max()
     if top == 0.0:
         return 0.0
-    return max(harmonic_distortion(D[:, c], per_period) for c, a in zip(cols, amp)
-               if a > 1e-3 * top)  # fmt: skip
+    moving = [c for c, a in zip(cols, amp) if a > 1e-3 * top]
+    return float(distortions(D[:, moving], D.shape[0] // per_period).max())
 
 
 def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):

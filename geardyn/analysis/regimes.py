@@ -145,9 +145,12 @@ def drive_sides(system, poincare=None) -> list[int]:
     With no mean load on an element, the sign of the time-mean of its coordinate over the
     Poincare samples is used, and +1 when that is zero too.
     """
-    M, C, K = system.matrices()
-    F0, _, _ = system.forcing()
-    static = np.linalg.solve(K, F0)
+    static = system.__dict__.get("_static_deflection")  # immutable: once per system
+    if static is None:
+        M, C, K = system.matrices()
+        F0, _, _ = system.forcing()
+        static = np.linalg.solve(K, F0)
+        system.__dict__["_static_deflection"] = static
     out = []
     for i in range(system.n_dof):
         s = math.copysign(1, static[i]) if abs(static[i]) > 1e-14 else 0

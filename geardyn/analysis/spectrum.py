@@ -10,13 +10,12 @@ lobe is +-2 bins and whose side lobes decay as 1/k^3.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validate import GeardynError, ParameterError, check_int
-from ._kernels import hann, line_stats
+from ._kernels import hann, line_stats, signal_stats
 
 __all__ = [
     "Spectrum",
@@ -127,11 +126,18 @@ def harmonic_distortion(x, per_period: int) -> float:
     sqrt(sum_{m>=2} |c_m|^2) / sqrt(sum_{m>=1} |c_m|^2) for a period-one signal.
     """
     x, per_period = _as_signal(x, per_period)
-    var = float(np.mean((x - x.mean()) ** 2))
-    if var == 0.0:
-        return 0.0
-    c1 = harmonic_coefficients(x, per_period, 1)[1]
-    return math.sqrt(max(0.0, 1.0 - 0.5 * abs(c1) ** 2 / var))
+    return float(distortions(x[:, None], x.size // per_period)[0])
+
+
+def distortions(X, periods: int) -> np.ndarray:
+    """:func:`harmonic_distortion` of every column of ``X`` (M samples over ``periods``
+    whole periods), from one compiled pass (:func:`~geardyn.analysis._kernels.signal_stats`:
+    the variance and the fundamental c_1 together)."""
+    st, c1 = signal_stats(X, periods)
+    var = st[3] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.sqrt(np.maximum(0.0, 1.0 - 0.5 * np.abs(c1) ** 2 / var))
+    return np.where(var > 0.0, d, 0.0)
 
 
 def line_content(

@@ -252,6 +252,17 @@ def _mirror_invariant(core: CoreArrays, x0) -> bool:
     x0 = np.asarray(x0)
     if not (x0[0] == -x0[1] and x0[3] == -x0[4]):
         return False
+    hit = _SYM_CACHE.get(id(core))
+    if hit is None or hit[0] is not core:  # (the entry holds the core, so ids are not reused)
+        hit = _remember(_SYM_CACHE, id(core), (core, _mirror_symmetric(core)))
+    return hit[1]
+
+
+_SYM_CACHE: dict = {}  # mirror symmetry per core (systems keep their core: a sweep reuses it)
+
+
+def _mirror_symmetric(core: CoreArrays) -> bool:
+    """Whether the 3-DOF eq. (3a) is equivariant under the mirror S (see above)."""
     if core.kind[0] != core.kind[1] or core.gap[0] != core.gap[1]:
         return False
     S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])

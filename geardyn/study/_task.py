@@ -35,8 +35,8 @@ from ..analysis._kernels import column_ranges
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
-__all__ = ["Settings", "Task", "TaskResult", "Cancelled", "run_task", "settle_simulate", "STATE_NAMES",
-           "STATUS_NAMES", "ERROR", "system_identity"]  # fmt: skip
+__all__ = ["Settings", "Task", "TaskResult", "Cancelled", "run_task", "settle_simulate",
+           "STATE_NAMES", "STATUS_NAMES", "ERROR", "system_identity"]  # fmt: skip
 
 #: full 3-DOF state (clamped coordinates are stored as zeros)
 STATE_NAMES = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)

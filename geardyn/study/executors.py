@@ -24,8 +24,9 @@ the numbers never depend on them.
   tasks are submitted with ``pure=False`` and gathered as they complete.
 
 :func:`make_executor` picks one: a scheduler means Dask; otherwise ``workers`` threads, but
-with ``workers=None`` (all cores) a study whose estimated work is below
-:data:`SERIAL_BELOW_S` runs serially, so the default is never slower than ``workers=1``.
+with ``workers=None`` (all cores) a study runs serially where threads would not gain
+(:func:`worth_threads`: little work, or a point whose Python part outweighs its kernel),
+so the default is never slower than ``workers=1``.
 """
 
 from __future__ import annotations
@@ -38,18 +39,18 @@ from ._task import run_task
 
 __all__ = ["SerialExecutor", "ThreadExecutor", "ProcessExecutor", "LocalExecutor",
            "DaskExecutor", "make_executor", "default_workers", "estimate_seconds",
-           "is_executor", "EXECUTORS", "SERIAL_BELOW_S"]  # fmt: skip
+           "is_executor", "worth_threads", "EXECUTORS", "SERIAL_BELOW_S"]  # fmt: skip
 
 #: names accepted by ``executor=``
 EXECUTORS = ("serial", "threads", "processes")
 #: with ``workers=None``, studies estimated below this many seconds of work run serially
-#: (handing a point to a thread costs ~50 us, but a pool only pays where there is enough
-#: work to share and to hide the Python analysis that holds the GIL)
 SERIAL_BELOW_S = 0.05
-#: estimated cost of one forcing period (exact solver, RK solver) and of the analysis of
-#: one point, in seconds on one core (fig17 at the default settings; see bench_sweep.py)
+#: estimated cost of one forcing period in the kernels (exact solver, RK solver; GIL
+#: released) and of the Python part of one point (tables per frequency, result objects,
+#: the analysis around its compiled loops; GIL held), in seconds on one core (fig17 at the
+#: default settings, see benchmarks/bench_sweep.py)
 _PERIOD_S = {"exact": 2.5e-6, "rk": 3e-5}
-_POINT_S = 1e-3
+_POINT_S = 2e-3
 
 
 def default_workers() -> int:
@@ -60,19 +61,32 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def estimate_seconds(tasks) -> float:
-    """Estimated single-core seconds of ``tasks`` (periods integrated and points analysed)."""
-    total = 0.0
+def estimate_seconds(tasks) -> tuple[float, float]:
+    """Estimated single-core seconds of ``tasks``: (in the kernels, GIL released; in
+    Python, GIL held)."""
+    free = held = 0.0
     for t in tasks:
-        if hasattr(t, "estimate_s"):  # a job that knows its own cost
-            total += t.estimate_s
+        if hasattr(t, "estimate_s"):  # a job that knows its own cost (all of it in kernels)
+            free += t.estimate_s
             continue
         s = t.settings
         for system, _, _ in t.points:
             exact = s.method == "exact" or (s.method == "auto" and system.is_piecewise_linear)
             per = _PERIOD_S["exact" if exact else "rk"] * (2.0 if s.tangent else 1.0)
-            total += (s.transient + s.periods) * per + _POINT_S
-    return total
+            free += (s.transient + s.periods) * per
+            held += _POINT_S
+    return free, held
+
+
+def worth_threads(free_s: float, held_s: float) -> bool:
+    """Whether threads beat one thread on work of these estimated parts.
+
+    Threads overlap one point's kernel with another's Python part; the Python parts
+    themselves queue for the GIL (and each hand-over of the GIL can wait up to
+    ``sys.getswitchinterval()``), so a pool pays only where the GIL-free part is at least
+    as large as the rest, and where there is enough work to share at all.
+    """
+    return free_s + held_s >= SERIAL_BELOW_S and free_s >= held_s
 
 
 class SerialExecutor:
@@ -318,11 +332,12 @@ def is_executor(x) -> bool:
 
 
 def make_executor(workers=None, scheduler=None, n_tasks: int | None = None,
-                  kind: str = "threads", work_s: float | None = None):  # fmt: skip
+                  kind: str = "threads", work_s: tuple | None = None):  # fmt: skip
     """The executor for ``workers`` / ``scheduler`` / ``kind`` (see module docs).
 
     ``scheduler`` wins over ``workers``; ``workers=None`` means all local cores, except
-    that an estimated ``work_s`` below :data:`SERIAL_BELOW_S` runs serially; a pool is never
+    that work estimated (``work_s``, from :func:`estimate_seconds`) not to gain from
+    threads runs serially (:func:`worth_threads`); a pool is never
     larger than the number of tasks, and one worker (or one task) runs in this thread.
     ``kind`` is ``"threads"`` (default), ``"processes"`` or ``"serial"``.
     """
@@ -337,7 +352,7 @@ def make_executor(workers=None, scheduler=None, n_tasks: int | None = None,
         return SerialExecutor()
     if workers is None:
         n = default_workers()
-        if work_s is not None and work_s < SERIAL_BELOW_S:
+        if kind == "threads" and work_s is not None and not worth_threads(*work_s):
             n = 1
     else:
         n = check_int("workers", workers, 1)

@@ -228,10 +228,34 @@ def _block_stderr(logs, iters, n_blocks=10) -> float:
     """Standard error of the exponent from the spread of 10 block estimates."""
     if len(logs) < n_blocks:
         return math.nan
-    edges = np.linspace(0, len(logs), n_blocks + 1).astype(int)
-    lengths = np.diff(np.concatenate([[0], iters]))
-    est = [logs[a:b].sum() / lengths[a:b].sum() for a, b in zip(edges[:-1], edges[1:])]
-    return float(np.std(est, ddof=1) / math.sqrt(n_blocks))
+    return float(_block_stderr_kernel(np.ascontiguousarray(logs, dtype=np.float64),
+                                      np.ascontiguousarray(iters, dtype=np.int64), n_blocks))
+
+
+@njit(cache=True, nogil=True)
+def _block_stderr_kernel(logs, iters, n_blocks):
+    """Block b covers logs[edges[b]:edges[b + 1]], edges = int(linspace(0, len, n + 1));
+    its estimate is the sum of its logs over the iterations it spans; the result is the
+    sample standard deviation of the estimates over sqrt(n_blocks)."""
+    n = logs.shape[0]
+    est = np.empty(n_blocks)
+    step = n / n_blocks  # (as np.linspace: start + b * step, the last edge exactly n)
+    for b in range(n_blocks):
+        a = int(b * step)
+        e = int((b + 1) * step) if b + 1 < n_blocks else n
+        s = 0.0
+        for j in range(a, e):
+            s += logs[j]
+        start = iters[a - 1] if a > 0 else 0
+        est[b] = s / (iters[e - 1] - start)
+    m = 0.0
+    for b in range(n_blocks):
+        m += est[b]
+    m /= n_blocks
+    q = 0.0
+    for b in range(n_blocks):
+        q += (est[b] - m) ** 2
+    return math.sqrt(q / (n_blocks - 1)) / math.sqrt(n_blocks)
 
 
 def lyapunov(

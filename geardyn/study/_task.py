@@ -134,7 +134,14 @@ class Task:
         """SHA-256 of everything the result depends on (floats by their exact repr).
 
         Parameters, bearing law, clamping, physical scale, frequencies, settings, start.
+        Computed once per task (a task is immutable).
         """
+        hit = self.__dict__.get("_fingerprint")
+        if hit is None:
+            hit = self.__dict__["_fingerprint"] = self._fingerprint()
+        return hit
+
+    def _fingerprint(self) -> str:
         pts = [
             {**system_identity(s), "omega": repr(float(w)),
              "omega_T": repr(None if wT is None else float(wT))}

@@ -347,12 +347,18 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     y0 : array_like, optional
         Start state of each branch (warm) or of every point (cold); zeros by default.
     workers : int, optional
-        Local processes (default: all cores; 1 runs in this process). Parallel units are
-        the points of a cold sweep and the two directions of a warm one.
+        Local worker threads (the kernels release the GIL, so no process start-up and no
+        ``if __name__ == "__main__":`` guard). Default: all cores, but serial where a
+        pool would not gain (little work, or points whose Python part outweighs their
+        kernel: :func:`geardyn.study.executors.worth_threads`); 1 runs in this thread.
+        Parallel units are the points of a cold sweep and the two directions of a warm
+        one.
     scheduler : str or distributed.Client, optional
         Run on a Dask distributed cluster instead.
-    executor : LocalExecutor, SerialExecutor or DaskExecutor, optional
-        Reuse an open executor (not closed here).
+    executor : {"threads", "processes", "serial"} or an executor, optional
+        ``"processes"``: a spawn process pool of ``workers`` processes instead of threads
+        (scripts then need the main guard); or reuse an open ``ThreadExecutor``,
+        ``ProcessExecutor``, ``SerialExecutor`` or ``DaskExecutor`` (not closed here).
     store : str or Path, optional
         Results directory: each finished task is saved at once, and a rerun computes only
         the missing ones (:class:`~geardyn.study.storage.Store`).

@@ -1,5 +1,6 @@
 """Studies: sweeps with jumps, bifurcation diagrams, 2-D regime maps, study files, resumable
-storage, and where they run (this process, a local process pool, or Dask distributed).
+storage, and where they run (this thread, local threads, a local process pool, or Dask
+distributed).
 
 Every study is a list of independent *tasks* (:mod:`geardyn.study._task`): a point of a
 zero-initial-condition sweep, a map cell, or a warm-started branch run in sequence. Tasks are
@@ -9,7 +10,14 @@ missing tasks.
 """
 
 from ._task import Settings, settle_simulate
-from .executors import DaskExecutor, LocalExecutor, SerialExecutor, make_executor
+from .executors import (
+    DaskExecutor,
+    LocalExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    ThreadExecutor,
+    make_executor,
+)
 from .maps import RegimeMap, regime_map
 from .params import DERIVED, allowed_parameters
 from .run import StudyResult, run_study
@@ -19,8 +27,8 @@ from .sweep import OBSERVABLES, BifurcationDiagram, Jump, Sweep, bifurcation_dia
 
 __all__ = [
     "DERIVED", "OBSERVABLES", "BifurcationDiagram", "DaskExecutor", "Jump", "LocalExecutor",
-    "RegimeMap", "SerialExecutor", "Settings", "Store", "StoreMismatchError", "Sweep",
-    "Study", "StudyFileError", "StudyResult", "allowed_parameters", "bifurcation_diagram",
-    "load_study", "make_executor", "parse_study", "regime_map", "run_study", "settle_simulate",
-    "sweep",
+    "ProcessExecutor", "RegimeMap", "SerialExecutor", "Settings", "Store",
+    "StoreMismatchError", "Study", "StudyFileError", "StudyResult", "Sweep", "ThreadExecutor",
+    "allowed_parameters", "bifurcation_diagram", "load_study", "make_executor", "parse_study",
+    "regime_map", "run_study", "settle_simulate", "sweep",
 ]  # fmt: skip

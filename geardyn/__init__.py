@@ -4,65 +4,73 @@ Implements and extends A. Kahraman and R. Singh, "Non-linear dynamics of a geare
 rotor-bearing system with multiple clearances", J. Sound Vib. 144(3) (1991) 469-506.
 """
 
-from ._validate import GeardynError, ParameterError
-from .model import (
-    BALL,
-    ROLLER,
-    CompiledLaw,
-    GearRotorSystem,
-    MissingScaleError,
-    PhysicalScale,
-    RollingBearing,
-)
+# Explicit re-exports (``from .x import name as name`` style lists), so that type checkers
+# and IDEs see every public name of ``import geardyn as gd`` (``gd.simulate``).
+from . import hb as hb  # geardyn.hb.describing_function
+from ._validate import GeardynError as GeardynError
+from ._validate import ParameterError as ParameterError
+from .analysis import CLASSES as CLASSES
+from .analysis import MEASURE_NAMES as MEASURE_NAMES
+from .analysis import ContactRegime as ContactRegime
+from .analysis import LyapunovResult as LyapunovResult
+from .analysis import Spectrum as Spectrum
+from .analysis import SteadyState as SteadyState
+from .analysis import classify as classify
+from .analysis import contact_regimes as contact_regimes
+from .analysis import lyapunov as lyapunov
+from .analysis import lyapunov_from_jacobians as lyapunov_from_jacobians
+from .analysis import measures as measures
+from .analysis import spectrum as spectrum
+from .continuation import Bifurcation as Bifurcation
+from .continuation import Branch as Branch
+from .continuation import PeriodicOrbit as PeriodicOrbit
+from .continuation import continue_branch as continue_branch
+from .continuation import shoot as shoot
+from .hb import HBSolution as HBSolution
+from .hb import solve_hb as solve_hb
+from .integrate import SaveAt as SaveAt
+from .integrate import SimulationError as SimulationError
+from .integrate import Status as Status
+from .integrate import Trajectory as Trajectory
+from .integrate import simulate as simulate
+from .linear import LinearModes as LinearModes
+from .linear import LinearResponse as LinearResponse
+from .linear import linear_modes as linear_modes
+from .linear import linear_response as linear_response
+from .model import BALL as BALL
+from .model import ROLLER as ROLLER
+from .model import CompiledLaw as CompiledLaw
+from .model import GearRotorSystem as GearRotorSystem
+from .model import MissingScaleError as MissingScaleError
+from .model import PhysicalScale as PhysicalScale
+from .model import RollingBearing as RollingBearing
+from .model.presets import Preset as Preset
+from .model.presets import preset as preset
+from .model.presets import presets as presets
+from .study import BifurcationDiagram as BifurcationDiagram
+from .study import Jump as Jump
+from .study import RegimeMap as RegimeMap
+from .study import Study as Study
+from .study import StudyFileError as StudyFileError
+from .study import StudyResult as StudyResult
+from .study import Sweep as Sweep
+from .study import bifurcation_diagram as bifurcation_diagram
+from .study import load_study as load_study
+from .study import regime_map as regime_map
+from .study import run_study as run_study
+from .study import sweep as sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BALL",
-    "ROLLER",
-    "CompiledLaw",
-    "GearRotorSystem",
-    "GeardynError",
-    "MissingScaleError",
-    "ParameterError",
-    "PhysicalScale",
-    "RollingBearing",
-    "__version__",
-]
-
-
-def _export(module_name: str, names: list[str]) -> None:
-    """Re-export public names from a subpackage that exists (built up issue by issue)."""
-    import importlib
-
-    mod = importlib.import_module(f"{__name__}.{module_name}")
-    for n in names:
-        globals()[n] = getattr(mod, n)
-        __all__.append(n)
-
-
-_export("linear", ["linear_modes", "linear_response", "LinearModes", "LinearResponse"])
-_export("model.presets", ["preset", "presets", "Preset"])
-_export("integrate", ["simulate", "Trajectory", "Status", "SaveAt", "SimulationError"])
-_export(
-    "analysis",
-    [
-        "classify", "SteadyState", "CLASSES", "lyapunov", "lyapunov_from_jacobians",
-        "LyapunovResult", "contact_regimes", "ContactRegime", "measures", "MEASURE_NAMES",
-        "spectrum", "Spectrum",
-    ],
-)  # fmt: skip
-_export("hb", ["solve_hb", "HBSolution"])
-_export(
-    "continuation",
-    ["continue_branch", "shoot", "PeriodicOrbit", "Branch", "Bifurcation"],
-)
-_export(
-    "study",
-    [
-        "sweep", "bifurcation_diagram", "regime_map", "Sweep", "BifurcationDiagram",
-        "RegimeMap", "Jump", "load_study", "run_study", "Study", "StudyResult",
-        "StudyFileError",
-    ],
-)  # fmt: skip
-from . import hb  # noqa: E402, F401  (geardyn.hb.describing_function)
+    "BALL", "CLASSES", "MEASURE_NAMES", "ROLLER", "Bifurcation", "BifurcationDiagram",
+    "Branch", "CompiledLaw", "ContactRegime", "GearRotorSystem", "GeardynError",
+    "HBSolution", "Jump", "LinearModes", "LinearResponse", "LyapunovResult",
+    "MissingScaleError", "ParameterError", "PeriodicOrbit", "PhysicalScale", "Preset",
+    "RegimeMap", "RollingBearing", "SaveAt", "SimulationError", "Spectrum", "Status",
+    "SteadyState", "Study", "StudyFileError", "StudyResult", "Sweep", "Trajectory",
+    "__version__", "bifurcation_diagram", "classify", "continue_branch", "contact_regimes",
+    "linear_modes", "linear_response", "load_study", "lyapunov", "lyapunov_from_jacobians",
+    "measures", "presets", "preset", "regime_map", "run_study", "shoot", "simulate",
+    "solve_hb", "spectrum", "sweep",
+]  # fmt: skip

@@ -30,15 +30,38 @@ __all__ = ["paper_cmd"]
     help="Coarse settings: fewer frequencies, shorter "
     "transients (a smoke run of every figure and check).",
 )
-@click.option("--workers", "-j", type=int, default=None, help="Processes (default: all cores).")
+@click.option(
+    "--workers",
+    "-j",
+    type=int,
+    default=None,
+    help="Threads for the jobs and processes for the figures (default: all cores).",
+)
 @click.option("--no-progress", is_flag=True, help="No progress bars.")
+@click.option(
+    "--overwrite",
+    is_flag=True,
+    help="Write into a non-empty folder not made by geardyn paper (its other files are kept).",
+)
 @click.option("--list", "list_items", is_flag=True, help="List the items and exit.")
-def paper_cmd(out, only, quick, workers, no_progress, list_items) -> None:
+def paper_cmd(out, only, quick, workers, no_progress, overwrite, list_items) -> None:
     """Reproduce the paper: tables, figures (PNG, SVG), data (NetCDF) and checks.
 
     Each statement of the paper about a table or figure is checked against geardyn's own
     computation and gets a verdict (agrees / differs / inconclusive) with the measured
     value; OUT/report.html shows them beside the figures.
+
+    Every finished job is kept in OUT/store: a run that was stopped or killed resumes
+    where it stopped when run again into the same OUT, and computes only the missing
+    jobs. OUT is locked while a run writes into it; a non-empty folder that geardyn paper
+    did not make is refused unless --overwrite.
+
+    \b
+    Exit status:
+      0  every job finished and every item was built;
+      2  a usage error (bad option, OUT refused or in use), nothing computed;
+      3  some job failed or some item had errors (the one-line summary says how
+         many; report.html shows them); every finished result is kept.
     """
     from rich.console import Console
 
@@ -49,12 +72,17 @@ def paper_cmd(out, only, quick, workers, no_progress, list_items) -> None:
         for e in entries():
             click.echo(f"{e.key:10s} {e.title}")
         return
-    rep = reproduce(out, only=only, quick=quick, workers=workers, progress=not no_progress)
-    c = rep.counts()
+    rep = reproduce(out, only=only, quick=quick, workers=workers, progress=not no_progress,
+                    overwrite=overwrite)  # fmt: skip
+    c, t = rep.counts(), rep.timings
     con.print(f"checks: [green]{c.get('agrees', 0)} agree[/], [red]{c.get('differs', 0)} "
               f"differ[/], [yellow]{c.get('inconclusive', 0)} inconclusive[/]; "
-              f"{rep.timings['total_s']:.1f} s on {rep.timings['workers']} worker(s)")  # fmt: skip
-    errs = sum(len(v["errors"]) for v in rep.results.values())
-    if errs:
-        con.print(f"[red]{errs} error(s)[/]: see {out}/report.html")
+              f"{t['jobs']} jobs ({t['jobs_computed']} computed, {t['jobs_loaded']} loaded); "
+              f"{t['total_s']:.1f} s on {t['workers']} worker(s)")  # fmt: skip
     click.echo(f"{out}/report.html")
+    if not rep.ok:
+        bad = sum(1 for v in rep.results.values() if v["errors"])
+        click.echo(f"failed: {t['jobs_failed']} of {t['jobs']} jobs failed, {bad} of "
+                   f"{len(rep.results)} items with errors; see {out}/report.html",
+                   err=True)  # fmt: skip
+        click.get_current_context().exit(3)

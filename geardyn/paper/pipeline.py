@@ -1,26 +1,33 @@
 """``reproduce()``: every table and figure of the paper, its data, its checks and a report.
 
-Two kinds of work, spread over one local process pool (both cores by default):
+Two kinds of work:
 
 1. **jobs**: the unique studies of the selected entries (sweeps shared between figure pairs
-   such as Figs 6/7 are computed once);
+   such as Figs 6/7 are computed once), run by the study engine
+   (:func:`geardyn.study._engine.execute`) on its thread pool: a sweep as its warm
+   branches, a single steady state or a describing function as a self-running job
+   (:func:`geardyn.paper.studies.job_plan`). Each finished task is saved at once under
+   ``<out>/store`` (the study :class:`~geardyn.study.Store`, fingerprints of
+   :func:`~geardyn.study._task.system_identity` and the settings), so a killed reproduction
+   (SIGKILL included) resumes with the missing jobs only, and ``--quick`` and full results
+   live side by side.
 2. **entries**: per table or figure, the figures (PNG and SVG), the data (NetCDF, engine
-   NetCDF-4) and the checks, from the job results.
-
-On a pool both kinds share the workers: an entry is built as soon as its jobs are done,
-longest ready item first (:func:`_schedule`).
+   NetCDF-4) and the checks, from the job results. They are built in this thread as soon as
+   their jobs are done, while the engine's threads run the remaining jobs (the kernels
+   release the GIL; matplotlib is used from this thread only, so no figure state is shared
+   between threads).
 
 Then ``report.html`` and ``checks.json`` are written.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import multiprocessing as mp
 import os
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,9 +35,13 @@ from matplotlib.ticker import NullLocator
 
 from .._io import write_netcdf
 from .._validate import ParameterError, check_int
+from ..study._engine import execute, progress_bar
+from ..study.executors import _worker_init, default_workers
+from ..study.jobs import JobFailed, failed
+from ..study.storage import Store, StoreMismatchError, claim_results_dir, read_marker
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
 from .registry import EntryData, entries, entry
-from .studies import run_study
+from .studies import job_plan
 
 __all__ = ["reproduce", "Reproduction", "select"]
 
@@ -54,6 +65,16 @@ class Reproduction:
             c[r.verdict] = c.get(r.verdict, 0) + 1
         return c
 
+    @property
+    def n_errors(self) -> int:
+        """Errors of the entries (a job that failed counts in each entry that needs it)."""
+        return sum(len(v["errors"]) for v in self.results.values())
+
+    @property
+    def ok(self) -> bool:
+        """No job failed and no entry had errors (``geardyn paper`` exits 0)."""
+        return not self.timings.get("jobs_failed") and not self.n_errors
+
 
 def select(only=None) -> list:
     """Entries named in ``only`` (keys like ``"fig17"``; a bare number means that figure)."""
@@ -70,19 +91,6 @@ def select(only=None) -> list:
     if not out:
         raise ParameterError(f"`only` names no paper item (got {only!r}).")
     return out
-
-
-def _pool(workers):
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-
-
-def _job(spec, cfg):
-    t = time.perf_counter()
-    try:
-        return spec.key, run_study(spec, cfg), None, time.perf_counter() - t
-    except Exception:  # noqa: BLE001 -- one failed job must not abort the reproduction
-        return spec.key, None, traceback.format_exc(), time.perf_counter() - t
 
 
 def _safe(name) -> str:
@@ -103,7 +111,7 @@ def _owners(sel, cfg) -> dict:
 
 
 def _build(key, cfg, data, out: Path, formats, owners=None):
-    """Figures, data and checks of one entry (module level, for the pool)."""
+    """Figures, data and checks of one entry (in this thread: matplotlib is not shared)."""
     t = time.perf_counter()
     e = entry(key)
     D = EntryData(e, cfg, data)
@@ -207,93 +215,112 @@ def _fixed_layout(fig) -> None:
 
 def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int | None = None,
               progress: bool = True, formats=("png", "svg"), report: bool = True,
-              cfg: RunConfig | None = None) -> Reproduction:  # fmt: skip
+              cfg: RunConfig | None = None, overwrite: bool = False) -> Reproduction:  # fmt: skip
     """Rebuild the selected tables and figures of Kahraman & Singh (1991) and check them.
 
     Parameters
     ----------
     out : str or Path
-        Output folder (created): ``figures/``, ``data/`` (NetCDF), ``report.html``,
-        ``checks.json``.
+        Output folder (created): ``figures/``, ``data/`` (NetCDF), ``store/`` (the finished
+        jobs, for resuming), ``report.html``, ``checks.json``.
     only : str or sequence of str, optional
         Entry keys (``"table1"``, ``"fig17"``, ``"17"``, ...); default all.
     quick : bool
         Coarse settings (:meth:`RunConfig.fast`).
     workers : int, optional
-        Processes (default: the cores this process may use); 1 runs in this process.
+        Threads of the jobs (default: the cores this process may use, serial for tiny
+        work); 1 runs everything in this thread.
     progress : bool
-        Rich progress bars on the terminal.
+        Progress bars on stderr (the jobs, then the figures left to draw).
     formats : tuple of str
         Figure formats (``--quick`` writes PNG only unless other formats are asked for).
     cfg : RunConfig, optional
         Explicit settings (overrides ``quick``).
+    overwrite : bool
+        Write into a non-empty folder that geardyn did not make, or that holds the
+        results of another geardyn study (its other files are kept).
 
     Returns
     -------
     Reproduction
+
+    Raises
+    ------
+    ForeignDirectoryError, StoreMismatchError
+        ``out`` is not empty and is not a ``geardyn paper`` folder (without ``overwrite``).
+    DirectoryBusyError
+        Another run is writing into ``out`` (its holder is named).
+    OutputLocationError
+        ``out`` cannot be created or written.
+
+    Notes
+    -----
+    A rerun into the same folder loads every job finished before (same systems, physical
+    scales, laws, frequencies and settings: the study fingerprint) from ``out/store`` and
+    computes only the others; the job results, hence the checks, are the same either way.
+    A stored job that had raised, or whose fingerprint no longer matches, is computed again.
     """
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     cfg = cfg or (RunConfig.fast() if quick else RunConfig.full())
     if cfg.quick and tuple(formats) == ("png", "svg"):
         formats = ("png",)  # a smoke run: SVG doubles the plotting time
     sel = select(only)
-    workers = check_int("workers", workers, minimum=1) if workers is not None else \
-        max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 2)  # fmt: skip
+    if workers is not None:
+        workers = check_int("workers", workers, minimum=1)
     out = Path(out)
+    with _claim(out, overwrite):
+        return _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0)
+
+
+#: the fingerprint in the marker of a ``geardyn paper`` folder: one for every selection and
+#: setting (the store keeps the jobs of each apart, the figures are rebuilt), so any
+#: reproduction may write into any reproduction's folder, and nothing else may
+PAPER_FINGERPRINT = hashlib.sha256(b"geardyn paper: Kahraman & Singh (1991)").hexdigest()
+#: what a folder written by ``geardyn paper`` before folders were marked holds
+_LEGACY = {"figures", "data", "report.html", "checks.json", "store"}
+
+
+def _claim(out: Path, overwrite: bool):
+    """Check, create, lock and mark the output folder (before anything is written)."""
+    legacy = out.is_dir() and read_marker(out) is None and \
+        {p.name for p in out.iterdir()} <= _LEGACY  # fmt: skip
+    return claim_results_dir(out, PAPER_FINGERPRINT, overwrite=overwrite or legacy,
+                             command="geardyn paper", study="geardyn paper", kind="paper")
+
+
+def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> Reproduction:
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "data").mkdir(parents=True, exist_ok=True)
-    jobs = {}
-    for e in sel:
-        for s in e.jobs(cfg):
-            jobs.setdefault(s.key, s)
-    order = sorted(jobs.values(), key=lambda s: -s.cost)
-    data, errors, job_s = {}, {}, {}
-    with _progress(progress) as bar:
-        t = bar.add_task(f"studies ({len(order)} jobs)", total=len(order)) if bar else None
-        if workers == 1:
-            results = (_job(s, cfg) for s in order)
-            for k, r, err, dt in results:
-                data[k], job_s[k] = r, dt
-                if err:
-                    errors[k] = err
-                bar and bar.advance(t)
-            built = {}
-            t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
-                if bar else None  # fmt: skip
-            owners = _owners(sel, cfg)
-            for e in sel:
-                k, res = _build(e.key, cfg, _subset(e, cfg, data), out, formats, owners)
-                built[k] = res
-                bar and bar.advance(t2)
-        else:
-            t2 = bar.add_task(f"figures and checks ({len(sel)} items)", total=len(sel)) \
-                if bar else None  # fmt: skip
-
-            def job_done(k, r, err, dt):
-                data[k], job_s[k] = r, dt
-                if err:
-                    errors[k] = err
-                bar and bar.advance(t)
-
-            def built_one(k, res):
-                built[k] = res
-                bar and bar.advance(t2)
-
-            built = {}
-            _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one)
-    t_jobs = time.perf_counter() - t0
-    results = {e.key: built[e.key] for e in sel}
-    for k, err in errors.items():
+    builder = _Builder(default_workers() if workers is None else workers, cfg, out, formats,
+                       _owners(sel, cfg))  # fmt: skip
+    try:
+        run = _Run(sel, cfg, builder, t0)
+        store = Store(out / "store")
+        _drop_stale(store, run.tasks)
+        _, stats = execute(run.tasks, store=store, workers=workers, progress=progress,
+                           label=f"paper jobs ({len(run.plans)})", manifest={"kind": "paper"},
+                           on_result=run.on_result)  # fmt: skip
+        t_jobs = time.perf_counter() - t0
+        run.build_ready()
+        builder.finish(progress)
+    finally:
+        builder.close()
+    run.built = builder.built
+    results = {e.key: run.built[e.key] for e in sel}
+    for k, err in run.errors.items():
         for e in sel:
             if any(s.key == k for s in e.jobs(cfg)):
                 results[e.key]["errors"].append(err)
     rep = Reproduction(out, cfg, results, {
-        "total_s": time.perf_counter() - t0, "workers": workers, "jobs": len(order),
-        "job_cpu_s": sum(job_s.values()), "build_cpu_s": sum(r["seconds"] for r in built.values()),
-        "job_s": {k: round(v, 3) for k, v in sorted(job_s.items(), key=lambda kv: -kv[1])},
-        "build_s": {k: round(v["seconds"], 3) for k, v in built.items()},
+        "total_s": time.perf_counter() - t0, "workers": stats["workers"],
+        "jobs": len(run.plans), "jobs_loaded": len(run.plans) - run.computed,
+        "jobs_computed": run.computed, "jobs_failed": len(run.errors),
+        "tasks_loaded": stats["tasks_loaded"], "tasks_computed": stats["tasks_computed"],
+        "jobs_s": t_jobs, "cpu_s": time.process_time() - cpu0,
+        "build_cpu_s": sum(r["seconds"] for r in run.built.values()),
+        "job_done_s": dict(sorted(run.done_at.items(), key=lambda kv: -kv[1])),
+        "build_s": {k: round(v["seconds"], 3) for k, v in run.built.items()},
     })  # fmt: skip
-    del t_jobs
     _write_json(rep, out / "checks.json")
     if report:
         from .report import write_report
@@ -303,56 +330,148 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     return rep
 
 
-def _build_cost(e, cfg, formats) -> float:
-    """Estimated seconds of an entry's figures and checks (~0.5 s per figure and format;
-    one figure per single steady state, plus the entry's own)."""
-    singles = sum(1 for s in e.jobs(cfg) if s.kind == "single")
-    return 0.5 * len(formats) * (1 + singles) if e.figures is not None else 0.05
+class _Run:
+    """Bookkeeping of one reproduction: the engine tasks of every job, the job results as
+    their tasks arrive (:meth:`on_result`), and the entries built as their jobs complete."""
 
-
-def _schedule(workers, order, sel, cfg, data, out, formats, job_done, built_one):
-    """Run the jobs and the entry builds on one pool, longest ready item first.
-
-    An entry's build is ready once all its jobs are done, so figures are drawn while
-    the remaining jobs run, and both cores stay busy to the end (list scheduling by
-    estimated cost: jobs by :attr:`StudySpec.cost`, builds by :func:`_build_cost`). At
-    most ``workers`` items are in flight, so a late-ready long item is not queued behind
-    short ones.
-    """
-    needs = {e.key: {s.key for s in e.jobs(cfg)} for e in sel}
-    owners = _owners(sel, cfg)
-    ready = [(s.cost, 0, s.key, s) for s in order]  # (cost, kind 0 job / 1 build, key, x)
-    done_jobs: set = set()
-
-    def release():
+    def __init__(self, sel, cfg, builder, t0):
+        self.sel, self.cfg, self.builder, self.t0 = sel, cfg, builder, t0
+        specs = {}
         for e in sel:
-            if needs[e.key] is not None and needs[e.key] <= done_jobs:
-                needs[e.key] = None
-                ready.append((_build_cost(e, cfg, formats), 1, e.key, e))
+            for s in e.jobs(cfg):
+                specs.setdefault(s.key, s)
+        self.plans = {k: job_plan(s, cfg) for k, s in specs.items()}
+        self.owner = {t.key: k for k, p in self.plans.items() for t in p.tasks}
+        # longest first (list scheduling): the two branches of the costliest sweeps start
+        # at once, the short jobs fill in at the end
+        self.tasks = sorted((t for p in self.plans.values() for t in p.tasks),
+                            key=lambda t: -self.plans[self.owner[t.key]].spec.cost
+                            / len(self.plans[self.owner[t.key]].tasks))  # fmt: skip
+        self.needs = {e.key: {s.key for s in e.jobs(cfg)} for e in sel}
+        self.got: dict = {k: {} for k in self.plans}
+        self.data, self.errors, self.done_at = {}, {}, {}
+        self.started: set = set()
+        self.computed = 0
 
-    release()
-    with _pool(workers) as pool:
-        running = {}
-        while ready or running:
-            ready.sort(key=lambda r: -r[0])
-            while ready and len(running) < workers:
-                _, kind, key, x = ready.pop(0)
-                if kind == 0:
-                    f = pool.submit(_job, x, cfg)
-                else:
-                    f = pool.submit(_build, key, cfg, _subset(x, cfg, data), out, formats,
-                                    owners)  # fmt: skip
-                running[f] = kind
-            fin, _ = wait(running, return_when=FIRST_COMPLETED)
-            for f in fin:
-                kind = running.pop(f)
-                if kind == 0:
-                    k, r, err, dt = f.result()
-                    job_done(k, r, err, dt)
-                    done_jobs.add(k)
-                else:
-                    built_one(*f.result())
-            release()
+    def on_result(self, r, loaded: bool):
+        """One task result (from the engine, in this thread): complete its job, and build
+        the entries whose jobs are all done (not while only loading: in this thread, the
+        builds then wait for the first computed result, so the engine's threads are busy
+        meanwhile)."""
+        k = self.owner[r.key]
+        self.got[k][r.key] = r
+        plan = self.plans[k]
+        if len(self.got[k]) == len(plan.tasks):
+            self._finish(k, plan, loaded)
+        if not loaded or self.builder.pool is not None:
+            self.build_ready()
+
+    def _finish(self, k, plan, loaded):
+        try:
+            self.data[k] = plan.load(self.got.pop(k))
+        except JobFailed as e:
+            self.data[k], self.errors[k] = None, f"job {k} failed:\n{e}"
+        except Exception:  # noqa: BLE001 -- one failed job must not abort the reproduction
+            self.data[k], self.errors[k] = None, f"job {k} failed:\n{traceback.format_exc()}"
+        self.computed += not loaded
+        self.done_at[k] = round(time.perf_counter() - self.t0, 3)
+
+    def build_ready(self):
+        for e in self.sel:
+            if e.key not in self.started and self.needs[e.key] <= self.data.keys():
+                self.started.add(e.key)
+                self.builder.submit(e.key, _subset(e, self.cfg, self.data))
+
+
+class _Builder:
+    """Builds entries (:func:`_build`): on a pool of ``n`` processes forked now, or with
+    ``n = 1`` (or no ``fork``) in this thread.
+
+    Why processes: drawing and saving figures is pure Python holding the GIL (three
+    quarters of the CPU time of a ``--quick`` run), so threads would draw one figure at a
+    time. Why forked here: the workers are started before the engine starts its threads (a
+    fork copies the calling thread only, so a fork beside running threads can leave a lock
+    held for ever in the child), they need no ``__main__`` guard, and they start with
+    geardyn and matplotlib imported. They ignore Ctrl-C and end when this process dies,
+    however it dies (:func:`geardyn.study.executors._worker_init`).
+    """
+
+    def __init__(self, n: int, cfg, out, formats, owners):
+        self.args = (cfg, out, formats, owners)
+        self.built, self.futures, self.data, self.pool = {}, {}, {}, None
+        if n > 1 and "fork" in mp.get_all_start_methods():
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.pool = ProcessPoolExecutor(n, mp_context=mp.get_context("fork"),
+                                            initializer=_build_worker_init,
+                                            initargs=(os.getpid(),))  # fmt: skip
+            # with fork, the first submit starts every worker (before any thread exists)
+            self.pool.submit(int).result()
+
+    def submit(self, key, data):
+        if self.pool is None:
+            self.built[key] = _build(key, *self._call(data))[1]
+        else:
+            self.data[key] = data
+            self.futures[key] = self.pool.submit(_build, key, *self._call(data))
+
+    def _call(self, data):
+        cfg, out, formats, owners = self.args
+        return cfg, data, out, formats, owners
+
+    def finish(self, progress: bool):
+        """Wait for the builds in flight (a progress bar for them)."""
+        from concurrent.futures import as_completed
+
+        left = [f for f in self.futures.values() if not f.done()]
+        with progress_bar(len(left), "figures and checks", progress and bool(left)) as advance:
+            for _ in as_completed(left):
+                advance()
+        for k, f in self.futures.items():
+            try:
+                self.built[k] = f.result()[1]
+            except Exception:  # noqa: BLE001 -- a lost worker: build it here instead
+                self.built[k] = _build(k, *self._call(self.data[k]))[1]
+
+    def close(self):
+        if self.pool is not None:
+            pool, self.pool = self.pool, None
+            for f in self.futures.values():
+                f.cancel()
+            if any(not f.done() for f in self.futures.values()):  # stopped (Ctrl-C, error)
+                for proc in list(getattr(pool, "_processes", {}).values()):
+                    proc.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _build_worker_init(parent: int):
+    """A build worker: Ctrl-C ignored, ends with the parent, matplotlib warmed up (fonts,
+    mathtext parser: ~1 s, in parallel with the first jobs rather than in the first
+    build)."""
+    _worker_init(parent)
+    import io
+
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 2), layout="constrained")
+    ax = fig.subplots()
+    ax.plot([0, 1], [0, 1])
+    ax.set(xlabel=r"$\Omega_h$", title="warm-up")
+    fig.savefig(io.BytesIO(), format="png", dpi=50)
+
+
+def _drop_stale(store: Store, tasks) -> None:
+    """Remove the stored results that must be computed again: a job that raised (an error,
+    not a result: a later run may not raise) and a task whose fingerprint changed (the
+    store is this reproduction's own, so an outdated result is replaced, not refused)."""
+    for t in tasks:
+        try:
+            r = store.load(t.key, t.fingerprint())
+        except StoreMismatchError:
+            r = None
+            store._file(t.key).unlink(missing_ok=True)
+        if r is not None and failed(r):
+            store._file(t.key).unlink(missing_ok=True)
 
 
 def _subset(e, cfg, data) -> dict:
@@ -365,20 +484,3 @@ def _write_json(rep: Reproduction, path: Path):
             "figures": v["figures"], "datasets": v["datasets"], "errors": v["errors"]}
         for k, v in rep.results.items()}}  # fmt: skip
     path.write_text(json.dumps(doc, indent=1, default=str))
-
-
-class _NoBar:
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *a):
-        return False
-
-
-def _progress(on: bool):
-    if not on:
-        return _NoBar()
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-    return Progress("[progress.description]{task.description}", BarColumn(),
-                    MofNCompleteColumn(), TimeElapsedColumn(), transient=False)  # fmt: skip

@@ -14,23 +14,36 @@ A job is one of
 ``df``
     The describing-function harmonic balance of section 4.2 with all its solutions (Fig. 4).
 
-Jobs are pure functions of their spec, so they run in any process in any order.
+Jobs are pure functions of their spec and the settings, so they run in any thread in any
+order. :func:`job_plan` turns one into tasks of the study engine
+(:func:`geardyn.study._engine.execute`): a sweep into its warm branches, a single steady
+state and a describing function into self-running jobs (:mod:`geardyn.study.jobs`); each
+task's result is stored under ``<out>/store`` and the job's result is rebuilt from the task
+results whether they were computed or read back.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import xarray as xr
 
 from ..analysis import classify
+from ..study import Settings, Sweep
+from ..study._task import run_task, system_identity
+from ..study.jobs import DescribingFunctionJob, SteadyStateJob
+from ..study.params import parse_values
+from ..study.sweep import assemble, settings_from, sweep_tasks
 from ._base import RunConfig
 
 __all__ = [
     "StudySpec",
+    "JobPlan",
+    "job_plan",
+    "store_key",
     "run_study",
     "sweep_spec",
     "single_spec",
@@ -61,8 +74,10 @@ def _digest(*parts) -> str:
 
 
 def _fingerprint(system) -> str:
-    p = system.parameters()
-    return repr(sorted((k, repr(v)) for k, v in p.items() if k not in ("name",)))
+    """The system's identity without its name (:func:`geardyn.study._task.system_identity`:
+    parameters, physical scale, custom-law digests), so equal systems of different figures
+    share a job and systems that differ in scale or law do not."""
+    return repr(sorted((k, v) for k, v in system_identity(system).items() if k != "name"))
 
 
 def omega_grid(lo: float, hi: float, n: int) -> tuple:
@@ -100,46 +115,96 @@ def df_spec(system, omegas) -> StudySpec:
 
 
 def run_study(spec: StudySpec, cfg: RunConfig):
-    """Run one job (module level, so a process pool can ship it)."""
-    if spec.kind == "sweep":
-        return _sweep(spec, cfg)
-    if spec.kind == "single":
-        return _single(spec, cfg)
-    if spec.kind == "df":
-        from ..hb import describing_function
+    """Run one job in this thread: its engine tasks one after the other, then the loader
+    (the same path as :func:`geardyn.paper.reproduce`, without the store)."""
+    plan = job_plan(spec, cfg)
+    return plan.load({t.key: run_task(t) for t in plan.tasks})
 
+
+# -- jobs as engine tasks ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class JobPlan:
+    """The engine tasks of one paper job and how to rebuild its result from theirs.
+
+    ``load(results)`` takes the :class:`~geardyn.study._task.TaskResult` of every task (by
+    key), computed or read from the store alike, and returns what the figures use: the
+    :class:`~geardyn.study.Sweep`, ``{"trajectory", "steady", "settle_periods"}`` or the
+    describing-function result. It raises :class:`~geardyn.study.jobs.JobFailed` when a
+    job raised.
+    """
+
+    spec: StudySpec
+    tasks: tuple
+    load: object
+
+
+def store_key(spec: StudySpec, cfg: RunConfig) -> str:
+    """A safe file name (``[A-Za-z0-9_.-]+``) for a job under the given settings: the job's
+    key (``sweep:1a2b...``, ``:`` -> ``-``) and a digest of the settings, so that quick and
+    full results of one job live side by side in one store."""
+    base = "".join(c if c.isalnum() or c in "_.-" else "-" for c in spec.key)
+    return f"{base}-{_digest(sorted(cfg.to_dict().items()))[:8]}"
+
+
+def job_plan(spec: StudySpec, cfg: RunConfig) -> JobPlan:
+    """The :class:`JobPlan` of a job: a sweep's warm branches (one :class:`Task` per
+    direction, as :func:`geardyn.sweep` makes them), or one self-running job."""
+    key = store_key(spec, cfg)
+    if spec.kind == "sweep":
+        return _sweep_plan(spec, cfg, key)
+    if spec.kind == "single":
+        job = SteadyStateJob(key, spec.system, spec.omega[0], _single_settings(cfg), spec.y0,
+                             estimate_s=spec.cost)  # fmt: skip
+        return JobPlan(spec, (job,), lambda res: _single_load(job, res[key]))
+    if spec.kind == "df":
         # n_scan 500 brackets every root of the smooth amplitude equation on this curve
         # (the default 2000 costs 4x for the same solutions)
-        return describing_function(spec.system, np.asarray(spec.omega), n_scan=500)
+        job = DescribingFunctionJob(key, spec.system, tuple(spec.omega), n_scan=500,
+                                    estimate_s=spec.cost)  # fmt: skip
+        return JobPlan(spec, (job,), lambda res: job.load(res[key]))
     raise ValueError(f"unknown study kind {spec.kind!r}")
 
 
 # -- sweeps ------------------------------------------------------------------------------------
-def _sweep(spec: StudySpec, cfg: RunConfig):
-    """A warm-started sweep (both directions, or the one of ``spec.direction``) by
-    :func:`geardyn.sweep`, in this process (the paper pool runs jobs side by side)."""
-    from ..study import sweep
-
-    n_keep = min(cfg.n_keep, cfg.periods)
+def _sweep_settings(spec: StudySpec, cfg: RunConfig) -> Settings:
     c = spec.classes
-    return sweep(
-        spec.system, omega=np.asarray(spec.omega), direction=spec.direction, warm_start=True,
-        transient=cfg.transient, periods=cfg.periods, per_period=cfg.per_period,
-        n_keep=n_keep, tangent=c, classify=c, settle=cfg.settle if c else 0, workers=1,
-        progress=False,
-    )  # fmt: skip
+    return settings_from(transient=cfg.transient, periods=cfg.periods,
+                         per_period=cfg.per_period, n_keep=min(cfg.n_keep, cfg.periods),
+                         tangent=c, classify=c, settle=cfg.settle if c else 0)  # fmt: skip
+
+
+def _sweep_plan(spec: StudySpec, cfg: RunConfig, key: str) -> JobPlan:
+    """A warm-started sweep (both directions, or the one of ``spec.direction``): the tasks
+    of :func:`geardyn.sweep` with store keys ``<job>-up`` / ``<job>-down``; the branches
+    run side by side."""
+    s = _sweep_settings(spec, cfg)
+    values = parse_values("omega", np.asarray(spec.omega))
+    base, pts, dirs, tasks = sweep_tasks(spec.system, "omega", values, {}, s, spec.direction,
+                                         True)  # fmt: skip
+    named = tuple(replace(t, key=f"{key}-{t.key}") for t in tasks)
+
+    def load(res):
+        by_dir = {t.key: res[n.key] for t, n in zip(tasks, named)}
+        data, reason = assemble(by_dir, values.size, dirs, True)
+        return Sweep(base, "omega", values, dirs, data, reason, s, True, {},
+                     [p[0] for p in pts], {})  # fmt: skip
+
+    return JobPlan(spec, named, load)
 
 
 # -- single steady states ----------------------------------------------------------------------
-def _single(spec: StudySpec, cfg: RunConfig):
-    """A steady state from the spec's start, settled (:func:`geardyn.study.settle_simulate`)."""
-    from ..study import Settings, settle_simulate
+def _single_settings(cfg: RunConfig) -> Settings:
+    return Settings(transient=cfg.single_transient, periods=cfg.single_periods,
+                    per_period=cfg.single_per_period, settle=cfg.single_settle)  # fmt: skip
 
-    s = Settings(transient=cfg.single_transient, periods=cfg.single_periods,
-                 per_period=cfg.single_per_period, settle=cfg.single_settle)  # fmt: skip
-    tr, extra = settle_simulate(spec.system, spec.omega[0], s, y0=spec.y0)
-    st = classify(tr) if tr.ok else None
-    return {"trajectory": tr, "steady": st, "settle_periods": extra}
+
+def _single_load(job: SteadyStateJob, result) -> dict:
+    """A steady state from the spec's start, settled (:func:`geardyn.study.settle_simulate`),
+    and its class (classify() of the stored trajectory: deterministic, so a stored and a
+    computed result give the same class)."""
+    r = job.load(result)
+    tr = r["trajectory"]
+    return {**r, "steady": classify(tr) if tr.ok else None}
 
 
 def trajectory_dataset(tr, st) -> xr.Dataset:

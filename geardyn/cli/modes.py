@@ -9,34 +9,71 @@ from ..linear import linear_modes
 from ..model.presets import presets
 from ._common import dump_json, set_option, system_from
 
-__all__ = ["modes", "presets_command", "mode_character", "modes_report"]
+__all__ = ["modes", "presets_command", "preset_details", "mode_character", "modes_report"]
 
 
 @click.command("presets")
+@click.argument("name", required=False, metavar="[NAME]")
 @click.option("--json", "as_json", is_flag=True,
-              help="Print every preset as JSON (figure, statement, Omega range, observables, "
-                   "all dimensionless parameters) instead of a table.")  # fmt: skip
-def presets_command(as_json: bool) -> None:
-    """List the paper's parameter sets: name and one-line description.
+              help="Print as JSON (figure, statement, Omega range, observables, all "
+                   "dimensionless parameters) instead of text.")  # fmt: skip
+def presets_command(name: str | None, as_json: bool) -> None:
+    """List the paper's parameter sets, one line each; with NAME, the details of one.
 
     Names: table1-k1|k5|k10 (Table 1), fig4 ... fig28c (a panel letter only where the
     panels differ in parameters), fig5-A/fig5-B, fig10-internal/fig10-external, and
     munro-1|0.75|0.5|0.25 (Table 2, fraction of the design load).
+
+    Examples: geardyn presets; geardyn presets fig17; geardyn presets fig17 --json
     """
     registry = presets()
+    if name is not None:
+        from ..model.presets import preset
+
+        # case-insensitive; an unknown name is one error line listing the available ones
+        p = registry[preset(name).name]
+        if as_json:
+            dump_json(p.summary())
+            return
+        for line in preset_details(p):
+            click.echo(line)
+        return
     if as_json:
         dump_json([p.summary() for p in registry.values()])
         return
-    from rich.console import Console
-    from rich.table import Table
+    import shutil
 
-    table = Table(title=f"geardyn presets ({len(registry)})", show_lines=False)
-    table.add_column("name", no_wrap=True)
-    table.add_column("DOF", justify="right")
-    table.add_column("description")
+    width = max(60, shutil.get_terminal_size((100, 24)).columns)
+    w = max(len(p.name) for p in registry.values())
     for p in registry.values():
-        table.add_row(p.name, str(p.system.n_dof), p.description)
-    Console().print(table)
+        lo, hi = p.omega_range
+        head = f"{p.name:<{w}}  {p.system.n_dof}-DOF  Omega {lo:g}-{hi:g}  "
+        click.echo(_clip(head + p.description, width))
+    click.echo(f"({len(registry)} presets; `geardyn presets NAME` for one in full)")
+
+
+def _clip(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: width - 3].rstrip() + "..."
+
+
+def preset_details(p) -> list[str]:
+    """Lines describing one preset: figure, description, statement, range, parameters,
+    linear natural frequencies."""
+    s = p.system
+    lines = [f"{p.name}: {p.figure or '-'}, {s.n_dof}-DOF", f"  {p.description}"]
+    if p.statement:
+        lines.append(f"  paper: {p.statement}")
+    lo, hi = p.omega_range
+    lines.append(f"  Omega range: {lo:g} - {hi:g}" + (f" ({p.omega_range_note})"
+                                                       if p.omega_range_note else ""))  # fmt: skip
+    if p.omegas:
+        lines.append("  panels at Omega: " + ", ".join(f"{w:g}" for w in p.omegas))
+    lines.append("  observables: " + ", ".join(p.observables))
+    params = {k: v for k, v in s.parameters().items() if k not in ("name",)}
+    lines.append("  parameters: " + ", ".join(f"{k}={v}" for k, v in params.items()))
+    lines.append("  linear natural frequencies: "
+                 + ", ".join(f"{w:.4g}" for w in linear_modes(s).frequencies))  # fmt: skip
+    return lines
 
 
 def mode_character(shape: np.ndarray, dofs: tuple, tol: float = 1e-9) -> str:

@@ -1,5 +1,7 @@
 """Wall time of ``geardyn paper`` (the whole reproduction of Kahraman & Singh 1991), full and
-``--quick``, with the per-phase split (studies / figures and checks) and the slowest jobs.
+``--quick``, with the per-phase split (jobs on the study engine's threads / figures and checks
+on forked processes), the last jobs to finish, and a rerun into the same folder (every job
+loaded from ``OUT/store``: the figures alone).
 
 Run: ``python benchmarks/bench_paper.py [--workers N] [--skip-full]``. Each run is a fresh
 process (as a user runs it); a warm-up run first fills Numba's on-disk cache so compile time
@@ -37,11 +39,12 @@ def show(name, wall, doc):
             counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
     print(
         f"{name:6s} wall {wall:6.1f} s (in-process {t['total_s']:.1f} s, {t['workers']} "
-        f"workers, {t['jobs']} jobs): study CPU {t['job_cpu_s']:.1f} s, figures+checks CPU "
-        f"{t['build_cpu_s']:.1f} s; checks {counts}"
+        f"workers, {t['jobs']} jobs: {t['jobs_computed']} computed, {t['jobs_loaded']} "
+        f"loaded): jobs done at {t['jobs_s']:.1f} s, main-process CPU {t['cpu_s']:.1f} s, "
+        f"figures+checks {t['build_cpu_s']:.1f} s (sum of builds); checks {counts}"
     )
-    slow = list(t.get("job_s", {}).items())[:4]
-    print("        slowest jobs: " + ", ".join(f"{k} {v:.1f} s" for k, v in slow))
+    last = list(t.get("job_done_s", {}).items())[:4]
+    print("        last jobs done at: " + ", ".join(f"{k} {v:.1f} s" for k, v in last))
     build = sorted(t.get("build_s", {}).items(), key=lambda kv: -kv[1])[:4]
     print("        slowest items: " + ", ".join(f"{k} {v:.1f} s" for k, v in build))
 
@@ -62,6 +65,8 @@ def main():
         print(f"warm-up (compile or load the Numba cache): {time.perf_counter() - t:.1f} s")
         wall, doc = run(["--quick", *extra], os.path.join(d, "quick"))
         show("quick", wall, doc)
+        wall, doc = run(["--quick", *extra], os.path.join(d, "quick"))
+        show("rerun", wall, doc)
         if not a.skip_full:
             wall, doc = run(extra, os.path.join(d, "full"))
             show("full", wall, doc)

@@ -134,3 +134,6 @@ main.add_command(run_cmd)
 from .paper_cmd import paper_cmd  # noqa: E402
 
 main.add_command(paper_cmd)
+from .sweep_cmd import sweep_cmd  # noqa: E402
+
+main.add_command(sweep_cmd)

@@ -1,16 +1,21 @@
-"""Helpers shared by the command modules: choosing a system, printing JSON."""
+"""Helpers shared by the command modules: choosing a system, printing JSON, checking and
+writing a single output file."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
+from pathlib import Path
 
 import click
 
 from .._validate import ParameterError
 from ..model.presets import preset
 
-__all__ = ["SET_HELP", "dump_json", "parse_assignment", "set_option", "system_from"]
+__all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment", "replace_file",
+           "set_option", "system_from"]  # fmt: skip
 
 SET_HELP = (
     "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. --set Fm=0.2 "
@@ -61,3 +66,50 @@ def _clean(obj):
 def dump_json(obj) -> None:
     """Print ``obj`` as JSON on stdout (non-finite numbers become null)."""
     click.echo(json.dumps(_clean(obj), indent=2))
+
+
+def check_output_file(path, field: str, overwrite: bool = False) -> Path:
+    """Refuse, before any work, an output file that cannot or must not be written.
+
+    No control characters; the folder exists and is writable; no folder in the way; an
+    existing file only with ``overwrite`` (a lone file has no marker to tell geardyn's own).
+
+    Raises
+    ------
+    geardyn.study.storage.OutputLocationError
+    """
+    from ..study.storage import OutputLocationError, check_location
+
+    text = os.fspath(path)
+    if not text.strip() or any(ord(c) < 32 or ord(c) == 127 for c in text):
+        raise OutputLocationError(f"`{field}` must be a file name without control characters "
+                                  f"(got {text!r}).")  # fmt: skip
+    p = Path(text)
+    if p.is_dir():
+        raise OutputLocationError(f"`{field}` = {text!r} is a directory; give a file name.")
+    parent = p.parent
+    if not parent.is_dir():
+        raise OutputLocationError(f"`{field}` = {text!r}: the folder {str(parent)!r} does "
+                                  "not exist (or is not a folder); create it first.")  # fmt: skip
+    check_location(parent, field)
+    if (p.exists() or p.is_symlink()) and not overwrite:
+        raise OutputLocationError(f"`{field}` = {text!r} exists; pass --overwrite to replace "
+                                  "it, or choose another name.")  # fmt: skip
+    return p
+
+
+def replace_file(path, write) -> None:
+    """``write(tmp)`` to a temporary name beside ``path`` (same suffix), then rename it onto
+    ``path``: a failed or interrupted write leaves no half file."""
+    from ..study.storage import _FILE_MODE
+
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=p.suffix, dir=p.parent)
+    os.close(fd)
+    try:
+        os.chmod(tmp, _FILE_MODE)
+        write(tmp)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

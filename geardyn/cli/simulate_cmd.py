@@ -10,6 +10,7 @@ the attributes).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import click
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import simulate
-from ._common import dump_json, set_option, system_from
+from ._common import check_output_file, dump_json, replace_file, set_option, system_from
 
 __all__ = ["simulate_cmd", "trajectory_dataset"]
 
@@ -70,15 +71,22 @@ __all__ = ["simulate_cmd", "trajectory_dataset"]
     default=None,
     help="Write the trajectory as NetCDF-4 (.nc).",
 )
+@click.option("--overwrite", is_flag=True, help="Replace existing --plot / --out files.")
 @click.option("--json", "as_json", is_flag=True, help="Print class, evidence and measures as JSON.")
 def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent, assignments,
-                 plot_path, out_path, as_json) -> None:  # fmt: skip
+                 plot_path, out_path, overwrite, as_json) -> None:  # fmt: skip
     """Simulate PRESET at --omega from zero initial conditions; print the steady-state class.
 
     Example: geardyn simulate fig17 --omega 1.44 --transient 2000 --plot fig17c.png
     """
     if dense < 4:
         raise click.UsageError(f"--dense must be >= 4 samples per period (got {dense}).")
+    for path, field in ((plot_path, "--plot"), (out_path, "--out")):
+        if path is not None:
+            check_output_file(path, field, overwrite)
+    if plot_path is not None and out_path is not None and \
+            Path(plot_path).resolve() == Path(out_path).resolve():  # fmt: skip
+        raise click.UsageError("--plot and --out name the same file.")
     system = system_from(preset_name, assignments)
     traj = simulate(system, omega, periods=periods, transient=transient, method=method,
                     save=dense, tangent=tangent)  # fmt: skip
@@ -98,10 +106,12 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
     if plot_path:
         from ..plot.trajectory import plot_trajectory
 
-        plot_trajectory(traj, steady).savefig(plot_path, dpi=120)
+        fig = plot_trajectory(traj, steady)
+        replace_file(plot_path, lambda tmp: fig.savefig(tmp, dpi=120))
         click.echo(f"figure: {plot_path}", err=True)
     if out_path:
-        write_netcdf(trajectory_dataset(traj, steady, meas), out_path)
+        ds = trajectory_dataset(traj, steady, meas)
+        replace_file(out_path, lambda tmp: write_netcdf(ds, tmp))
         click.echo(f"trajectory: {out_path}", err=True)
 
 

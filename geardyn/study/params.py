@@ -190,7 +190,8 @@ def check_settings_caps(settings: dict, where: str = "") -> None:
     for k, cap in CAPS.items():
         v = settings.get(k)
         if isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > cap:
-            raise ParameterError(f"`{where}{k}` must be <= {cap:,} (got {v:,}); {_SPLIT}.")
+            raise ParameterError(f"`{where}{k}` must be <= {cap:,} (got {v:,}), the cap on "
+                                 "the work of one point of a study.")  # fmt: skip
     per, n = settings.get("per_period", 64), settings.get("periods", 64)
     if all(isinstance(v, int) and not isinstance(v, bool) for v in (per, n)) and \
             per * n > CAPS["samples"]:  # fmt: skip

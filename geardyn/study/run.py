@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -88,7 +89,9 @@ class StudyResult:
             else:
                 lines.append(", ".join(f"{k} {n}" for k, n in sorted(counts.items())))
             if hasattr(sw, "jumps"):
-                jumps = sw.jumps(self.study.output.get("measure", "p_a"))
+                with warnings.catch_warnings():  # a branch whose points all failed: no jump
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    jumps = sw.jumps(self.study.output.get("measure", "p_a"))
                 lines.append(f"jumps found: {len(jumps)}")
                 lines += [f"  {j}" for j in jumps]
         lines.append(

@@ -137,7 +137,8 @@ def test_dask_local_cluster_gives_identical_results(serial_cold):
 def test_executor_argument_is_checked():
     from geardyn._validate import ParameterError
 
-    with pytest.raises(ParameterError, match="`executor` must be one of .serial., .threads., .processes."):
+    expected = "`executor` must be one of .serial., .threads., .processes."
+    with pytest.raises(ParameterError, match=expected):
         sweep(geardyn.preset("fig6a"), omega=[0.4], executor="pool", progress=False)
     with pytest.raises(ParameterError, match="`scheduler` must be an address"):
         sweep(geardyn.preset("fig6a"), omega=[0.4], scheduler=42, progress=False)

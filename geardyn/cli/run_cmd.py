@@ -6,6 +6,13 @@ the resumable task store, the NetCDF (and optional Zarr) dataset and the figures
 killed at any moment and run again computes only the tasks that are not in the store; Ctrl-C
 stops cleanly (exit status 130) and keeps what is done.
 
+Safety and exit status: every output name stays inside the results directory, which is
+checked (geardyn's marker and the study fingerprint, the lock, writability) with every
+output before anything runs (:mod:`geardyn.study.storage`); ``--overwrite`` takes over a
+foreign or other-study directory, replacing only geardyn's outputs. Exit status 0 done,
+1 internal error, 2 user error (one ``error:`` line), 3 points that did not reach SUCCESS
+(a ``points:`` line; all kept), 130 interrupted.
+
 Figures (``output.figures``): a sweep draws its frequency response of ``output.measure``
 (default ``p_a``) with the linear response dashed; a bifurcation study its diagram; a map
 draws, for its successive figure files, the layers class, lyapunov, regime_p, regime_y_g1,

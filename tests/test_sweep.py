@@ -235,3 +235,18 @@ def test_settle_is_validated_and_part_of_the_task_fingerprint():
     pts = ((geardyn.preset("fig6a"), 0.4, None),)
     assert Task("a", pts, Settings()).fingerprint() != Task("a", pts, Settings(settle=100)) \
         .fingerprint()  # fmt: skip
+
+
+def test_jumps_of_branches_whose_points_all_failed_are_none():
+    """Every point failed (a tiny event budget): no jump, and no All-NaN warning (an error
+    under the test settings) from the jump search."""
+    from geardyn.study import Settings
+
+    s = Settings(transient=20, periods=8, max_events=1)
+    sw = sweep(geardyn.preset("fig17"), omega=[1.4, 1.45, 1.5], direction="both",
+               settings=s, workers=1, progress=False)  # fmt: skip
+    assert not sw.ok.any()
+    assert sw.jumps("p_a") == []
+    cold = sweep(geardyn.preset("fig17"), omega=[1.4, 1.45, 1.5], warm_start=False,
+                 direction="up", settings=s, workers=1, progress=False)  # fmt: skip
+    assert cold.jumps("p_a") == []

@@ -94,6 +94,12 @@ class GeardynGroup(click.Group):
             raise
         except KeyboardInterrupt as e:
             raise Interrupted("") from e
+        except BrokenPipeError:  # `geardyn presets | head`: the reader left, not a bug
+            try:  # keep Python's own flush at exit from writing a second error
+                os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
+            except OSError:
+                pass
+            raise SystemExit(0) from None
         except Exception as e:  # noqa: BLE001 -- a bug: one line, not a traceback
             if _debug():
                 raise

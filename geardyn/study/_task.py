@@ -107,6 +107,9 @@ class Settings:
         check_int("max_events", self.max_events, minimum=1)
         check_int("chatter", self.chatter, minimum=1)
         check_int("settle", self.settle, minimum=0)
+        from .params import check_settings_caps  # (params imports the model, not this)
+
+        check_settings_caps(self.to_dict())
 
     def to_dict(self) -> dict:
         hit = self.__dict__.get("_dict")  # frozen: computed once (fingerprints ask per task)

@@ -166,6 +166,7 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     RegimeMap
     """
     x, y = _axis("x", x), _axis("y", y)
+    P.check_cells(x[1].size, y[1].size)  # before a task is built
     s = settings if settings is not None else settings_from(
         transient=transient, periods=periods, per_period=per_period, n_keep=n_keep,
         method=method, tangent=tangent, classify=classify)  # fmt: skip

@@ -154,7 +154,8 @@ class Sweep:
         Needs both directions; shape (n,) of bool.
         """
         up, down = self.measure(measure, "up"), self.measure(measure, "down")
-        scale = np.nanmax(np.abs(np.concatenate([up, down]))) if self.values.size else 0.0
+        both = np.abs(np.concatenate([up, down]))
+        scale = np.nanmax(both) if np.isfinite(both).any() else 0.0  # (all failed: no band)
         with np.errstate(invalid="ignore"):
             return np.abs(up - down) > rtol * scale
 
@@ -189,7 +190,9 @@ class Sweep:
         for name in self.directions:
             m = self.measure(measure, name)
             dm = np.abs(np.diff(m))
-            rng = np.nanmax(m) - np.nanmin(m) if m.size else 0.0
+            if not np.isfinite(m).any():  # every point of the branch failed: no jumps
+                continue
+            rng = np.nanmax(m) - np.nanmin(m)
             for k in range(dm.size):
                 nb = max(dm[k - 1] if k > 0 else 0.0, dm[k + 1] if k + 1 < dm.size else 0.0)
                 if dm[k] > 0.2 * rng and dm[k] > 3 * nb:

@@ -442,3 +442,23 @@ def test_store_api_still_works_for_a_shared_store(tmp_path):
     kw["warm_start"] = True
     sweep(s, omega=[0.41, 0.42], store=st, **kw)  # another study, other task keys: fine
     assert st.keys() == {"pt-00000", "up"}
+
+
+def test_zarr_output_without_the_zarr_package_is_refused_before_any_work(tmp_path, monkeypatch):
+    """zarr is an optional extra: without it, `output.zarr` is one error line up front."""
+    monkeypatch.setitem(sys.modules, "zarr", None)  # `import zarr` raises ImportError
+    f = _study(tmp_path, _with_output('zarr = "tiny.zarr"'))
+    err = _one_error_line(_run(f, "--out", tmp_path / "out"))
+    assert "pip install 'geardyn[zarr]'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_dead_scheduler_fails_before_the_results_directory_is_made(tmp_path):
+    pytest.importorskip("distributed")
+    f = _study(tmp_path)
+    t0 = time.monotonic()
+    r = _run(f, "--out", tmp_path / "out", "--scheduler", "tcp://127.0.0.1:9")
+    _one_error_line(r)
+    assert "no Dask scheduler answered" in r.stderr
+    assert time.monotonic() - t0 < 30
+    assert not (tmp_path / "out").exists()

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import write_netcdf
+from .._validate import ParameterError
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, clean_attr
@@ -173,13 +174,38 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
     store_path = out_dir / STORE_DIR
     if study.kind != "simulate":
         Store.check(store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")
-    with claim_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field,
-                           command=command, study=study.name, kind=study.kind) as rd:  # fmt: skip
-        store = None if study.kind == "simulate" else Store(
-            store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")  # fmt: skip
-        res = _run(study, workers, scheduler, executor, store, progress)
-        _write(res, rd, figures)
+    if any(f == "output.zarr" for _, f, _ in outputs):
+        _need_zarr()
+    own = None
+    sched = scheduler if scheduler is not None else study.scheduler
+    if sched is not None and executor is None and study.kind != "simulate":
+        from .executors import DaskExecutor
+
+        # connect first: a dead address fails here, before anything is written
+        executor = own = DaskExecutor(sched)
+    try:
+        with claim_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field,
+                               command=command, study=study.name, kind=study.kind) as rd:  # fmt: skip
+            store = None if study.kind == "simulate" else Store(
+                store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")  # fmt: skip
+            res = _run(study, workers, scheduler, executor, store, progress)
+            _write(res, rd, figures)
+    finally:
+        if own is not None:
+            own.close()
     return res
+
+
+def _need_zarr() -> None:
+    """Zarr output needs the optional ``zarr`` package: refused before any work without it."""
+    try:
+        import zarr  # noqa: F401
+    except ImportError:
+        raise ParameterError(
+            "`output.zarr` needs the zarr package, which is not installed: "
+            "pip install 'geardyn[zarr]' (or leave `output.zarr` out; the NetCDF file holds "
+            "the same dataset)."
+        ) from None
 
 
 def _write(res: StudyResult, rd, figures) -> None:

@@ -184,8 +184,9 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
         # connect first: a dead address fails here, before anything is written
         executor = own = DaskExecutor(sched)
     try:
-        with claim_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field,
-                               command=command, study=study.name, kind=study.kind) as rd:  # fmt: skip
+        with claim_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs,
+                               field=field, command=command, study=study.name,
+                               kind=study.kind) as rd:  # fmt: skip
             store = None if study.kind == "simulate" else Store(
                 store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")  # fmt: skip
             res = _run(study, workers, scheduler, executor, store, progress)

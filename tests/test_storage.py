@@ -71,6 +71,7 @@ def test_rerun_computes_only_missing_tasks(tmp_path, serial_cold):
     assert (tmp_path / "manifest.json").exists()
 
 
+# transient 2400: ~10 ms a point since the analysis is compiled, so the kill lands mid-study
 _CHILD = """
 import sys
 import numpy as np
@@ -79,7 +80,7 @@ from geardyn.study import sweep
 
 if __name__ == "__main__":
     sweep(geardyn.preset("fig17"), omega=np.linspace(1.38, 1.52, 24), warm_start=False,
-          direction="up", transient=800, periods=64, workers=1, store=sys.argv[1],
+          direction="up", transient=2400, periods=64, workers=1, store=sys.argv[1],
           progress=False)
 """
 
@@ -100,7 +101,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
     done = len(list(tasks.glob("*.npz")))
     assert 3 <= done < 24, f"child finished {done} of 24 tasks before the kill"
     kw = dict(omega=np.linspace(1.38, 1.52, 24), warm_start=False, direction="up",
-              transient=800, periods=64, workers=1, progress=False)  # fmt: skip
+              transient=2400, periods=64, workers=1, progress=False)  # fmt: skip
     s = geardyn.preset("fig17")
     resumed = sweep(s, store=store, **kw)
     assert resumed.stats["tasks_loaded"] == done
@@ -150,7 +151,8 @@ def test_store_path_is_created(tmp_path):
     assert Path(p, "tasks").is_dir()
 
 
-_CTRL_C_CHILD = """
+_CTRL_C# transient 2400: ~10 ms a point since the analysis is compiled, so the kill lands mid-study
+_CHILD = """
 import sys
 from geardyn.cli import GeardynGroup
 from geardyn.cli.run_cmd import run_cmd

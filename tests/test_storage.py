@@ -151,8 +151,7 @@ def test_store_path_is_created(tmp_path):
     assert Path(p, "tasks").is_dir()
 
 
-_CTRL_C# transient 2400: ~10 ms a point since the analysis is compiled, so the kill lands mid-study
-_CHILD = """
+_CTRL_C_CHILD = """
 import sys
 from geardyn.cli import GeardynGroup
 from geardyn.cli.run_cmd import run_cmd

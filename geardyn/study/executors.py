@@ -89,14 +89,8 @@ def worth_threads(free_s: float, held_s: float) -> bool:
     return free_s + held_s >= SERIAL_BELOW_S and free_s >= held_s
 
 
-class SerialExecutor:
-    """Run tasks one after the other in this thread."""
-
-    workers = 1
-
-    def run(self, tasks, on_point=None):
-        for task in tasks:
-            yield run_task(task, on_point)
+class _Executor:
+    """What every executor shares: a context manager that closes it."""
 
     def close(self):
         pass
@@ -107,19 +101,42 @@ class SerialExecutor:
     def __exit__(self, *exc):
         self.close()
 
+
+class SerialExecutor(_Executor):
+    """Run tasks one after the other in this thread."""
+
+    workers = 1
+
+    def run(self, tasks, on_point=None):
+        for task in tasks:
+            yield run_task(task, on_point)
+
     def __repr__(self):
         return "SerialExecutor()"
 
 
-class ThreadExecutor:
-    """A pool of ``workers`` threads in this process, kept open until :meth:`close`.
-
-    Keep one open across several studies if you like; starting one costs microseconds.
-    """
+class _Pool(_Executor):
+    """A local pool of ``workers`` (threads or processes), made at first use and kept open
+    until :meth:`close`."""
 
     def __init__(self, workers: int | None = None):
         self.workers = default_workers() if workers is None else check_int("workers", workers, 1)
         self._pool = None
+
+    def close(self):
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+    def __repr__(self):
+        return f"{type(self).__name__}(workers={self.workers})"
+
+
+class ThreadExecutor(_Pool):
+    """A pool of ``workers`` threads in this process, kept open until :meth:`close`.
+
+    Keep one open across several studies if you like; starting one costs microseconds.
+    """
 
     def _get_pool(self):
         if self._pool is None:
@@ -149,20 +166,6 @@ class ThreadExecutor:
                     except BaseException:  # noqa: BLE001 -- a second Ctrl-C: stop waiting
                         break
             raise
-
-    def close(self):
-        pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __repr__(self):
-        return f"ThreadExecutor(workers={self.workers})"
 
 
 def _worker_init(parent: int):
@@ -197,17 +200,13 @@ def _run_task_process(task):
     return run_task(task)
 
 
-class ProcessExecutor:
+class ProcessExecutor(_Pool):
     """A spawn-safe process pool of ``workers`` processes, kept open until :meth:`close`.
 
     Only for work that holds the GIL; the default :class:`ThreadExecutor` is faster for
     geardyn's own pipeline. Keep one open across several studies to pay the worker start-up
     (interpreter, imports, loading the cached kernels, about a second each) once.
     """
-
-    def __init__(self, workers: int | None = None):
-        self.workers = default_workers() if workers is None else check_int("workers", workers, 1)
-        self._pool = None
 
     def _get_pool(self):
         if self._pool is None:
@@ -244,26 +243,12 @@ class ProcessExecutor:
             proc.terminate()
         pool.shutdown(wait=True, cancel_futures=True)
 
-    def close(self):
-        pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __repr__(self):
-        return f"ProcessExecutor(workers={self.workers})"
-
 
 #: the process pool under its earlier name (scripts written for geardyn 0.1)
 LocalExecutor = ProcessExecutor
 
 
-class DaskExecutor:
+class DaskExecutor(_Executor):
     """Run tasks on a Dask distributed cluster.
 
     Parameters
@@ -313,12 +298,6 @@ class DaskExecutor:
     def close(self):
         if self._own:
             self.client.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
     def __repr__(self):
         return f"DaskExecutor({self.client.scheduler.address!r})"

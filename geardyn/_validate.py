@@ -81,14 +81,18 @@ def check_positive(name: str, value, hint: str = "") -> float:
     return value
 
 
-def check_int(name: str, value, minimum: int = 0, maximum: int | None = None) -> int:
+def check_int(
+    name: str, value, minimum: int = 0, maximum: int | None = None, *, cap: str | None = None
+) -> int:
     """Return ``value`` as an int in [``minimum``, ``maximum``].
 
     Python and numpy integers are accepted, and floats of integral value (``3.0``,
     ``np.float64(3.0)``) alike; bools, strings, complex numbers and fractions are refused.
-    ``maximum`` defaults to 2**62 (what a compiled kernel's int64 holds with room); a
-    documented cap of :data:`LIMITS` is passed as ``maximum=limit("name")``.
+    ``maximum`` defaults to 2**62 (what a compiled kernel's int64 holds with room);
+    ``cap="periods"`` takes it from :data:`LIMITS`, and the message says how to raise it.
     """
+    if cap is not None:
+        maximum = LIMITS[cap]
     ok = _is_number(value)
     if ok and not isinstance(value, (int, np.integer)):
         f = float(value)
@@ -101,7 +105,7 @@ def check_int(name: str, value, minimum: int = 0, maximum: int | None = None) ->
     top = _INT_MAX if maximum is None else maximum
     if value > top:
         raise ParameterError(
-            f"`{name}` must be <= {top:,} (got {_brief(value)}){_cap_hint(name, top)}."
+            f"`{name}` must be <= {top:,} (got {_brief(value)}){_cap_hint(cap or name, top)}."
         )
     return value
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import ParameterError, check_int, check_positive
+from .._validate import ParameterError, check_array, check_int, check_positive, check_range
 from ._kernels import column_ranges, first_period, greedy_clusters
 from .lyapunov import lyapunov_from_jacobians
 from .spectrum import distortions, line_content_columns
@@ -231,18 +231,19 @@ def classify_samples(
     -------
     SteadyState
     """
-    x = np.asarray(poincare, dtype=float)
-    if x.ndim != 2 or x.shape[0] < 1:
+    x = check_array("poincare", poincare)
+    if x.ndim != 2 or x.shape[0] < 1 or x.shape[1] < 1:
         raise ParameterError(f"`poincare` must have shape (N >= 1, d) (got {np.shape(poincare)}).")
-    tol = check_positive("tol", tol)
-    distortion_tol = check_positive("distortion_tol", distortion_tol)
-    lyapunov_tol = check_positive("lyapunov_tol", lyapunov_tol)
-    max_period = check_int("max_period", max_period, minimum=1)
+    tol, distortion_tol, lyapunov_tol, max_period = _check_options(
+        tol, distortion_tol, lyapunov_tol, max_period
+    )
+    if switches is not None:
+        switches = check_int("switches", switches, minimum=0)
     N, d = x.shape
     D = None
     if dense is not None and len(dense):
-        D = np.asarray(dense, dtype=float)
-        per_period = check_int("per_period", per_period, minimum=1)
+        D = check_array("dense", dense)
+        per_period = check_int("per_period", per_period, minimum=1, cap="per_period")
         if D.shape != (N * per_period, d):
             raise ParameterError(
                 f"`dense` must have shape ({N * per_period}, {d}) = (N * per_period, d) "
@@ -412,8 +413,17 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
         ``kind``, ``period``, ``reason`` and the evidence, including the contact regime of
         every clearance element (:func:`contact_regimes`).
     """
+    from ..integrate.result import Trajectory
     from .regimes import contact_regimes
 
+    if not isinstance(trajectory, Trajectory):
+        raise ParameterError(
+            "`trajectory` must be a Trajectory (the result of geardyn.simulate) "
+            f"(got {type(trajectory).__name__})."
+        )
+    tol, distortion_tol, lyapunov_tol, max_period = _check_options(
+        tol, distortion_tol, lyapunov_tol, max_period
+    )  # checked even when the trajectory failed: a bad option is an error either way
     tr = trajectory
     if not tr.ok:
         return SteadyState("undetermined", None, f"simulation did not finish: {tr.message}",
@@ -435,6 +445,16 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
                   "(one period re-simulated for dense samples)")  # fmt: skip
         return SteadyState(**{**res.__dict__, "kind": kind, "reason": reason, "distortion": d})
     return res
+
+
+def _check_options(tol, distortion_tol, lyapunov_tol, max_period):
+    """The options of :func:`classify` and :func:`classify_samples`, validated."""
+    return (
+        check_range("tol", tol, 1e-15, 1.0),
+        check_positive("distortion_tol", distortion_tol),
+        check_positive("lyapunov_tol", lyapunov_tol),
+        check_int("max_period", max_period, minimum=1, cap="max_period"),
+    )
 
 
 def _restartable(tr) -> bool:

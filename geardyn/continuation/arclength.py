@@ -27,10 +27,18 @@ import math
 
 import numpy as np
 
-from .._validate import ParameterError, check_int, check_positive
+from .._validate import (
+    ParameterError,
+    check_bool,
+    check_finite,
+    check_int,
+    check_omega,
+    check_positive,
+    check_tol,
+)
 from ..hb.aft import HBSolution
 from .branch import Bifurcation, Branch, BranchStatus
-from .problems import HBProblem
+from .problems import HBProblem, check_parameter
 from .shooting import PeriodicOrbit, ShootingProblem
 
 __all__ = ["continue_branch"]
@@ -137,12 +145,16 @@ def continue_branch(
         "omega" or any dimensionless system parameter ("Fm", "Fah", "zeta33", ...).
     stop : float
         The branch is followed while the parameter stays between its start value and
-        ``stop`` (folds included); the last point is put exactly on the boundary.
+        ``stop`` (folds included); the last point is put exactly on the boundary. Finite
+        (for "omega": in [1e-4, 1e4]).
     step, min_step, max_step : float
         Initial, smallest and largest arclength steps (unknowns and parameter together).
     max_points : int
+        At most ``LIMITS["max_points"]`` = 10**5.
     tol : float
-        Corrector tolerance on ||R|| (relative to 1 + ||u||).
+        Corrector tolerance on ||R|| (relative to 1 + ||u||), in [1e-15, 1e-2].
+    max_iter : int
+        Corrector iterations per point, 1 to ``LIMITS["max_iter"]``.
     stability : bool
         Floquet multipliers at every point (needed for period-doubling/Neimark-Sacker).
     detect : bool
@@ -161,14 +173,33 @@ def continue_branch(
         ``.values``, ``.states``, ``.stable``, ``.multipliers``, ``.measures``,
         ``.bifurcations`` (each with ``.kind`` and ``.value``); ``.to_xarray()``.
     """
-    problem, z0, t0 = _setup(start, parameter, stop, tol, max_iter)
+    if not isinstance(start, (HBSolution, PeriodicOrbit, Bifurcation)):
+        raise ParameterError(
+            "`start` must be an HBSolution, a PeriodicOrbit or a Bifurcation "
+            f"(got {type(start).__name__})."
+        )
     if stop is None:
         raise ParameterError("`stop` (the end value of the parameter) is required.")
-    stop = float(stop)
+    check_parameter(parameter, getattr(start, "system", None))
+    stop = check_omega("stop", stop) if parameter == "omega" else check_finite("stop", stop)
     step = check_positive("step", step)
     min_step = check_positive("min_step", min_step)
     max_step = check_positive("max_step", max_step)
-    max_points = check_int("max_points", max_points, minimum=2)
+    if not min_step <= max_step:
+        raise ParameterError(
+            f"`min_step` must be <= `max_step` (got min_step={min_step:g}, max_step={max_step:g})."
+        )
+    max_points = check_int("max_points", max_points, minimum=2, cap="max_points")
+    tol = check_tol("tol", tol)
+    max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
+    locate_tol = check_tol("locate_tol", locate_tol, 1e-15, 1e-2)
+    stability, detect = check_bool("stability", stability), check_bool("detect", detect)
+    measures = check_bool("measures", measures)
+    if bounds is not None:
+        if isinstance(bounds, (str, bytes)) or np.shape(bounds) != (2,):
+            raise ParameterError(f"`bounds` must be a pair (low, high) (got {bounds!r}).")
+        bounds = tuple(check_finite("bounds", b) for b in bounds)
+    problem, z0, t0 = _setup(start, parameter, stop, tol, max_iter)
     if bounds is None:
         lo, hi = sorted((float(z0[-1]), stop))
         if isinstance(start, Bifurcation):

@@ -22,6 +22,11 @@ _BOUNDS = {  # the parameters that must stay > 0 or >= 0 along a branch
 
 
 def check_parameter(parameter: str, system) -> str:
+    if not isinstance(parameter, str):
+        raise ParameterError(
+            f"`parameter` must be 'omega' or one of {', '.join(DIMENSIONLESS_PARAMETERS)} "
+            f"(got {parameter!r})."
+        )
     if parameter == "omega":
         return parameter
     if parameter not in DIMENSIONLESS_PARAMETERS:

@@ -18,7 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import ParameterError, check_choice, check_int, check_positive
+from .._validate import (
+    ParameterError,
+    check_array,
+    check_bool,
+    check_choice,
+    check_int,
+    check_omega,
+    check_tol,
+)
 from ..hb.aft import HBError, HBSolution, HBStatus, newton
 from ..integrate import SaveAt, simulate
 from ..model.system import GearRotorSystem
@@ -130,40 +138,51 @@ def shoot(
     omega : float
         Omega_h.
     period : int
-        n >= 1: solve x(nT) = x(0).
+        n >= 1: solve x(nT) = x(0) (at most ``LIMITS["period"]`` = 10,000).
     y0 : array_like (2 n_dof,), HBSolution or PeriodicOrbit, optional
         Initial guess of x(0). Default: the state after ``transient`` periods from rest
         (the paper's zero initial conditions).
     method : {"auto", "exact", "rk"}
         Solver of :func:`geardyn.simulate`; "auto" is exact for piecewise-linear systems.
     tol : float
-        Newton tolerance on ||x(nT) - x(0)||.
+        Newton tolerance on ||x(nT) - x(0)||, in [1e-15, 1e-2].
+    max_iter : int
+        Newton iterations, 1 to ``LIMITS["max_iter"]`` = 10,000.
     throw : bool
-        Raise :class:`geardyn.hb.HBError` when Newton fails.
+        Raise :class:`geardyn.hb.HBError` when Newton fails (or the transient from rest
+        does not finish); ``False`` returns the orbit with status DIVERGED or MAX_ITER.
 
     Returns
     -------
     PeriodicOrbit
         With ``state``, ``multipliers`` and ``stable``.
     """
-    omega = check_positive("omega", omega)
-    period = check_int("period", period, minimum=1)
-    check_choice("method", method, ("auto", "exact", "rk"))
-    if isinstance(y0, HBSolution):
-        x0 = y0.state0
-    elif isinstance(y0, PeriodicOrbit):
-        x0 = y0.state
-    elif y0 is None:
-        transient = check_int("transient", transient, minimum=1)
-        x0 = simulate(system, omega, periods=1, transient=transient, method=method,
-                      save=_NOLOG, omega_T=omega_T).poincare[0]  # fmt: skip
-    else:
-        x0 = np.asarray(y0, dtype=float).reshape(-1)
-        if x0.shape != (2 * system.n_dof,):
+    if not isinstance(system, GearRotorSystem):
+        raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")
+    omega = check_omega("omega", omega)
+    omega_T = None if omega_T is None else check_omega("omega_T", omega_T)
+    period = check_int("period", period, minimum=1, cap="period")
+    method = check_choice("method", method, ("auto", "exact", "rk"))
+    tol = check_tol("tol", tol)
+    max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
+    throw = check_bool("throw", throw)
+    ns = 2 * system.n_dof
+    if isinstance(y0, (HBSolution, PeriodicOrbit)):
+        x0 = y0.state0 if isinstance(y0, HBSolution) else y0.state
+        if np.shape(x0) != (ns,):
             raise ParameterError(
-                f"`y0` must have {2 * system.n_dof} entries ({', '.join(system.state_names)}) "
-                f"(got shape {np.shape(y0)})."
+                f"`y0` is a solution of a system with {np.size(x0)} states; this one has {ns}."
             )
+    elif y0 is None:
+        transient = check_int("transient", transient, minimum=1, cap="transient")
+        tr = simulate(system, omega, periods=1, transient=transient, method=method,
+                      save=_NOLOG, omega_T=omega_T, throw=False)  # fmt: skip
+        if not tr.ok:
+            return _failed(system, omega, period, tr.final_state, method, omega_T, throw,
+                           f"the transient from rest did not finish: {tr.message}")  # fmt: skip
+        x0 = tr.poincare[0]
+    else:
+        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})")
     prob = ShootingProblem(system, omega, period, "omega", method=method, omega_T=omega_T)
     x, nr, it, status = newton(lambda v: prob.residual(v, omega), x0, tol=tol, max_iter=max_iter)
     orbit = prob.solution(x, omega)
@@ -174,6 +193,19 @@ def shoot(
             f"||x(nT) - x(0)||={nr:.3g})"
         )
     return orbit
+
+
+def _failed(system, omega, period, x, method, omega_T, throw, why):
+    """The orbit of a shooting run that could not start (status DIVERGED)."""
+    if throw:
+        raise HBError(f"shooting: {why} (omega={omega:g}, period={period})")
+    n = len(x)
+    return PeriodicOrbit(
+        system=system, omega=omega, period=period, state=np.asarray(x, dtype=float).copy(),
+        monodromy=np.full((n, n), np.nan), multipliers=np.full(n, np.nan + 0j),
+        residual_norm=math.inf, iterations=0, status=HBStatus.DIVERGED, method=method,
+        omega_T=omega_T,
+    )  # fmt: skip
 
 
 class ShootingProblem(_Cached):

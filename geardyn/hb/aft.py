@@ -26,7 +26,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import GeardynError, ParameterError, check_choice, check_int, check_positive
+from .._validate import (
+    GeardynError,
+    ParameterError,
+    check_array,
+    check_bool,
+    check_choice,
+    check_int,
+    check_omega,
+    check_positive,
+    check_tol,
+)
 from ..model.core import core_arrays
 from ..model.elements import DEADZONE, LINEAR
 from ..model.system import GearRotorSystem
@@ -79,10 +89,14 @@ class HBModel:
     """
 
     def __init__(self, system, harmonics=5, subharmonic=1, ratio_T=1.0, n_time=None, aft="auto"):
+        if not isinstance(system, GearRotorSystem):
+            raise ParameterError(
+                f"`system` must be a GearRotorSystem (got {type(system).__name__})."
+            )
         self.system = system
-        self.H = check_int("harmonics", harmonics, minimum=1)
-        self.nu = check_int("subharmonic", subharmonic, minimum=1)
-        check_choice("aft", aft, ("auto", "exact", "sampled"))
+        self.H = check_int("harmonics", harmonics, minimum=1, cap="harmonics")
+        self.nu = check_int("subharmonic", subharmonic, minimum=1, cap="subharmonic")
+        aft = check_choice("aft", aft, ("auto", "exact", "sampled"))
         if aft == "exact" and not system.is_piecewise_linear:
             raise ParameterError(
                 "`aft`='exact' needs piecewise-linear elements (dead zones), but "
@@ -116,7 +130,7 @@ class HBModel:
             )
         if n_time is None:
             n_time = 2 ** int(math.ceil(math.log2(max(256, 32 * (2 * self.H + 1)))))
-        self.n_time = check_int("n_time", n_time, minimum=2 * (2 * self.H + 1))
+        self.n_time = check_int("n_time", n_time, minimum=2 * (2 * self.H + 1), cap="n_time")
         self.n = system.n_dof
         self.m = 2 * self.H + 1
         self.size = self.n * self.m
@@ -381,7 +395,12 @@ def _initial(model, omega, x0):
     if isinstance(x0, HBSolution):
         C = x0.coefficients
     else:
-        C = np.asarray(x0, dtype=float)
+        C = check_array("x0", x0)
+        if C.ndim not in (1, 2):
+            raise ParameterError(
+                f"`x0` must have shape ({model.n}, 2H' + 1) or size {model.size} "
+                f"(got shape {C.shape})."
+            )
         if C.ndim == 1:
             if C.size != model.size:
                 raise ParameterError(
@@ -419,13 +438,14 @@ def solve_hb(
     system : GearRotorSystem
         Any clamping, any element law.
     omega : float
-        Omega_h (> 0).
+        Omega_h, in [1e-4, 1e4].
     harmonics : int
-        H: harmonics of omega / nu kept (>= nu). How many a user needs: on the impacting
-        branch of Fig. 4 the half peak-to-peak amplitudes y_g2a and p_a are within 1e-3 of
-        the converged value from H = 5 and within 1e-4 from H = 15; one harmonic (the
-        paper's HBM) misses 17 % of p_a; folds and period doublings move by < 2e-6 in
-        Omega from H = 9 and H = 20 (``tests/test_hb.py``, ``tests/test_continuation.py``).
+        H: harmonics of omega / nu kept (>= nu; at most ``LIMITS["harmonics"]`` = 200).
+        How many a user needs: on the impacting branch of Fig. 4 the half peak-to-peak
+        amplitudes y_g2a and p_a are within 1e-3 of the converged value from H = 5 and
+        within 1e-4 from H = 15; one harmonic (the paper's HBM) misses 17 % of p_a; folds
+        and period doublings move by < 2e-6 in Omega from H = 9 and H = 20
+        (``tests/test_hb.py``, ``tests/test_continuation.py``).
     subharmonic : int
         nu: the ansatz has period nu 2 pi / omega (1 = period-one).
     x0 : HBSolution or array_like (n_dof, 2H' + 1), optional
@@ -437,7 +457,9 @@ def solve_hb(
         Samples of sampled AFT (exact bearing law only).
     aft : {"auto", "exact", "sampled"}
     tol : float
-        Newton tolerance on ||R||_2.
+        Newton tolerance on ||R||_2, in [1e-15, 1e-2].
+    max_iter : int
+        Newton iterations, 1 to ``LIMITS["max_iter"]`` = 10,000.
     stability : bool
         Compute Floquet multipliers of the HB orbit.
     throw : bool
@@ -447,8 +469,11 @@ def solve_hb(
     -------
     HBSolution
     """
-    omega = check_positive("omega", omega)
-    ratio = 1.0 if omega_T is None else check_positive("omega_T", omega_T) / omega
+    omega = check_omega("omega", omega)
+    ratio = 1.0 if omega_T is None else check_omega("omega_T", omega_T) / omega
+    tol = check_tol("tol", tol)
+    max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
+    stability, throw = check_bool("stability", stability), check_bool("throw", throw)
     model = HBModel(system, harmonics, subharmonic, ratio, n_time, aft)
     u0 = _initial(model, omega, x0)
     u, nr, it, status = newton(lambda v: model.residual(v, omega), u0, tol=tol, max_iter=max_iter)

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validate import ParameterError, check_int
+from .._validate import ParameterError, check_array, check_int, check_omega, check_tol, limit
 from ..model.elements import DEADZONE
 from ..model.system import GearRotorSystem
 
@@ -262,9 +262,10 @@ def describing_function(
     omega : float or array_like
         Excitation frequencies Omega_h.
     n_scan : int
-        Grid points in y_a used to bracket the roots of the amplitude equation (>= 50).
+        Grid points in y_a used to bracket the roots of the amplitude equation (50 to
+        ``LIMITS["n_scan"]`` = 10**6).
     xtol : float
-        Absolute tolerance of the root in y_a.
+        Absolute tolerance of the root in y_a, in [1e-16, 1e-2].
 
     Returns
     -------
@@ -284,10 +285,16 @@ def describing_function(
     holds every solution since any solution has N_a in [0, 1].
     """
     b = _check_system(system)
-    n_scan = check_int("n_scan", n_scan, minimum=50)
-    omegas = np.atleast_1d(np.asarray(omega, dtype=float))
-    if np.any(~np.isfinite(omegas)) or np.any(omegas <= 0):
-        raise ParameterError(f"`omega` must be finite and > 0 (got {omega}).")
+    n_scan = check_int("n_scan", n_scan, minimum=50, cap="n_scan")
+    xtol = check_tol("xtol", xtol, 1e-16, 1e-2)
+    omegas = np.atleast_1d(check_array("omega", omega))
+    if omegas.ndim != 1 or omegas.size > limit("max_points"):
+        raise ParameterError(
+            f"`omega` must be a number or a 1-D array of at most {limit('max_points'):,} "
+            f"frequencies (got shape {np.shape(omega)})."
+        )
+    for w in omegas:
+        check_omega("omega", w)
     c = (system.Fb2 + system.kappa23 * system.Fm) / system.kappa22
     sols = [_solve_one(system, w, b, c, n_scan, xtol) for w in omegas]
     return DescribingFunctionResult(

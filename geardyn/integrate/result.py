@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import GeardynError, check_int
+from .._validate import GeardynError, check_bool, check_int, limit
 from ..model.system import GearRotorSystem
 
 __all__ = ["Status", "SaveAt", "Trajectory", "SimulationError", "ZONE_NAMES"]
@@ -24,6 +24,7 @@ class Status(enum.IntEnum):
     RUNAWAY = 3  # the state left any physical range (|x| > 1e12 or NaN)
     STEP_TOO_SMALL = 4  # adaptive step size underflow (RK)
     MAX_STEPS = 5  # step budget exhausted (RK)
+    NUMERICAL_ERROR = 6  # a floating-point exception in a solver (set by simulate, not a kernel)
 
     @property
     def message(self) -> str:
@@ -36,7 +37,11 @@ _MESSAGES = {
     Status.CHATTER: "Stopped: contact switches accumulate (chatter) within one forcing period.",
     Status.RUNAWAY: "Stopped: the state diverged (non-finite or larger than 1e12).",
     Status.STEP_TOO_SMALL: "Stopped: the step size fell below round-off (RK).",
-    Status.MAX_STEPS: "Stopped: the step budget was exhausted (RK).",
+    Status.MAX_STEPS: "Stopped: the step budget `max_steps` was exhausted (RK).",
+    Status.NUMERICAL_ERROR: (
+        "Stopped: a floating-point exception (division by zero or overflow) in the solver; "
+        "the parameters or the initial state are outside the range the solver handles."
+    ),
 }
 
 
@@ -55,12 +60,20 @@ class SaveAt:
     Parameters
     ----------
     per_period : int
-        Dense samples per forcing period in the kept window (0 = none). Sample j of period
-        k is at t = (transient + k + j / per_period) * T.
+        Dense samples per forcing period in the kept window (0 = none; at most
+        ``LIMITS["per_period"]`` = 4096). Sample j of period k is at
+        t = (transient + k + j / per_period) * T.
     events : bool
         Keep the log of contact switches of the kept window.
     max_log : int
-        Cap on the number of logged switches (the count in ``stats`` is never capped).
+        Cap on the number of logged switches (the count in ``stats`` is never capped; at
+        most ``LIMITS["max_log"]`` = 10**7).
+
+    Raises
+    ------
+    ParameterError
+        For a value of the wrong type or outside its range; the caps are raised with
+        :func:`geardyn._validate.set_limits`.
     """
 
     per_period: int = 0
@@ -68,8 +81,11 @@ class SaveAt:
     max_log: int = 100_000
 
     def __post_init__(self):
-        check_int("per_period", self.per_period, minimum=0)
-        check_int("max_log", self.max_log, minimum=0)
+        per = check_int("per_period", self.per_period, minimum=0, maximum=limit("per_period"))
+        object.__setattr__(self, "per_period", per)
+        object.__setattr__(self, "events", check_bool("events", self.events))
+        log = check_int("max_log", self.max_log, minimum=0, maximum=limit("max_log"))
+        object.__setattr__(self, "max_log", log)
 
 
 @dataclass

@@ -69,11 +69,14 @@ the tolerance, not bit for bit).
 
 Statuses
 --------
-MAX_EVENTS when the switch count reaches ``max_events`` (the state is the one at that
-switch, as in the exact solver); CHATTER at more than ``chatter`` switches within one
-forcing period; RUNAWAY for a non-finite state or one beyond ``RUNAWAY_LIMIT``;
-STEP_TOO_SMALL when the step falls below 10 ulp of T; MAX_STEPS when accepted plus rejected
-steps reach ``max_steps``. Rejected steps with a non-finite error estimate shrink by 0.2.
+Every kernel function is compiled with ``error_model="numpy"``: a division by zero gives
+inf or NaN (which the error control rejects) instead of raising from the kernel, so every
+failure ends as a status. MAX_EVENTS when the switch count reaches ``max_events`` (the
+state is the one at that switch, as in the exact solver); CHATTER at more than ``chatter``
+switches within one forcing period; RUNAWAY for a non-finite state or one beyond
+``RUNAWAY_LIMIT``; STEP_TOO_SMALL when the step falls below 10 ulp of T or is NaN;
+MAX_STEPS when accepted plus rejected steps reach ``max_steps``. Rejected steps with a
+non-finite error estimate shrink by 0.2.
 
 References
 ----------
@@ -141,7 +144,7 @@ _TWO_PI = 2.0 * math.pi
 # time, which makes the piecewise-linear right-hand side several times faster (the mere
 # presence of the Hertz loop in the hot function slows it), at the price of a second
 # compiled specialisation.
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _o(n, k):
     """Offset of block k of Mo: 0 Ci, 1 Ki (n x n each), then n-vectors 2 F0i, 3 Fhi, 4 FTi,
     5 gap, 6 expo, 7 scale, 8 kind, 9 nelem, 10-15 the edge data of custom laws (f(-gap),
@@ -154,12 +157,12 @@ def _o(n, k):
 _OS = 16
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _switches(kind, gap):
     return kind == DEADZONE or ((kind == HERTZ or kind == CUSTOM) and gap > 0.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _zone_of(kind, gap, u):
     if not _switches(kind, gap):
         return 0
@@ -170,7 +173,7 @@ def _zone_of(kind, gap, u):
     return 0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _custom(Mo, n, i, zone, u, cf, stiffness):
     """Custom law of element i: the user's function inside the current zone, its tangent at
     the zone's boundary beyond it."""
@@ -201,7 +204,7 @@ def _custom(Mo, n, i, zone, u, cf, stiffness):
     return cf[i](u)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _force(Mo, n, i, zone, u, hz, cf, stiffness):
     """Force (or its slope) of element i under its zone's own smooth law, extended beyond
     the zone."""
@@ -231,7 +234,7 @@ _RF, _RY, _RYN, _RYT, _RQ, _RZ = _NX, _NX + 1, _NX + 2, _NX + 3, _NX + 4, _NX + 
 _NW = _NX + 6
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rhs(tau, W, src, dst, m, Mo, hz, cf):
     """W[dst] = dy/dtau (W[src]) at local time tau; y = (q, q', X row-major), m = 2n or
     2n + (2n)^2. Mo holds the model and the phases of the current period."""
@@ -263,13 +266,13 @@ def _rhs(tau, W, src, dst, m, Mo, hz, cf):
                 W[dst, ns + (n + r) * ns + c] = acc
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _n_of(Mo):
     return int(Mo[Mo.shape[0] - 1])
 
 
 # -- dense output --------------------------------------------------------------------------
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _interp1(F, c, x):
     """Component c of the DOP853 interpolant at x = (tau - tau_old) / h (SciPy's recursion
     over F[0..6]; F[7] holds y_old)."""
@@ -283,7 +286,7 @@ def _interp1(F, c, x):
     return F[_NP, c] + v
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _root(F, c, s, off, lo, hi, flo, fhi, tol):
     """Illinois on g = s * interp_c + off over [lo, hi] with g(lo) >= 0 > g(hi); returns hi."""
     side = 0
@@ -307,7 +310,7 @@ def _root(F, c, s, off, lo, hi, flo, fhi, tol):
     return hi
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _crossing(F, n, i, s, off, best, tol):
     """Earliest x in (0, best) where g = s q_i + off becomes negative on the interpolant.
 
@@ -334,7 +337,7 @@ def _crossing(F, n, i, s, off, best, tol):
     return best
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _boundary(zone, gap, side):
     """(s, off, to_zone) of boundary ``side`` (0 or 1) of ``zone``: g = s q + off."""
     if zone == 0:
@@ -347,7 +350,7 @@ def _boundary(zone, gap, side):
 
 
 # -- the kernel ----------------------------------------------------------------------------
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
     """SciPy's DOP853 error norm over components lo..hi-1 (stages in W[0..12])."""
     e5 = 0.0
@@ -361,12 +364,12 @@ def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
             a3 += W[j, c] * E3[j]
         e5 += (a5 / sc) ** 2
         e3 += (a3 / sc) ** 2
-    if e5 == 0.0 and e3 == 0.0:
+    if e5 == 0.0:  # (also when e3 underflows: 0.01 e3 may be 0, and 0 / 0 is no norm)
         return 0.0
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * (hi - lo))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _stages(W, tau, h, m, Mo, hz, cf, A, C, s0, s1):
     """Stages s0..s1-1 of the step of size h from W[_RY] (stage 0 = W[_RF] already in W[0])."""
     for s in range(s0, s1):
@@ -378,7 +381,7 @@ def _stages(W, tau, h, m, Mo, hz, cf, A, C, s0, s1):
         _rhs(tau + C[s] * h, W, _RYT, s, m, Mo, hz, cf)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dense_coeffs(W, F, h, m, nst, D):
     """SciPy's Dop853DenseOutput coefficients F[0..6] from the 16 stages; F[7] = y_old."""
     for c in range(m):
@@ -394,7 +397,7 @@ def _dense_coeffs(W, F, h, m, nst, D):
             F[3 + r, c] = h * acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _first_event(W, F, h, tau, Mo):
     """Earliest boundary crossing of any clearance element on the interpolant of the step:
     (x in (0, 1] or 2.0 when none, element, zone after)."""
@@ -416,7 +419,7 @@ def _first_event(W, F, h, tau, Mo):
     return x_ev, el, to
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol):
     """SciPy's select_initial_step on the state part; W[_RF] holds f(0, y)."""
     d0 = 0.0
@@ -444,7 +447,7 @@ def _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol):
     return min(100.0 * hh, h1, T)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
     """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
     oph = _o(ns // 2, _OS)
@@ -456,7 +459,7 @@ def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
                 W[_RY, ns + r * ns + c] = 1.0 if r == c else 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
             max_events, max_log, chatter, tangent, rtol, atol, h0, max_steps,
             A, B, C, E3, E5, D, poincare, dense, final, ev_t, ev_el, ev_from, ev_to,
@@ -509,7 +512,7 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
             break
         at_end = h_abs >= T - tau
         h = T - tau if at_end else h_abs
-        if not at_end and h < min_step:
+        if not at_end and not h >= min_step:  # (a NaN step too: it would loop forever)
             status = STEP_TOO_SMALL
             break
         if tau + h >= T:  # rounding: a step that reaches the period end ends it exactly

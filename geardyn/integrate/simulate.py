@@ -7,15 +7,30 @@ import time
 
 import numpy as np
 
-from .._validate import ParameterError, check_choice, check_int, check_positive
+from .._validate import (
+    ParameterError,
+    check_array,
+    check_bool,
+    check_choice,
+    check_int,
+    check_omega,
+    check_range,
+    limit,
+)
 from ..model.core import core_arrays
 from ..model.system import GearRotorSystem
-from ._common import Job
+from ._common import RUNAWAY, RUNAWAY_LIMIT, Job, KernelOutput
 from .result import SaveAt, SimulationError, Status, Trajectory
 
 __all__ = ["simulate", "forcing_period"]
 
 METHODS = ("auto", "exact", "rk")
+#: documented bounds of the RK tolerances: below 1e-14 round-off dominates the error
+#: estimate, above 1e-2 the "solution" is not one (rtol=10 passed 2.87 off the exact one)
+RTOL_RANGE = (1e-14, 1e-2)
+ATOL_RANGE = (1e-20, 1e-2)
+#: RK step budget per forcing period integrated (default ``max_steps``); fig17 takes ~60
+STEPS_PER_PERIOD = 10_000
 _EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("from_zone", "i8"), ("to_zone", "i8")])
 
 
@@ -41,6 +56,7 @@ def simulate(
     chatter: int = 10_000,
     rtol: float = 1e-9,
     atol: float = 1e-12,
+    max_steps: int | None = None,
     throw: bool = True,
 ) -> Trajectory:
     """Integrate eq. (3a) from ``y0`` and keep ``periods`` forcing periods after ``transient``.
@@ -49,23 +65,26 @@ def simulate(
     ----------
     system : GearRotorSystem
     omega : float
-        Internal excitation frequency Omega_h (> 0).
+        Internal excitation frequency Omega_h, in ``OMEGA_RANGE`` = [1e-4, 1e4].
     periods : int
-        Forcing periods kept (>= 1).
+        Forcing periods kept, 1 to ``LIMITS["periods"]`` = 10**6.
     transient : int
-        Forcing periods integrated and discarded first (>= 0).
+        Forcing periods integrated and discarded first, 0 to ``LIMITS["transient"]`` = 10**8.
     y0 : array_like, shape (n_state,), optional
         Initial state (displacements then velocities, ``system.state_names``); zeros, as
-        in the paper, by default.
+        in the paper, by default. A state beyond the runaway limit (1e12) ends at once
+        with status RUNAWAY.
     omega_T : float, optional
-        External (torque) excitation frequency Omega_T; equals ``omega`` when not given.
+        External (torque) excitation frequency Omega_T (same range as ``omega``); equals
+        ``omega`` when not given.
     method : {"auto", "exact", "rk"}
         ``"exact"``: event-driven closed-form solver, piecewise-linear laws only (no
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
         exact where it applies, else rk.
     save : SaveAt or int, optional
-        Dense output; an int n means ``SaveAt(per_period=n)``.
+        Dense output; an int n means ``SaveAt(per_period=n)``. At most
+        ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
     tangent : bool
         Integrate the variational equations and return per-period map Jacobians and the
         monodromy matrix of the kept window.
@@ -74,7 +93,11 @@ def simulate(
     chatter : int
         Switches allowed within one forcing period before the run stops with CHATTER.
     rtol, atol : float
-        Tolerances of the RK solver (ignored by the exact solver).
+        Tolerances of the RK solver (ignored by the exact solver): rtol in [1e-14, 1e-2],
+        atol in [1e-20, 1e-2].
+    max_steps : int, optional
+        Budget of RK steps, accepted plus rejected (MAX_STEPS when reached); default
+        10,000 per forcing period integrated, at most ``LIMITS["max_steps"]`` = 10**10.
     throw : bool
         Raise :class:`SimulationError` on failure (default); ``False`` returns the partial
         trajectory with its status (what batch callers want).
@@ -82,43 +105,95 @@ def simulate(
     Returns
     -------
     Trajectory
+        With ``status``: SUCCESS, or why the run stopped (MAX_EVENTS, CHATTER, RUNAWAY,
+        STEP_TOO_SMALL, MAX_STEPS, NUMERICAL_ERROR); a numerical failure is a status,
+        never an exception from a kernel.
+
+    Raises
+    ------
+    ParameterError
+        For an argument of the wrong type or outside its documented range (the message
+        names it); the caps of ``LIMITS`` are raised with
+        :func:`geardyn._validate.set_limits`.
+    SimulationError
+        When the run did not succeed and ``throw`` is True.
     """
     job, method, save = _validate(
         system, omega, periods, transient, y0, omega_T, method, save, tangent, max_events,
-        chatter, rtol, atol,
+        chatter, rtol, atol, max_steps,
     )  # fmt: skip
     core = core_arrays(system)
     t_start = time.perf_counter()
     if method in ("auto", "exact"):
         from . import exact
 
-        tables = exact.prepare(core, job.omega_h, job.omega_T)
-        problem = tables[1]
+        tables = _guarded(exact.prepare, core, job.omega_h, job.omega_T)
+        problem = tables[1] if tables is not None else "the regime tables overflow"
         if problem and method == "exact":
             raise ParameterError(f"the exact solver does not apply: {problem}; use method='rk'.")
         method = "rk" if problem else "exact"
-    if method == "exact":
-        out = exact.run(core, job, tables)
+    error = None
+    if not np.all(np.abs(job.x0) <= RUNAWAY_LIMIT):
+        out = _stopped(job, system.n_dof, RUNAWAY)  # no kernel: the state has run away
+    elif method == "exact":
+        out, error = _run_kernel(exact.run, core, job, tables)
     else:
         from . import rk
 
-        out = rk.run(core, job)
+        out, error = _run_kernel(rk.run, core, job)
     run_s = time.perf_counter() - t_start
     traj = _assemble(system, job, method, save, out, run_s, rtol, atol)
+    if error is not None:
+        traj.stats["error"] = error
     if throw and not traj.ok:
         raise SimulationError(traj)
     return traj
 
 
+#: what a compiled kernel may raise on a floating-point exception (Numba checks divisions)
+_FP_ERRORS = (ZeroDivisionError, OverflowError, FloatingPointError)
+
+
+def _guarded(fun, *args):
+    """fun(*args), or None on a floating-point exception (extreme parameters)."""
+    try:
+        with np.errstate(all="ignore"):
+            return fun(*args)
+    except (*_FP_ERRORS, np.linalg.LinAlgError):
+        return None
+
+
+def _run_kernel(run, *args):
+    """(KernelOutput, None), or (the empty output with NUMERICAL_ERROR, the error text): a
+    floating-point exception in a kernel becomes a status, never a traceback."""
+    try:
+        return run(*args), None
+    except _FP_ERRORS as exc:
+        core, job = args[0], args[1]
+        return _stopped(job, int(core.n), 6), f"{type(exc).__name__}: {exc}"
+
+
+def _stopped(job: Job, n_dof: int, status: int) -> KernelOutput:
+    """The output of a run that stopped before its first step, at ``job.x0``."""
+    ns = 2 * n_dof
+    empty_i = np.empty(0, np.int64)
+    return KernelOutput(
+        status=status, poincare=np.zeros((0, ns)), dense=np.zeros((0, ns)),
+        final=np.array(job.x0, dtype=float), ev_t=np.empty(0), ev_el=empty_i,
+        ev_from=empty_i, ev_to=empty_i, counters=np.zeros(5, np.int64),
+        jac=np.zeros((0, ns, ns)), periods_done=0,
+    )  # fmt: skip
+
+
 def _validate(system, omega, periods, transient, y0, omega_T, method, save, tangent,
-              max_events, chatter, rtol, atol):  # fmt: skip
+              max_events, chatter, rtol, atol, max_steps):  # fmt: skip
     if not isinstance(system, GearRotorSystem):
         raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")
-    omega = check_positive("omega", omega)
-    omega_T = omega if omega_T is None else check_positive("omega_T", omega_T)
-    periods = check_int("periods", periods, minimum=1)
-    transient = check_int("transient", transient, minimum=0)
-    check_choice("method", method, METHODS)
+    omega = check_omega("omega", omega)
+    omega_T = omega if omega_T is None else check_omega("omega_T", omega_T)
+    periods = check_int("periods", periods, minimum=1, maximum=limit("periods"))
+    transient = check_int("transient", transient, minimum=0, maximum=limit("transient"))
+    method = check_choice("method", method, METHODS)
     if method == "exact" and not system.is_piecewise_linear:
         raise ParameterError(
             f"`method`='exact' needs piecewise-linear elements, but {system.law_description()}; "
@@ -126,30 +201,31 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         )
     if save is None:
         save = SaveAt()
-    elif isinstance(save, int) and not isinstance(save, bool):
-        save = SaveAt(per_period=save)
     elif not isinstance(save, SaveAt):
-        raise ParameterError(f"`save` must be a SaveAt or an int (got {save!r}).")
+        if isinstance(save, (bool, np.bool_)) or not isinstance(save, (int, np.integer)):
+            raise ParameterError(f"`save` must be a SaveAt or an int (got {save!r}).")
+        save = SaveAt(per_period=check_int("save", save, minimum=0, cap="per_period"))
+    if periods * save.per_period > limit("samples"):
+        raise ParameterError(
+            f"`periods` x `per_period` = {periods:,} x {save.per_period:,} dense samples must "
+            f"be <= {limit('samples'):,}, the cap on the work of one call; keep fewer "
+            "periods or fewer samples per period, or raise it with "
+            "geardyn._validate.set_limits(samples=...)."
+        )
     ns = 2 * system.n_dof
     if y0 is None:
         x0 = np.zeros(ns)
     else:
-        x0 = np.asarray(y0, dtype=float).reshape(-1)
-        if x0.shape != (ns,):
-            raise ParameterError(
-                f"`y0` must have {ns} entries ({', '.join(system.state_names)}) "
-                f"(got shape {np.shape(y0)})."
-            )
-        if not np.all(np.isfinite(x0)):
-            raise ParameterError(f"`y0` must be finite (got {x0}).")
+        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})")
     max_events = check_int("max_events", max_events, minimum=1)
     chatter = check_int("chatter", chatter, minimum=1)
-    rtol = check_positive("rtol", rtol)
-    atol = check_positive("atol", atol)
-    if rtol < 1e-15:
-        raise ParameterError(f"`rtol` must be >= 1e-15 (got {rtol}).")
-    if not isinstance(tangent, bool):
-        raise ParameterError(f"`tangent` must be True or False (got {tangent!r}).")
+    rtol = check_range("rtol", rtol, *RTOL_RANGE)
+    atol = check_range("atol", atol, *ATOL_RANGE)
+    if max_steps is None:
+        max_steps = max(10**6, STEPS_PER_PERIOD * (transient + periods))
+    else:
+        max_steps = check_int("max_steps", max_steps, minimum=1, maximum=limit("max_steps"))
+    tangent = check_bool("tangent", tangent)
     if tangent:
         for el in system.elements:
             if el.law is not None and el.law.stiffness is None:
@@ -166,7 +242,7 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         omega_h=omega, omega_T=omega_T, T=T, x0=np.ascontiguousarray(x0),
         n_transient=transient, n_periods=periods, n_dense=save.per_period,
         max_events=max_events, max_log=max_log, chatter=chatter,
-        tangent=tangent, rtol=rtol, atol=atol, h0=0.0, max_steps=2**62,
+        tangent=tangent, rtol=rtol, atol=atol, h0=0.0, max_steps=max_steps,
     )  # fmt: skip
     return job, method, save
 
@@ -201,5 +277,6 @@ def _assemble(system, job, method, save, out, run_s, rtol, atol) -> Trajectory:
         events=events, stats=stats, status=Status(out.status), method=method,
         jacobians=jac, monodromy=mono,
         settings={"rtol": rtol, "atol": atol, "transient": job.n_transient,
-                  "periods": job.n_periods, "max_events": job.max_events},
+                  "periods": job.n_periods, "max_events": job.max_events,
+                  "max_steps": job.max_steps},
     )  # fmt: skip

@@ -47,6 +47,9 @@ DIMENSIONLESS_PARAMETERS = (
 _POSITIVE = ("kappa11", "kappa22", "kappa13", "kappa23")
 _NONNEG = ("zeta11", "zeta22", "zeta13", "zeta23", "zeta33", "Fah", "FaT", "bh", "bb1", "bb2")
 _FINITE = ("Fm", "Fb1", "Fb2", "phi_h", "phi_T")
+#: largest magnitude of a dimensionless parameter (the paper's are below 10): beyond it the
+#: model is not a gear pair any more and the solvers lose every digit
+PARAMETER_MAX = 1e6
 
 
 @dataclass(frozen=True)
@@ -143,12 +146,24 @@ class GearRotorSystem:
             object.__setattr__(self, name, value)
         for name in _FINITE:
             object.__setattr__(self, name, check_finite(name, getattr(self, name)))
+        for name in DIMENSIONLESS_PARAMETERS:
+            value = getattr(self, name)
+            if abs(value) > PARAMETER_MAX:
+                raise ParameterError(
+                    f"`{name}` must be in [-{PARAMETER_MAX:g}, {PARAMETER_MAX:g}] (got {value:g}); "
+                    "the dimensionless parameters of the paper are below 10."
+                )
         clamp = self.clamp
         if isinstance(clamp, str):
             clamp = (clamp,)
+        if not isinstance(clamp, (tuple, list)):
+            raise ParameterError(
+                "`clamp` must be a tuple of coordinate names, 'y_g1' and/or 'y_g2' "
+                f"(got {clamp!r})."
+            )
         clamp = tuple(clamp)
         for c in clamp:
-            if c not in ("y_g1", "y_g2"):
+            if not isinstance(c, str) or c not in ("y_g1", "y_g2"):
                 raise ParameterError(
                     f"`clamp` may contain only 'y_g1' and 'y_g2' (got {c!r}); p cannot be clamped."
                 )
@@ -195,6 +210,11 @@ class GearRotorSystem:
                 )
         if self.scale is not None and not isinstance(self.scale, PhysicalScale):
             raise ParameterError(f"`scale` must be a PhysicalScale or None (got {self.scale!r}).")
+        for label in ("name", "description", "statement"):
+            if not isinstance(getattr(self, label), str):
+                raise ParameterError(
+                    f"`{label}` must be a string (got {type(getattr(self, label)).__name__})."
+                )
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
@@ -291,50 +311,61 @@ class GearRotorSystem:
         if k_b1 is None or k_b2 is None:
             raise ParameterError("`k_b1` and `k_b2` (or `k_hat`) are required [N/m].")
         k_b1, k_b2 = check_positive("k_b1", k_b1), check_positive("k_b2", k_b2)
-        m_c1 = 1.0 / (d1**2 / (4.0 * I1) + d2**2 / (4.0 * I2))  # eq. (1e)
-        w_n = math.sqrt(k_h / m_c1)
-        c_h = _damping("c_h", c_h, "zeta_h", zeta_h, 2.0 * m_c1 * w_n)
-        c_b1 = _damping("c_b1", c_b1, "zeta_b1", zeta_b1, 2.0 * m1 * w_n)
-        c_b2 = _damping("c_b2", c_b2, "zeta_b2", zeta_b2, 2.0 * m2 * w_n)
-        b_h = check_nonneg("backlash", backlash, "use 0 for a linear mesh") / 2.0
-        b_b1 = check_nonneg("clearance1", clearance1, "use 0 for a linear bearing") / 2.0
-        b_b2 = check_nonneg("clearance2", clearance2, "use 0 for a linear bearing") / 2.0
-        if b_c is None:
-            b_c = b_h if b_h > 0 else max(b_b1, b_b2)
-            if b_c == 0:
+        try:  # extreme SI magnitudes overflow or underflow a float
+            m_c1 = 1.0 / (d1**2 / (4.0 * I1) + d2**2 / (4.0 * I2))  # eq. (1e)
+            w_n = math.sqrt(k_h / m_c1)
+            c_h = _damping("c_h", c_h, "zeta_h", zeta_h, 2.0 * m_c1 * w_n)
+            c_b1 = _damping("c_b1", c_b1, "zeta_b1", zeta_b1, 2.0 * m1 * w_n)
+            c_b2 = _damping("c_b2", c_b2, "zeta_b2", zeta_b2, 2.0 * m2 * w_n)
+            b_h = check_nonneg("backlash", backlash, "use 0 for a linear mesh") / 2.0
+            b_b1 = check_nonneg("clearance1", clearance1, "use 0 for a linear bearing") / 2.0
+            b_b2 = check_nonneg("clearance2", clearance2, "use 0 for a linear bearing") / 2.0
+            if b_c is None:
+                b_c = b_h if b_h > 0 else max(b_b1, b_b2)
+                if b_c == 0:
+                    raise ParameterError(
+                        "`b_c` (characteristic length [m]) is required when there is no backlash "
+                        "and no bearing clearance."
+                    )
+            b_c = check_positive("b_c", b_c)
+            F_mean = 2.0 * check_finite("T_mean", T_mean) / d1  # eq. (1f)
+            F_alt = m_c1 * d1 * check_nonneg("T_alt", T_alt) / (2.0 * I1)  # eq. (1g), see Notes
+            u = b_c * w_n**2
+            scale = PhysicalScale(
+                b_c=b_c, k_h=k_h, omega_n=w_n, m_c1=m_c1, m_g1=m1, m_g2=m2, k_b1=k_b1, k_b2=k_b2,
+                c_h=c_h, c_b1=c_b1, c_b2=c_b2, F_mean=abs(F_mean), teeth=teeth,
+            )  # fmt: skip
+            derived = dict(
+                kappa11=k_b1 / (m1 * w_n**2),
+                kappa22=k_b2 / (m2 * w_n**2),
+                kappa13=m_c1 / m1,
+                kappa23=m_c1 / m2,
+                zeta11=c_b1 / (2 * m1 * w_n),
+                zeta22=c_b2 / (2 * m2 * w_n),
+                zeta13=c_h / (2 * m1 * w_n),
+                zeta23=c_h / (2 * m2 * w_n),
+                zeta33=c_h / (2 * m_c1 * w_n),
+                Fm=F_mean / (m_c1 * u),
+                Fah=check_nonneg("e_amp", e_amp) / b_c,
+                FaT=F_alt / (m_c1 * u),
+                Fb1=check_finite("F_b1", F_b1) / (m1 * u),
+                Fb2=check_finite("F_b2", F_b2) / (m2 * u),
+                bh=b_h / b_c,
+                bb1=b_b1 / b_c,
+                bb2=b_b2 / b_c,
+            )
+        except (ZeroDivisionError, OverflowError):
+            raise ParameterError(
+                "the SI quantities overflow or underflow the dimensionless parameters of "
+                "eqs. (3c-k); check their units and magnitudes."
+            ) from None
+        for key, value in derived.items():
+            if not (math.isfinite(value) and abs(value) <= PARAMETER_MAX):
                 raise ParameterError(
-                    "`b_c` (characteristic length [m]) is required when there is no backlash "
-                    "and no bearing clearance."
+                    f"the SI quantities give the dimensionless `{key}` = {value:g}, outside "
+                    f"[-{PARAMETER_MAX:g}, {PARAMETER_MAX:g}]; check their units and magnitudes."
                 )
-        b_c = check_positive("b_c", b_c)
-        F_mean = 2.0 * check_finite("T_mean", T_mean) / d1  # eq. (1f)
-        F_alt = m_c1 * d1 * check_nonneg("T_alt", T_alt) / (2.0 * I1)  # eq. (1g), see Notes
-        u = b_c * w_n**2
-        scale = PhysicalScale(
-            b_c=b_c, k_h=k_h, omega_n=w_n, m_c1=m_c1, m_g1=m1, m_g2=m2, k_b1=k_b1, k_b2=k_b2,
-            c_h=c_h, c_b1=c_b1, c_b2=c_b2, F_mean=abs(F_mean), teeth=teeth,
-        )  # fmt: skip
-        return cls(
-            kappa11=k_b1 / (m1 * w_n**2),
-            kappa22=k_b2 / (m2 * w_n**2),
-            kappa13=m_c1 / m1,
-            kappa23=m_c1 / m2,
-            zeta11=c_b1 / (2 * m1 * w_n),
-            zeta22=c_b2 / (2 * m2 * w_n),
-            zeta13=c_h / (2 * m1 * w_n),
-            zeta23=c_h / (2 * m2 * w_n),
-            zeta33=c_h / (2 * m_c1 * w_n),
-            Fm=F_mean / (m_c1 * u),
-            Fah=check_nonneg("e_amp", e_amp) / b_c,
-            FaT=F_alt / (m_c1 * u),
-            Fb1=check_finite("F_b1", F_b1) / (m1 * u),
-            Fb2=check_finite("F_b2", F_b2) / (m2 * u),
-            bh=b_h / b_c,
-            bb1=b_b1 / b_c,
-            bb2=b_b2 / b_c,
-            scale=scale,
-            **kwargs,
-        )
+        return cls(**derived, scale=scale, **kwargs)
 
     def replace(self, **changes) -> GearRotorSystem:
         """A copy with some parameters changed (validated again)."""

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
 
 import numpy as np
 import pytest
+from _kill import kill_after_tasks
 from click.testing import CliRunner
 
 from geardyn.cli import main as cli_main
@@ -119,19 +119,12 @@ def test_killed_paper_resumes_with_the_missing_jobs(tmp_path):
     cmd = [sys.executable, "-m", "geardyn.cli", "paper", "--quick", "--only", _ONLY,
            "--out", str(out), "--no-progress", "-j", "2"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    tasks = out / "store" / "tasks"
-    deadline = time.monotonic() + 120
     kids = []
-    try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            kids = _children(proc.pid) or kids
-            if tasks.exists() and len(list(tasks.glob("*.npz"))) >= 3:
-                break
-            time.sleep(0.005)
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)  # the child this test started
-        proc.wait()
-    done = len(list(tasks.glob("*.npz")))
+
+    def look():
+        kids[:] = _children(proc.pid) or kids
+
+    done = kill_after_tasks(proc, out / "store" / "tasks", on_poll=look)
     specs = {s.key: s for k in _ONLY.split(",") for s in entry(k).jobs(QUICK)}
     total = sum(len(job_plan(s, QUICK).tasks) for s in specs.values())
     assert 3 <= done < total, f"child finished {done} of {total} tasks before the kill"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _kill import kill_after_tasks
 
 import geardyn
 from geardyn.study import LocalExecutor, Store, StoreMismatchError, sweep
@@ -88,17 +89,7 @@ if __name__ == "__main__":
 def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
     store = tmp_path / "store"
     proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(store)])
-    tasks = store / "tasks"
-    deadline = time.monotonic() + 120
-    try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if tasks.exists() and len(list(tasks.glob("*.npz"))) >= 3:
-                break
-            time.sleep(0.005)
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)  # the child this test started
-        proc.wait()
-    done = len(list(tasks.glob("*.npz")))
+    done = kill_after_tasks(proc, store / "tasks")
     assert 3 <= done < 24, f"child finished {done} of 24 tasks before the kill"
     kw = dict(omega=np.linspace(1.38, 1.52, 24), warm_start=False, direction="up",
               transient=2400, periods=64, workers=1, progress=False)  # fmt: skip

@@ -215,9 +215,13 @@ def check_range(name: str, value, lo: float, hi: float, hint: str = "") -> float
     return value
 
 
-def check_tol(name: str, value, lo: float = 1e-15, hi: float = 1e-2) -> float:
-    """A solver tolerance: finite, in [lo, hi] (``tol=inf`` would "converge" at once)."""
-    return check_range(name, value, lo, hi)
+def check_tol(name: str, value, hi: float = 1e-2) -> float:
+    """A solver tolerance: finite, in (0, hi] (``tol=inf`` would "converge" at once; a tiny
+    one only costs iterations, which ``max_iter`` bounds)."""
+    value = check_finite(name, value)
+    if not 0.0 < value <= hi:
+        raise ParameterError(f"`{name}` must be in (0, {hi:g}] (got {value:g}).")
+    return value
 
 
 def check_omega(name: str, value) -> float:

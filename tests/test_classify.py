@@ -115,7 +115,7 @@ def test_validation_messages():
         classify_samples(np.zeros(5))
     with pytest.raises(ParameterError, match="dense"):
         classify_samples(np.zeros((10, 2)), dense=np.zeros((7, 2)), per_period=4)
-    with pytest.raises(ParameterError, match="`tol` must be > 0"):
+    with pytest.raises(ParameterError, match=r"`tol` must be in \[1e-15, 1\] \(got 0\)"):
         classify_samples(np.zeros((10, 2)), tol=0)
 
 

@@ -185,11 +185,11 @@ def test_undamped_free_flight_is_refused_by_exact_and_auto_falls_back():
 
 def test_bad_inputs_are_refused_before_any_kernel():
     s = g.preset("fig17")
-    with pytest.raises(g.ParameterError, match="`omega` must be > 0"):
+    with pytest.raises(g.ParameterError, match=r"`omega` must be in \[0.0001, 10000\] \(got -1\)"):
         g.simulate(s, -1.0, periods=1)
     with pytest.raises(g.ParameterError, match="`periods` must be an integer >= 1"):
         g.simulate(s, 1.0, periods=0)
-    with pytest.raises(g.ParameterError, match="`y0` must have 6 entries"):
+    with pytest.raises(g.ParameterError, match=r"`y0` must have shape \(6,\)"):
         g.simulate(s, 1.0, periods=1, y0=[0, 0])
     with pytest.raises(g.ParameterError, match="`method` must be one of"):
         g.simulate(s, 1.0, periods=1, method="euler")

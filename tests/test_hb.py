@@ -118,7 +118,7 @@ def test_describing_function_rejects_other_models():
         describing_function(FIG4.replace(bh=0.5), 0.4)
     with pytest.raises(ParameterError, match="dead-zone bearing"):
         describing_function(FIG4.replace(bb2=0.0), 0.4)
-    with pytest.raises(ParameterError, match="`omega` must be finite and > 0"):
+    with pytest.raises(ParameterError, match=r"`omega` must be in \[0.0001, 10000\] \(got -1\)"):
         describing_function(FIG4, [0.3, -1.0])
 
 

@@ -95,7 +95,7 @@ def test_fig17_period_doubling_cascade():
 def test_shoot_errors():
     with pytest.raises(ParameterError, match="`period` must be an integer >= 1"):
         shoot(FIG4, 0.4, period=0)
-    with pytest.raises(ParameterError, match=r"`y0` must have 4 entries"):
+    with pytest.raises(ParameterError, match=r"`y0` must have shape \(4,\)"):
         shoot(FIG4, 0.4, y0=np.zeros(3))
     with pytest.raises(ParameterError, match="`method` must be one of"):
         shoot(FIG4, 0.4, method="euler")

@@ -152,7 +152,7 @@ def continue_branch(
     max_points : int
         At most ``LIMITS["max_points"]`` = 10**5.
     tol : float
-        Corrector tolerance on ||R|| (relative to 1 + ||u||), in [1e-15, 1e-2].
+        Corrector tolerance on ||R|| (relative to 1 + ||u||), in (0, 1e-2].
     max_iter : int
         Corrector iterations per point, 1 to ``LIMITS["max_iter"]``.
     stability : bool
@@ -192,7 +192,7 @@ def continue_branch(
     max_points = check_int("max_points", max_points, minimum=2, cap="max_points")
     tol = check_tol("tol", tol)
     max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
-    locate_tol = check_tol("locate_tol", locate_tol, 1e-15, 1e-2)
+    locate_tol = check_tol("locate_tol", locate_tol)
     stability, detect = check_bool("stability", stability), check_bool("detect", detect)
     measures = check_bool("measures", measures)
     if bounds is not None:

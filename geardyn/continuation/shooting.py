@@ -145,7 +145,7 @@ def shoot(
     method : {"auto", "exact", "rk"}
         Solver of :func:`geardyn.simulate`; "auto" is exact for piecewise-linear systems.
     tol : float
-        Newton tolerance on ||x(nT) - x(0)||, in [1e-15, 1e-2].
+        Newton tolerance on ||x(nT) - x(0)||, in (0, 1e-2].
     max_iter : int
         Newton iterations, 1 to ``LIMITS["max_iter"]`` = 10,000.
     throw : bool

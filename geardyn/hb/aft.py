@@ -457,7 +457,7 @@ def solve_hb(
         Samples of sampled AFT (exact bearing law only).
     aft : {"auto", "exact", "sampled"}
     tol : float
-        Newton tolerance on ||R||_2, in [1e-15, 1e-2].
+        Newton tolerance on ||R||_2, in (0, 1e-2].
     max_iter : int
         Newton iterations, 1 to ``LIMITS["max_iter"]`` = 10,000.
     stability : bool

@@ -265,7 +265,7 @@ def describing_function(
         Grid points in y_a used to bracket the roots of the amplitude equation (50 to
         ``LIMITS["n_scan"]`` = 10**6).
     xtol : float
-        Absolute tolerance of the root in y_a, in [1e-16, 1e-2].
+        Absolute tolerance of the root in y_a, in (0, 1e-2].
 
     Returns
     -------
@@ -286,7 +286,7 @@ def describing_function(
     """
     b = _check_system(system)
     n_scan = check_int("n_scan", n_scan, minimum=50, cap="n_scan")
-    xtol = check_tol("xtol", xtol, 1e-16, 1e-2)
+    xtol = check_tol("xtol", xtol)
     omegas = np.atleast_1d(check_array("omega", omega))
     if omegas.ndim != 1 or omegas.size > limit("max_points"):
         raise ParameterError(

@@ -314,6 +314,8 @@ class GearRotorSystem:
         try:  # extreme SI magnitudes overflow or underflow a float
             m_c1 = 1.0 / (d1**2 / (4.0 * I1) + d2**2 / (4.0 * I2))  # eq. (1e)
             w_n = math.sqrt(k_h / m_c1)
+            if not (math.isfinite(m_c1) and math.isfinite(w_n) and m_c1 > 0 and w_n > 0):
+                raise OverflowError
             c_h = _damping("c_h", c_h, "zeta_h", zeta_h, 2.0 * m_c1 * w_n)
             c_b1 = _damping("c_b1", c_b1, "zeta_b1", zeta_b1, 2.0 * m1 * w_n)
             c_b2 = _damping("c_b2", c_b2, "zeta_b2", zeta_b2, 2.0 * m2 * w_n)

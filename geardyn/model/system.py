@@ -358,8 +358,9 @@ class GearRotorSystem:
             )
         except (ZeroDivisionError, OverflowError):
             raise ParameterError(
-                "the SI quantities overflow or underflow the dimensionless parameters of "
-                "eqs. (3c-k); check their units and magnitudes."
+                "the SI quantities (`m_g1`, `m_g2`, `I_g1`, `I_g2`, `d_g1`, `d_g2`, `k_h`, "
+                "...) overflow or underflow the dimensionless parameters of eqs. (3c-k); "
+                "check their units and magnitudes."
             ) from None
         for key, value in derived.items():
             if not (math.isfinite(value) and abs(value) <= PARAMETER_MAX):

@@ -238,16 +238,19 @@ def check_array(name: str, value, shape=None, what: str = "") -> np.ndarray:
     Refuses strings, bools, complex and object arrays, ragged nesting and non-finite
     entries with the field named; ``what`` describes the expected content.
     """
-    bad = ParameterError(f"`{name}` must be an array of numbers{what} (got {_brief(value)}).")
+    def bad():  # (built only when raised: the repr of a large array is costly)
+        return ParameterError(f"`{name}` must be an array of numbers{what} (got "
+                              f"{_brief(value)}).")  # fmt: skip
+
     if isinstance(value, (str, bytes)):
-        raise bad
+        raise bad()
     try:
         arr = np.asarray(value)
     except (ValueError, TypeError, OverflowError, RecursionError):
-        raise bad from None
+        raise bad() from None
     if arr.dtype.kind not in "iuf":
-        raise bad
-    arr = arr.astype(np.float64)
+        raise bad()
+    arr = arr.astype(np.float64, copy=False)  # a float64 array passes as it is
     if shape is not None:
         ok = arr.ndim == len(shape) and all(s in (-1, a) for s, a in zip(shape, arr.shape))
         if not ok:

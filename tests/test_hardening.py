@@ -187,3 +187,18 @@ def test_continue_branch_refuses(fig17):
         gd.continue_branch(sol, np.array(["omega"]), 1.0)
     with pytest.raises(ParameterError, match=r"`max_points` must be <="):
         gd.continue_branch(sol, "omega", 1.0, max_points=2**63)
+
+
+def test_check_array_formats_its_value_only_for_a_message():
+    """A valid array passes without being printed (the repr of the dense samples of a
+    trajectory cost more than the whole analysis of a sweep point)."""
+    from geardyn._validate import check_array
+
+    class Loud(list):
+        def __repr__(self):
+            raise AssertionError("repr of a valid value")
+
+    out = check_array("x", Loud([1.0, 2.0]))
+    assert out.tolist() == [1.0, 2.0]
+    a = np.ones((4, 3))
+    assert check_array("dense", a) is a  # float64 passes as it is, not copied

@@ -182,7 +182,7 @@ def shoot(
                            f"the transient from rest did not finish: {tr.message}")  # fmt: skip
         x0 = tr.poincare[0]
     else:
-        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})")
+        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})").copy()
     prob = ShootingProblem(system, omega, period, "omega", method=method, omega_T=omega_T)
     x, nr, it, status = newton(lambda v: prob.residual(v, omega), x0, tol=tol, max_iter=max_iter)
     orbit = prob.solution(x, omega)

@@ -395,7 +395,7 @@ def _initial(model, omega, x0):
     if isinstance(x0, HBSolution):
         C = x0.coefficients
     else:
-        C = check_array("x0", x0)
+        C = check_array("x0", x0).copy()  # (never the caller's array)
         if C.ndim not in (1, 2):
             raise ParameterError(
                 f"`x0` must have shape ({model.n}, 2H' + 1) or size {model.size} "

@@ -216,7 +216,7 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
     if y0 is None:
         x0 = np.zeros(ns)
     else:
-        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})")
+        x0 = check_array("y0", y0, (ns,), f" ({', '.join(system.state_names)})").copy()
     max_events = check_int("max_events", max_events, minimum=1)
     chatter = check_int("chatter", chatter, minimum=1)
     rtol = check_range("rtol", rtol, *RTOL_RANGE)

@@ -257,7 +257,7 @@ def _shoot(data):
     kw = {"transient": 20, "max_iter": 4}
     for n in data.draw(st.lists(st.sampled_from(sorted(pool)), max_size=3, unique=True)):
         kw[n] = data.draw(anything(pool[n]))
-    if kw.get("method") == "rk" or system is BASES["sdof"]:
+    if isinstance(kw.get("method"), str) and kw["method"] == "rk" or system is BASES["sdof"]:
         kw["max_iter"], kw["transient"] = 2, 5
     omega = data.draw(anything(typical(0.8, 1.6)))
     orbit = expect(lambda: gd.shoot(system, omega, throw=False, **kw),

@@ -9,6 +9,7 @@ rotor-bearing system with multiple clearances", J. Sound Vib. 144(3) (1991) 469-
 from . import hb as hb  # geardyn.hb.describing_function
 from ._validate import GeardynError as GeardynError
 from ._validate import ParameterError as ParameterError
+from ._validate import set_limits as set_limits
 from .analysis import CLASSES as CLASSES
 from .analysis import MEASURE_NAMES as MEASURE_NAMES
 from .analysis import ContactRegime as ContactRegime
@@ -71,6 +72,6 @@ __all__ = [
     "SteadyState", "Study", "StudyFileError", "StudyResult", "Sweep", "Trajectory",
     "__version__", "bifurcation_diagram", "classify", "continue_branch", "contact_regimes",
     "linear_modes", "linear_response", "load_study", "lyapunov", "lyapunov_from_jacobians",
-    "measures", "presets", "preset", "regime_map", "run_study", "shoot", "simulate",
-    "solve_hb", "spectrum", "sweep",
+    "measures", "presets", "preset", "regime_map", "run_study", "set_limits", "shoot",
+    "simulate", "solve_hb", "spectrum", "sweep",
 ]  # fmt: skip

@@ -385,7 +385,7 @@ _RANGE = "values = {start = 0.3, stop = 0.6, num = NUM}"
         (_MAP_HUGE, "cap of 100,000 cells"),
         (TINY.replace("warm_start = false", 'warm_start = false\ny0 = ["a", 0, 0, 0]'),
          "`sweep.y0`"),
-        (TINY.replace("0.46]", "1e300]"), "must be in [0.001, 1000]"),
+        (TINY.replace("0.46]", "1e300]"), "must be in [0.0001, 10000]"),
         ('kind = "simulate"\n[system]\npreset = "fig6a"\n[simulate]\nomega = 1e300\n',
          "`simulate.omega` must be in"),
         (TINY.replace("transient = 20", "transient = 1e23"), "`solver.transient`"),

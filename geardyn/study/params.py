@@ -24,7 +24,7 @@ So that no study can exhaust memory or run without bound by mistake, the sizes t
 work are capped, and checked before any array or task is built: at most
 :data:`MAX_VALUES` = 100,000 values on one axis (points of a sweep), :data:`MAX_CELLS` =
 100,000 cells of a map, frequencies ``omega``/``omega_T`` in [:data:`OMEGA_MIN`,
-:data:`OMEGA_MAX`] = [1e-3, 1e3] (dimensionless, in units of omega_n; the paper's range is
+:data:`OMEGA_MAX`] = [1e-4, 1e4] (dimensionless, in units of omega_n; the paper's range is
 0.1-3), and for the solver settings of a study ``transient`` <= 10**8 periods,
 ``periods`` <= 10**6, ``per_period`` <= 4096, ``periods * per_period`` <= 10**7 samples per
 point, ``max_events`` and ``chatter`` <= 10**9. A bigger study is split into several
@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from .._validate import ParameterError
+from .._validate import OMEGA_RANGE, ParameterError
 from ..model.system import DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
 __all__ = ["CAPS", "DERIVED", "MAX_CELLS", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
@@ -49,7 +49,7 @@ MAX_VALUES = 100_000
 #: most cells of a regime map
 MAX_CELLS = 100_000
 #: bounds of a dimensionless excitation frequency (units of omega_n)
-OMEGA_MIN, OMEGA_MAX = 1e-3, 1e3
+OMEGA_MIN, OMEGA_MAX = OMEGA_RANGE  # the API's bound (geardyn._validate), one for both
 #: upper bounds of the solver settings of a study (see the module docs)
 CAPS = {"transient": 10**8, "periods": 10**6, "per_period": 4096, "max_events": 10**9,
         "chatter": 10**9, "settle": 10**8, "samples": 10**7}  # fmt: skip

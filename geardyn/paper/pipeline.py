@@ -449,6 +449,9 @@ def _build_worker_init(parent: int):
     mathtext parser: ~1 s, in parallel with the first jobs rather than in the first
     build)."""
     _worker_init(parent)
+    # below the jobs: a figure waits for its jobs, so the jobs are the critical path and
+    # take the cores first; the builds fill the time the jobs leave
+    os.nice(10)
     import io
 
     from matplotlib.figure import Figure

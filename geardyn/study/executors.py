@@ -259,7 +259,7 @@ class DaskExecutor(_Executor):
         Seconds to wait for the scheduler before giving up with a clear error.
     """
 
-    def __init__(self, scheduler, timeout: float = 10.0):
+    def __init__(self, scheduler, timeout: float = 5.0):
         try:
             import distributed
         except ImportError:  # pragma: no cover - optional extra

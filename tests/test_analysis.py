@@ -163,6 +163,23 @@ def test_fig17_contact_regime_matches_dense_samples(fig17_traj):
 
 
 # -- figure and command --------------------------------------------------------------------------
+@pytest.mark.parametrize("omega, n", [(1.5, 1), (1.48, 2)])
+def test_poincare_panel_of_a_period_n_orbit_shows_n_points_in_the_orbits_region(fig17_traj,
+                                                                                 omega, n):
+    """The Poincare points of a period-n orbit agree to round-off; the panel spans the
+    orbit (the phase plane's region), not the 1e-13 spread of the points."""
+    from geardyn.plot.trajectory import plot_trajectory
+
+    tr = fig17_traj[omega]
+    fig = plot_trajectory(tr)
+    ax = fig.axes[2]
+    assert "Poincare map" in ax.get_title()
+    span = ax.get_xlim()[1] - ax.get_xlim()[0]
+    assert span >= 0.9 * np.ptp(tr.p)
+    pts = np.unique(np.round(tr.poincare[:, tr.state_names.index("p")] / span, 6))
+    assert len(pts) == n  # n points at the panel's resolution, not a cloud
+
+
 def test_plot_trajectory_layout(fig17_traj, tmp_path):
     from geardyn.plot.trajectory import plot_trajectory
 

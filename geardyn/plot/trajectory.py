@@ -98,7 +98,10 @@ def plot_trajectory(
         ax[1].set(xlabel=_LABELS[name], ylabel=f"{_LABELS[name]}'")
         ax[1].set_title(f"({chr(98 + 4 * row)}) phase plane, Poincare points")
         ax[2].plot(px, pv, ".", ms=2 if K > 100 else 4, color="C3")
-        ax[2].set(xlabel=_LABELS[name], ylabel=f"{_LABELS[name]}'")
+        # the orbit's region, not the points' own: the points of a period-n orbit agree to
+        # round-off, and autoscaling them draws a 1e-13 cloud that looks like chaos
+        ax[2].set(xlabel=_LABELS[name], ylabel=f"{_LABELS[name]}'", xlim=_limits(x[ps]),
+                  ylim=_limits(v[ps]))  # fmt: skip
         ax[2].set_title(f"({chr(99 + 4 * row)}) Poincare map, {K} periods")
         _spectrum_panel(ax[3], x, n, K, steady.period, max_frequency)
         ax[3].set_title(f"({chr(100 + 4 * row)}) spectrum of {_LABELS[name]}")
@@ -107,6 +110,16 @@ def plot_trajectory(
         f"{label}, Omega_h = {tr.omega:g}: {steady.label}\n{steady.evidence()}", fontsize=10
     )
     return fig
+
+
+def _limits(values, margin: float = 0.05) -> tuple[float, float]:
+    """Axis limits around the range of ``values`` (a tiny range gets a unit-size window)."""
+    lo, hi = float(np.min(values)), float(np.max(values))
+    span = hi - lo
+    if not span > 1e-9 * max(1.0, abs(lo), abs(hi)):
+        span = max(1.0, abs(lo)) * 1e-3
+        return lo - span, hi + span
+    return lo - margin * span, hi + margin * span
 
 
 def _spectrum_panel(ax, x, n, K, period, fmax):

@@ -142,6 +142,14 @@ def test_paper_command_writes_report_figures_data(tmp_path):
     assert float(ds["A"].sel(y=2.0, method="nearest")) == pytest.approx(1.0, abs=0.01)
     doc = json.loads((out / "checks.json").read_text())
     assert doc["items"]["sec4.4"]["checks"][1]["verdict"] == DIFFERS
+    # the verdicts at the top, each difference linked to its row in the item's section
+    import re
+
+    top = html[html.index("<h2 id=verdicts>"):html.index("<h2 id='table1'>")]
+    differing = doc["items"]["sec4.4"]["checks"][1]["key"]
+    assert f"href='#sec4.4--{differing}'" in top
+    ids = set(re.findall(r"id='([^']+)'", html)) | {"verdicts"}
+    assert all(h in ids for h in re.findall(r"href='#([^']+)'", html))
 
 
 def test_paper_command_list():

@@ -27,14 +27,41 @@ def _e(x) -> str:
     return html.escape(str(x))
 
 
-def _checks_table(checks) -> str:
+def _anchor(entry_key: str, check_key: str) -> str:
+    return _e(f"{entry_key}--{check_key}")
+
+
+def _summary(rep) -> str:
+    """The verdicts at a glance: per item the counts, and a link to every difference and
+    inconclusive check (the 28 differences of a full run, without reading the report)."""
+    rows = ["<tr><th>item</th><th>agrees</th><th>differs</th><th>inconclusive</th>"
+            "<th>where geardyn differs from the paper, or cannot tell</th></tr>"]
+    for k, v in rep.results.items():
+        n = {verdict: 0 for verdict in _COLOR}
+        links = []
+        for ck, st, r in v["checks"]:
+            n[r.verdict] = n.get(r.verdict, 0) + 1
+            if r.verdict != "agrees":
+                short = st if len(st) <= 90 else st[:87] + "..."
+                links.append(f"<a href='#{_anchor(k, ck)}' style='color:{_COLOR[r.verdict]}'>"
+                             f"{_e(short)}</a>")  # fmt: skip
+        if v["errors"]:
+            links.append("<span style='color:#cf222e'>errors (see the section)</span>")
+        cells = "".join(f"<td>{n[x] or ''}</td>" for x in ("agrees", "differs", "inconclusive"))
+        rows.append(f"<tr><td><a href='#{_e(k)}'>{_e(entry(k).title)}</a></td>{cells}"
+                    f"<td class=small>{'<br>'.join(links)}</td></tr>")  # fmt: skip
+    return "<h2 id=verdicts>Verdicts</h2><table>" + "".join(rows) + "</table>"
+
+
+def _checks_table(checks, entry_key: str = "") -> str:
     rows = [
         "<tr><th>paper states</th><th>geardyn measures</th><th>verdict</th>"
         "<th>how it was checked</th></tr>"
     ]
     for key, st, r in checks:
         rows.append(
-            f"<tr><td>{_e(st)}<br><span class=small>{_e(key)}</span></td>"
+            f"<tr id='{_anchor(entry_key, key)}'><td>{_e(st)}<br><span class=small>{_e(key)}"
+            "</span></td>"
             f"<td>{_e(r.measured)}</td><td class=v style='color:{_COLOR[r.verdict]}'>"
             f"{_e(r.verdict)}</td><td class=small>{_e(r.explanation)}</td></tr>"
         )
@@ -68,8 +95,7 @@ def write_report(rep, path: Path) -> Path:
              "non-harmonic, open circle = period-n subharmonic, filled circle = quasi-periodic "
              "or chaotic, cross = undetermined; dashed = corresponding linear response. "
              "Amplitudes are half the peak-to-peak value over the kept window (ERRATA.md).</p>",
-             "<ul>" + "".join(f"<li><a href='#{_e(k)}'>{_e(entry(k).title)}</a></li>"
-                              for k in rep.results) + "</ul>"]  # fmt: skip
+             _summary(rep)]  # fmt: skip
     for k, v in rep.results.items():
         e = entry(k)
         parts.append(f"<h2 id='{_e(k)}'>{_e(e.title)}</h2>")
@@ -86,7 +112,7 @@ def write_report(rep, path: Path) -> Path:
         if v.get("notes"):
             parts.append(f"<p>{v['notes']}</p>")  # notes are built from our own HTML
         if v["checks"]:
-            parts.append(_checks_table(v["checks"]))
+            parts.append(_checks_table(v["checks"], k))
         if v["datasets"]:
             parts.append(
                 "<p class=small>Data: "

@@ -9,15 +9,14 @@ the attributes).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import click
-import numpy as np
 
 from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import simulate
+from ..study._dataset import trajectory_dataset
 from ._common import check_output_file, dump_json, replace_file, set_option, system_from
 
 __all__ = ["simulate_cmd", "trajectory_dataset"]
@@ -113,57 +112,3 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
         ds = trajectory_dataset(traj, steady, meas)
         replace_file(out_path, lambda tmp: write_netcdf(ds, tmp))
         click.echo(f"trajectory: {out_path}", err=True)
-
-
-def _attr(v):
-    if isinstance(v, bool):
-        return int(v)
-    if v is None:
-        return ""
-    if isinstance(v, (int, float, str, np.integer, np.floating)):
-        return v
-    return str(v)
-
-
-def trajectory_dataset(traj, steady=None, meas=None):
-    """The trajectory as an :class:`xarray.Dataset` (dims ``time``, ``period``, ``state``).
-
-    Variables: ``dense`` (time, state), ``poincare`` (period, state), ``jacobians`` (period,
-    state, state_in) when computed, and the event log (dim ``event``). Attributes: every
-    system parameter, the settings, the class and the measures.
-    """
-    import xarray as xr
-
-    from .. import __version__
-
-    names = list(traj.state_names)
-    k = np.arange(traj.n_periods)
-    ds = xr.Dataset(
-        {
-            "dense": (("time", "state"), traj.dense),
-            "poincare": (("period", "state"), traj.poincare),
-            "poincare_time": (("period",), traj.t0 + k * traj.period),
-            "event_time": (("event",), traj.events["t"]),
-            "event_element": (("event",), traj.events["element"]),
-            "event_from_zone": (("event",), traj.events["from_zone"]),
-            "event_to_zone": (("event",), traj.events["to_zone"]),
-        },
-        coords={"time": traj.t, "period": k, "state": names},
-    )
-    if traj.jacobians is not None:
-        ds["jacobians"] = (("period", "state", "state_in"), traj.jacobians)
-        ds = ds.assign_coords(state_in=names)
-    attrs = {f"param_{k}": _attr(v) for k, v in traj.system.parameters().items()}
-    attrs.update({f"setting_{k}": _attr(v) for k, v in traj.settings.items()})
-    attrs.update(
-        system=traj.system.name, omega=traj.omega, omega_T=traj.omega_T,
-        forcing_period=traj.period, t0=traj.t0, method=traj.method, status=traj.status.name,
-        geardyn_version=__version__, elements=",".join(traj.system.dofs),
-    )  # fmt: skip
-    if steady is not None:
-        attrs.update({f"class_{k}": _attr(v) for k, v in steady.to_dict().items()})
-    if meas is not None:
-        attrs.update({f"measure_{k}": float(v) for k, v in meas.items()
-                      if not math.isnan(v)})  # fmt: skip
-    ds.attrs.update(attrs)
-    return ds

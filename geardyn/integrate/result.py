@@ -14,6 +14,36 @@ __all__ = ["Status", "SaveAt", "Trajectory", "SimulationError", "ZONE_NAMES"]
 
 ZONE_NAMES = {-1: "negative contact", 0: "free (inside clearance)", 1: "positive contact"}
 
+#: CF units and long names of :meth:`Trajectory.to_xarray` (dimensionless model: lengths in
+#: units of b_c, time in units of 1 / omega_n, eq. 1e of Kahraman & Singh 1991)
+_TRAJECTORY_CF = {
+    "time": ("1", "dimensionless time t = omega_n t_bar"),
+    "period": ("1", "index of the kept forcing period"),
+    "state": ("1", "state component (displacements / b_c, then their rates)"),
+    "state_in": ("1", "state component perturbed (column of the Jacobian)"),
+    "dense": ("1", "state at the dense sample times (displacements / b_c, rates)"),
+    "static_te": ("1", "static transmission error e(t) / b_c"),
+    "poincare": ("1", "state once per forcing period (Poincare section)"),
+    "poincare_time": ("1", "dimensionless time of each Poincare sample"),
+    "final_state": ("1", "state at the end of the kept window"),
+    "jacobians": ("1", "Jacobian of the stroboscopic map over each kept period"),
+    "event_time": ("1", "dimensionless time of each contact switch"),
+    "event_element": ("1", "clearance element that switched"),
+    "event_from_zone": ("1", "contact zone before the switch"),
+    "event_to_zone": ("1", "contact zone after the switch"),
+}
+
+
+def _attr(v):
+    """A NetCDF-safe attribute value (bool -> int, None -> "", anything else -> str)."""
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if v is None:
+        return ""
+    if isinstance(v, int | float | str | np.integer | np.floating):
+        return v
+    return str(v)
+
 
 class Status(enum.IntEnum):
     """Outcome of a simulation; the value is the kernels' integer status code."""
@@ -143,6 +173,67 @@ class Trajectory:
     @property
     def ok(self) -> bool:
         return self.status == Status.SUCCESS
+
+    def to_xarray(self, attrs: dict | None = None):
+        """The trajectory as an :class:`xarray.Dataset`: the one trajectory schema of
+        geardyn (``geardyn simulate --out``, ``geardyn run``, ``geardyn paper``).
+
+        Dimensions ``time`` (dense samples), ``period`` (Poincare samples), ``state``
+        (``system.state_names``), ``event`` (contact switches of the kept window) and
+        ``state_in`` (the Jacobians' columns). Variables: ``dense`` (time, state),
+        ``static_te`` (time), ``poincare`` and ``poincare_time`` (period), ``jacobians``
+        (period, state, state_in; with ``tangent=True``), ``final_state`` (state) and the
+        event log ``event_time``, ``event_element``, ``event_from_zone``, ``event_to_zone``.
+        Every variable and coordinate has CF ``units`` and ``long_name`` (dimensionless
+        quantities: units "1", lengths in units of b_c, time in units of 1 / omega_n).
+        Attributes: every system parameter (``param_*``), the solver settings
+        (``setting_*``), frequencies, status, method, the geardyn version, and ``attrs``.
+        """
+        import xarray as xr
+
+        from .. import __version__
+
+        names = list(self.state_names)
+        k = np.arange(self.n_periods)
+        dense = self.dense
+        data = {
+            "dense": (("time", "state"), dense),
+            "static_te": (("time",), self.system.static_te(self.t, self.omega) if len(self.t)
+                          else np.empty(0)),
+            "poincare": (("period", "state"), self.poincare),
+            "poincare_time": (("period",), self.t0 + k * self.period),
+            "final_state": (("state",), np.asarray(self.final_state, dtype=float)),
+            "event_time": (("event",), self.events["t"]),
+            "event_element": (("event",), self.events["element"]),
+            "event_from_zone": (("event",), self.events["from_zone"]),
+            "event_to_zone": (("event",), self.events["to_zone"]),
+        }  # fmt: skip
+        coords = {"time": self.t, "period": k, "state": names}
+        if self.jacobians is not None:
+            data["jacobians"] = (("period", "state", "state_in"), self.jacobians)
+            coords["state_in"] = names
+        ds = xr.Dataset(data, coords=coords)
+        for name, (units, long_name) in _TRAJECTORY_CF.items():
+            if name in ds.variables:
+                ds[name].attrs.update(units=units, long_name=long_name)
+        zones = " ".join(f"{z}={ZONE_NAMES[z].split(' ')[0]}" for z in sorted(ZONE_NAMES))
+        for v in ("event_from_zone", "event_to_zone"):
+            ds[v].attrs["flag_values"] = np.array(sorted(ZONE_NAMES), dtype=np.int64)
+            ds[v].attrs["flag_meanings"] = zones
+        ds["event_element"].attrs["flag_values"] = np.arange(len(self.system.dofs))
+        ds["event_element"].attrs["flag_meanings"] = " ".join(self.system.dofs)
+        out = {f"param_{k}": _attr(v) for k, v in self.system.parameters().items()}
+        out.update({f"setting_{k}": _attr(v) for k, v in self.settings.items()})
+        out.update(
+            system=self.system.name, omega=self.omega, omega_T=self.omega_T,
+            forcing_period=self.period, t0=self.t0, method=self.method,
+            status=self.status.name, geardyn_version=__version__,
+            elements=",".join(self.system.dofs),
+            Conventions="CF-1.8", title=f"geardyn trajectory of {self.system.name or 'a system'}",
+        )  # fmt: skip
+        out.update({k: _attr(v) for k, v in (attrs or {}).items()})
+        ds.attrs.update(out)
+        return ds
 
     @property
     def message(self) -> str:

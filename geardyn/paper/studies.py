@@ -25,7 +25,6 @@ results whether they were computed or read back.
 from __future__ import annotations
 
 import hashlib
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -208,17 +207,9 @@ def _single_load(job: SteadyStateJob, result) -> dict:
 
 
 def trajectory_dataset(tr, st) -> xr.Dataset:
-    """Dense samples, Poincare samples and the class of a trajectory, for NetCDF."""
-    names = list(tr.state_names)
-    ds = xr.Dataset(
-        {"state": (("t", "state_name"), tr.dense),
-         "poincare": (("period_index", "state_name"), tr.poincare)},
-        coords={"t": tr.t, "state_name": names, "period_index": np.arange(tr.n_periods)},
-    )  # fmt: skip
-    ds["e"] = ("t", tr.static_te)
-    ds.attrs.update(omega=tr.omega, status=tr.status.name,
-                    kind=st.kind if st else "failed", period=-1 if not st or st.period is None
-                    else st.period, lyapunov=st.lyapunov if st else math.nan,
-                    reason=st.reason if st else tr.message)  # fmt: skip
-    ds.attrs.update({f"system_{k}": str(v) for k, v in tr.system.parameters().items()})
-    return ds
+    """A steady state of a time-history figure for NetCDF: the trajectory schema
+    (:meth:`Trajectory.to_xarray`) with its class (``class_*``)."""
+    from ..study._dataset import trajectory_dataset as dataset
+
+    return dataset(tr, st, extra={} if st else {"class_kind": "failed",
+                                                "class_reason": tr.message})  # fmt: skip

@@ -8,13 +8,15 @@ without result). Text is the ``reason`` variable (why the class was chosen).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES
 from ._task import STATE_NAMES, STATUS_NAMES
 
-__all__ = ["point_dataset", "attrs_for", "clean_attr"]
+__all__ = ["point_dataset", "attrs_for", "clean_attr", "trajectory_dataset"]
 
 
 def clean_attr(v):
@@ -79,3 +81,15 @@ def attrs_for(system, settings, extra: dict) -> dict:
         "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506"
     )
     return a
+
+
+def trajectory_dataset(tr, steady=None, meas=None, extra: dict | None = None):
+    """:meth:`Trajectory.to_xarray` with its class (``class_*``) and measures
+    (``measure_*``) as attributes: what ``geardyn simulate --out``, ``geardyn run`` and
+    ``geardyn paper`` write for one steady state."""
+    attrs = dict(extra or {})
+    if steady is not None:
+        attrs.update({f"class_{k}": clean_attr(v) for k, v in steady.to_dict().items()})
+    if meas is not None:
+        attrs.update({f"measure_{k}": float(v) for k, v in meas.items() if not math.isnan(v)})
+    return tr.to_xarray(attrs)

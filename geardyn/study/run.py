@@ -22,7 +22,6 @@ a folder in the place of the Zarr output that geardyn did not make is refused ev
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -35,7 +34,7 @@ from .._io import write_netcdf
 from .._validate import ParameterError
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
-from ._dataset import attrs_for, clean_attr
+from ._dataset import attrs_for, trajectory_dataset
 from ._task import STATUS_NAMES
 from .maps import regime_map
 from .storage import STORE_DIR, Store, check_results_dir, claim_results_dir, safe_output_path
@@ -114,22 +113,11 @@ def _simulate(study: Study, progress):
     return tr, steady, {"elapsed_s": time.perf_counter() - t0, "tasks_computed": 1}
 
 
-def trajectory_dataset(tr, steady, settings):
-    """A trajectory with its class and measures as a Dataset (dims time, period, state)."""
-    import xarray as xr
-
-    k = np.arange(tr.n_periods)
-    ds = xr.Dataset(
-        {"dense": (("time", "state"), tr.dense), "poincare": (("period", "state"), tr.poincare)},
-        coords={"time": tr.t, "period": k, "state": list(tr.state_names)},
-    )
-    extra = {"study_kind": "simulate", "omega": tr.omega, "omega_T": tr.omega_T,
-             "status": tr.status.name, "method": tr.method}  # fmt: skip
-    extra.update({f"class_{k}": clean_attr(v) for k, v in steady.to_dict().items()})
-    if tr.ok:
-        extra.update({f"measure_{k}": v for k, v in measures(tr).items() if not math.isnan(v)})
-    ds.attrs.update(attrs_for(tr.system, settings, extra))
-    return ds
+def _trajectory_dataset(tr, steady, settings):
+    """A simulate study's dataset: the trajectory schema (:meth:`Trajectory.to_xarray`)
+    with the class, the measures and the study's settings."""
+    extra = attrs_for(tr.system, settings, {"study_kind": "simulate"})
+    return trajectory_dataset(tr, steady, measures(tr) if tr.ok else None, extra)
 
 
 def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress: bool = True,
@@ -244,7 +232,7 @@ def _run(study: Study, workers, scheduler, executor, store, progress) -> StudyRe
     steady = None
     if study.kind == "simulate":
         result, steady, stats = _simulate(study, progress)
-        ds = trajectory_dataset(result, steady, s)
+        ds = _trajectory_dataset(result, steady, s)
     elif study.kind == "sweep":
         kw = {p["parameter"]: p["values"], **p["fixed"]}
         result = sweep(study.system, direction=p["direction"], warm_start=p["warm_start"],

@@ -1,0 +1,53 @@
+"""One trajectory schema: ``Trajectory.to_xarray()``, used by ``geardyn simulate --out``,
+``geardyn run`` and ``geardyn paper``, with CF ``units`` and ``long_name`` everywhere."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import geardyn
+from geardyn._io import write_netcdf
+
+
+@pytest.fixture(scope="module")
+def tr():
+    return geardyn.simulate(geardyn.preset("fig17"), 1.48, periods=16, transient=200, save=16,
+                            tangent=True)  # fmt: skip
+
+
+def test_to_xarray_holds_the_trajectory_with_cf_attributes(tr, tmp_path):
+    ds = tr.to_xarray()
+    assert ds["dense"].dims == ("time", "state") and ds.sizes["period"] == 16
+    assert list(ds["state"].values) == list(tr.state_names)
+    np.testing.assert_array_equal(ds["dense"].values, tr.dense)
+    np.testing.assert_array_equal(ds["poincare"].values, tr.poincare)
+    np.testing.assert_array_equal(ds["jacobians"].values, tr.jacobians)
+    np.testing.assert_array_equal(ds["static_te"].values, tr.static_te)
+    assert ds.sizes["event"] == len(tr.events) > 0
+    for name in list(ds.variables):
+        assert ds[name].attrs.get("units") and ds[name].attrs.get("long_name"), name
+    assert ds.attrs["param_bh"] == 1.0 and ds.attrs["omega"] == 1.48
+    assert ds.attrs["geardyn_version"] == geardyn.__version__
+    f = tmp_path / "t.nc"
+    write_netcdf(ds, f)
+    with xr.open_dataset(f) as back:
+        np.testing.assert_array_equal(back["poincare"].values, tr.poincare)
+        assert back["event_to_zone"].attrs["flag_meanings"].startswith("-1=negative")
+
+
+def test_every_writer_uses_the_one_schema(tr):
+    from geardyn.analysis import classify, measures
+    from geardyn.paper.studies import trajectory_dataset as paper_dataset
+    from geardyn.study._dataset import trajectory_dataset
+
+    base = tr.to_xarray()
+    st = classify(tr)
+    cli = trajectory_dataset(tr, st, measures(tr))
+    paper = paper_dataset(tr, st)
+    for ds in (cli, paper):
+        assert set(ds.variables) == set(base.variables)
+        assert dict(ds.sizes) == dict(base.sizes)
+    assert cli.attrs["class_kind"] == "subharmonic" and cli.attrs["class_period"] == 2
+    assert cli.attrs["measure_p_a"] == pytest.approx(measures(tr)["p_a"])

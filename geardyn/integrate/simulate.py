@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import math
+import sys
+import threading
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -150,6 +153,41 @@ def simulate(
     return traj
 
 
+_WARM: set = set()  # back ends already called in this process
+#: seconds of a first call before the compile notice shows (loading from Numba's cache
+#: takes well under this; compiling takes 15-20 s per back end)
+NOTICE_AFTER_S = 1.5
+
+
+@contextmanager
+def compile_notice(name: str):
+    """Say on stderr that the ``name`` kernels are being compiled when the first call of
+    this process takes longer than :data:`NOTICE_AFTER_S` (so a first run on a fresh
+    machine is not silent for half a minute), and how long it took."""
+    if name in _WARM:
+        yield
+        return
+    t0 = time.perf_counter()
+    shown = []
+
+    def say():
+        shown.append(True)
+        print(f"geardyn: compiling the {name} kernels (first run only; later runs load "
+              "them from Numba's cache) ...", file=sys.stderr, flush=True)  # fmt: skip
+
+    timer = threading.Timer(NOTICE_AFTER_S, say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        _WARM.add(name)
+        if shown:
+            print(f"geardyn: {name} kernels ready after {time.perf_counter() - t0:.1f} s",
+                  file=sys.stderr, flush=True)  # fmt: skip
+
+
 #: what a compiled kernel may raise on a floating-point exception (Numba checks divisions)
 _FP_ERRORS = (ZeroDivisionError, OverflowError, FloatingPointError)
 
@@ -167,7 +205,8 @@ def _run_kernel(run, *args):
     """(KernelOutput, None), or (the empty output with NUMERICAL_ERROR, the error text): a
     floating-point exception in a kernel becomes a status, never a traceback."""
     try:
-        return run(*args), None
+        with compile_notice(run.__module__.rsplit(".", 1)[-1]):
+            return run(*args), None
     except _FP_ERRORS as exc:
         core, job = args[0], args[1]
         return _stopped(job, int(core.n), 6), f"{type(exc).__name__}: {exc}"

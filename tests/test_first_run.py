@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import time
 
-from geardyn.integrate import simulate as S
+S = importlib.import_module("geardyn.integrate.simulate")  # the module, not the function
 
 
 def test_a_slow_first_call_says_it_compiles_and_a_quick_one_says_nothing(capsys, monkeypatch):

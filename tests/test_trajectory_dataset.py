@@ -51,3 +51,22 @@ def test_every_writer_uses_the_one_schema(tr):
         assert dict(ds.sizes) == dict(base.sizes)
     assert cli.attrs["class_kind"] == "subharmonic" and cli.attrs["class_period"] == 2
     assert cli.attrs["measure_p_a"] == pytest.approx(measures(tr)["p_a"])
+
+
+def test_sweep_map_and_bifurcation_datasets_carry_cf_attributes():
+    s = geardyn.preset("fig6a")
+    kw = dict(transient=20, periods=8, progress=False, workers=1)
+    sets = [
+        geardyn.sweep(s, omega=[0.3, 0.4], **kw).to_xarray(),
+        geardyn.regime_map(s, ("omega", [0.3, 0.4]), ("Fm", [0.1, 0.2]), **kw).to_xarray(),
+        geardyn.bifurcation_diagram(s, "omega", [0.3, 0.4], **kw).to_xarray(),
+    ]
+    for ds in sets:
+        for name in ds.variables:
+            a = ds[name].attrs
+            assert a.get("long_name"), name
+            if ds[name].dtype.kind not in "USO":  # text has no units in CF
+                assert a.get("units"), name
+    sw = sets[0]
+    assert sw["p_a_um"].attrs["units"] == "um" and sw["p_h1_phase"].attrs["units"] == "rad"
+    assert "half peak-to-peak of p" in sw["p_a"].attrs["long_name"]

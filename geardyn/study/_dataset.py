@@ -61,10 +61,71 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
     v["reason"] = (d, np.asarray(reason, dtype=str))
     ds = xr.Dataset(v, coords={**coords, "sample": np.arange(data["poincare"].shape[-2]),
                                "state": list(STATE_NAMES)})  # fmt: skip
-    ds["lyapunov"].attrs["long_name"] = "largest Lyapunov exponent per forcing period"
-    ds["period"].attrs["long_name"] = "period n in forcing periods (-1: not periodic)"
-    ds["stable"].attrs["long_name"] = "1 stable, 0 unstable, -1 unknown"
+    for name in ds.variables:
+        units, long_name = _cf(name, ds[name].dtype.kind)
+        ds[name].attrs.setdefault("long_name", long_name)
+        if units is not None:
+            ds[name].attrs.setdefault("units", units)
     return ds
+
+
+#: long names of the per-point variables and coordinates that are not measures
+_LONG = {
+    "period": "period n in forcing periods (-1: not periodic)",
+    "lyapunov": "largest Lyapunov exponent per forcing period",
+    "lyapunov_stderr": "standard error of the largest Lyapunov exponent",
+    "stable": "1 stable, 0 unstable, -1 unknown",
+    "poincare_points": "distinct Poincare points of the kept window",
+    "distortion": "harmonic distortion of the displacements (max)",
+    "broadband": "fraction of the alternating energy outside the spectral lines",
+    "switches": "contact switches in the kept window",
+    "events": "contact switches in the whole run",
+    "settle_periods": "forcing periods integrated beyond transient + periods (settling)",
+    "poincare": "state once per forcing period (last n_keep periods)",
+    "final_state": "state at the end of the run (warm start of the next point)",
+    "reason": "why the class was chosen",
+    "direction": "sweep direction",
+    "sample": "index of the kept Poincare sample",
+    "state": "state component (displacements / b_c, then their rates)",
+    "omega": "dimensionless excitation frequency Omega_h (units of omega_n)",
+    "omega_T": "dimensionless torque excitation frequency Omega_T",
+}
+_MEASURE_WORDS = {"a": "half peak-to-peak", "mean": "time mean", "rms": "RMS of the "
+                  "alternating part", "h1": "first-harmonic amplitude", "h1_phase":
+                  "first-harmonic phase"}  # fmt: skip
+
+
+def _cf(name: str, kind: str) -> tuple[str | None, str]:
+    """(CF units, long_name) of a per-point variable or coordinate (units None for text)."""
+    text = kind in "USO"
+    if name in MEASURE_NAMES:
+        if name.endswith("_um"):
+            return "um", f"{name[:-3]} in micrometres"
+        if name.endswith("_N"):
+            return "N", f"{name[:-2].replace('_', ' ')} in newtons"
+        if name in ("mesh_force_peak", "mesh_force_min"):
+            return "1", f"{name.replace('_', ' ')} (dimensionless, row 3 of eq. 3a)"
+        if name == "dynamic_factor":
+            return "1", "peak mesh force / mean mesh force F_m"
+        for suffix, words in sorted(_MEASURE_WORDS.items(), key=lambda kv: -len(kv[0])):
+            base = name[: -len(suffix) - 1] if name.endswith("_" + suffix) else None
+            if suffix == "a" and name.endswith("a") and name[:-1] in ("y_g1", "y_g2"):
+                base = name[:-1]
+            if base:
+                units = "rad" if suffix == "h1_phase" else "1"
+                return units, f"{words} of {base} (in units of b_c)" if units == "1" \
+                    else f"{words} of {base}"  # fmt: skip
+    for prefix, words in (("regime_", "contact regime of"), ("impacts_per_period_",
+                          "entries into contact per forcing period of"),
+                          ("back_impacts_per_period_", "back-side impacts per forcing "
+                           "period of")):  # fmt: skip
+        if name.startswith(prefix):
+            return "1", f"{words} {name[len(prefix):]}"
+    if name == "class":
+        return "1", "steady-state class (section 5.1)"
+    if name == "status":
+        return "1", "simulation status"
+    return (None if text else "1"), _LONG.get(name, name.replace("_", " "))
 
 
 def attrs_for(system, settings, extra: dict) -> dict:

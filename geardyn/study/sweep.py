@@ -427,7 +427,8 @@ class BifurcationDiagram:
         ds["section"] = (("direction", self.parameter, "sample"),
                          np.stack([self.sweep.poincare(self.observable, d)
                                    for d in self.sweep.directions]))  # fmt: skip
-        ds["section"].attrs["long_name"] = f"Poincare samples of {self.observable}"
+        ds["section"].attrs.update(long_name=f"Poincare samples of {self.observable}",
+                                   units="1")  # fmt: skip
         ds.attrs.update(study_kind="bifurcation", observable=self.observable)
         return ds
 

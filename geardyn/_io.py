@@ -11,3 +11,17 @@ NETCDF_ENGINE = "netcdf4"
 def write_netcdf(ds, path) -> None:
     """Write ``ds`` (an :class:`xarray.Dataset`) to ``path`` as NetCDF-4."""
     ds.to_netcdf(path, engine=NETCDF_ENGINE)
+
+
+def label_cf(ds, long_names: dict | None = None, units: dict | None = None):
+    """Give every variable and coordinate of ``ds`` a CF ``long_name`` (from
+    ``long_names``, else its name in words) and every numeric one ``units`` (from
+    ``units``, else "1": geardyn's quantities are dimensionless, lengths in units of b_c);
+    attributes already set are kept. Returns ``ds``."""
+    long_names, units = long_names or {}, units or {}
+    for name in ds.variables:
+        a = ds[name].attrs
+        a.setdefault("long_name", long_names.get(name, str(name).replace("_", " ")))
+        if ds[name].dtype.kind not in "USO":
+            a.setdefault("units", units.get(name, "1"))
+    return ds

@@ -70,3 +70,17 @@ def test_sweep_map_and_bifurcation_datasets_carry_cf_attributes():
     sw = sets[0]
     assert sw["p_a_um"].attrs["units"] == "um" and sw["p_h1_phase"].attrs["units"] == "rad"
     assert "half peak-to-peak of p" in sw["p_a"].attrs["long_name"]
+
+
+def _cf_complete(ds):
+    for name in ds.variables:
+        assert ds[name].attrs.get("long_name"), name
+        if ds[name].dtype.kind not in "USO":
+            assert ds[name].attrs.get("units"), name
+
+
+def test_branch_and_describing_function_datasets_carry_cf_attributes():
+    orbit = geardyn.shoot(geardyn.preset("fig17"), 1.48, period=2)
+    _cf_complete(geardyn.continue_branch(orbit, "omega", 1.47, max_points=4).to_xarray())
+    df = geardyn.hb.describing_function(geardyn.preset("fig4"), np.linspace(0.5, 1.5, 5))
+    _cf_complete(df.to_xarray())

@@ -178,7 +178,16 @@ class Branch:
             status=self.status.name, geardyn_version=__version__,
         )  # fmt: skip
         ds.attrs.update(attrs)
-        return ds
+        from .._io import label_cf
+
+        return label_cf(ds, {
+            "stable": "1 where the orbit is stable (Floquet multipliers inside the unit circle)",
+            "omega": "dimensionless excitation frequency Omega_h", name: self.parameter,
+            "multiplier_abs": "modulus of the Floquet multipliers",
+            "multiplier_angle": "argument of the Floquet multipliers",
+            "bifurcation_kind": "kind of bifurcation (fold, period-doubling, Neimark-Sacker)",
+            "bifurcation_value": f"{self.parameter} at the bifurcation",
+        }, {"multiplier_angle": "rad"})  # fmt: skip
 
     def __repr__(self):
         bif = ", ".join(f"{b.kind}@{b.value:.6g}" for b in self.bifurcations)

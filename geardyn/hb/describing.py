@@ -175,7 +175,15 @@ class DescribingFunctionResult:
         )
         ds.attrs.update({f"system_{k}": str(v) for k, v in self.system.parameters().items()})
         ds.attrs["method"] = "describing-function harmonic balance (Kahraman & Singh 1991, 4.2)"
-        return ds
+        from .._io import label_cf
+
+        return label_cf(ds, {"omega": "dimensionless excitation frequency Omega_h",
+                             "ya": "amplitude of y_g2 (units of b_c)",
+                             "pa": "amplitude of p (units of b_c)",
+                             "ym": "mean of y_g2 (units of b_c)", "pm": "mean of p",
+                             "Na": "describing-function gain of the bearing, alternating part",
+                             "Nm": "describing-function gain of the bearing, mean part",
+                             "regime": "impact regime of the bearing"})  # fmt: skip
 
 
 def _check_system(system):

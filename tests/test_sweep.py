@@ -250,3 +250,16 @@ def test_jumps_of_branches_whose_points_all_failed_are_none():
     cold = sweep(geardyn.preset("fig17"), omega=[1.4, 1.45, 1.5], warm_start=False,
                  direction="up", settings=s, workers=1, progress=False)  # fmt: skip
     assert cold.jumps("p_a") == []
+
+
+def test_the_first_point_of_a_warm_branch_is_settled_like_the_others():
+    """The first point of a down sweep starts from rest, not from a neighbour's attractor:
+    it settles adaptively, so it agrees with a long run (Fig. 5, exact roller law, Omega
+    2.0: 0.0506 after the 300 periods of the others, 0.04933 settled)."""
+    s = geardyn.preset("fig5")
+    ref = geardyn.measures(geardyn.simulate(s, 2.0, periods=64, transient=8000, save=64))
+    sw = sweep(s, omega=[1.9, 2.0], direction="down", classify=False, tangent=False,
+               workers=1, progress=False)  # fmt: skip
+    first = sw.measure("y_g2a", "down")[-1]  # values ascending: 2.0 is the down start
+    assert first == pytest.approx(ref["y_g2a"], rel=1e-4)
+    assert sw.data["settle_periods"][0, -1] > 0 and sw.data["settle_periods"][0, 0] == 0

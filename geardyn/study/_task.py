@@ -157,6 +157,7 @@ class Task:
             "points": pts,
             "settings": {k: repr(v) for k, v in settings.items()},
             "warm": self.warm,
+            **({"first_settle": FIRST_SETTLE} if self.warm and len(self.points) > 1 else {}),
             "y0": None if self.y0 is None else [repr(v) for v in self.y0],
         }
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
@@ -382,12 +383,13 @@ def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
     a = _empty(n, s)
     reasons = []
     y_warm = None if task.y0 is None else np.asarray(task.y0, dtype=float)
+    first = _first_point_settings(task)
     for i, (system, omega, omega_T) in enumerate(task.points):
         if cancel is not None and cancel.is_set():
             raise Cancelled(task.key)
         y0 = y_warm if (task.warm or i == 0) else None
         try:
-            tr, extra = settle_simulate(system, omega, s, y0, omega_T)
+            tr, extra = settle_simulate(system, omega, first if i == 0 else s, y0, omega_T)
             a["settle_periods"][i] = extra
             reasons.append(_record(a, i, tr, s))
             if task.warm and tr.ok:
@@ -398,6 +400,23 @@ def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
         if callback is not None:
             callback()
     return TaskResult(task.key, task.fingerprint(), a, reasons)
+
+
+#: the first point of a warm branch starts from rest (or ``y0``) while every later point
+#: starts on the attractor of its neighbour; it settles adaptively (settle_simulate) for up
+#: to this many times ``transient`` periods more, so it is as settled as the others (the
+#: first point of the Fig. 5 down sweep at Omega 2.0 read 0.148 after 300 periods, 0.052
+#: settled, like its neighbours)
+FIRST_SETTLE = 8
+
+
+def _first_point_settings(task: Task) -> Settings:
+    s = task.settings
+    if not task.warm or len(task.points) < 2:
+        return s
+    from dataclasses import replace
+
+    return replace(s, settle=max(s.settle, FIRST_SETTLE * max(s.transient, s.periods)))
 
 
 def system_identity(system) -> dict:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 #: NetCDF-4 (HDF5) through the reference netCDF-C library. h5netcdf writes the same format
 #: but pays ~3.6 ms per variable (a 55-variable sweep: 0.20 s against 0.04 s here), which
 #: dominated `geardyn paper --quick`; files from either engine read back identically.
@@ -25,3 +27,15 @@ def label_cf(ds, long_names: dict | None = None, units: dict | None = None):
         if ds[name].dtype.kind not in "USO":
             a.setdefault("units", units.get(name, "1"))
     return ds
+
+
+def clean_attr(v):
+    """A NetCDF-safe attribute value (bool -> int, None -> "", numbers and text as they are,
+    anything else as text)."""
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if v is None:
+        return ""
+    if isinstance(v, int | float | str | np.integer | np.floating):
+        return v
+    return str(v)

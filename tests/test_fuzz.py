@@ -16,8 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings
+from _hyp import tier
 from hypothesis import strategies as st
 
 import geardyn as gd
@@ -25,19 +24,6 @@ from geardyn import GeardynError, GearRotorSystem, Status
 from geardyn.continuation.branch import BranchStatus
 from geardyn.hb.aft import HBStatus
 from geardyn.model.system import DIMENSIONLESS_PARAMETERS
-
-_QUIET = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much]
-
-
-def _tier(n: int, slow: bool = False):
-    def deco(body):
-        cfg = settings(max_examples=n, deadline=None, derandomize=True,
-                       suppress_health_check=_QUIET, database=None)  # fmt: skip
-        test = cfg(given(st.data())(body))
-        return pytest.mark.slow(test) if slow else test
-
-    return deco
-
 
 # -- values ----------------------------------------------------------------------------------
 #: values no numeric parameter accepts, Python's and numpy's alike
@@ -144,10 +130,10 @@ def _physical(data):
         assert all(math.isfinite(getattr(s, k)) for k in DIMENSIONLESS_PARAMETERS)
 
 
-test_constructors = _tier(200)(_constructors)
-test_constructors_slow = _tier(4000, slow=True)(_constructors)
-test_from_physical = _tier(60)(_physical)
-test_from_physical_slow = _tier(1000, slow=True)(_physical)
+test_constructors = tier(200)(_constructors)
+test_constructors_slow = tier(4000, slow=True)(_constructors)
+test_from_physical = tier(60)(_physical)
+test_from_physical_slow = tier(1000, slow=True)(_physical)
 
 
 # -- simulate --------------------------------------------------------------------------------
@@ -198,8 +184,8 @@ def _simulate(data):
             assert ss.kind in (*gd.CLASSES, "undetermined")
 
 
-test_simulate = _tier(150)(_simulate)
-test_simulate_slow = _tier(3000, slow=True)(_simulate)
+test_simulate = tier(150)(_simulate)
+test_simulate_slow = tier(3000, slow=True)(_simulate)
 
 
 # -- classify --------------------------------------------------------------------------------
@@ -227,8 +213,8 @@ def _classify(data):
         assert ss.kind in (*gd.CLASSES, "undetermined") and ss.reason
 
 
-test_classify = _tier(60)(_classify)
-test_classify_slow = _tier(1000, slow=True)(_classify)
+test_classify = tier(60)(_classify)
+test_classify_slow = tier(1000, slow=True)(_classify)
 
 
 # -- sweep (tiny) ----------------------------------------------------------------------------
@@ -244,8 +230,8 @@ def _sweep(data):
         assert isinstance(sw, gd.Sweep)
 
 
-test_sweep = _tier(12)(_sweep)
-test_sweep_slow = _tier(200, slow=True)(_sweep)
+test_sweep = tier(12)(_sweep)
+test_sweep_slow = tier(200, slow=True)(_sweep)
 
 
 # -- shoot, solve_hb, continue_branch --------------------------------------------------------
@@ -318,9 +304,9 @@ def _continue(data):
         assert len(br) <= kw["max_points"] if isinstance(kw["max_points"], int) else True
 
 
-test_shoot = _tier(50)(_shoot)
-test_shoot_slow = _tier(800, slow=True)(_shoot)
-test_solve_hb = _tier(50)(_solve_hb)
-test_solve_hb_slow = _tier(800, slow=True)(_solve_hb)
-test_continue_branch = _tier(20)(_continue)
-test_continue_branch_slow = _tier(300, slow=True)(_continue)
+test_shoot = tier(50)(_shoot)
+test_shoot_slow = tier(800, slow=True)(_shoot)
+test_solve_hb = tier(50)(_solve_hb)
+test_solve_hb_slow = tier(800, slow=True)(_solve_hb)
+test_continue_branch = tier(20)(_continue)
+test_continue_branch_slow = tier(300, slow=True)(_continue)

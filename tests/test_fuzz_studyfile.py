@@ -15,26 +15,13 @@ import math
 import time
 
 import pytest
+from _hyp import tier
 from click.testing import CliRunner
-from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from geardyn import GeardynError
 from geardyn.cli import main
 from geardyn.study import Study, parse_study
-
-_QUIET = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much]
-
-
-def _tier(n: int, slow: bool = False):
-    def deco(body):
-        cfg = settings(max_examples=n, deadline=None, derandomize=True,
-                       suppress_health_check=_QUIET, database=None)  # fmt: skip
-        test = cfg(given(st.data())(body))
-        return pytest.mark.slow(test) if slow else test
-
-    return deco
-
 
 SCALAR = st.one_of(
     st.integers(min_value=-(2**70), max_value=2**70),
@@ -158,12 +145,12 @@ def _check_document(doc):
     return outcome
 
 
-@_tier(300)
+@tier(300)
 def test_study_documents_validate_or_are_refused_naming_a_key(data):
     _check_document(data.draw(documents()))
 
 
-@_tier(6000, slow=True)
+@tier(6000, slow=True)
 def test_study_documents_validate_or_are_refused_naming_a_key_slow(data):
     _check_document(data.draw(documents()))
 
@@ -209,11 +196,11 @@ def tmp_factory(tmp_path_factory):
     return tmp_path_factory
 
 
-@_tier(150)
+@tier(150)
 def test_geardyn_run_check_answers_every_study_file_in_one_line(tmp_factory, data):
     _check_cli(data.draw(documents()), tmp_factory)
 
 
-@_tier(4000, slow=True)
+@tier(4000, slow=True)
 def test_geardyn_run_check_answers_every_study_file_in_one_line_slow(tmp_factory, data):
     _check_cli(data.draw(documents()), tmp_factory)

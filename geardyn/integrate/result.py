@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._io import clean_attr
 from .._validate import GeardynError, check_bool, check_int, limit
 from ..model.system import GearRotorSystem
 
@@ -34,15 +35,6 @@ _TRAJECTORY_CF = {
 }
 
 
-def _attr(v):
-    """A NetCDF-safe attribute value (bool -> int, None -> "", anything else -> str)."""
-    if isinstance(v, bool | np.bool_):
-        return int(v)
-    if v is None:
-        return ""
-    if isinstance(v, int | float | str | np.integer | np.floating):
-        return v
-    return str(v)
 
 
 class Status(enum.IntEnum):
@@ -222,8 +214,8 @@ class Trajectory:
             ds[v].attrs["flag_meanings"] = zones
         ds["event_element"].attrs["flag_values"] = np.arange(len(self.system.dofs))
         ds["event_element"].attrs["flag_meanings"] = " ".join(self.system.dofs)
-        out = {f"param_{k}": _attr(v) for k, v in self.system.parameters().items()}
-        out.update({f"setting_{k}": _attr(v) for k, v in self.settings.items()})
+        out = {f"param_{k}": clean_attr(v) for k, v in self.system.parameters().items()}
+        out.update({f"setting_{k}": clean_attr(v) for k, v in self.settings.items()})
         out.update(
             system=self.system.name, omega=self.omega, omega_T=self.omega_T,
             forcing_period=self.period, t0=self.t0, method=self.method,
@@ -231,7 +223,7 @@ class Trajectory:
             elements=",".join(self.system.dofs),
             Conventions="CF-1.8", title=f"geardyn trajectory of {self.system.name or 'a system'}",
         )  # fmt: skip
-        out.update({k: _attr(v) for k, v in (attrs or {}).items()})
+        out.update({k: clean_attr(v) for k, v in (attrs or {}).items()})
         ds.attrs.update(out)
         return ds
 

@@ -12,22 +12,12 @@ import math
 
 import numpy as np
 
+from .._io import clean_attr
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES
 from ._task import STATE_NAMES, STATUS_NAMES
 
 __all__ = ["point_dataset", "attrs_for", "clean_attr", "trajectory_dataset"]
-
-
-def clean_attr(v):
-    """A NetCDF-safe attribute value."""
-    if isinstance(v, bool | np.bool_):
-        return int(v)
-    if v is None:
-        return ""
-    if isinstance(v, int | float | str | np.integer | np.floating):
-        return v
-    return str(v)
 
 
 def _flags(names: dict) -> dict:

@@ -405,8 +405,8 @@ def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
 #: the first point of a warm branch starts from rest (or ``y0``) while every later point
 #: starts on the attractor of its neighbour; it settles adaptively (settle_simulate) for up
 #: to this many times ``transient`` periods more, so it is as settled as the others (the
-#: first point of the Fig. 5 down sweep at Omega 2.0 read 0.148 after 300 periods, 0.052
-#: settled, like its neighbours)
+#: first point of the Fig. 5 down sweep at Omega 2.0, default settings: y_g2a 0.0506 after
+#: 300 periods, 0.04933 settled, the value of an 8000-period run)
 FIRST_SETTLE = 8
 
 

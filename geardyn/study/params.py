@@ -27,17 +27,16 @@ work are capped, and checked before any array or task is built: at most
 :data:`OMEGA_MAX`] = [1e-4, 1e4] (dimensionless, in units of omega_n; the paper's range is
 0.1-3), and for the solver settings of a study ``transient`` <= 10**8 periods,
 ``periods`` <= 10**6, ``per_period`` <= 4096, ``periods * per_period`` <= 10**7 samples per
-point, ``max_events`` and ``chatter`` <= 10**9. A bigger study is split into several
-(e.g. one per range of Omega, each with its own results directory).
+point (the API's caps, :data:`geardyn._validate.LIMITS`, raised with
+``geardyn.set_limits``), ``max_events`` and ``chatter`` <= 10**9. A bigger study is split
+into several (e.g. one per range of Omega, each with its own results directory).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .._validate import OMEGA_RANGE, ParameterError
+from .._validate import LIMITS, OMEGA_RANGE, ParameterError, _brief, check_finite, check_omega
 from ..model.system import DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
 __all__ = ["CAPS", "DERIVED", "MAX_CELLS", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
@@ -50,9 +49,11 @@ MAX_VALUES = 100_000
 MAX_CELLS = 100_000
 #: bounds of a dimensionless excitation frequency (units of omega_n)
 OMEGA_MIN, OMEGA_MAX = OMEGA_RANGE  # the API's bound (geardyn._validate), one for both
-#: upper bounds of the solver settings of a study (see the module docs)
-CAPS = {"transient": 10**8, "periods": 10**6, "per_period": 4096, "max_events": 10**9,
-        "chatter": 10**9, "settle": 10**8, "samples": 10**7}  # fmt: skip
+#: upper bounds of the study-only solver settings; ``transient``, ``periods``,
+#: ``per_period`` and ``samples`` are the API's caps (:data:`geardyn._validate.LIMITS`, raised
+#: with ``geardyn.set_limits``), read when checked, so a study and ``simulate`` agree
+CAPS = {"max_events": 10**9, "chatter": 10**9, "settle": 10**8}
+_SHARED_CAPS = ("transient", "periods", "per_period", "samples")
 _SPLIT = "split the study into several (e.g. one per range of values)"
 
 #: frequencies passed to simulate, not system fields
@@ -145,11 +146,6 @@ def parse_values(name: str, values) -> np.ndarray:
     return arr
 
 
-def _brief(values) -> str:
-    text = repr(values)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _has_text(values) -> bool:
     return isinstance(values, (list, tuple)) and any(
         isinstance(v, (str, bytes, bool)) for v in values)  # fmt: skip
@@ -173,31 +169,28 @@ def check_cells(nx: int, ny: int, name: str = "map") -> None:
 
 
 def check_frequency(name: str, value) -> float:
-    """``value`` as a float in [:data:`OMEGA_MIN`, :data:`OMEGA_MAX`] (a dimensionless
-    excitation frequency; outside it the forcing is not physical for this model)."""
-    v = finite_scalar(name, value)
-    if not OMEGA_MIN <= v <= OMEGA_MAX:
-        raise ParameterError(
-            f"`{name}` must be in [{OMEGA_MIN:g}, {OMEGA_MAX:g}] (got {v:g}): a dimensionless "
-            "excitation frequency in units of omega_n (the paper's range is 0.1-3)."
-        )
-    return v
+    """``value`` as a float in [:data:`OMEGA_MIN`, :data:`OMEGA_MAX`], the API's bound
+    (:func:`geardyn._validate.check_omega`)."""
+    return check_omega(name, value)
 
 
 def check_settings_caps(settings: dict, where: str = "") -> None:
-    """Refuse solver settings above :data:`CAPS` (integers only; the types are checked by
-    :class:`~geardyn.study._task.Settings`)."""
-    for k, cap in CAPS.items():
+    """Refuse solver settings above their caps (:data:`CAPS` and the API's; integers only, the
+    types are checked by :class:`~geardyn.study._task.Settings`)."""
+    caps = {**{k: LIMITS[k] for k in _SHARED_CAPS}, **CAPS}
+    for k, cap in caps.items():
         v = settings.get(k)
         if isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > cap:
+            how = (f"; raise it with geardyn.set_limits({k}=...) if you mean it"
+                   if k in _SHARED_CAPS else "")
             raise ParameterError(f"`{where}{k}` must be <= {cap:,} (got {v:,}), the cap on "
-                                 "the work of one point of a study.")  # fmt: skip
+                                 f"the work of one point of a study{how}.")  # fmt: skip
     per, n = settings.get("per_period", 64), settings.get("periods", 64)
     if all(isinstance(v, int) and not isinstance(v, bool) for v in (per, n)) and \
-            per * n > CAPS["samples"]:  # fmt: skip
+            per * n > caps["samples"]:  # fmt: skip
         raise ParameterError(
             f"`{where}periods` x `{where}per_period` = {n:,} x {per:,} = {n * per:,} samples "
-            f"per point is more than the cap of {CAPS['samples']:,}; keep fewer periods or "
+            f"per point is more than the cap of {caps['samples']:,}; keep fewer periods or "
             "fewer samples per period."
         )
 
@@ -212,13 +205,6 @@ def is_array(value) -> bool:
 
 
 def finite_scalar(name: str, value) -> float:
-    """``value`` as a finite float (a Python or numpy number; text and bool refused)."""
-    if isinstance(value, (str, bytes, bool, np.bool_)):
-        raise ParameterError(f"`{name}` must be a number (got {value!r}).")
-    try:
-        v = float(value)
-    except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"`{name}` must be a number (got {value!r}).") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"`{name}` must be finite (got {value!r}).")
-    return v
+    """``value`` as a finite float (a Python or numpy number; text and bool refused):
+    :func:`geardyn._validate.check_finite`."""
+    return check_finite(name, value)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import click
@@ -14,7 +13,7 @@ import click
 from .._validate import ParameterError
 from ..model.presets import preset
 
-__all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment", "replace_file",
+__all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment",
            "set_option", "system_from"]  # fmt: skip
 
 SET_HELP = (
@@ -96,20 +95,3 @@ def check_output_file(path, field: str, overwrite: bool = False) -> Path:
         raise OutputLocationError(f"`{field}` = {text!r} exists; pass --overwrite to replace "
                                   "it, or choose another name.")  # fmt: skip
     return p
-
-
-def replace_file(path, write) -> None:
-    """``write(tmp)`` to a temporary name beside ``path`` (same suffix), then rename it onto
-    ``path``: a failed or interrupted write leaves no half file."""
-    from ..study.storage import _FILE_MODE
-
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=p.suffix, dir=p.parent)
-    os.close(fd)
-    try:
-        os.chmod(tmp, _FILE_MODE)
-        write(tmp)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -17,7 +17,8 @@ from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import simulate
 from ..study._dataset import trajectory_dataset
-from ._common import check_output_file, dump_json, replace_file, set_option, system_from
+from ..study.storage import replace_file
+from ._common import check_output_file, dump_json, set_option, system_from
 
 __all__ = ["simulate_cmd", "trajectory_dataset"]
 

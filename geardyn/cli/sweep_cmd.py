@@ -15,7 +15,8 @@ import click
 import numpy as np
 
 from ..analysis import MEASURE_NAMES
-from ._common import check_output_file, replace_file, set_option, system_from
+from ..study.storage import replace_file
+from ._common import check_output_file, set_option, system_from
 
 __all__ = ["sweep_cmd", "parse_range"]
 

@@ -70,8 +70,8 @@ except ImportError:  # pragma: no cover - Windows
 __all__ = [
     "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
     "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_location",
-    "check_results_dir", "claim_results_dir", "read_marker", "safe_dir_name", "safe_output_path",
-    "study_fingerprint", "tasks_fingerprint", "write_marker",
+    "check_results_dir", "claim_results_dir", "read_marker", "replace_file", "safe_dir_name",
+    "safe_output_path", "study_fingerprint", "tasks_fingerprint", "write_marker",
 ]  # fmt: skip
 
 #: marker file of every directory geardyn creates (JSON: role, fingerprint, version, files)
@@ -444,15 +444,7 @@ class ResultsDir:
         then rename it onto ``target`` atomically and record it in the marker."""
         target = Path(target)
         _mkdir(target.parent, "output")
-        fd, tmp = tempfile.mkstemp(prefix=_TMP, suffix=target.suffix, dir=target.parent)
-        os.close(fd)
-        try:
-            os.chmod(tmp, _FILE_MODE)
-            write(Path(tmp))
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        replace_file(target, write)
         self._record(target)
         return target
 
@@ -804,6 +796,23 @@ def _umask() -> int:
 
 #: permissions of the files geardyn writes (mkstemp makes them 0600; honour the umask)
 _FILE_MODE = 0o666 & ~_umask()
+
+
+def replace_file(target, write) -> Path:
+    """``write(tmp)`` to a temporary name beside ``target`` (same suffix, geardyn's file
+    mode), then rename it onto ``target`` atomically: a failed or interrupted write leaves
+    no half file and the old ``target``, if any, as it was."""
+    target = Path(target)
+    fd, tmp = tempfile.mkstemp(prefix=_TMP, suffix=target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        os.chmod(tmp, _FILE_MODE)
+        write(Path(tmp))
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
 
 
 def _atomic(target: Path, data: bytes) -> None:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import sys
 from collections.abc import Iterable
 
 import numpy as np
@@ -184,9 +183,8 @@ def _cap_hint(name: str, top: int) -> str:
     key = name.rsplit(".", 1)[-1]
     if LIMITS.get(key) != top:
         return ""
-    where = "geardyn.set_limits" if hasattr(sys.modules.get("geardyn"), "set_limits") \
-        else "geardyn._validate.set_limits"  # fmt: skip
-    return f", the cap on the work of one call; raise it with {where}({key}=...) if you mean it"
+    return (f", the cap on the work of one call; raise it with geardyn.set_limits({key}=...) "
+            "if you mean it")
 
 
 def _brief(value) -> str:

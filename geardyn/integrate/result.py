@@ -95,7 +95,7 @@ class SaveAt:
     ------
     ParameterError
         For a value of the wrong type or outside its range; the caps are raised with
-        :func:`geardyn._validate.set_limits`.
+        :func:`geardyn.set_limits`.
     """
 
     per_period: int = 0

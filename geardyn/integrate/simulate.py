@@ -117,7 +117,7 @@ def simulate(
     ParameterError
         For an argument of the wrong type or outside its documented range (the message
         names it); the caps of ``LIMITS`` are raised with
-        :func:`geardyn._validate.set_limits`.
+        :func:`geardyn.set_limits`.
     SimulationError
         When the run did not succeed and ``throw`` is True.
     """
@@ -249,7 +249,7 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
             f"`periods` x `per_period` = {periods:,} x {save.per_period:,} dense samples must "
             f"be <= {limit('samples'):,}, the cap on the work of one call; keep fewer "
             "periods or fewer samples per period, or raise it with "
-            "geardyn._validate.set_limits(samples=...)."
+            "geardyn.set_limits(samples=...)."
         )
     ns = 2 * system.n_dof
     if y0 is None:

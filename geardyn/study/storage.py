@@ -50,6 +50,7 @@ import hashlib
 import json
 import os
 import re
+import secrets
 import shutil
 import socket
 import sys
@@ -803,27 +804,38 @@ def replace_file(target, write) -> Path:
     mode), then rename it onto ``target`` atomically: a failed or interrupted write leaves
     no half file and the old ``target``, if any, as it was."""
     target = Path(target)
-    fd, tmp = tempfile.mkstemp(prefix=_TMP, suffix=target.suffix, dir=target.parent)
-    os.close(fd)
+    tmp = _temp_name(target, target.suffix)
     try:
-        os.chmod(tmp, _FILE_MODE)
-        write(Path(tmp))
+        os.close(_create(tmp))
+        write(tmp)
         os.replace(tmp, target)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     return target
 
 
+def _temp_name(target: Path, suffix: str = "") -> Path:
+    """A fresh temporary name beside ``target``. The name exists before the file does, so
+    the ``try`` that removes a half-written file covers its creation too: a Ctrl-C, which
+    may land at any bytecode, can never leave a stray file. ``suffix`` for writers that
+    choose the format by extension; task files get none, so ``*.npz`` never lists one."""
+    return target.parent / f"{_TMP}{secrets.token_hex(6)}{suffix}"
+
+
+def _create(tmp: Path) -> int:
+    return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0),
+                   _FILE_MODE)  # fmt: skip
+
+
 def _atomic(target: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=_TMP, dir=target.parent)
+    tmp = _temp_name(target)
     try:
-        os.chmod(tmp, _FILE_MODE)
-        with os.fdopen(fd, "wb") as fh:
+        with os.fdopen(_create(tmp), "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise

@@ -121,8 +121,27 @@ def test_measures_without_scale_are_nan_and_need_dense():
     m = measures(tr)
     assert math.isnan(m["p_a_um"]) and math.isnan(m["mesh_force_peak_N"])
     assert m["p_a"] > 0
-    with pytest.raises(GeardynError, match="dense samples"):
-        measures(simulate(s, 1.0, periods=4, method="exact"))
+    with pytest.raises(GeardynError, match=r"dense samples; simulate with save="):
+        measures(simulate(s, 1.0, periods=4, method="exact", save=None))
+
+
+def test_default_simulate_result_serves_measures_and_classify_like_the_cli():
+    """save="auto" and tangent="auto": 64 samples per period and the Jacobians, as the CLI."""
+    from geardyn.integrate.simulate import AUTO_PER_PERIOD, AUTO_PERIODS
+
+    s = geardyn.preset("fig17")
+    tr = simulate(s, 1.4, periods=200, transient=1000)
+    assert tr.dense.shape == (200 * AUTO_PER_PERIOD, 6) and tr.jacobians.shape == (200, 6, 6)
+    cli = simulate(s, 1.4, periods=200, transient=1000, save=64, tangent=True)
+    assert measures(tr) == measures(cli)
+    st = geardyn.classify(tr)
+    assert st.kind == "chaotic" and st.lyapunov > 0
+    assert st.lyapunov == geardyn.classify(cli).lyapunov
+    # beyond AUTO_PERIODS neither is kept, and measures names the argument to add
+    big = simulate(s, 1.4, periods=AUTO_PERIODS + 1, method="exact")
+    assert big.dense.shape[0] == 0 and (big.jacobians is None or len(big.jacobians) == 0)
+    with pytest.raises(GeardynError, match=r"save=SaveAt\(per_period=N\)"):
+        measures(big)
 
 
 # -- contact regimes -----------------------------------------------------------------------------
@@ -173,7 +192,7 @@ def test_poincare_panel_of_a_period_n_orbit_shows_n_points_in_the_orbits_region(
     tr = fig17_traj[omega]
     fig = plot_trajectory(tr)
     ax = fig.axes[2]
-    assert "Poincare map" in ax.get_title()
+    assert "Poincaré map" in ax.get_title()
     span = ax.get_xlim()[1] - ax.get_xlim()[0]
     assert span >= 0.9 * np.ptp(tr.p)
     pts = np.unique(np.round(tr.poincare[:, tr.state_names.index("p")] / span, 6))

@@ -74,7 +74,7 @@ def test_replace_and_from_physical_refuse(fig17):
         ({"atol": 1e3}, r"`atol` must be in"),
         ({"periods": 2.5}, r"`periods` must be an integer"),
         ({"periods": np.str_("3")}, r"`periods` must be an integer"),
-        ({"tangent": "yes"}, r"`tangent` must be True or False"),
+        ({"tangent": "yes"}, r"`tangent` must be True, False or 'auto'"),
         ({"method": np.array(["rk"])}, r"`method` must be one of"),
         ({"max_steps": 0}, r"`max_steps` must be an integer >= 1"),
     ],

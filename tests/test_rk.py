@@ -116,8 +116,9 @@ def test_crossing_and_return_inside_one_step_is_found(depth, rtol, t_tol):
     b, Fm = 1.0, 0.5
     A = Fm + depth
     s = GearRotorSystem(zeta33=0.0, bh=b, Fm=Fm, **SDOF)
+    # state-only step control (tangent=False): the tangent part would choose other steps
     tr = simulate(s, 0.5, periods=1, y0=[b + Fm + A, 0.0], method="rk", rtol=rtol,
-                  atol=1e-3 * rtol)  # fmt: skip
+                  atol=1e-3 * rtol, tangent=False)  # fmt: skip
     t1 = math.acos(-Fm / A)
     t2 = t1 + 2 * A * math.sin(t1) / Fm  # constant acceleration Fm in the free zone
     ev = tr.events

@@ -466,6 +466,6 @@ def _one_period(tr, per_period: int = 256):
     """Dense samples of one period from the last Poincare point (exact continuation)."""
     from ..integrate import simulate
 
-    t = simulate(tr.system, tr.omega, periods=1, transient=0, y0=tr.poincare[-1],
+    t = simulate(tr.system, tr.omega, periods=1, transient=0, y0=tr.poincare[-1], tangent=False,
                  omega_T=tr.omega_T, method=tr.method, save=per_period)  # fmt: skip
     return t.dense

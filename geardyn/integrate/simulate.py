@@ -34,6 +34,11 @@ RTOL_RANGE = (1e-14, 1e-2)
 ATOL_RANGE = (1e-20, 1e-2)
 #: RK step budget per forcing period integrated (default ``max_steps``); fig17 takes ~60
 STEPS_PER_PERIOD = 10_000
+#: the defaults save="auto" and tangent="auto": dense samples per period and Jacobians, as
+#: the CLI keeps them, for runs of at most AUTO_PERIODS kept periods (64 x 16384 samples of
+#: 6 states are 50 MB; the Jacobians 4.7 MB)
+AUTO_PER_PERIOD = 64
+AUTO_PERIODS = 16384
 _EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("from_zone", "i8"), ("to_zone", "i8")])
 
 
@@ -53,8 +58,8 @@ def simulate(
     y0=None,
     omega_T: float | None = None,
     method: str = "auto",
-    save: SaveAt | int | None = None,
-    tangent: bool = False,
+    save: SaveAt | int | str | None = "auto",
+    tangent: bool | str = "auto",
     max_events: int = 10_000_000,
     chatter: int = 10_000,
     rtol: float = 1e-9,
@@ -85,12 +90,18 @@ def simulate(
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
         exact where it applies, else rk.
-    save : SaveAt or int, optional
-        Dense output; an int n means ``SaveAt(per_period=n)``. At most
-        ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
-    tangent : bool
+    save : SaveAt, int, "auto" or None
+        Dense output; an int n means ``SaveAt(per_period=n)``, None none. ``"auto"`` (the
+        default) keeps ``AUTO_PER_PERIOD`` = 64 samples per period, as the CLI does, when
+        ``periods`` <= ``AUTO_PERIODS`` = 16384, and none beyond (pass ``save=`` then). At
+        most ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
+    tangent : bool or "auto"
         Integrate the variational equations and return per-period map Jacobians and the
-        monodromy matrix of the kept window.
+        monodromy matrix of the kept window (what the Lyapunov exponent of
+        :func:`geardyn.classify` needs). ``"auto"`` (the default): True, as in the CLI, when
+        ``periods`` <= ``AUTO_PERIODS`` and every element law has a slope; False otherwise.
+        With the RK solver the tangent part takes part in the step control, so its steps
+        (not its accuracy) differ with and without it.
     max_events : int
         Budget of contact switches over the whole run.
     chatter : int
@@ -238,11 +249,15 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
             f"`method`='exact' needs piecewise-linear elements, but {system.law_description()}; "
             "use method='rk'."
         )
-    if save is None:
+    auto = periods <= AUTO_PERIODS
+    if isinstance(save, str) and save == "auto":
+        save = SaveAt(per_period=AUTO_PER_PERIOD if auto else 0)
+    elif save is None:
         save = SaveAt()
     elif not isinstance(save, SaveAt):
         if isinstance(save, (bool, np.bool_)) or not isinstance(save, (int, np.integer)):
-            raise ParameterError(f"`save` must be a SaveAt or an int (got {save!r}).")
+            raise ParameterError(
+                f"`save` must be a SaveAt, an int, 'auto' or None (got {save!r}).")
         save = SaveAt(per_period=check_int("save", save, minimum=0, cap="per_period"))
     if periods * save.per_period > limit("samples"):
         raise ParameterError(
@@ -264,6 +279,11 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         max_steps = max(10**6, STEPS_PER_PERIOD * (transient + periods))
     else:
         max_steps = check_int("max_steps", max_steps, minimum=1, maximum=limit("max_steps"))
+    if isinstance(tangent, str) and tangent == "auto":
+        tangent = auto and all(el.law is None or el.law.stiffness is not None
+                               for el in system.elements)  # fmt: skip
+    elif not isinstance(tangent, (bool, np.bool_)):
+        raise ParameterError(f"`tangent` must be True, False or 'auto' (got {tangent!r}).")
     tangent = check_bool("tangent", tangent)
     if tangent:
         for el in system.elements:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
+from ..plot._style import legend_clear
 from . import measure as M
 
 __all__ = ["response_figure", "overlay_figure", "bifurcation_figure"]
@@ -46,7 +47,7 @@ def overlay_figure(D, curves, observables, suptitle, *, markers=None):
         ax.set(xlabel=r"$\Omega_h$", ylabel=_YLABEL[obs])
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.25)
-        ax.legend(fontsize=6)
+        legend_clear(ax, fontsize=6, ncols=2)
     fig.suptitle(suptitle, fontsize=10)
     return fig
 

@@ -35,11 +35,13 @@ from matplotlib.ticker import NullLocator
 
 from .._io import write_netcdf
 from .._validate import ParameterError, check_int
+from ..plot._style import clear_legends
 from ..study._engine import execute, progress_bar
 from ..study.executors import _worker_init, default_workers
 from ..study.jobs import JobFailed, failed
 from ..study.storage import Store, StoreMismatchError, claim_results_dir, read_marker
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
+from .captions import caption_title, wrap
 from .registry import EntryData, entries, entry
 from .studies import job_plan
 
@@ -134,7 +136,9 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
     if e.figures is not None and not missing:
         try:
             for name, fig in e.figures(D).items():
+                _caption(fig, name)
                 _fixed_layout(fig)
+                clear_legends(fig)  # legends measured again at the final layout
                 for fmt in formats:
                     path = out / "figures" / f"{name}.{fmt}"
                     fig.savefig(path, dpi=100 if cfg.quick else 130)
@@ -165,6 +169,15 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
         res["checks"].append((c.key, c.statement, r))
     res["seconds"] = time.perf_counter() - t
     return key, res
+
+
+def _caption(fig, name: str) -> None:
+    """Title a figure with the paper's caption words, then what the figure itself says."""
+    sup = fig._suptitle
+    title = caption_title(name, sup.get_text() if sup is not None else None)
+    if title is not None:
+        size = sup.get_fontsize() if sup is not None else 10
+        fig.suptitle(wrap(title, fig.get_size_inches()[0], size), fontsize=size)
 
 
 #: margins of :func:`_fixed_layout` in inches: left, right, bottom, top, between columns

@@ -7,6 +7,7 @@ from matplotlib.figure import Figure
 
 from ..linear import linear_modes
 from ..model.presets import preset, preset_record
+from ..plot._style import axis_label, legend_clear
 from . import checks as C
 from . import measure as M
 from ._base import AGREES, DIFFERS, INCONCLUSIVE, Check, CheckResult, verdict
@@ -246,10 +247,10 @@ def _fig4_figures(D):
             )
         ax.plot(pts["omega"], pts[key], "^", ms=2.5, mfc="none", color="C0",
                 label="HBM (all solutions)")  # fmt: skip
-        ax.set(xlabel=r"$\Omega_h$", ylabel=f"{obs}_a")
+        ax.set(xlabel=r"$\Omega_h$", ylabel=axis_label({"p": "p_a"}.get(obs, f"{obs}a")))
         ax.set_ylim(bottom=0)
-        ax.legend(fontsize=7)
         ax.grid(True, alpha=0.25)
+        legend_clear(ax, fontsize=7)
     fig.suptitle("Fig. 4: describing-function HBM (triangles) vs digital simulation (lines)")
     return {"fig4": fig}
 

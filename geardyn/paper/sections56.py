@@ -28,8 +28,10 @@ def _traj_figures(D, labels, observables, prefix):
     for lab in labels:
         r = D.single(lab)
         if r["steady"] is not None:
-            out[f"{prefix}{lab}"] = plot_trajectory(r["trajectory"], r["steady"],
-                                                    observables=observables)  # fmt: skip
+            tr = r["trajectory"]
+            title = f"$\\Omega_h$ = {tr.omega:g}, from {D.ic(lab)}"
+            out[f"{prefix}{lab}"] = plot_trajectory(tr, r["steady"], observables=observables,
+                                                    title=title)  # fmt: skip
     return out
 
 
@@ -119,27 +121,34 @@ def _class_entry(fig):
 
 # -- Fig. 16: spectra ---------------------------------------------------------------------------
 def _fig16_specs(cfg):
+    # panel (e) is Fig. 15's motion: the same start as the Fig. 15 figure (the asymmetric
+    # kick; from rest the symmetric subspace holds the period-two orbit of panel (b))
     return {
-        f"fig{f}": single_spec(preset(f"fig{f}"), preset_record(f"fig{f}").omegas[0])
+        f"fig{f}": single_spec(preset(f"fig{f}"), preset_record(f"fig{f}").omegas[0],
+                               _ASYM if f == 15 else None)  # fmt: skip
         for f in range(11, 16)
     }
 
 
+#: the classes the caption of Fig. 16 gives its panels (the paper's "quasi-linear" of (d)
+#: is read as quasi-periodic, ERRATA.md)
+_FIG16_CAPTION = ("period-one", "period-two", "period-six", "quasi-periodic", "chaos")
+
+
 def _fig16_figures(D):
-    fig = Figure(figsize=(14, 3.2), layout="constrained")
-    for ax, f, t in zip(
-        fig.subplots(1, 5),
-        range(11, 16),
-        ("period-one", "period-two", "period-six", "quasi-periodic", "chaos"),
-    ):
-        tr = D.single(f"fig{f}")["trajectory"]
+    fig = Figure(figsize=(14, 3.5), layout="constrained")
+    for ax, f, t in zip(fig.subplots(1, 5), range(11, 16), _FIG16_CAPTION):
+        r = D.single(f"fig{f}")
+        tr = r["trajectory"]
         n = tr.dense.shape[0] // tr.n_periods
         fr, a = amplitude_spectrum(tr.y_g2, n)
         keep = (fr > 0) & (fr <= 4)
         ax.semilogy(fr[keep], np.maximum(a[keep], 1e-9), lw=0.7)
-        ax.set_title(f"({chr(86 + f)}) {t}, Omega_h = {tr.omega:g}", fontsize=9)
-        ax.set(xlabel="f / Omega_h", ylabel="|Y_g2|")
-    fig.suptitle("Fig. 16: spectra of y_g2(t) for Figs 11-15")
+        found = r["steady"].label if r["steady"] is not None else "not classified"
+        ax.set_title(f"({chr(86 + f)}) paper: {t}, $\\Omega_h$ = {tr.omega:g}\n"
+                     f"geardyn: {found}", fontsize=8)  # fmt: skip
+        ax.set(xlabel=r"frequency / $\Omega_h$", ylabel=r"$|Y_{g2}|$")
+    fig.suptitle("panel (e): the motion of the Fig. 15 figure (from a small asymmetric kick)")
     return {"fig16": fig}
 
 
@@ -327,7 +336,7 @@ def _param_entry(fig, obs, names, panels, checks):
 
 
 def _kh(fig, p):
-    return {"a": "(a) k-hat = 1", "b": "(b) k-hat = 5", "c": "(c) k-hat = 10"}[p]
+    return {"a": r"(a) $\hat{k}$ = 1", "b": r"(b) $\hat{k}$ = 5", "c": r"(c) $\hat{k}$ = 10"}[p]
 
 
 _ENTRIES_PARAM = []
@@ -351,8 +360,8 @@ for _fig, _obs in ((19, "y_g1"), (20, "p")):
     ]))  # fmt: skip
 for _fig, _obs in ((21, "y_g1"), (22, "p")):
     _n = {p: f"fig{_fig}{p}" for p in "ab"}
-    _ENTRIES_PARAM.append(_param_entry(_fig, _obs, _n, [("a", "(a) F_ah = 0.05"),
-                                                         ("b", "(b) F_ah = 0.1")], [
+    _ENTRIES_PARAM.append(_param_entry(_fig, _obs, _n, [("a", r"(a) $F_{ah}$ = 0.05"),
+                                                         ("b", r"(b) $F_{ah}$ = 0.1")], [
         Check(f"fig{_fig}a-harm", "F_ah/F_m = 0.5: dominated by harmonic solutions.",
               C.classes_in_range("a", 0.1, 2.0, ["harmonic"], min_fraction=0.5,
                                  what="'dominated' read as a majority;")),
@@ -385,8 +394,8 @@ for _fig, _obs in ((23, "y_g1"), (24, "p")):
 for _fig, _obs in ((25, "y_g1"), (26, "p")):
     _n = {p: f"fig{_fig}{p}" for p in "abc"}
     _ENTRIES_PARAM.append(_param_entry(_fig, _obs, _n, [
-        ("a", "(a) F_ah = 0.5, F_bi = 0"), ("b", "(b) F_ah = 1.0, F_bi = 0"),
-        ("c", "(c) F_ah = 0.5, F_bi = 0.25")], [
+        ("a", r"(a) $F_{ah}$ = 0.5, $F_{bi}$ = 0"), ("b", r"(b) $F_{ah}$ = 1.0, $F_{bi}$ = 0"),
+        ("c", r"(c) $F_{ah}$ = 0.5, $F_{bi}$ = 0.25")], [
         Check(f"fig{_fig}b-scatter", "F_m/F_ah = 1: responses within 0.5 < Omega_h < 1.4 are "
               "scattered and non-harmonic.", C.classes_in_range("b", 0.5, 1.4, _NONH)),
         Check(f"fig{_fig}c-preload", "A radial preload F_bi = 0.25 replaces most subharmonic "
@@ -558,13 +567,13 @@ _FIG30 = Entry(
     figures=lambda D: {
         "fig30a": overlay_figure(
             D,
-            [("Fm/Fah=30", "F_m/F_ah = 30", "b--"), ("Fm/Fah=10", "F_m/F_ah = 10", "k-")],
+            [("Fm/Fah=30", r"$F_m/F_{ah}$ = 30", "b--"), ("Fm/Fah=10", r"$F_m/F_{ah}$ = 10", "k-")],
             ("dte",),
             "Fig. 30(a)",
         ),
         "fig30b": overlay_figure(
             D,
-            [("zeta33=0.05", "zeta33 = 0.05", "b--"), ("DL", "zeta33 = 0.015", "k-")],
+            [("zeta33=0.05", r"$\zeta_{33}$ = 0.05", "b--"), ("DL", r"$\zeta_{33}$ = 0.015", "k-")],
             ("dte",),
             "Fig. 30(b)",
         ),
@@ -588,7 +597,7 @@ def _load_entry(fig, name, load, checks):
         presets=(name,),
         specs=lambda cfg: _load_specs(name, cfg),
         figures=lambda D: {
-            f"fig{fig}": response_figure(D, [(name, load)], "dte", f"Fig. {fig}: theory at {load}")
+            f"fig{fig}": response_figure(D, [(name, load)], "dte", f"Fig. {fig}")
         },
         checks=tuple(checks),
     )

@@ -22,6 +22,7 @@ from ..model.elements import (
     hertz_reference,
     tangent_clearance,
 )
+from ._style import legend_clear
 
 __all__ = ["bearing_curves", "plot_bearing_curves"]
 
@@ -91,5 +92,5 @@ def plot_bearing_curves(bearing: RollingBearing = ROLLER, *, y_max: float = 5.0,
     ax.set_ylabel("$f_{bi}(y_{gi})$ (unit slope for $y > 3 b_{bi}$)")
     ax.set_title("Fig. 3: exact and approximate bearing deflection functions")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    legend_clear(ax, ncols=1, fontsize=8)
     return fig

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .._validate import ParameterError
+from ._style import axis_label, legend_clear
 
 __all__ = ["plot_branches"]
 
@@ -67,9 +68,9 @@ def plot_branches(branches, measure: str = "p_a", *, sweeps=None, ax=None, label
     for sw in [] if sweeps is None else (sweeps if isinstance(sweeps, (list, tuple)) else [sweeps]):
         ax.plot(sw["x"], sw["y"], ".", ms=4, label=sw.get("label"))
     name = branches[0].parameter
-    ax.set_xlabel(xlabel or ("$\\Omega_h$" if name == "omega" else name))
-    ax.set_ylabel(ylabel or measure)
-    ax.legend(fontsize="small")
+    ax.set_xlabel(xlabel or axis_label(name))
+    ax.set_ylabel(ylabel or axis_label(measure))
+    legend_clear(ax, fontsize="small")
     ax.set_title("solid: stable, dashed: unstable", fontsize="small")
     return fig
 

@@ -17,6 +17,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from .._validate import ParameterError
+from ._style import axis_label, legend_clear
 
 __all__ = ["plot_response", "plot_bifurcation", "plot_regime_map", "CLASS_STYLE"]
 
@@ -34,9 +35,6 @@ _DIR_SIZE = {"up": 36, "down": 16}
 _MAP_COLORS = {"harmonic": "#4c72b0", "period-one-nonharmonic": "#55a868",
                "subharmonic": "#dd8452", "quasi-periodic": "#8172b3", "chaotic": "#c44e52",
                "undetermined": "#bbbbbb", "failed": "#000000"}  # fmt: skip
-_LABEL = {"omega": r"$\Omega_h$", "omega_T": r"$\Omega_T$", "Fm": r"$F_m$", "Fah": r"$F_{ah}$",
-          "k_hat": r"$\hat k$", "bh": r"$b_h$", "p": r"$p$", "y_g1": r"$y_{g1}$",
-          "y_g2": r"$y_{g2}$", "dte": r"$p + e$"}  # fmt: skip
 
 
 def _axes(ax, size=(6.4, 4.2)):
@@ -118,11 +116,12 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
                     label=label,
                 )
             )
-    ax.legend(handles=handles, fontsize=7, loc="best")
-    ax.set_xlabel(_LABEL.get(sweep.parameter, sweep.parameter))
-    ax.set_ylabel(measure)
-    ax.set_title(title or f"{sweep.system.name or 'system'}: {measure}", fontsize=9)
+    ax.set_xlabel(axis_label(sweep.parameter))
+    ax.set_ylabel(axis_label(measure))
+    ax.set_title(title or f"{sweep.system.name or 'system'}: {axis_label(measure)}",
+                 fontsize=9)  # fmt: skip
     ax.set_ylim(bottom=0)
+    legend_clear(ax, handles)
     return fig
 
 
@@ -136,9 +135,9 @@ def plot_bifurcation(diagram, *, ax=None, title: str | None = None) -> Figure:
         x, y = diagram.points(d)
         ax.plot(x, y, ".", ms=2.5 if d == "up" else 1.2, color=_DIR_COLOR[d],
                 label=f"{d} sweep", rasterized=x.size > 20000)  # fmt: skip
-    ax.set_xlabel(_LABEL.get(diagram.parameter, diagram.parameter))
-    ax.set_ylabel(f"{_LABEL.get(diagram.observable, diagram.observable)} (Poincare section)")
-    ax.legend(fontsize=7, markerscale=4)
+    ax.set_xlabel(axis_label(diagram.parameter))
+    ax.set_ylabel(f"{axis_label(diagram.observable)} (Poincaré section)")
+    legend_clear(ax, markerscale=4)
     ax.set_title(title or f"{diagram.sweep.system.name or 'system'}: bifurcation diagram",
                  fontsize=9)  # fmt: skip
     return fig
@@ -194,8 +193,8 @@ def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = 
     else:
         raise ParameterError(f"`layer` must be 'class', 'lyapunov', 'regime_p', "
                              f"'regime_y_g1' or 'regime_y_g2' (got {layer!r}).")  # fmt: skip
-    ax.set_xlabel(_LABEL.get(xn, xn))
-    ax.set_ylabel(_LABEL.get(yn, yn))
+    ax.set_xlabel(axis_label(xn))
+    ax.set_ylabel(axis_label(yn))
     ax.set_title(title or f"{rmap.system.name or 'system'}: {layer}", fontsize=9)
     fig.tight_layout()
     return fig

@@ -14,11 +14,9 @@ from matplotlib.figure import Figure
 
 from .._validate import GeardynError, ParameterError, check_int
 from ..analysis.spectrum import amplitude_spectrum
+from ._style import axis_label
 
 __all__ = ["plot_trajectory"]
-
-_LABELS = {"p": "p", "y_g1": "y_g1", "y_g2": "y_g2"}
-
 
 def _window(n_periods: int, period: int | None, show: int | None) -> int:
     if show is not None:
@@ -35,6 +33,7 @@ def plot_trajectory(
     show_periods: int | None = None,
     max_frequency: float = 4.0,
     figsize=None,
+    title: str | None = None,
 ) -> Figure:
     """Time history, phase plane, Poincare map and spectrum of each observable (Figs 11-18).
 
@@ -53,6 +52,9 @@ def plot_trajectory(
     max_frequency : float
         Upper limit of the spectrum axis, in units of Omega_h.
     figsize : tuple, optional
+    title : str, optional
+        First line of the figure title (default: the system's name and Omega_h); the class
+        and its evidence follow on the next lines.
 
     Returns
     -------
@@ -90,25 +92,24 @@ def plot_trajectory(
         ax = axes[row]
         sl = slice((K - show) * n, None)
         ax[0].plot(tau[sl], x[sl], lw=0.8)
-        ax[0].set(xlabel="t / t_p (forcing periods)", ylabel=_LABELS[name])
+        sym, rate = axis_label(name), axis_label(f"{name}_dot")
+        ax[0].set(xlabel="$t / t_p$ (forcing periods)", ylabel=sym)
         ax[0].set_title(f"({chr(97 + 4 * row)}) time history")
         ps = slice((K - phase_k) * n, None)
         ax[1].plot(x[ps], v[ps], lw=0.5, alpha=0.7)
         ax[1].plot(px[-phase_k:], pv[-phase_k:], "o", ms=3, color="C3")
-        ax[1].set(xlabel=_LABELS[name], ylabel=f"{_LABELS[name]}'")
-        ax[1].set_title(f"({chr(98 + 4 * row)}) phase plane, Poincare points")
+        ax[1].set(xlabel=sym, ylabel=rate)
+        ax[1].set_title(f"({chr(98 + 4 * row)}) phase plane, Poincaré points")
         ax[2].plot(px, pv, ".", ms=2 if K > 100 else 4, color="C3")
         # the orbit's region, not the points' own: the points of a period-n orbit agree to
         # round-off, and autoscaling them draws a 1e-13 cloud that looks like chaos
-        ax[2].set(xlabel=_LABELS[name], ylabel=f"{_LABELS[name]}'", xlim=_limits(x[ps]),
+        ax[2].set(xlabel=sym, ylabel=rate, xlim=_limits(x[ps]),
                   ylim=_limits(v[ps]))  # fmt: skip
-        ax[2].set_title(f"({chr(99 + 4 * row)}) Poincare map, {K} periods")
+        ax[2].set_title(f"({chr(99 + 4 * row)}) Poincaré map, {K} periods")
         _spectrum_panel(ax[3], x, n, K, steady.period, max_frequency)
-        ax[3].set_title(f"({chr(100 + 4 * row)}) spectrum of {_LABELS[name]}")
-    label = tr.system.name or "system"
-    fig.suptitle(
-        f"{label}, Omega_h = {tr.omega:g}: {steady.label}\n{steady.evidence()}", fontsize=10
-    )
+        ax[3].set_title(f"({chr(100 + 4 * row)}) spectrum of {sym}")
+    head = title or f"{tr.system.name or 'system'}, $\\Omega_h$ = {tr.omega:g}"
+    fig.suptitle(f"{head}\ngeardyn: {steady.label}; {steady.evidence()}", fontsize=10)
     return fig
 
 
@@ -130,5 +131,5 @@ def _spectrum_panel(ax, x, n, K, period, fmax):
     a = a[keep]
     top = a.max() if a.size and a.max() > 0 else 1.0
     ax.semilogy(f[keep], np.maximum(a, 1e-10 * top), lw=0.8)
-    ax.set(xlabel="frequency / Omega_h", ylabel="amplitude", xlim=(0, fmax),
+    ax.set(xlabel=r"frequency / $\Omega_h$", ylabel="amplitude", xlim=(0, fmax),
            ylim=(1e-6 * top, 2 * top))  # fmt: skip

@@ -50,24 +50,238 @@ from .sweep import DIRECTIONS, OBSERVABLES, settings_from
 #: largest study file read (bytes): a study is a page of TOML
 _MAX_FILE = 1_000_000
 
-__all__ = ["Study", "StudyFileError", "load_study", "parse_study", "KINDS"]
+__all__ = ["Key", "SCHEMA", "Study", "StudyFileError", "Table", "load_study", "parse_study",
+           "KINDS"]  # fmt: skip
 
-KINDS = ("simulate", "sweep", "bifurcation", "map")
-_TOP = ("kind", "name", "description", "system", "solver", "run", "output") + KINDS
-_SYSTEM = ("preset", "dimensionless", "physical", "set")
-_SOLVER = ("transient", "periods", "per_period", "n_keep", "method", "tangent", "classify",
-           "rtol", "atol", "max_events", "chatter")  # fmt: skip
-_RUN = ("workers", "scheduler")
-_OUTPUT = ("dir", "netcdf", "zarr", "figures", "measure")
-_SECTION = {
-    "simulate": ("omega", "omega_T", "y0"),
-    "sweep": ("parameter", "values", "direction", "warm_start", "fixed", "y0"),
-    "bifurcation": ("parameter", "values", "observable", "direction", "warm_start", "fixed",
-                    "y0"),
-    "map": ("x", "y", "warm_start", "fixed", "y0"),
-}  # fmt: skip
-_REQUIRED = {"simulate": ("omega",), "sweep": ("parameter", "values"),
-             "bifurcation": ("parameter", "values"), "map": ("x", "y")}  # fmt: skip
+
+# -- the schema -------------------------------------------------------------------------------
+# One declarative description of every table and key. The validator reads its key lists,
+# required keys and defaults from it (below), and docs/_ext/studyschema.py renders it into the
+# study-file reference, so the two cannot drift. A new study kind is one more Table in
+# _KIND_TABLES (with kind=True) plus its branch in _plan.
+
+_NO_DEFAULT = object()
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a study-file table.
+
+    Attributes
+    ----------
+    name : str
+        The TOML key.
+    type : str
+        Its TOML type, as the reference shows it (``"string"``, ``"integer"``, ``"table"``...).
+    description : str
+        One line: what it means.
+    default : object
+        The value used when the key is absent; for a required key or a key without one, the
+        private sentinel (:attr:`has_default` is False).
+    required : bool
+        The table must have this key.
+    allowed : tuple, str, callable or None
+        The allowed values (a tuple), a range in words (a str), or a function of no arguments
+        returning either (read when asked, so caps raised with ``geardyn.set_limits`` show).
+    """
+
+    name: str
+    type: str
+    description: str
+    default: object = _NO_DEFAULT
+    required: bool = False
+    allowed: object = None
+
+    @property
+    def has_default(self) -> bool:
+        """True if the key has a default value."""
+        return self.default is not _NO_DEFAULT
+
+    def allowed_values(self):
+        """The allowed values or range: a tuple, a str or None."""
+        return self.allowed() if callable(self.allowed) else self.allowed
+
+
+@dataclass(frozen=True)
+class Table:
+    """One table of a study file: its keys, in the order error messages list them.
+
+    ``kind`` marks the table of a study kind (``[sweep]``...): its name is a value of the
+    top-level ``kind`` key.
+    """
+
+    name: str
+    description: str
+    keys: tuple
+    kind: bool = False
+
+    @property
+    def names(self) -> tuple:
+        """Every allowed key, in order."""
+        return tuple(k.name for k in self.keys)
+
+    @property
+    def required(self) -> tuple:
+        """The required keys, in order."""
+        return tuple(k.name for k in self.keys if k.required)
+
+    def __getitem__(self, name: str) -> Key:
+        for k in self.keys:
+            if k.name == name:
+                return k
+        raise KeyError(name)
+
+    def default(self, name: str):
+        """The default of key ``name``."""
+        return self[name].default
+
+
+def _omega_range() -> str:
+    return f"{P.OMEGA_MIN:g} <= value <= {P.OMEGA_MAX:g} (units of omega_n)"
+
+
+def _cap(name: str, minimum: int):
+    def text():
+        from .._validate import LIMITS
+
+        cap = {**P.CAPS, **LIMITS}[name]
+        return f"{minimum} <= value <= {cap:,}"
+
+    return text
+
+
+def _measures():
+    from ..analysis import MEASURE_NAMES
+
+    return MEASURE_NAMES
+
+
+_Y0 = Key("y0", "list of numbers", "start state (y_g1, y_g2, p and their velocities, units "
+          "of b_c; up to 6 entries, |entry| <= 1e6, padded with zeros); default: at rest",
+          None)  # fmt: skip
+_FIXED = Key("fixed", "table", "other parameters held fixed, name = number (frequencies "
+             "in the omega range)", {}, allowed=P.allowed_parameters)  # fmt: skip
+_VALUES = Key("values", "list of numbers or {start, stop, num}", "the values (sorted, distinct, "
+              "finite; at most 100,000); a range is numpy.linspace(start, stop, num)",
+              required=True)  # fmt: skip
+_PARAMETER = Key("parameter", "string", "the parameter varied (a system field, a derived "
+                 "name such as k_hat, or a frequency)", required=True,
+                 allowed=P.allowed_parameters)  # fmt: skip
+_DIRECTION = Key("direction", "string", "sweep up, down or both ways (jumps show between "
+                 "the two branches)", "both", allowed=DIRECTIONS)  # fmt: skip
+_WARM = Key("warm_start", "boolean", "start each point from the previous point's final state "
+            "(follows a branch); false: every point from y0", True)  # fmt: skip
+
+_KIND_TABLES = (
+    Table("simulate", "One time history at one excitation frequency.", (
+        Key("omega", "number", "mesh excitation frequency Omega_h", required=True,
+            allowed=_omega_range),
+        Key("omega_T", "number", "torque-fluctuation frequency Omega_T; default: equal to "
+            "omega", None, allowed=_omega_range),
+        _Y0), kind=True),
+    Table("sweep", "Frequency response (or any parameter): measures, class and jumps per "
+          "point, up and down.", (
+        _PARAMETER, _VALUES, _DIRECTION, _WARM, _FIXED, _Y0), kind=True),
+    Table("bifurcation", "Bifurcation diagram: Poincare samples of an observable per value.", (
+        _PARAMETER, _VALUES,
+        Key("observable", "string", "the coordinate sampled once per forcing period", "p",
+            allowed=OBSERVABLES),
+        _DIRECTION, _WARM, _FIXED, _Y0), kind=True),
+    Table("map", "Regime map over two parameters: class, Lyapunov exponent and contact "
+          "regimes per cell (at most 100,000 cells).", (
+        Key("x", "table {parameter, values}", "first axis (see [map.x])", required=True),
+        Key("y", "table {parameter, values}", "second axis (see [map.x])", required=True),
+        Key("warm_start", "string", "\"none\": every cell from y0; \"rows\": along each row "
+            "from the previous cell", "none", allowed=("none", "rows")),
+        _FIXED, _Y0), kind=True),
+)  # fmt: skip
+
+#: every study kind, the values of the top-level ``kind`` key
+KINDS = tuple(t.name for t in _KIND_TABLES)
+
+_TABLES = (
+    Table("", "The top level of the file: the study's kind and labels, and its tables.", (
+        Key("kind", "string", "what the study computes; its table holds the plan",
+            required=True, allowed=KINDS),
+        Key("name", "string", "label and default results directory (letters, digits, "
+            "_ - .)", "the file name without .toml"),
+        Key("description", "string", "free text, kept in the results", ""),
+        Key("system", "table", "the gear system (see [system])", required=True),
+        Key("solver", "table", "solver and analysis settings (see [solver])", {}),
+        Key("run", "table", "where the tasks run (see [run])", {}),
+        Key("output", "table", "what is written (see [output])", {}),
+        *(Key(t.name, "table", f"the plan of a {t.name} study (see [{t.name}])", {})
+          for t in _KIND_TABLES))),
+    Table("system", "The gear system: exactly one of preset, dimensionless, physical; then "
+          "set.", (
+        Key("preset", "string", "a paper preset (geardyn presets lists them)"),
+        Key("dimensionless", "table", "keyword arguments of "
+            "GearRotorSystem.from_dimensionless (kappa11, ..., bh)"),
+        Key("physical", "table", "keyword arguments of GearRotorSystem.from_physical "
+            "(SI units)"),
+        Key("set", "table", "overrides applied last, field = value "
+            "(GearRotorSystem.replace)", {}))),
+    *_KIND_TABLES,
+    Table("map.x", "An axis of a map ([map] x and y): both keys required.", (
+        Key("parameter", "string", "the parameter on this axis", required=True,
+            allowed=P.allowed_parameters),
+        Key("values", "list of numbers or {start, stop, num}", "its values", required=True))),
+    Table("values", "A range of values (any `values` key): numpy.linspace(start, stop, num); "
+          "all three keys required.", (
+        Key("start", "number", "first value", required=True),
+        Key("stop", "number", "last value", required=True),
+        Key("num", "integer", "number of values", required=True,
+            allowed="1 <= num <= 100,000"))),
+    Table("solver", "Solver and analysis settings of every point (geardyn.simulate options).", (
+        Key("transient", "integer", "forcing periods integrated and discarded per point",
+            Settings.transient, allowed=_cap("transient", 0)),
+        Key("periods", "integer", "forcing periods kept and analysed per point",
+            Settings.periods, allowed=_cap("periods", 1)),
+        Key("per_period", "integer", "dense samples per forcing period (periods x per_period "
+            "<= the samples cap)", Settings.per_period, allowed=_cap("per_period", 4)),
+        Key("n_keep", "integer", "Poincare samples kept per point; default: min(periods, 64)",
+            None, allowed="1 <= n_keep <= periods"),
+        Key("method", "string", "integrator: exact (piecewise-linear laws), rk, or auto",
+            Settings.method, allowed=("auto", "exact", "rk")),
+        Key("tangent", "boolean", "integrate the tangent dynamics (Lyapunov exponent in the "
+            "class)", Settings.tangent),
+        Key("classify", "boolean", "classify each point (else \"undetermined\")",
+            Settings.classify),
+        Key("rtol", "number", "relative tolerance of the RK solver", Settings.rtol,
+            allowed="> 0"),
+        Key("atol", "number", "absolute tolerance of the RK solver", Settings.atol,
+            allowed="> 0"),
+        Key("max_events", "integer", "most contact switches per point", Settings.max_events,
+            allowed=_cap("max_events", 1)),
+        Key("chatter", "integer", "most switches in one forcing period before CHATTER",
+            Settings.chatter, allowed=_cap("chatter", 1)))),
+    Table("run", "Where the tasks run (geardyn run --workers/--scheduler override these).", (
+        Key("workers", "integer", "worker threads; default: every core where a pool gains",
+            None, allowed=">= 1"),
+        Key("scheduler", "string", "a Dask scheduler address (tcp://host:8786); default: "
+            "local threads", None))),
+    Table("output", "What is written inside the results directory (names relative to it, "
+          "never leading out).", (
+        Key("dir", "string", "results directory, relative without ..; default: name "
+            "(geardyn run --out overrides)", None),
+        Key("netcdf", "string", "the NetCDF dataset (ends in .nc); default: <name>.nc", None),
+        Key("zarr", "string", "also a Zarr store (a folder) of the same dataset", None),
+        Key("figures", "list of strings", "figure files (.png, .pdf, .svg) drawn by geardyn "
+            "run; a map draws its layers class, lyapunov, regime_p, ... in turn", []),
+        Key("measure", "string", "the measure of a sweep's jumps and figure", "p_a",
+            allowed=_measures))),
+)  # fmt: skip
+
+#: every table of a study file by name (``""`` is the top level), in reference order
+SCHEMA = {t.name: t for t in _TABLES}
+
+_TOP = SCHEMA[""].names
+_SYSTEM = SCHEMA["system"].names
+_SOLVER = SCHEMA["solver"].names
+_RUN = SCHEMA["run"].names
+_OUTPUT = SCHEMA["output"].names
+_SECTION = {k: SCHEMA[k].names for k in KINDS}
+_REQUIRED = {k: SCHEMA[k].required for k in KINDS}
 
 
 class StudyFileError(ParameterError):
@@ -240,8 +454,8 @@ def _plan(kind: str, tab: dict) -> dict:
         return plan
     if kind == "map":
         for ax in ("x", "y"):
-            a = _keys(tab[ax], ("parameter", "values"), f"map.{ax}")
-            if set(a) != {"parameter", "values"}:
+            a = _keys(tab[ax], SCHEMA["map.x"].names, f"map.{ax}")
+            if set(a) != set(SCHEMA["map.x"].required):
                 _fail(f"`map.{ax}` needs `parameter` and `values` (got {', '.join(a)}).")
             name = _param(a["parameter"], f"map.{ax}.parameter")
             plan[ax] = (name, _values(a["values"], f"map.{ax}.values", name))
@@ -249,17 +463,20 @@ def _plan(kind: str, tab: dict) -> dict:
             P.check_cells(plan["x"][1].size, plan["y"][1].size)
         except ParameterError as e:
             _fail(str(e))
-        plan["warm_start"] = _choice(tab.get("warm_start", "none"), ("none", "rows"),
+        ws = SCHEMA["map"]["warm_start"]
+        plan["warm_start"] = _choice(tab.get("warm_start", ws.default), ws.allowed_values(),
                                      "map.warm_start")  # fmt: skip
         return plan
     plan["parameter"] = _param(tab["parameter"], f"{kind}.parameter")
     plan["values"] = _values(tab["values"], f"{kind}.values", plan["parameter"])
-    plan["direction"] = _choice(tab.get("direction", "both"), DIRECTIONS, f"{kind}.direction")
-    plan["warm_start"] = _type(tab.get("warm_start", True), (bool,), f"{kind}.warm_start",
-                               "true or false")  # fmt: skip
+    t = SCHEMA[kind]
+    plan["direction"] = _choice(tab.get("direction", t.default("direction")), DIRECTIONS,
+                                f"{kind}.direction")  # fmt: skip
+    plan["warm_start"] = _type(tab.get("warm_start", t.default("warm_start")), (bool,),
+                               f"{kind}.warm_start", "true or false")  # fmt: skip
     if kind == "bifurcation":
-        plan["observable"] = _choice(tab.get("observable", "p"), OBSERVABLES,
-                                     "bifurcation.observable")  # fmt: skip
+        plan["observable"] = _choice(tab.get("observable", t.default("observable")),
+                                     OBSERVABLES, "bifurcation.observable")  # fmt: skip
     return plan
 
 

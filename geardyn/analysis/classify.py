@@ -153,7 +153,7 @@ def _scales(poincare, dense):
 
 
 def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int | None = None):
-    """Smallest n with |x_{k+n} - x_k| <= tol * scale for every k (None if none <= max_period).
+    """Smallest n with ``|x_{k+n} - x_k| <= tol * scale`` for every k (None if none <= max_period).
 
     Parameters
     ----------

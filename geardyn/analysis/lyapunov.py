@@ -80,7 +80,7 @@ class LyapunovResult:
 
     @property
     def drift(self) -> float:
-        """|estimate over the whole window - estimate over its first half| (convergence)."""
+        """``|whole-window estimate - first-half estimate|`` (convergence)."""
         n = len(self.running)
         if n < 2:
             return math.nan

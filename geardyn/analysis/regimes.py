@@ -28,6 +28,7 @@ from ._kernels import regime_spans
 
 __all__ = ["ContactRegime", "contact_regimes", "regimes_from_events", "zone_of"]
 
+#: contact regimes of an element, in the order of their codes (section 5 of the paper)
 REGIMES = ("no impact", "single-sided impact", "double-sided impact", "no contact")
 
 

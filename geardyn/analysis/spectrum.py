@@ -120,10 +120,10 @@ def harmonic_coefficients(x, per_period: int, harmonics: int | None = None) -> n
 def harmonic_distortion(x, per_period: int) -> float:
     """Energy of ``x`` outside the fundamental line, relative to its alternating energy.
 
-    D = sqrt(1 - |c_1|^2 / 2 / var(x)): 0 for a pure sine at Omega_h, 1 when the
+    ``D = sqrt(1 - |c_1|^2 / 2 / var(x))``: 0 for a pure sine at Omega_h, 1 when the
     fundamental carries no energy. Every bin except the fundamental counts (harmonics,
     subharmonics, broadband), so D is the usual total harmonic distortion
-    sqrt(sum_{m>=2} |c_m|^2) / sqrt(sum_{m>=1} |c_m|^2) for a period-one signal.
+    ``sqrt(sum_{m>=2} |c_m|^2) / sqrt(sum_{m>=1} |c_m|^2)`` for a period-one signal.
     """
     x, per_period = _as_signal(x, per_period)
     return float(distortions(x[:, None], x.size // per_period)[0])

@@ -289,7 +289,7 @@ def describing_function(
     Notes
     -----
     Derivation in the module docstring (eqs. 12-14 re-derived; the mean balance is eq. 14g,
-    p_m = F_m eq. 14e). The scan covers y_a in (0, 1.02 max_{N_a in [0,1]} |Y(N_a)|], which
+    p_m = F_m eq. 14e). The scan covers y_a in ``(0, 1.02 max_{N_a in [0,1]} |Y(N_a)|]``, which
     holds every solution since any solution has N_a in [0, 1].
     """
     b = _check_system(system)

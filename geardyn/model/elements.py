@@ -249,7 +249,7 @@ class CompiledLaw:
         derivative is substituted).
     gap : float
         >= 0. The law may have kinks (slope jumps) at u = -gap and u = +gap: like the dead
-        zone, it then has zones -1 (u < -gap), 0 (|u| <= gap) and +1 (u > gap); the RK
+        zone, it then has zones -1 (u < -gap), 0 (``|u| <= gap``) and +1 (u > gap); the RK
         solver locates every crossing on its dense output and restarts there. Within a step
         each zone's piece is used, extended beyond the zone along its tangent at the
         boundary, so the stages never straddle a kink. 0: a smooth law, no zones.

@@ -157,9 +157,10 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
         ``"rows"``: each row an up sweep in x with warm starts.
     **fixed
         Fixed parameters, e.g. ``omega=1.2`` when neither axis is ``omega``.
-    transient, periods, per_period, n_keep, method, tangent, classify, settings, y0,
-    workers, scheduler, executor, store, progress
+    transient, periods, per_period, n_keep, method, tangent, classify, settings, y0
         As in :func:`geardyn.sweep` (``n_keep`` defaults to 8 Poincare samples per cell).
+    workers, scheduler, executor, store, progress
+        As in :func:`geardyn.sweep`.
 
     Returns
     -------

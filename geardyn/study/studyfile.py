@@ -226,7 +226,7 @@ _TABLES = (
         Key("parameter", "string", "the parameter on this axis", required=True,
             allowed=P.allowed_parameters),
         Key("values", "list of numbers or {start, stop, num}", "its values", required=True))),
-    Table("values", "A range of values (any `values` key): numpy.linspace(start, stop, num); "
+    Table("values", "A range of values (any values key): numpy.linspace(start, stop, num); "
           "all three keys required.", (
         Key("start", "number", "first value", required=True),
         Key("stop", "number", "last value", required=True),

@@ -149,7 +149,7 @@ class Sweep:
 
     # -- hysteresis and jumps ----------------------------------------------------------------
     def hysteresis(self, measure: str = "p_a", rtol: float = 0.02) -> np.ndarray:
-        """Where the up and down branches differ: |up - down| > rtol * max |measure|.
+        """Where the up and down branches differ: ``|up - down| > rtol * max |measure|``.
 
         Needs both directions; shape (n,) of bool.
         """

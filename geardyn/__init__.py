@@ -42,6 +42,7 @@ from .model import BALL as BALL
 from .model import ROLLER as ROLLER
 from .model import CompiledLaw as CompiledLaw
 from .model import GearRotorSystem as GearRotorSystem
+from .model import MeshStiffness as MeshStiffness
 from .model import MissingScaleError as MissingScaleError
 from .model import PhysicalScale as PhysicalScale
 from .model import RollingBearing as RollingBearing
@@ -67,7 +68,8 @@ __all__ = [
     "BALL", "CLASSES", "MEASURE_NAMES", "ROLLER", "Bifurcation", "BifurcationDiagram",
     "Branch", "CompiledLaw", "ContactRegime", "GearRotorSystem", "GeardynError",
     "HBSolution", "Jump", "LinearModes", "LinearResponse", "LyapunovResult",
-    "MissingScaleError", "ParameterError", "PeriodicOrbit", "PhysicalScale", "Preset",
+    "MeshStiffness", "MissingScaleError", "ParameterError", "PeriodicOrbit", "PhysicalScale",
+    "Preset",
     "RegimeMap", "RollingBearing", "SaveAt", "SimulationError", "Spectrum", "Status",
     "SteadyState", "Study", "StudyFileError", "StudyResult", "Sweep", "Trajectory",
     "__version__", "bifurcation_diagram", "classify", "continue_branch", "contact_regimes",

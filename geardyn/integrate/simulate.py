@@ -84,7 +84,9 @@ def simulate(
         ``"exact"``: event-driven closed-form solver, piecewise-linear laws only (no
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
-        exact where it applies, else rk.
+        exact where it applies, else rk. With a :class:`~geardyn.MeshStiffness`, the Fourier
+        form runs on rk ("exact" refuses it); a multi-harmonic ``Fah`` and the rectangular
+        form run on rk until the exact kernel takes them.
     save : SaveAt or int, optional
         Dense output; an int n means ``SaveAt(per_period=n)``. At most
         ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
@@ -127,6 +129,13 @@ def simulate(
     )  # fmt: skip
     core = core_arrays(system)
     t_start = time.perf_counter()
+    if method == "auto" and not _exact_takes(system):
+        method = "rk"
+    if method == "rk" and (system.time_varying_stiffness or system.multi_harmonic):
+        # (until the RK kernel takes them, the next commit: never a silent constant stiffness)
+        raise ParameterError(
+            "`mesh_stiffness` and a multi-harmonic `Fah` are not integrated yet by this build."
+        )
     if method in ("auto", "exact"):
         from . import exact
 
@@ -238,6 +247,8 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
             f"`method`='exact' needs piecewise-linear elements, but {system.law_description()}; "
             "use method='rk'."
         )
+    if method == "exact":
+        _exact_supports(system)
     if save is None:
         save = SaveAt()
     elif not isinstance(save, SaveAt):
@@ -284,6 +295,39 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
         tangent=tangent, rtol=rtol, atol=atol, h0=0.0, max_steps=max_steps,
     )  # fmt: skip
     return job, method, save
+
+
+def _exact_supports(system) -> None:
+    """Refuse what the exact solver does not take (issue 15): a time-varying mesh stiffness
+    and a multi-harmonic transmission error, until the exact kernel supports them. The
+    Fourier stiffness is not piecewise linear in time and stays refused for good."""
+    ks = system.mesh_stiffness
+    if ks is not None and not ks.is_constant and not ks.piecewise_constant:
+        raise ParameterError(
+            "`method`='exact' needs a piecewise-constant mesh stiffness, but the Fourier mesh "
+            "stiffness varies smoothly in time (no closed form between events); use "
+            "method='rk' (or 'auto')."
+        )
+    # -- EXACTK: the lines below are the refusal that the exact kernel's support removes --
+    if ks is not None and not ks.is_constant:
+        raise ParameterError(
+            "`method`='exact' does not take a time-varying mesh stiffness yet (the "
+            "rectangular form is on its way); use method='rk' (or 'auto')."
+        )
+    if system.multi_harmonic:
+        raise ParameterError(
+            "`method`='exact' does not take a multi-harmonic transmission error `Fah` yet; "
+            "use method='rk' (or 'auto')."
+        )
+
+
+def _exact_takes(system) -> bool:
+    """Whether method='auto' may pick the exact solver for this system's stiffness and TE."""
+    try:
+        _exact_supports(system)
+    except ParameterError:
+        return False
+    return True
 
 
 def _assemble(system, job, method, save, out, run_s, rtol, atol) -> Trajectory:

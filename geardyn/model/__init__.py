@@ -3,10 +3,12 @@
 from .core import CoreArrays, core_arrays
 from .elements import BALL, ROLLER, CompiledLaw, Element, RollingBearing
 from .scale import MissingScaleError, PhysicalScale
+from .stiffness import MeshStiffness
 from .system import COORDINATES, DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
 __all__ = [
     "BALL", "ROLLER", "COORDINATES", "DIMENSIONLESS_PARAMETERS", "CompiledLaw", "CoreArrays",
     "Element",
-    "GearRotorSystem", "MissingScaleError", "PhysicalScale", "RollingBearing", "core_arrays",
+    "GearRotorSystem", "MeshStiffness", "MissingScaleError", "PhysicalScale", "RollingBearing",
+    "core_arrays",
 ]  # fmt: skip

@@ -15,6 +15,12 @@ Dimensionless equations (3a)-(3b), q = (y_g1, y_g2, p)::
                               + (0, 0, F_aT) sin(Omega_T t + phi_T)
 
 with p = x + y_g1 - y_g2 - e (eq. 2a), the dynamic minus the static transmission error.
+
+Beyond the paper (issue 15): a time-varying mesh stiffness multiplies the mesh force,
+(kappa13, -kappa23, 1) k(t) f_h(p) with k(t) a :class:`~geardyn.MeshStiffness` (mean 1), and
+the static transmission error may have several harmonics of the mesh frequency,
+e(t) = sum_l F_ah,l sin(l Omega_h t + phi_h,l), so the internal excitation is
+sum_l F_ah,l (l Omega_h)^2 sin(l Omega_h t + phi_h,l).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ import numpy as np
 from .._validate import ParameterError, check_finite, check_nonneg, check_positive
 from .elements import CompiledLaw, RollingBearing, bearing_element, custom_element, mesh_element
 from .scale import PhysicalScale
+from .stiffness import MeshStiffness
 
 __all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
 
@@ -70,9 +77,12 @@ class GearRotorSystem:
         Damping ratios of eqs. (3c-e). >= 0.
     Fm : float
         Mean mesh force (eq. 3i).
-    Fah : float
+    Fah : float or sequence of float
         Static transmission error amplitude e / b_c (eq. 3j); the internal excitation is
-        F_ah Omega_h^2 sin(Omega_h t + phi_h). >= 0.
+        F_ah Omega_h^2 sin(Omega_h t + phi_h). >= 0. A sequence (F_ah,1, F_ah,2, ...) is a
+        multi-harmonic transmission error e(t) = sum_l F_ah,l sin(l Omega_h t + phi_h,l),
+        harmonic l of the mesh frequency (beyond the paper); a one-element sequence is the
+        scalar.
     FaT : float
         External torque-fluctuation force amplitude (eq. 3k). >= 0.
     Fb1, Fb2 : float
@@ -90,10 +100,15 @@ class GearRotorSystem:
         ``("y_g1", "y_g2")`` the torsional gear pair. The parameters of a clamped
         coordinate (its kappa and zeta) are ignored; a preload or clearance on it is refused.
     phi_h, phi_T : float
-        Excitation phases [rad].
+        Excitation phases [rad]. With a sequence ``Fah``, ``phi_h`` may be a sequence of
+        the same length (phi_h,l of each harmonic); a scalar is the phase of every harmonic.
     mesh : CompiledLaw, optional
         Mesh law: None (default) is the dead zone (4) of half-width ``bh``; a
         :class:`~geardyn.model.elements.CompiledLaw` replaces it (then ``bh`` = 0).
+    mesh_stiffness : MeshStiffness, optional
+        Time-varying mesh stiffness over its mean, k(t) (:class:`~geardyn.MeshStiffness`,
+        Fourier or rectangular form): the mesh force becomes k(t) f_h(p); the mesh damping
+        stays constant. None (default) is k = 1, the paper's model, bit for bit.
     scale : PhysicalScale, optional
         SI quantities to convert results back (lengths, forces, Hz, rpm).
     name, description, statement : str
@@ -127,6 +142,7 @@ class GearRotorSystem:
     phi_h: float = 0.0
     phi_T: float = 0.0
     mesh: Any = None
+    mesh_stiffness: Any = None
     scale: PhysicalScale | None = field(default=None, compare=False)
     name: str = field(default="", compare=False)
     description: str = field(default="", compare=False)
@@ -141,13 +157,20 @@ class GearRotorSystem:
         }
         for name in _POSITIVE:
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        self._check_harmonics()
         for name in _NONNEG:
+            if name == "Fah" and isinstance(self.Fah, tuple):
+                continue
             value = check_nonneg(name, getattr(self, name), hints.get(name, ""))
             object.__setattr__(self, name, value)
         for name in _FINITE:
+            if name == "phi_h" and isinstance(self.phi_h, tuple):
+                continue
             object.__setattr__(self, name, check_finite(name, getattr(self, name)))
         for name in DIMENSIONLESS_PARAMETERS:
             value = getattr(self, name)
+            if isinstance(value, tuple):
+                value = max(abs(v) for v in value)
             if abs(value) > PARAMETER_MAX:
                 raise ParameterError(
                     f"`{name}` must be in [-{PARAMETER_MAX:g}, {PARAMETER_MAX:g}] (got {value:g}); "
@@ -208,6 +231,12 @@ class GearRotorSystem:
                     f"`bh` must be 0 with the custom mesh law {self.mesh.describe()} "
                     f"(got {self.bh}); the law's own `gap` places its kinks."
                 )
+        if self.mesh_stiffness is not None and not isinstance(self.mesh_stiffness, MeshStiffness):
+            raise ParameterError(
+                "`mesh_stiffness` must be None (a constant mesh stiffness) or a MeshStiffness, "
+                "from MeshStiffness.fourier(...) or MeshStiffness.rectangular(...) "
+                f"(got {self.mesh_stiffness!r})."
+            )
         if self.scale is not None and not isinstance(self.scale, PhysicalScale):
             raise ParameterError(f"`scale` must be a PhysicalScale or None (got {self.scale!r}).")
         for label in ("name", "description", "statement"):
@@ -215,6 +244,27 @@ class GearRotorSystem:
                 raise ParameterError(
                     f"`{label}` must be a string (got {type(getattr(self, label)).__name__})."
                 )
+
+    def _check_harmonics(self):
+        """Fah and phi_h as sequences: tuples of floats (one element: the scalar)."""
+        fah, phi = self.Fah, self.phi_h
+        if _is_sequence(fah):
+            vals = tuple(check_nonneg(f"Fah[{i}]", v) for i, v in enumerate(_items("Fah", fah)))
+            if not 1 <= len(vals) <= MAX_TE_HARMONICS:
+                raise ParameterError(
+                    f"`Fah` must hold 1 to {MAX_TE_HARMONICS} harmonics (got {len(vals)})."
+                )
+            fah = vals[0] if len(vals) == 1 else vals
+            object.__setattr__(self, "Fah", fah)
+        if _is_sequence(phi):
+            vals = tuple(check_finite(f"phi_h[{i}]", v) for i, v in enumerate(_items("phi_h", phi)))
+            n_te = len(fah) if isinstance(fah, tuple) else 1
+            if len(vals) != n_te:
+                raise ParameterError(
+                    f"`phi_h` must be a scalar or hold one phase per harmonic of `Fah` ({n_te}) "
+                    f"(got {len(vals)})."
+                )
+            object.__setattr__(self, "phi_h", vals[0] if len(vals) == 1 else vals)
 
     # -- constructors ------------------------------------------------------------------------
     @classmethod
@@ -281,19 +331,23 @@ class GearRotorSystem:
         T_mean : mean input torque T_g1m [N m]; F_m bar = 2 T_g1m / d_g1 (eq. 1f)
         T_alt : amplitude of the input torque fluctuation T_g1a [N m]
         F_b1, F_b2 : radial bearing preloads [N]
-        e_amp : static transmission error amplitude e bar [m]
+        e_amp : static transmission error amplitude e bar [m]; a sequence gives the
+            amplitudes of harmonics 1, 2, ... of the mesh frequency (``Fah`` a sequence)
         b_c : characteristic length [m]; default b_h, else the larger b_bi
         teeth : tooth count of gear 1, for speeds in rpm
-        **kwargs : ``bearing``, ``mesh``, ``clamp``, ``phi_h``, ``phi_T``, ``name``,
-            ``description``
+        **kwargs : ``bearing``, ``mesh``, ``mesh_stiffness``, ``clamp``, ``phi_h``, ``phi_T``,
+            ``name``, ``description``
+
+        ``k_h`` is the mean mesh stiffness; its variation is ``mesh_stiffness``, a
+        :class:`~geardyn.MeshStiffness` of the stiffness over its mean (dimensionless).
 
         Notes
         -----
         Eq. (1g) as printed, F_aT = m_c1 T_g1a / (2 I_g1), is not a force; the torsional
         equation gives F_aT = m_c1 d_g1 T_g1a / (2 I_g1), which is used here.
         """
-        extra_ok = ("bearing", "mesh", "clamp", "phi_h", "phi_T", "name", "description",
-                    "statement")  # fmt: skip
+        extra_ok = ("bearing", "mesh", "mesh_stiffness", "clamp", "phi_h", "phi_T", "name",
+                    "description", "statement")  # fmt: skip
         for key in kwargs:  # refuse unknown keywords as a ParameterError, not a TypeError
             if key not in extra_ok:
                 raise ParameterError(
@@ -348,7 +402,7 @@ class GearRotorSystem:
                 zeta23=c_h / (2 * m2 * w_n),
                 zeta33=c_h / (2 * m_c1 * w_n),
                 Fm=F_mean / (m_c1 * u),
-                Fah=check_nonneg("e_amp", e_amp) / b_c,
+                Fah=_te_amplitudes(e_amp, b_c),
                 FaT=F_alt / (m_c1 * u),
                 Fb1=check_finite("F_b1", F_b1) / (m1 * u),
                 Fb2=check_finite("F_b2", F_b2) / (m2 * u),
@@ -363,6 +417,7 @@ class GearRotorSystem:
                 "check their units and magnitudes."
             ) from None
         for key, value in derived.items():
+            value = max(value) if isinstance(value, tuple) else value
             if not (math.isfinite(value) and abs(value) <= PARAMETER_MAX):
                 raise ParameterError(
                     f"the SI quantities give the dimensionless `{key}` = {value:g}, outside "
@@ -411,9 +466,12 @@ class GearRotorSystem:
         return M[ix].copy(), C[ix].copy(), K[ix].copy()
 
     def forcing(self):
-        """(F0, Fh, FT): mean force, internal amplitude per Omega_h^2, external amplitude."""
+        """(F0, Fh, FT): mean force, internal amplitude per Omega_h^2, external amplitude.
+
+        With a multi-harmonic ``Fah``, Fh is the first harmonic's (see :attr:`te_harmonics`).
+        """
         F0 = np.array([-self.Fb1, self.Fb2, self.Fm])[self._index]
-        Fh = np.array([0.0, 0.0, self.Fah])[self._index]
+        Fh = np.array([0.0, 0.0, self.te_harmonics[0][1]])[self._index]
         FT = np.array([0.0, 0.0, self.FaT])[self._index]
         return F0, Fh, FT
 
@@ -439,7 +497,25 @@ class GearRotorSystem:
 
     @property
     def has_internal(self) -> bool:
-        return self.Fah > 0
+        return any(a > 0 for _, a, _ in self.te_harmonics)
+
+    @property
+    def te_harmonics(self) -> tuple:
+        """``((l, F_ah,l, phi_h,l), ...)`` of the static transmission error, l = 1, 2, ...
+        (one triple for a scalar ``Fah``)."""
+        amps = self.Fah if isinstance(self.Fah, tuple) else (self.Fah,)
+        phis = self.phi_h if isinstance(self.phi_h, tuple) else (self.phi_h,) * len(amps)
+        return tuple((ell, a, ph) for ell, (a, ph) in enumerate(zip(amps, phis), start=1))
+
+    @property
+    def multi_harmonic(self) -> bool:
+        """True when ``Fah`` is a sequence (several harmonics of the mesh frequency)."""
+        return isinstance(self.Fah, tuple)
+
+    @property
+    def time_varying_stiffness(self) -> bool:
+        """True when the mesh stiffness varies (a MeshStiffness with a non-zero amplitude)."""
+        return self.mesh_stiffness is not None and not self.mesh_stiffness.is_constant
 
     @property
     def has_external(self) -> bool:
@@ -459,6 +535,8 @@ class GearRotorSystem:
         out["clamp"] = ",".join(self.clamp)
         if self.mesh is not None:
             out["mesh"] = self.mesh.describe()
+        if self.mesh_stiffness is not None:
+            out["mesh_stiffness"] = self.mesh_stiffness.describe()
         return out
 
     def law_description(self) -> str:
@@ -475,8 +553,12 @@ class GearRotorSystem:
         return " and ".join(parts)
 
     def static_te(self, t, omega):
-        """Dimensionless static transmission error e(t) = F_ah sin(Omega_h t + phi_h)."""
-        return self.Fah * np.sin(omega * np.asarray(t) + self.phi_h)
+        """Dimensionless static transmission error e(t) = F_ah sin(Omega_h t + phi_h)
+        (sum_l F_ah,l sin(l Omega_h t + phi_h,l) for a multi-harmonic ``Fah``)."""
+        if not self.multi_harmonic:
+            return self.Fah * np.sin(omega * np.asarray(t) + self.phi_h)
+        t = np.asarray(t, dtype=float)
+        return sum(a * np.sin(ell * omega * t + ph) for ell, a, ph in self.te_harmonics)
 
     def __str__(self):
         label = self.name or "GearRotorSystem"
@@ -485,8 +567,35 @@ class GearRotorSystem:
             laws.append(f"bearing law {self.bearing.name!r}")
         if self.mesh is not None:
             laws.append(f"mesh law {self.mesh.name!r}")
+        if self.mesh_stiffness is not None:
+            laws.append(f"{self.mesh_stiffness.kind} mesh stiffness")
         extra = f"; {', '.join(laws)}" if laws else ""
         return f"{label} ({self.n_dof}-DOF: {', '.join(self.dofs)}{extra})"
+
+
+#: most harmonics of a multi-harmonic static transmission error
+MAX_TE_HARMONICS = 64
+
+
+def _is_sequence(value) -> bool:
+    if isinstance(value, np.ndarray):
+        return value.ndim > 0
+    return isinstance(value, (list, tuple))
+
+
+def _items(name, value) -> list:
+    arr = np.asarray(value, dtype=object)
+    if arr.ndim != 1:
+        raise ParameterError(f"`{name}` must be a number or a flat sequence (got {value!r}).")
+    return list(arr)
+
+
+def _te_amplitudes(e_amp, b_c):
+    """Fah from ``e_amp`` [m]: a float, or a tuple for a sequence of harmonics."""
+    if _is_sequence(e_amp):
+        return tuple(check_nonneg(f"e_amp[{i}]", v) / b_c
+                     for i, v in enumerate(_items("e_amp", e_amp)))  # fmt: skip
+    return check_nonneg("e_amp", e_amp) / b_c
 
 
 def _damping(cname, c, zname, zeta, factor):

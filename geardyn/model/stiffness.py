@@ -1,0 +1,267 @@
+"""Time-varying gear mesh stiffness, k(t) = k_h(t) / mean(k_h) (issue 15).
+
+The mesh force of eq. (3a) of Kahraman & Singh (1991), the column (kappa_13, -kappa_23, 1)
+times f_h(p), becomes k(t) f_h(p), with k(t) a periodic function of the mesh frequency
+Omega_h and mean 1 (the mean mesh stiffness is the k_h of the dimensionless scaling). The
+mesh damping stays constant. This extension follows Kahraman & Singh, "Interactions between
+time-varying mesh stiffness and clearance non-linearities in a geared system", J. Sound Vib.
+146(1) (1991) 135-156; it is beyond the paper this package reproduces.
+
+Two forms:
+
+- :meth:`MeshStiffness.fourier`: k(t) = 1 + sum_l a_l cos(l Omega_h t + phi_l), l = 1, 2, ...
+- :meth:`MeshStiffness.rectangular`: the alternation of two and one tooth pairs in contact.
+  With tau = frac(Omega_h t / (2 pi) + phase), k(t) = 1 + a s(tau), s = 2 - cr for
+  tau < cr - 1 (two pairs) and s = -(cr - 1) otherwise; mean 1, peak-to-peak ``a``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import ParameterError, check_finite, check_nonneg
+
+__all__ = ["MeshStiffness", "KINDS"]
+
+KINDS = ("fourier", "rectangular")
+#: most Fourier harmonics of a stiffness (a tooth-pass stiffness needs a handful)
+MAX_HARMONICS = 64
+
+
+def _as_tuple(name: str, values, check) -> tuple:
+    if isinstance(values, (str, bytes)):
+        raise ParameterError(f"`{name}` must be a sequence of real numbers (got {values!r}).")
+    try:
+        seq = list(np.atleast_1d(np.asarray(values, dtype=object)).reshape(-1))
+    except (TypeError, ValueError):
+        msg = f"`{name}` must be a sequence of real numbers (got {values!r})."
+        raise ParameterError(msg) from None
+    return tuple(check(f"{name}[{i}]", v) for i, v in enumerate(seq))
+
+
+@dataclass(frozen=True)
+class MeshStiffness:
+    """Periodic mesh stiffness over its mean, k(t) (mean 1), at the mesh frequency Omega_h.
+
+    Build it with :meth:`fourier` or :meth:`rectangular`; pass it to
+    :class:`~geardyn.GearRotorSystem` as ``mesh_stiffness``.
+
+    Attributes
+    ----------
+    kind : {"fourier", "rectangular"}
+    amplitudes, phases : tuple of float
+        Fourier form: a_l and phi_l of harmonic l = 1, 2, ... (empty for the rectangular form).
+    contact_ratio, amplitude, phase : float
+        Rectangular form: cr in (1, 2), peak-to-peak amplitude a, phase in mesh cycles
+        (0 for the Fourier form).
+
+    Notes
+    -----
+    Equal stiffnesses compare and hash equal; the object is immutable.
+    """
+
+    kind: str
+    amplitudes: tuple = ()
+    phases: tuple = ()
+    contact_ratio: float = 0.0
+    amplitude: float = 0.0
+    phase: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ParameterError(
+                f"`kind` must be one of {', '.join(KINDS)} (got {self.kind!r}); build a "
+                "MeshStiffness with MeshStiffness.fourier or MeshStiffness.rectangular."
+            )
+
+    # -- constructors --------------------------------------------------------------------
+    @classmethod
+    def fourier(cls, amplitudes, phases=None) -> MeshStiffness:
+        """k(t) = 1 + sum_l a_l cos(l Omega_h t + phi_l), l = 1, 2, ...
+
+        Parameters
+        ----------
+        amplitudes : float or sequence of float
+            a_1, a_2, ... (>= 0), one per harmonic of the mesh frequency, at most 64.
+        phases : float or sequence of float, optional
+            phi_1, phi_2, ... [rad], as many as ``amplitudes``; zeros by default.
+
+        Returns
+        -------
+        MeshStiffness
+
+        Raises
+        ------
+        ParameterError
+            For a negative or non-finite amplitude, a phase count that differs from the
+            amplitude count, or amplitudes whose sum reaches 1 (k(t) must stay > 0 for every
+            phase: the minimum of k is checked on a fine grid as well).
+        """
+        amps = _as_tuple("amplitudes", amplitudes, check_nonneg)
+        if not 1 <= len(amps) <= MAX_HARMONICS:
+            raise ParameterError(
+                f"`amplitudes` must hold 1 to {MAX_HARMONICS} harmonics (got {len(amps)})."
+            )
+        if phases is None:
+            phs = (0.0,) * len(amps)
+        else:
+            phs = _as_tuple("phases", phases, check_finite)
+            if len(phs) != len(amps):
+                raise ParameterError(
+                    f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
+                )
+        self = cls("fourier", amplitudes=amps, phases=phs)
+        kmin = self.minimum()
+        if not kmin > 0.0:
+            raise ParameterError(
+                f"`amplitudes` {list(amps)} make k(t) reach {kmin:.4g} <= 0; the mesh "
+                "stiffness must stay positive (keep the sum of the amplitudes below 1)."
+            )
+        return self
+
+    @classmethod
+    def rectangular(cls, contact_ratio, amplitude, phase=0.0) -> MeshStiffness:
+        """The single / double tooth contact alternation (a rectangular wave of mean 1).
+
+        With tau = frac(Omega_h t / (2 pi) + phase), k(t) = 1 + a s(tau) with
+        s = 2 - cr for tau < cr - 1 (two pairs in contact) and s = -(cr - 1) otherwise.
+
+        Parameters
+        ----------
+        contact_ratio : float
+            Profile contact ratio cr, 1 < cr < 2.
+        amplitude : float
+            Peak-to-peak amplitude a >= 0 (the two-pair level minus the one-pair level),
+            with 1 - a (cr - 1) > 0.
+        phase : float
+            Phase in mesh cycles (a fraction of the tooth-pass period), finite.
+
+        Returns
+        -------
+        MeshStiffness
+
+        Raises
+        ------
+        ParameterError
+            For cr outside (1, 2), a negative amplitude, or one that makes the one-pair level
+            1 - a (cr - 1) <= 0.
+        """
+        cr = check_finite("contact_ratio", contact_ratio)
+        if not 1.0 < cr < 2.0:
+            raise ParameterError(
+                f"`contact_ratio` must be in (1, 2) (got {cr}); it is the mean number of tooth "
+                "pairs in contact."
+            )
+        a = check_nonneg("amplitude", amplitude)
+        ph = check_finite("phase", phase)
+        if not 1.0 - a * (cr - 1.0) > 0.0:
+            raise ParameterError(
+                f"`amplitude` must be < 1 / (contact_ratio - 1) = {1.0 / (cr - 1.0):.6g} (got "
+                f"{a}); the one-pair stiffness 1 - amplitude (contact_ratio - 1) must stay > 0."
+            )
+        return cls("rectangular", contact_ratio=cr, amplitude=a, phase=ph)
+
+    # -- views ---------------------------------------------------------------------------
+    @property
+    def piecewise_constant(self) -> bool:
+        """True for the rectangular form (the exact solver can take it)."""
+        return self.kind == "rectangular"
+
+    @property
+    def is_constant(self) -> bool:
+        """True when every amplitude is zero: k(t) = 1, the paper's model."""
+        if self.kind == "rectangular":
+            return self.amplitude == 0.0
+        return all(a == 0.0 for a in self.amplitudes)
+
+    @property
+    def levels(self) -> tuple:
+        """Rectangular form: ``(k_two_pairs, k_one_pair)`` = (1 + a (2 - cr), 1 - a (cr - 1))."""
+        if self.kind != "rectangular":
+            raise ParameterError("`levels` is defined for the rectangular stiffness only.")
+        a, cr = self.amplitude, self.contact_ratio
+        return (1.0 + a * (2.0 - cr), 1.0 - a * (cr - 1.0))
+
+    def __call__(self, t, omega_h):
+        """k(t) at times ``t`` (array_like) for the mesh frequency ``omega_h``."""
+        t = np.asarray(t, dtype=float)
+        w = float(omega_h)
+        if self.kind == "fourier":
+            k = np.ones_like(t)
+            for ell, (a, ph) in enumerate(zip(self.amplitudes, self.phases), start=1):
+                k = k + a * np.cos(ell * w * t + ph)
+            return k
+        two, one = self.levels
+        tau = np.mod(w * t / (2.0 * math.pi) + self.phase, 1.0)
+        return np.where(tau < self.contact_ratio - 1.0, two, one)
+
+    def switch_times(self, t0, t1, omega_h) -> np.ndarray:
+        """Sorted times in (t0, t1] where the rectangular k(t) jumps (tau crossing 0 and
+        cr - 1); empty for the Fourier form. A zero amplitude keeps its switch times (the
+        jump is then from a level to itself)."""
+        if self.kind != "rectangular":
+            return np.empty(0)
+        w = float(omega_h)
+        c = 2.0 * math.pi / w  # mesh period
+        out = []
+        for frac in (0.0, self.contact_ratio - 1.0):
+            # times t = (m + frac - phase) c for integers m
+            m0 = math.floor(t0 / c + self.phase - frac)
+            m1 = math.floor(t1 / c + self.phase - frac) + 1
+            for m in range(m0, m1 + 1):
+                t = (m + frac - self.phase) * c
+                if t0 < t <= t1:
+                    out.append(t)
+        return np.array(sorted(out))
+
+    def minimum(self) -> float:
+        """Smallest value of k(t) (the Fourier form sampled on 4096 points per mesh cycle,
+        then refined by a local search)."""
+        if self.kind == "rectangular":
+            return min(self.levels)
+        x = np.linspace(0.0, 2.0 * math.pi, 4096, endpoint=False)
+        k = self(x, 1.0)
+        i = int(np.argmin(k))
+        lo, hi = x[i] - 2.0 * math.pi / 4096, x[i] + 2.0 * math.pi / 4096
+        xs = np.linspace(lo, hi, 257)
+        return float(min(k.min(), self(xs, 1.0).min()))
+
+    def describe(self) -> str:
+        """A short text (for parameters(), labels and messages)."""
+        if self.kind == "fourier":
+            return f"fourier(amplitudes={list(self.amplitudes)}, phases={list(self.phases)})"
+        return (f"rectangular(contact_ratio={self.contact_ratio!r}, "
+                f"amplitude={self.amplitude!r}, phase={self.phase!r})")  # fmt: skip
+
+    def to_dict(self) -> dict:
+        if self.kind == "fourier":
+            return {"kind": self.kind, "amplitudes": list(self.amplitudes),
+                    "phases": list(self.phases)}  # fmt: skip
+        return {"kind": self.kind, "contact_ratio": self.contact_ratio,
+                "amplitude": self.amplitude, "phase": self.phase}  # fmt: skip
+
+    def with_(self, **changes) -> MeshStiffness:
+        """A copy with some of its constructor arguments changed (validated again):
+        ``amplitude``, ``contact_ratio``, ``phase`` (rectangular) or ``amplitudes``,
+        ``phases`` (fourier)."""
+        if self.kind == "rectangular":
+            args = {"contact_ratio": self.contact_ratio, "amplitude": self.amplitude,
+                    "phase": self.phase}  # fmt: skip
+            allowed = tuple(args)
+        else:
+            args = {"amplitudes": self.amplitudes, "phases": self.phases}
+            allowed = tuple(args)
+        for key in changes:
+            if key not in allowed:
+                raise ParameterError(
+                    f"unknown argument `{key}` of a {self.kind} MeshStiffness; accepted: "
+                    f"{', '.join(allowed)}."
+                )
+        args.update(changes)
+        return getattr(MeshStiffness, self.kind)(**args)
+
+    def __str__(self):
+        return self.describe()

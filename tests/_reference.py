@@ -36,6 +36,13 @@ def _force(u, b, z):
     return 0.0 if z == 0 else u - z * b
 
 
+def _exits(z, b):
+    """The boundaries of zone z: (position, direction of the crossing, zone after)."""
+    if z == 0:
+        return ((b, +1, 1), (-b, -1, -1))
+    return ((z * b, -z, 0),)
+
+
 def reference(system, omega, periods, y0, rtol=1e-12, atol=1e-13, method="DOP853"):
     """States at t = T, 2T, ..., periods T (T = 2 pi / omega), shape (periods, 2n)."""
     M, C, K = system.matrices()
@@ -81,12 +88,7 @@ def reference(system, omega, periods, y0, rtol=1e-12, atol=1e-13, method="DOP853
             b = gaps[i]
             if b == 0.0:
                 continue
-            z = zones[i]
-            if z == 0:
-                cand = ((b, +1, 1), (-b, -1, -1))  # (boundary, direction, zone after)
-            else:
-                cand = ((z * b, -z, 0),)
-            for bound, direction, to in cand:
+            for bound, direction, to in _exits(zones[i], b):
                 def g(t, x, i=i, bound=bound):
                     return x[i] - bound
 
@@ -127,6 +129,16 @@ def reference(system, omega, periods, y0, rtol=1e-12, atol=1e-13, method="DOP853
                     x, t = sol.y_events[j][0].copy(), float(te)
                     i, to = where[j]
                     zones[i] = to
+                    # any other element on a boundary at that instant, moving out of its
+                    # zone (a symmetric system crosses both bearing clearances at once),
+                    # switches too: its own event would be dropped after the terminal one
+                    for i2 in range(n):
+                        b2 = gaps[i2]
+                        if i2 == i or b2 == 0.0:
+                            continue
+                        for bound, direction, to2 in _exits(zones[i2], b2):
+                            if abs(x[i2] - bound) <= 1e-9 and direction * x[n + i2] > 0:
+                                zones[i2] = to2
                     if t >= stop:
                         t = stop
             t = stop

@@ -67,6 +67,23 @@ norms of the state part and of the tangent part, so the Jacobians are as accurat
 state; the price is that a run with ``tangent=True`` takes other steps (results agree to
 the tolerance, not bit for bit).
 
+Mesh stiffness and transmission-error harmonics (issue 15)
+----------------------------------------------------------
+The mesh element's force is multiplied by k(t) (:class:`~geardyn.MeshStiffness`), in the
+state equation and in the tangent dynamics alike (the column of Ki it meets is the mesh
+column). The Fourier form is a smooth function of time in the right-hand side. The
+rectangular form is a piecewise-constant *state* of the kernel, like a zone: its switch
+times (tau crossing 0 and cr - 1, in mesh cycles) are breakpoints: a step never crosses
+one, the level switches when a step ends on it, and the integrator restarts there. The
+jump is at a fixed time, so the flow is continuous in the state and no saltation matrix is
+needed. The switch positions are counted in mesh cycles from the period's start (an integer
+cycle index and which of the two switches is next), so no switch is found twice or lost to
+round-off; a switch within ``_SW_SNAP`` mesh cycles of a period end is left to the period
+start, where the level is set from the phase afresh. A multi-harmonic transmission error
+adds sum_l Fhl[l] (l Omega_h)^2 sin(l Omega_h t + phi_l), with each harmonic's phase
+l theta_k + phi_l set at the start of each period. With a constant stiffness and a scalar
+``Fah`` the arithmetic is the one of before, bit for bit.
+
 Statuses
 --------
 Every kernel function is compiled with ``error_model="numpy"``: a division by zero gives
@@ -149,12 +166,34 @@ def _o(n, k):
     """Offset of block k of Mo: 0 Ci, 1 Ki (n x n each), then n-vectors 2 F0i, 3 Fhi, 4 FTi,
     5 gap, 6 expo, 7 scale, 8 kind, 9 nelem, 10-15 the edge data of custom laws (f(-gap),
     f(+gap), inner slopes at -gap, +gap, outer slopes at -gap, +gap), then 16 (``_OS``) the
-    scalars Omega_h, Omega_T, the phases of the current period and n (last)."""
+    ``_NSC`` scalars (``_S*`` below: Omega_h, Omega_T, the phases of the current period, the
+    stiffness kind, table sizes, the current rectangular level), the TE table (L rows of
+    l, phi_l, the phase of the current period, Fhl[l] (n)), the Fourier stiffness table
+    (L_k rows of a_j, phi_j, the phase of the current period) and n (last)."""
     return k * n * n if k < 2 else 2 * n * n + (k - 2) * n
 
 
 #: block of the scalars in Mo
 _OS = 16
+# offsets within the scalar block
+_S_OMH, _S_OMT, _S_PH, _S_PT, _S_TH, _S_KTK, _S_LTE, _S_LK, _S_KLEV = range(9)
+_S_CR, _S_A, _S_PH0 = 9, 10, 11
+_NSC = 12
+#: a rectangular stiffness switch this close (in mesh cycles) to a period end, or to a
+#: period start, belongs to it (the level is set from the phase at each period start)
+_SW_SNAP = 1e-12
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _o_te(n):
+    """Offset of the TE table in Mo (after the scalars)."""
+    return _o(n, _OS) + _NSC
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _o_kt(n, lte):
+    """Offset of the Fourier stiffness table in Mo."""
+    return _o_te(n) + lte * (3 + n)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -229,9 +268,44 @@ def _force(Mo, n, i, zone, u, hz, cf, stiffness):
 
 # -- right-hand side -----------------------------------------------------------------------
 # Work array W: rows 0.._NX-1 the stages, then f (derivative at the current point), y,
-# y_new, the stage argument, the element-force scratch and the zones (as floats).
+# y_new, the stage argument, the element-force scratch, the zones (as floats) and the
+# excitation scratch of a multi-harmonic TE.
 _RF, _RY, _RYN, _RYT, _RQ, _RZ = _NX, _NX + 1, _NX + 2, _NX + 3, _NX + 4, _NX + 5
-_NW = _NX + 6
+_RE = _NX + 6
+_NW = _NX + 7
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stiffness(Mo, n, tau):
+    """k(t) of the mesh element at local time tau (1.0 for a constant stiffness)."""
+    oph = _o(n, _OS)
+    kk = int(Mo[oph + _S_KTK])
+    if kk == 0:
+        return 1.0
+    if kk == 2:
+        return Mo[oph + _S_KLEV]
+    wh = Mo[oph + _S_OMH]
+    ok = _o_kt(n, int(Mo[oph + _S_LTE]))
+    k = 1.0
+    for j in range(int(Mo[oph + _S_LK])):
+        k += Mo[ok + 3 * j] * math.cos((j + 1) * wh * tau + Mo[ok + 3 * j + 2])
+    return k
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _te_forcing(Mo, n, tau, W):
+    """W[_RE, :n] = sum_l Fhl[l] (l Omega_h)^2 sin(l Omega_h tau + phase_l)."""
+    oph = _o(n, _OS)
+    wh = Mo[oph + _S_OMH]
+    ot = _o_te(n)
+    for i in range(n):
+        W[_RE, i] = 0.0
+    for r in range(int(Mo[oph + _S_LTE])):
+        row = ot + r * (3 + n)
+        lw = Mo[row] * wh
+        sl = lw * lw * math.sin(lw * tau + Mo[row + 2])
+        for i in range(n):
+            W[_RE, i] += Mo[row + 3 + i] * sl
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -243,10 +317,18 @@ def _rhs(tau, W, src, dst, m, Mo, hz, cf):
     wh = Mo[oph]
     sh = wh * wh * math.sin(wh * tau + Mo[oph + 2])
     sT = math.sin(Mo[oph + 1] * tau + Mo[oph + 3])
+    multi = Mo[oph + _S_LTE] > 1.0
+    if multi:
+        _te_forcing(Mo, n, tau, W)
+    kt = _stiffness(Mo, n, tau)
     for i in range(n):
         W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, cf, False)
+    W[_RQ, n - 1] *= kt  # the mesh element (p, the last coordinate): k(t) f_h(p)
     for i in range(n):
-        acc = Mo[of0 + i] + Mo[ofh + i] * sh + Mo[oft + i] * sT
+        if multi:
+            acc = Mo[of0 + i] + W[_RE, i] + Mo[oft + i] * sT
+        else:
+            acc = Mo[of0 + i] + Mo[ofh + i] * sh + Mo[oft + i] * sT
         for j in range(n):
             acc -= Mo[oci + i * n + j] * W[src, n + j] + Mo[oki + i * n + j] * W[_RQ, j]
         W[dst, i] = W[src, n + i]
@@ -255,6 +337,7 @@ def _rhs(tau, W, src, dst, m, Mo, hz, cf):
     if m > ns:
         for i in range(n):
             W[_RQ, i] = _force(Mo, n, i, int(W[_RZ, i]), W[src, i], hz, cf, True)
+        W[_RQ, n - 1] *= kt
         for c in range(ns):
             for r in range(n):
                 W[dst, ns + r * ns + c] = W[src, ns + (n + r) * ns + c]
@@ -347,6 +430,53 @@ def _boundary(zone, gap, side):
     if zone == 1:
         return 1.0, -gap, 0
     return -1.0, -gap, 0
+
+
+# -- rectangular stiffness switches ----------------------------------------------------------
+# The switches of period kp are counted in mesh cycles u from u0 = frac(kp ch) + phase0 at
+# tau = 0: two pairs for frac(u) < cr - 1, one pair after; switch (m, 0) at u = m + cr - 1
+# (to one pair), switch (m, 1) at u = m + 1 (to two pairs).
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rect_start(Mo, n, kp, ch):
+    """Level at the start of period kp; returns (u0, m, which) of the next switch."""
+    oph = _o(n, _OS)
+    cr, a = Mo[oph + _S_CR], Mo[oph + _S_A]
+    u0 = (kp * ch) % 1.0 + Mo[oph + _S_PH0]
+    m = float(math.floor(u0))
+    f = u0 - m
+    if f > 1.0 - _SW_SNAP:
+        m += 1.0
+        f = 0.0
+    if f < cr - 1.0 - _SW_SNAP:
+        Mo[oph + _S_KLEV] = 1.0 + a * (2.0 - cr)
+        return u0, m, 0
+    Mo[oph + _S_KLEV] = 1.0 - a * (cr - 1.0)
+    return u0, m, 1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rect_time(Mo, n, u0, m, which, T):
+    """Local time of switch (m, which) of the period, or 2 T when it is past the period end
+    (within ``_SW_SNAP`` mesh cycles of it included)."""
+    oph = _o(n, _OS)
+    u = m + (Mo[oph + _S_CR] - 1.0 if which == 0 else 1.0)
+    tm = _TWO_PI / Mo[oph + _S_OMH]
+    tau = (u - u0) * tm
+    if tau >= T - _SW_SNAP * tm:
+        return 2.0 * T
+    return tau
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rect_switch(Mo, n, m, which):
+    """Apply switch (m, which); returns the next (m, which)."""
+    oph = _o(n, _OS)
+    cr, a = Mo[oph + _S_CR], Mo[oph + _S_A]
+    if which == 0:
+        Mo[oph + _S_KLEV] = 1.0 - a * (cr - 1.0)
+        return m, 1
+    Mo[oph + _S_KLEV] = 1.0 + a * (2.0 - cr)
+    return m + 1.0, 0
 
 
 # -- the kernel ----------------------------------------------------------------------------
@@ -450,9 +580,22 @@ def _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
     """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
-    oph = _o(ns // 2, _OS)
+    n = ns // 2
+    oph = _o(n, _OS)
     Mo[oph + 2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
     Mo[oph + 3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
+    theta = _TWO_PI * ((kp * ch) % 1.0)
+    Mo[oph + _S_TH] = theta
+    lte = int(Mo[oph + _S_LTE])
+    if lte > 1:
+        ot = _o_te(n)
+        for r in range(lte):
+            row = ot + r * (3 + n)
+            Mo[row + 2] = (Mo[row] * theta) % _TWO_PI + Mo[row + 1]
+    if int(Mo[oph + _S_KTK]) == 1:
+        ok = _o_kt(n, lte)
+        for j in range(int(Mo[oph + _S_LK])):
+            Mo[ok + 3 * j + 2] = ((j + 1) * theta) % _TWO_PI + Mo[ok + 3 * j + 1]
     if tangent_on:
         for r in range(ns):
             for c in range(ns):
@@ -499,6 +642,11 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
             dense[0, :] = W[_RY, :ns]
             next_j = 1
     _start_period(W, Mo, 0, ch, cT, phi_h, phi_T, ns, kept and tangent)
+    rect = int(Mo[_o(n, _OS) + _S_KTK]) == 2
+    sw_u0, sw_m, sw_w, tau_sw = 0.0, 0.0, 0, 2.0 * T
+    if rect:
+        sw_u0, sw_m, sw_w = _rect_start(Mo, n, 0, ch)
+        tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
     _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
     if h0 > 0.0:
         h_abs = min(h0, T)
@@ -510,12 +658,23 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
         if steps + rejected >= max_steps:
             status = MAX_STEPS
             break
+        if rect and tau_sw - tau <= min_step:
+            # a stiffness switch closer than the shortest step (after an event just short
+            # of it): switch here, a shift of < 10 ulp of T
+            sw_m, sw_w = _rect_switch(Mo, n, sw_m, sw_w)
+            tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
+            _rhs(tau, W, _RY, _RF, m, Mo, hz, cf)
         at_end = h_abs >= T - tau
         h = T - tau if at_end else h_abs
+        at_sw = False
+        if rect and tau + h > tau_sw:  # a step ends on a stiffness switch, never past it
+            h = tau_sw - tau
+            at_end = False
+            at_sw = True
         if not at_end and not h >= min_step:  # (a NaN step too: it would loop forever)
             status = STEP_TOO_SMALL
             break
-        if tau + h >= T:  # rounding: a step that reaches the period end ends it exactly
+        if not at_sw and tau + h >= T:  # rounding: a step reaching the period end ends it
             at_end = True
         for c in range(m):
             W[0, c] = W[_RF, c]
@@ -525,7 +684,7 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
             for j in range(nst):
                 acc += B[j] * W[j, c]
             W[_RYN, c] = W[_RY, c] + h * acc
-        tau_end = T if at_end else tau + h
+        tau_end = T if at_end else (tau_sw if at_sw else tau + h)
         _rhs(tau_end, W, _RYN, nst, m, Mo, hz, cf)
         err = _error_norm(W, h, 0, ns, rtol, atol, E3, E5)
         if m > ns:
@@ -542,9 +701,10 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
         fac = min(MAX_FACTOR, fac_raw)
         if rejected_last:
             fac = min(1.0, fac)
-        if at_end:
-            # a step cut short by the period end: keep the proposal unless the error of
-            # the short step says it is too long (its growth factor is no guide)
+        if at_end or at_sw:
+            # a step cut short by the period end (or a stiffness switch): keep the proposal
+            # unless the error of the short step says it is too long (its growth factor is
+            # no guide)
             h_abs = min(h_abs, h * fac_raw)
         else:
             h_abs = h * fac
@@ -565,6 +725,7 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
             # the new zone's switching function starts >= 0: no spurious re-trigger
             if x_ev < 1.0:
                 tau_end = tau + x_ev * h
+                at_sw = False
                 at_end = tau_end >= T
                 if at_end:
                     tau_end = T
@@ -590,6 +751,9 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
         if bad:
             status = RUNAWAY
             break
+        if at_sw:  # the step ended on the stiffness switch: the level jumps here
+            sw_m, sw_w = _rect_switch(Mo, n, sw_m, sw_w)
+            tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
         if el >= 0:
             n_ev += 1
             n_ev_period += 1
@@ -610,6 +774,8 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
                 break
             if not at_end:
                 _rhs(tau, W, _RY, _RF, m, Mo, hz, cf)
+        elif at_sw:
+            _rhs(tau, W, _RY, _RF, m, Mo, hz, cf)
         else:
             for c in range(m):
                 W[_RF, c] = W[nst, c]
@@ -634,6 +800,9 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
                 dense[k * n_dense, :] = W[_RY, :ns]
                 next_j = 1
         _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, k >= 0 and tangent)
+        if rect:
+            sw_u0, sw_m, sw_w = _rect_start(Mo, n, kp, ch)
+            tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
         _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
     final[:] = W[_RY, :ns]
     counters[0] = steps
@@ -659,10 +828,24 @@ def _pack(core: CoreArrays, job: Job) -> np.ndarray:
     for i, law in enumerate(core.laws):
         if law is not None:
             edges[:, i] = law.edges
+    te_l = np.ones(1) if core.te_l is None else np.asarray(core.te_l, dtype=float)
+    Fhl = (np.asarray(core.Fhi, dtype=float)[None, :] if core.Fhl is None
+           else np.asarray(core.Fhl, dtype=float))  # fmt: skip
+    phl = np.full(1, float(core.phi_h)) if core.phi_hl is None else np.asarray(core.phi_hl)
+    kt_amp = np.zeros(0) if core.kt_amp is None else np.asarray(core.kt_amp, dtype=float)
+    kt_ph = np.zeros(0) if core.kt_phase is None else np.asarray(core.kt_phase, dtype=float)
+    lte, lk = len(te_l), len(kt_amp) if core.kt_kind == 1 else 0
+    scalars = np.zeros(_NSC)
+    scalars[_S_OMH], scalars[_S_OMT] = job.omega_h, job.omega_T
+    scalars[_S_KTK], scalars[_S_LTE], scalars[_S_LK] = core.kt_kind, lte, lk
+    scalars[_S_KLEV] = 1.0
+    scalars[_S_CR], scalars[_S_A], scalars[_S_PH0] = core.kt_cr, core.kt_a, core.kt_phase0
+    te = np.column_stack([te_l, phl, np.zeros(lte), Fhl]).reshape(-1)
+    kt = np.column_stack([kt_amp[:lk], kt_ph[:lk], np.zeros(lk)]).reshape(-1)
     return np.concatenate([
         np.asarray(core.Ci, dtype=float).reshape(-1), np.asarray(core.Ki, dtype=float).reshape(-1),
         core.F0i, core.Fhi, core.FTi, core.gap, core.expo, core.scale, core.kind, core.nelem,
-        edges.reshape(-1), [job.omega_h, job.omega_T, 0.0, 0.0, core.n],
+        edges.reshape(-1), scalars, te, kt, [core.n],
     ]).astype(np.float64)  # fmt: skip
 
 

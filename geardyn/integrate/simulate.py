@@ -131,11 +131,6 @@ def simulate(
     t_start = time.perf_counter()
     if method == "auto" and not _exact_takes(system):
         method = "rk"
-    if method == "rk" and (system.time_varying_stiffness or system.multi_harmonic):
-        # (until the RK kernel takes them, the next commit: never a silent constant stiffness)
-        raise ParameterError(
-            "`mesh_stiffness` and a multi-harmonic `Fah` are not integrated yet by this build."
-        )
     if method in ("auto", "exact"):
         from . import exact
 

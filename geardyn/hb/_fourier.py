@@ -229,6 +229,56 @@ def deadzone_hb(basis: Basis, Q, gap: float):
     return basis.W * rhs, basis.W[:, None] * G, times
 
 
+def weighted_hb(basis: Basis, Q, gap: float, cuts, weight):
+    """Exact coefficients and Jacobian of w(t) f(q(t)) for a dead zone of half width ``gap``
+    (``gap`` = 0: the linear law f = q) and a piecewise-constant weight w(t) (a rectangular
+    mesh stiffness): ``cuts`` are the jump times of w in [0, T), ``weight(t)`` its value.
+
+    The period is cut at the crossings q = +-gap and at the jumps of w; on each piece the
+    integrand is w times (q -+ gap) or 0, integrated in closed form as in
+    :func:`deadzone_hb`. Returns (F, J, times) like it (times: the crossings only).
+    """
+    T = basis.T
+    if gap > 0:
+        times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+    else:
+        times = np.empty(0)
+    edges = np.unique(np.concatenate([[0.0], times, np.asarray(cuts, dtype=float), [T]]))
+    t1, t2 = edges[:-1], edges[1:]
+    keep = t2 > t1
+    t1, t2 = t1[keep], t2[keep]
+    mid = 0.5 * (t1 + t2)
+    wk = np.asarray(weight(mid), dtype=float)
+    qm = basis.matrix(mid) @ Q
+    pos = qm > gap if gap > 0 else np.ones(mid.size, dtype=bool)
+    neg = qm < -gap if gap > 0 else np.zeros(mid.size, dtype=bool)
+    G = np.zeros((basis.m, basis.m))
+    rhs = np.zeros(basis.m)
+    for v in np.unique(wk):
+        lv = wk == v
+        Gp, Gn = basis.gram(t1[pos & lv], t2[pos & lv]), basis.gram(t1[neg & lv], t2[neg & lv])
+        G += v * (Gp + Gn)
+        rhs += v * ((Gp + Gn) @ Q - gap * Gp[:, 0] + gap * Gn[:, 0])
+    return basis.W * rhs, basis.W[:, None] * G, times
+
+
+def product_matrix(H: int, Hx: int, w: float, weight, n_time: int | None = None):
+    """P (2H+1, 2Hx+1): the coefficients (H harmonics) of w(t) g(t), for a smooth periodic
+    weight w (a Fourier mesh stiffness) and g given by its 2Hx+1 coefficients.
+
+    Exact (to round-off) when w is a trigonometric polynomial of at most Hx - H harmonics of
+    the fundamental: the integrand then has at most 2 Hx harmonics and the default grid of
+    4 (2 Hx + 1) points integrates it exactly.
+    """
+    n_time = n_time or 4 * (2 * Hx + 1)
+    bx, bh = Basis(Hx, w), Basis(H, w)
+    t = np.arange(n_time) * (bx.T / n_time)
+    Ex, Eh = bx.matrix(t), bh.matrix(t)
+    wt = np.full(bh.m, 2.0 / n_time)
+    wt[0] = 1.0 / n_time
+    return (wt[:, None] * Eh.T * np.asarray(weight(t), dtype=float)[None, :]) @ Ex
+
+
 @njit(cache=True, nogil=True)
 def _sample_law(kind, gap, n, scale, Z, u):
     f = np.empty(u.size)

@@ -16,6 +16,16 @@ AFT for the exact bearing law and for custom compiled laws (their functions are 
 the sample arrays). Newton uses the analytic Jacobian
 dR/dQ = I (x) D^2 + Ci (x) D + [Ki_ij dFhat_j/dQ_j]. The excitations must be harmonics of w:
 Omega_h = nu w, Omega_T = r Omega_h with r nu an integer.
+
+Beyond the paper (issue 15): a time-varying mesh stiffness k(t) multiplies the mesh
+element's force, so its coefficients are those of k(t) f_h(p(t)). The rectangular form is
+piecewise constant: the period is cut at its jumps as well as at the crossings and the
+closed-form integrals are weighted by the level (:func:`._fourier.weighted_hb`). The
+Fourier form is a trigonometric polynomial of L_k harmonics of Omega_h: f_h is balanced
+exactly on H + nu L_k harmonics and multiplied back onto H by the exact product matrix
+(:func:`._fourier.product_matrix`). Sampled laws multiply their samples by k(t). A
+multi-harmonic transmission error adds F_ah,l (l Omega_h)^2 sin(l Omega_h t + phi_h,l) on
+harmonic l nu of w (so H >= L nu).
 """
 
 from __future__ import annotations
@@ -40,7 +50,15 @@ from .._validate import (
 from ..model.core import core_arrays
 from ..model.elements import DEADZONE, LINEAR
 from ..model.system import GearRotorSystem
-from ._fourier import Basis, deadzone_hb, sampled_hb, sampling
+from ._fourier import (
+    Basis,
+    deadzone_hb,
+    product_matrix,
+    sample_law,
+    sampled_hb,
+    sampling,
+    weighted_hb,
+)
 
 __all__ = ["HBModel", "HBSolution", "HBStatus", "HBError", "solve_hb"]
 
@@ -123,6 +141,14 @@ class HBModel:
                 f"`harmonics` must be >= `subharmonic` (got H={self.H}, nu={self.nu}) so that "
                 "the excitation harmonic is in the ansatz."
             )
+        n_te = len(system.te_harmonics)
+        if system.multi_harmonic and system.has_internal and n_te * self.nu > self.H:
+            raise ParameterError(
+                f"`harmonics` must be >= {n_te * self.nu} (the {n_te} harmonics of `Fah` times "
+                f"`subharmonic`) to hold the transmission-error harmonics (got {self.H})."
+            )
+        #: the time-varying mesh stiffness (None: constant)
+        self.ks = system.mesh_stiffness if system.time_varying_stiffness else None
         if system.has_external and self.mT > self.H:
             raise ParameterError(
                 f"`harmonics` must be >= {self.mT} to hold the torque excitation harmonic "
@@ -137,6 +163,7 @@ class HBModel:
         self.core = core_arrays(system)
         self.elements = system.elements
         self._basis_cache = {}
+        self._kt_cache = {}
 
     def basis(self, omega: float) -> Basis:
         w = omega / self.nu
@@ -153,7 +180,12 @@ class HBModel:
         c = self.core
         F = np.zeros((self.n, self.m))
         F[:, 0] = c.F0i
-        if self.system.has_internal:
+        if self.system.has_internal and self.system.multi_harmonic:
+            for r, ell in enumerate(c.te_l):
+                j = int(ell) * self.nu
+                F[:, 2 * j - 1] += c.Fhl[r] * (ell * omega) ** 2 * math.sin(c.phi_hl[r])
+                F[:, 2 * j] += c.Fhl[r] * (ell * omega) ** 2 * math.cos(c.phi_hl[r])
+        elif self.system.has_internal:
             F[:, 2 * self.nu - 1] += c.Fhi * omega**2 * math.sin(c.phi_h)
             F[:, 2 * self.nu] += c.Fhi * omega**2 * math.cos(c.phi_h)
         if self.system.has_external:
@@ -161,13 +193,64 @@ class HBModel:
             F[:, 2 * self.mT] += c.FTi * math.cos(c.phi_T)
         return F
 
+    def stiffness_at(self, t, omega: float) -> np.ndarray:
+        """k(t) of the mesh (ones for a constant stiffness)."""
+        if self.ks is None:
+            return np.ones(np.shape(t))
+        return self.ks(t, omega)
+
+    def stiffness_cuts(self, omega: float) -> np.ndarray:
+        """The rectangular stiffness' jump times in [0, T) of the HB period (else empty)."""
+        if self.ks is None or not self.ks.piecewise_constant:
+            return np.empty(0)
+        T = self.nu * 2.0 * math.pi / omega
+        ts = self.ks.switch_times(-T, T, omega)
+        return ts[(ts >= 0.0) & (ts < T)]
+
+    def _mesh_term(self, el, Ui, basis):
+        """Coefficients, Jacobian and crossing times of k(t) f_h(p(t))."""
+        omega = basis.w * self.nu
+        ks = self.ks
+        gap = el.gap if el.kind == DEADZONE else 0.0
+        exact = el.kind == LINEAR or (el.kind == DEADZONE and self.aft == "exact")
+        if not exact:  # sampled AFT: the samples times k(t)
+            t = np.arange(basis.Es.shape[0]) * (basis.T / basis.Es.shape[0])
+            kt = ks(t, omega)
+            f, k = sample_law(el, basis.Es @ Ui)
+            ti = np.empty(0)
+            if el.gap > 0:
+                ti = np.sort(np.concatenate([basis.crossings(Ui, el.gap),
+                                             basis.crossings(Ui, -el.gap)]))  # fmt: skip
+            return basis.Eps @ (kt * f), (basis.Eps * (kt * k)[None, :]) @ basis.Es, ti
+        if ks.piecewise_constant:
+            return weighted_hb(basis, Ui, gap, self.stiffness_cuts(omega),
+                               lambda t: ks(t, omega))  # fmt: skip
+        # Fourier: balance f on H + nu L_k harmonics, multiply by k exactly
+        Hx = self.H + self.nu * len(ks.amplitudes)
+        key = (basis.w, Hx)
+        hit = self._kt_cache.get(key)
+        if hit is None:
+            hit = (Basis(Hx, basis.w), product_matrix(self.H, Hx, basis.w,
+                                                      lambda t: ks(t, omega)))  # fmt: skip
+            self._kt_cache = {key: hit}
+        bx, P = hit
+        Ux = np.zeros(bx.m)
+        Ux[: self.m] = Ui
+        if gap > 0:
+            Fx, Jx, ti = deadzone_hb(bx, Ux, gap)
+        else:
+            Fx, Jx, ti = Ux, np.eye(bx.m), np.empty(0)
+        return P @ Fx, P @ Jx[:, : self.m], ti
+
     def element_terms(self, U, basis):
         """Fhat (n, 2H+1), dFhat/dQ (n, 2H+1, 2H+1) and the switch times of each element."""
         F = np.empty_like(U)
         J = np.empty((self.n, self.m, self.m))
         times = []
         for i, el in enumerate(self.elements):
-            if el.kind == LINEAR:
+            if self.ks is not None and i == self.n - 1:  # the mesh, k(t) f_h(p)
+                F[i], J[i], ti = self._mesh_term(el, U[i], basis)
+            elif el.kind == LINEAR:
                 F[i], J[i], ti = U[i], np.eye(self.m), np.empty(0)
             elif el.kind == DEADZONE and self.aft == "exact":
                 F[i], J[i], ti = deadzone_hb(basis, U[i], el.gap)
@@ -342,8 +425,9 @@ class HBSolution:
         if name == "dte":
             Q = self.coefficients[s.dofs.index("p")].copy()
             nu = self.subharmonic
-            Q[2 * nu - 1] += s.Fah * np.sin(s.phi_h)
-            Q[2 * nu] += s.Fah * np.cos(s.phi_h)
+            for ell, a, ph in s.te_harmonics:
+                Q[2 * ell * nu - 1] += a * np.sin(ph)
+                Q[2 * ell * nu] += a * np.cos(ph)
         elif name in s.dofs:
             Q = self.coefficients[s.dofs.index(name)]
         else:

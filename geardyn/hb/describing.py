@@ -215,6 +215,17 @@ def _check_system(system):
             f"describing_function balances the internal excitation only; `FaT` must be 0 "
             f"(got {system.FaT}). Use geardyn.solve_hb."
         )
+    if system.time_varying_stiffness:
+        raise ParameterError(
+            "describing_function needs a constant mesh stiffness (got `mesh_stiffness` = "
+            f"{system.mesh_stiffness.describe()}); a time-varying stiffness couples the "
+            "harmonics, which the single-harmonic balance cannot hold. Use geardyn.solve_hb."
+        )
+    if system.multi_harmonic:
+        raise ParameterError(
+            f"describing_function balances one harmonic; `Fah` must be a scalar (got "
+            f"{system.Fah}). Use geardyn.solve_hb."
+        )
     return el.gap
 
 

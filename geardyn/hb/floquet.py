@@ -14,6 +14,10 @@ rule (second order). Stability: all |mu| < 1.
 The multipliers are those of the linearisation along the *truncated* HB orbit: with few
 harmonics (H = 1, the describing-function balance) they can disagree with the true
 stability near the jump region; from H ~ 5 on they agree with shooting (see the tests).
+A time-varying mesh stiffness (issue 15) multiplies the mesh column's f' by k(t): the
+rectangular form is one more piecewise-constant factor (its jumps are more interval
+edges, still exact); the Fourier form varies smoothly and takes the sub-step rule, with
+``2 substeps`` intervals.
 Road not taken: Hill's method (eigenvalues of the HB Jacobian with the time derivative
 term) needs sorting of the spurious eigenvalues; the monodromy here is cheap and exact.
 """
@@ -54,9 +58,13 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     _, _, times = model.element_terms(U, basis)
     T = basis.T
     hertz = not all(el.is_piecewise_linear for el in model.elements)  # smoothly varying f'
-    edges = np.unique(np.concatenate([[0.0, T], *[np.asarray(t) for t in times]]))
-    if hertz:
-        edges = np.unique(np.concatenate([edges, np.linspace(0.0, T, substeps + 1)]))
+    ks = model.ks
+    smooth_k = ks is not None and not ks.piecewise_constant
+    edges = np.unique(np.concatenate([[0.0, T], *[np.asarray(t) for t in times],
+                                      model.stiffness_cuts(omega)]))  # fmt: skip
+    if hertz or smooth_k:
+        nsub = substeps * (2 if smooth_k else 1)
+        edges = np.unique(np.concatenate([edges, np.linspace(0.0, T, nsub + 1)]))
     edges = edges[(edges >= 0) & (edges <= T)]
     t1, t2 = edges[:-1], edges[1:]
     keep = t2 - t1 > 0
@@ -66,6 +74,8 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     for i, el in enumerate(model.elements):
         _, k = sample_law(el, qm[:, i].copy())
         kmat[:, i] = k
+    if ks is not None:
+        kmat[:, n - 1] *= model.stiffness_at(0.5 * (t1 + t2), omega)
     c = model.core
     Phi = np.eye(2 * n)
     A = np.zeros((2 * n, 2 * n))
@@ -75,5 +85,6 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     for k in range(len(t1)):
         A[n:, :n] = -c.Ki * kmat[k][None, :]
         d = t2[k] - t1[k]
-        Phi = (expm(A * d) if hertz else prop(A, d, kmat[k].tobytes())) @ Phi
+        smooth = hertz or smooth_k
+        Phi = (expm(A * d) if smooth else prop(A, d, kmat[k].tobytes())) @ Phi
     return Phi

@@ -68,13 +68,20 @@ def _executor(executor, workers, scheduler, todo):
 
 def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
             progress: bool = True, label: str = "study", manifest: dict | None = None,
-            on_result=None):  # fmt: skip
+            on_result=None, on_point=None):  # fmt: skip
     """Results of every task by key, and run statistics.
 
     ``on_result(result, loaded)``, if given, is called in this thread with each result as
     it becomes available: first every task loaded from the store (``loaded=True``), then
     each computed one as it finishes (after it is saved), so a caller can use results
     while the rest still run (the paper builds its figures meanwhile).
+
+    ``on_point(key, i, row, reason)``, if given, is called with each point of each task
+    (``row``: its per-point arrays, ``{name: value}``): for the in-process executors in the
+    worker that ran it, as soon as the point finishes (points of a warm branch one by one);
+    for the others, and for tasks loaded from the store, in this thread for every point of
+    a task when the task's result arrives. An exception it raises (e.g. ``Cancelled``)
+    stops the study: queued tasks are dropped and running ones stop at their next point.
 
     Returns
     -------
@@ -93,12 +100,20 @@ def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
                 todo.append(t)
             else:
                 results[t.key] = r
-        if on_result is not None:
-            for r in results.values():
+        for r in results.values():
+            if on_point is not None:
+                _rows(r, on_point)
+            if on_result is not None:
                 on_result(r, True)
         return _compute(tasks, todo, results, st, manifest, t_start, workers=workers,
                         scheduler=scheduler, executor=executor, progress=progress,
-                        label=label, on_result=on_result)  # fmt: skip
+                        label=label, on_result=on_result, on_point=on_point)  # fmt: skip
+
+
+def _rows(r, on_point):
+    """``on_point`` for every point of a finished task result."""
+    for i in range(r.n_points):
+        on_point(r.key, i, {k: v[i] for k, v in r.arrays.items()}, r.reason[i])
 
 
 def _open_store(store, tasks, manifest):
@@ -113,7 +128,7 @@ def _open_store(store, tasks, manifest):
 
 
 def _compute(tasks, todo, results, st, manifest, t_start, *, workers, scheduler, executor,
-             progress, label, on_result):  # fmt: skip
+             progress, label, on_result, on_point=None):  # fmt: skip
     total = sum(len(t.points) for t in tasks)
     ex, own = _executor(executor, workers, scheduler, todo)
     if st is not None and manifest is not None:  # every check passed: now write
@@ -124,13 +139,16 @@ def _compute(tasks, todo, results, st, manifest, t_start, *, workers, scheduler,
             advance(total - sum(len(t.points) for t in todo))
             # in-process executors report every point; the others every finished task
             serial = isinstance(ex, (SerialExecutor, ThreadExecutor))
-            for r in ex.run(todo, on_point=advance if serial else None):
+            rows = {"on_row": on_point} if serial and on_point is not None else {}
+            for r in ex.run(todo, on_point=advance if serial else None, **rows):
                 if st is not None:
                     st.save(r)
                 results[r.key] = r
                 computed += 1
                 if not serial:
                     advance(r.n_points)
+                    if on_point is not None:
+                        _rows(r, on_point)
                 if on_result is not None:
                     on_result(r, False)
     finally:

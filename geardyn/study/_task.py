@@ -366,7 +366,7 @@ class Cancelled(Exception):
     """A task stopped between two points because its study was cancelled."""
 
 
-def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
+def run_task(task: Task, callback=None, cancel=None, on_row=None) -> TaskResult:
     """Run a task's points in order (module level, so process pools and Dask can ship it).
 
     A point that fails is recorded with its status (never raised): with ``warm=True`` the
@@ -374,7 +374,9 @@ def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
     since a failed run's final state may be non-physical. ``callback()`` is called after
     each point (progress of in-process runs). ``cancel`` (a ``threading.Event``) is looked
     at before each point: once set, the task raises :class:`Cancelled` (nothing of it is
-    kept, so a resumed study recomputes the whole task).
+    kept, so a resumed study recomputes the whole task). ``on_row(key, i, row, reason)``,
+    if given, is called after each point with the task's key, the point's index in the task
+    and its per-point arrays (``{name: value}``); an exception it raises ends the task.
     """
     if not isinstance(task, Task):  # another kind of job (e.g. the paper's): it runs itself
         return task.run(callback, cancel)
@@ -399,6 +401,8 @@ def run_task(task: Task, callback=None, cancel=None) -> TaskResult:
             reasons.append(f"error: {type(e).__name__}: {e}")
         if callback is not None:
             callback()
+        if on_row is not None:
+            on_row(task.key, i, {k: v[i] for k, v in a.items()}, reasons[i])
     return TaskResult(task.key, task.fingerprint(), a, reasons)
 
 

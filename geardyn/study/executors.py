@@ -2,7 +2,9 @@
 
 Every executor has one method, ``run(tasks, on_point=None)``, yielding each
 :class:`TaskResult` as soon as its task finishes (in completion order; the study puts them
-back in order by key). The unit of work is always one :class:`~geardyn.study._task.Task` run
+back in order by key). The in-process ones also take ``on_row`` (see
+:func:`~geardyn.study._task.run_task`): each point's arrays as soon as the point finishes.
+The unit of work is always one :class:`~geardyn.study._task.Task` run
 by :func:`~geardyn.study._task.run_task`, whatever the executor and the number of workers, so
 the numbers never depend on them.
 
@@ -107,9 +109,9 @@ class SerialExecutor(_Executor):
 
     workers = 1
 
-    def run(self, tasks, on_point=None):
+    def run(self, tasks, on_point=None, on_row=None):
         for task in tasks:
-            yield run_task(task, on_point)
+            yield run_task(task, on_point, None, on_row)
 
     def __repr__(self):
         return "SerialExecutor()"
@@ -146,12 +148,12 @@ class ThreadExecutor(_Pool):
                                             thread_name_prefix="geardyn-study")  # fmt: skip
         return self._pool
 
-    def run(self, tasks, on_point=None):
+    def run(self, tasks, on_point=None, on_row=None):
         from concurrent.futures import as_completed
 
         pool = self._get_pool()
         cancel = threading.Event()
-        futures = [pool.submit(run_task, t, on_point, cancel) for t in tasks]
+        futures = [pool.submit(run_task, t, on_point, cancel, on_row) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()

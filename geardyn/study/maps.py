@@ -143,7 +143,8 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
                periods: int = 64, per_period: int = 64, n_keep: int | None = 8,
                method: str = "auto", tangent: bool = True, classify: bool = True, y0=None,
                settings: Settings | None = None, workers: int | None = None, scheduler=None,
-               executor=None, store=None, progress: bool = True, **fixed) -> RegimeMap:  # fmt: skip
+               executor=None, store=None, progress: bool = True, on_point=None,
+               **fixed) -> RegimeMap:  # fmt: skip
     """Classify the steady state on a grid of two parameters.
 
     Parameters
@@ -160,6 +161,9 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     transient, periods, per_period, n_keep, method, tangent, classify, settings, y0,
     workers, scheduler, executor, store, progress
         As in :func:`geardyn.sweep` (``n_keep`` defaults to 8 Poincare samples per cell).
+    on_point : callable, optional
+        ``on_point(iy, ix, row, reason)`` for each cell as it finishes, as in
+        :func:`geardyn.sweep`.
 
     Returns
     -------
@@ -176,7 +180,8 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
                 "system": base.parameters()}  # fmt: skip
     results, stats = execute(tasks, store=store, workers=workers, scheduler=scheduler,
                              executor=executor, progress=progress, manifest=manifest,
-                             label=f"map {y[0]} x {x[0]}")  # fmt: skip
+                             label=f"map {y[0]} x {x[0]}",
+                             on_point=on_point and _cell_hook(on_point))  # fmt: skip
     data, reason = _assemble(results, x[1].size, y[1].size, warm_start == "rows")
     return RegimeMap(base, x, y, data, reason, s, warm_start or None, fixed, stats)
 
@@ -196,3 +201,12 @@ def _assemble(results, nx, ny, rows):
                     data[a][iy, ix] = v[k]
             reason[iy, ix] = r.reason[k]
     return data, reason.astype(str)
+
+
+def _cell_hook(on_point):
+    """The engine's ``on_point(key, i, row, reason)`` as ``on_point(iy, ix, row, reason)``."""
+    def hook(key, i, row, reason):
+        parts = key.split("-")  # "row-IY" (warm rows) or "cell-IY-IX"
+        iy, ix = (int(parts[1]), i) if parts[0] == "row" else (int(parts[1]), int(parts[2]))
+        on_point(iy, ix, row, reason)
+    return hook

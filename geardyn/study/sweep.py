@@ -312,13 +312,24 @@ def assemble(results, n, dirs, warm_start):
     return data, reason.astype(str)
 
 
+def _point_hook(on_point, n, dirs, warm_start):
+    """The engine's ``on_point(key, i, row, reason)`` as ``on_point(direction, index, ...)``."""
+    def hook(key, i, row, reason):
+        if warm_start:
+            on_point(key, i if key == "up" else n - 1 - i, row, reason)
+        else:
+            for d in dirs:
+                on_point(d, int(key[3:]), row, reason)
+    return hook
+
+
 def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
           warm_start: bool = True, transient: int = 300, periods: int = 64,
           per_period: int = 64, n_keep: int | None = None, method: str = "auto",
           tangent: bool = True, classify: bool = True, settle: int = 0, y0=None,
           settings: Settings | None = None,
           workers: int | None = None, scheduler=None, executor=None, store=None,
-          progress: bool = True, **parameter) -> Sweep:  # fmt: skip
+          progress: bool = True, on_point=None, **parameter) -> Sweep:  # fmt: skip
     """Sweep one parameter up and/or down, classifying every steady state.
 
     Parameters
@@ -367,6 +378,13 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
         the missing ones (:class:`~geardyn.study.storage.Store`).
     progress : bool
         Progress bar with ETA on stderr.
+    on_point : callable, optional
+        ``on_point(direction, index, row, reason)`` for each point as it finishes
+        (``index`` into the ascending ``values``; ``row``: that point's entries of
+        :attr:`Sweep.data`), from the worker thread that ran it (for process and Dask
+        executors, and points loaded from ``store``, when their task's result arrives). A
+        cold point is reported once per direction. An exception it raises (e.g.
+        :class:`~geardyn.study._task.Cancelled`) stops the sweep and propagates.
 
     Returns
     -------
@@ -386,9 +404,10 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     manifest = {"kind": "sweep", "parameter": name, "values": values.tolist(), "fixed": fixed,
                 "directions": dirs, "warm_start": warm_start, "settings": s.to_dict(),
                 "system": base.parameters()}  # fmt: skip
+    hook = None if on_point is None else _point_hook(on_point, values.size, dirs, warm_start)
     results, stats = execute(tasks, store=store, workers=workers, scheduler=scheduler,
                              executor=executor, progress=progress, manifest=manifest,
-                             label=f"sweep {name}")  # fmt: skip
+                             label=f"sweep {name}", on_point=hook)  # fmt: skip
     data, reason = assemble(results, values.size, dirs, warm_start)
     return Sweep(base, name, values, dirs, data, reason, s, warm_start, fixed,
                  [p[0] for p in pts], stats)  # fmt: skip

@@ -143,3 +143,6 @@ main.add_command(paper_cmd)
 from .sweep_cmd import sweep_cmd  # noqa: E402
 
 main.add_command(sweep_cmd)
+from .serve_cmd import serve_cmd  # noqa: E402
+
+main.add_command(serve_cmd)

@@ -1,0 +1,701 @@
+// geardyn explorer: the page. Plain JavaScript over the JSON API of geardyn.web.app and the
+// Plotly.js that the plotly package ships (served by geardyn; nothing from the network).
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const CLASSES = ["harmonic", "period-one-nonharmonic", "subharmonic", "quasi-periodic",
+                 "chaotic", "undetermined", "failed"];
+const COLORS = {"harmonic": "#1f77b4", "period-one-nonharmonic": "#2ca02c",
+                "subharmonic": "#ff7f0e", "quasi-periodic": "#9467bd", "chaotic": "#d62728",
+                "undetermined": "#7f7f7f", "failed": "#000000"};
+const REGIMES = ["no impact", "single-sided impact", "double-sided impact", "no contact", "n/a"];
+const DIMLESS = ["kappa11", "kappa22", "kappa13", "kappa23", "zeta11", "zeta22", "zeta13",
+                 "zeta23", "zeta33", "Fm", "Fah", "FaT", "Fb1", "Fb2", "bh", "bb1", "bb2",
+                 "phi_h", "phi_T"];
+const SI_DEFAULTS = {m_g1: 1, m_g2: 1, I_g1: 8e-4, I_g2: 8e-4, d_g1: 0.08, d_g2: 0.08,
+                     k_h: 2e8, k_hat: 5, zeta_h: 0.05, zeta_b1: 0.01, zeta_b2: 0.01,
+                     backlash: 2e-4, clearance1: 0, clearance2: 0, T_mean: 80, T_alt: 0,
+                     F_b1: 0, F_b2: 0, e_amp: 5e-6};
+const SWEEP_PARAMS = ["omega", "Fm", "Fah", "FaT", "k_hat", "bh", "bb", "zeta33", "kappa11",
+                      "kappa22"];
+const MEASURE_LABEL = {p_a: "p_a", y_g1a: "y_g1a", y_g2a: "y_g2a", dte_a_um: "DTE [\u00b5m]",
+                       dynamic_factor: "dynamic factor"};
+
+// -- state (mirrored in the URL) ---------------------------------------------------------------
+const state = {
+  preset: "fig17", mode: "dimless", set: {}, phys: Object.assign({}, SI_DEFAULTS),
+  tab: "response", sel: null,
+};
+let presetInfo = null, sysInfo = null;
+let sweepJob = null, sweepPoints = [], sweepMeta = null, branches = [];
+let bfJob = null, bfPoints = [], bfMeta = null;
+let mpJob = null, mpPoints = [], mpMeta = null;
+let lastInspect = null;
+window.geardynTimings = {};
+
+// -- the API -----------------------------------------------------------------------------------
+async function api(method, path, body) {
+  const opt = {method, headers: {}};
+  if (body !== undefined) {
+    opt.headers["content-type"] = "application/json";
+    opt.body = JSON.stringify(body);
+  }
+  const r = await fetch(path, opt);
+  let data = null;
+  try { data = await r.json(); } catch (e) { data = {error: `HTTP ${r.status}`}; }
+  if (!r.ok) {
+    const err = new Error(data.error || `HTTP ${r.status}`);
+    err.field = data.field; err.status = r.status;
+    throw err;
+  }
+  return data;
+}
+
+function systemSpec() {
+  if (state.mode === "si") return {physical: Object.assign({}, state.phys)};
+  return {preset: state.preset, set: Object.assign({}, state.set)};
+}
+
+function num(id) {
+  const t = $(id).value.trim();
+  const v = Number(t);
+  return (t === "" || !Number.isFinite(v)) ? t : v;  // a bad text goes to the API as is
+}
+
+// -- URL state ---------------------------------------------------------------------------------
+const URL_INPUTS = ["sw-start", "sw-stop", "sw-num", "sw-direction", "sw-warm", "sw-transient",
+                    "sw-periods", "sw-measure", "bf-parameter", "bf-start", "bf-stop", "bf-num",
+                    "bf-omega", "bf-observable", "bf-direction", "bf-warm", "mp-x", "mp-x-start",
+                    "mp-x-stop", "mp-x-num", "mp-y", "mp-y-start", "mp-y-stop", "mp-y-num",
+                    "mp-omega", "mp-layer", "in-omega", "in-y0", "in-transient", "in-periods",
+                    "in-coord"];
+
+function saveUrl() {
+  const q = new URLSearchParams();
+  q.set("preset", state.preset);
+  q.set("mode", state.mode);
+  if (Object.keys(state.set).length) q.set("set", JSON.stringify(state.set));
+  if (state.mode === "si") q.set("phys", JSON.stringify(state.phys));
+  q.set("tab", state.tab);
+  for (const id of URL_INPUTS) q.set(id, $(id).value);
+  if (state.sel) q.set("sel", JSON.stringify(state.sel));
+  history.replaceState(null, "", "#" + q.toString());
+}
+
+function loadUrl() {
+  const q = new URLSearchParams(location.hash.slice(1));
+  const out = {inputs: {}};
+  if (q.get("preset")) state.preset = q.get("preset");
+  if (q.get("mode")) state.mode = q.get("mode") === "si" ? "si" : "dimless";
+  try { if (q.get("set")) state.set = JSON.parse(q.get("set")); } catch (e) { state.set = {}; }
+  try { if (q.get("phys")) state.phys = JSON.parse(q.get("phys")); } catch (e) { /* keep */ }
+  if (q.get("tab")) state.tab = q.get("tab") === "maps" ? "maps" : "response";
+  for (const id of URL_INPUTS) if (q.has(id)) out.inputs[id] = q.get(id);
+  try { if (q.get("sel")) out.sel = JSON.parse(q.get("sel")); } catch (e) { /* none */ }
+  return out;
+}
+
+// -- system panel ------------------------------------------------------------------------------
+function fieldRow(container, name, value, onInput, kind) {
+  const label = document.createElement("label");
+  label.textContent = name;
+  label.htmlFor = "f-" + name;
+  let input;
+  if (kind === "bearing") {
+    input = document.createElement("select");
+    for (const b of ["A", "B", "roller", "ball"]) input.add(new Option(b, b));
+  } else if (kind === "clamp") {
+    input = document.createElement("select");
+    input.add(new Option("3-DOF", ""));
+    input.add(new Option("y_g1 (eq. 11)", "y_g1"));
+    input.add(new Option("gear pair", "y_g1,y_g2"));
+  } else {
+    input = document.createElement("input");
+    input.type = "text";
+  }
+  input.id = "f-" + name;
+  input.value = value;
+  input.addEventListener(kind ? "change" : "input", () => onInput(name, input));
+  const err = document.createElement("span");
+  err.className = "field-error";
+  err.id = "err-" + name;
+  container.append(label, input, err);
+}
+
+function buildFields() {
+  const dl = $("fields-dimless"), si = $("fields-si");
+  dl.innerHTML = ""; si.innerHTML = "";
+  const p = presetInfo ? presetInfo.parameters : {};
+  for (const k of DIMLESS) {
+    const v = k in state.set ? state.set[k] : p[k];
+    fieldRow(dl, k, v === undefined ? "" : v, onDimless);
+  }
+  fieldRow(dl, "bearing", state.set.bearing || p.bearing || "A", onDimless, "bearing");
+  fieldRow(dl, "clamp", state.set.clamp !== undefined ? state.set.clamp : (p.clamp || ""),
+           onDimless, "clamp");
+  for (const k of Object.keys(SI_DEFAULTS)) fieldRow(si, k, state.phys[k], onSi);
+  $("fields-dimless").classList.toggle("hidden", state.mode !== "dimless");
+  $("fields-si").classList.toggle("hidden", state.mode !== "si");
+}
+
+function parseField(input) {
+  const t = input.value.trim();
+  if (input.tagName === "SELECT") return input.value;
+  const v = Number(t);
+  return (t === "" || !Number.isFinite(v)) ? t : v;
+}
+
+function onDimless(name, input) {
+  const v = parseField(input);
+  const base = presetInfo ? presetInfo.parameters[name] : undefined;
+  if (v === base) delete state.set[name]; else state.set[name] = v;
+  validateSoon();
+}
+
+function onSi(name, input) {
+  state.phys[name] = parseField(input);
+  validateSoon();
+}
+
+let validateTimer = null, validateSeq = 0;
+function validateSoon() {
+  clearTimeout(validateTimer);
+  validateTimer = setTimeout(validateSystem, 120);
+}
+
+async function validateSystem() {
+  const seq = ++validateSeq;
+  for (const e of document.querySelectorAll("aside .field-error")) e.textContent = "";
+  for (const e of document.querySelectorAll("aside input.bad")) e.classList.remove("bad");
+  $("system-error").textContent = "";
+  try {
+    const info = await api("POST", "/api/system", systemSpec());
+    if (seq !== validateSeq) return true;
+    sysInfo = info;
+    $("frequencies").textContent = info.frequencies.map((f) => f.toFixed(4)).join(", ");
+    saveUrl();
+    return true;
+  } catch (e) {
+    if (seq !== validateSeq) return false;
+    const where = e.field && $("err-" + e.field);
+    if (where) {
+      where.textContent = e.message;
+      $("f-" + e.field).classList.add("bad");
+    } else {
+      $("system-error").textContent = e.message;
+    }
+    $("frequencies").textContent = "-";
+    return false;
+  }
+}
+
+async function selectPreset(name, keepChanges) {
+  state.preset = name;
+  if (!keepChanges) state.set = {};
+  presetInfo = await api("GET", "/api/presets/" + encodeURIComponent(name));
+  $("preset").value = name;
+  $("preset-description").textContent = presetInfo.description;
+  if (!keepChanges) {
+    const r = presetInfo.omega_range;
+    if (r) { $("sw-start").value = r[0]; $("sw-stop").value = r[1]; }
+    const zero = presetInfo.extra && presetInfo.extra.initial_conditions === "zero";
+    $("sw-warm").value = zero ? "0" : "1";
+    if (presetInfo.omegas && presetInfo.omegas.length) $("in-omega").value = presetInfo.omegas[0];
+  }
+  buildFields();
+  await validateSystem();
+}
+
+// -- jobs --------------------------------------------------------------------------------------
+function progress(bar, text, snap) {
+  const frac = snap.total ? snap.done / snap.total : 0;
+  $(bar).style.width = (100 * frac).toFixed(1) + "%";
+  let t = `${snap.status}: ${snap.done} / ${snap.total} points, ${snap.elapsed_s.toFixed(1)} s`;
+  if (snap.eta_s !== null && snap.status === "running") t += `, ETA ${snap.eta_s.toFixed(1)} s`;
+  if (snap.error) t += ` (${snap.error})`;
+  $(text).textContent = t;
+}
+
+async function pollJob(id, onPoints, onEnd, bar, text) {
+  let since = 0;
+  for (;;) {
+    let snap;
+    try {
+      snap = await api("GET", `/api/jobs/${id}?since=${since}`);
+    } catch (e) {
+      $(text).textContent = e.message;
+      onEnd(null);
+      return;
+    }
+    if (snap.points.length) {
+      since += snap.points.length;
+      onPoints(snap.points, snap);
+    }
+    progress(bar, text, snap);
+    if (snap.status !== "running") { onEnd(snap); return; }
+    await new Promise((res) => setTimeout(res, 120));
+  }
+}
+
+function showError(id, e) { $(id).textContent = e ? e.message : ""; }
+
+// -- frequency response ------------------------------------------------------------------------
+async function runSweep() {
+  const t0 = performance.now();
+  window.geardynTimings.first_point_ms = null;
+  showError("sw-error");
+  if (sweepJob) await cancelJob(sweepJob);
+  const body = Object.assign(systemSpec(), {
+    omega: {start: num("sw-start"), stop: num("sw-stop"), num: num("sw-num")},
+    direction: $("sw-direction").value, warm: $("sw-warm").value === "1",
+    transient: num("sw-transient"), periods: num("sw-periods"),
+  });
+  let r;
+  try { r = await api("POST", "/api/sweep", body); } catch (e) { showError("sw-error", e); return; }
+  sweepJob = r.job; sweepPoints = []; sweepMeta = null; branches = [];
+  $("sw-cancel").disabled = false;
+  $("dl-sweep-nc").disabled = $("dl-sweep-csv").disabled = true;
+  drawResponse();
+  saveUrl();
+  pollJob(r.job, (pts, snap) => {
+    sweepMeta = snap.meta;
+    sweepPoints.push(...pts);
+    drawResponse();
+    if (window.geardynTimings.first_point_ms === null) {
+      window.geardynTimings.first_point_ms = performance.now() - t0;
+    }
+  }, (snap) => {
+    $("sw-cancel").disabled = true;
+    if (snap) sweepMeta = snap.meta;
+    if (snap && snap.status === "done") {
+      $("dl-sweep-nc").disabled = $("dl-sweep-csv").disabled = false;
+    }
+    drawResponse();
+    $("progress-text").dataset.status = snap ? snap.status : "error";
+  }, "progress-bar", "progress-text");
+}
+
+async function cancelJob(id) {
+  try { await api("DELETE", "/api/jobs/" + id); } catch (e) { /* already gone */ }
+}
+
+function measureOf(p, m) { return p.measures[m]; }
+
+function drawResponse() {
+  const m = $("sw-measure").value;
+  const traces = [];
+  if (sweepMeta && sweepMeta.linear && sweepMeta.linear[m]) {
+    traces.push({x: sweepMeta.linear.omega, y: sweepMeta.linear[m], mode: "lines",
+                 name: "linear", line: {dash: "dash", color: "#999"}, hoverinfo: "skip"});
+  }
+  for (const b of branches) {
+    const y = b.measures[m];
+    if (!y) continue;
+    for (const stable of [true, false]) {
+      traces.push({x: b.values.map((v, i) => (b.stable[i] === stable ? v : null)),
+                   y: y.map((v, i) => (b.stable[i] === stable ? v : null)), mode: "lines",
+                   name: `${b.method} ${stable ? "stable" : "unstable"}`, connectgaps: false,
+                   line: {color: "#111", dash: stable ? "solid" : "dot", width: 1.5}});
+    }
+    traces.push({x: b.bifurcations.map((q) => q.value),
+                 y: b.bifurcations.map((q) => interp(b.values, y, q.value)),
+                 mode: "markers+text", text: b.bifurcations.map((q) => q.kind),
+                 textposition: "top center", name: "bifurcations",
+                 marker: {symbol: "diamond", size: 10, color: "#000"}});
+  }
+  for (const d of ["up", "down"]) {
+    const pts = sweepPoints.filter((p) => p.direction === d)
+      .sort((a, b) => a.index - b.index);
+    if (!pts.length) continue;
+    const kinds = pts.map((p) => (p.ok ? p.kind : "failed"));
+    traces.push({
+      x: pts.map((p) => p.value), y: pts.map((p) => measureOf(p, m)),
+      mode: "lines+markers", name: d, line: {width: 0.7, color: d === "up" ? "#bbb" : "#ddd"},
+      marker: {symbol: d === "up" ? "triangle-up" : "triangle-down", size: 9,
+               color: kinds.map((k) => COLORS[k])},
+      customdata: pts.map((p) => [p.direction, p.index]),
+      text: pts.map((p) => `${p.kind}, \u03bb=${fmt(p.lyapunov)}`),
+      hovertemplate: "\u03a9=%{x:.4f}<br>%{y:.4g}<br>%{text}<extra>%{fullData.name}</extra>",
+    });
+  }
+  for (const k of CLASSES) {  // legend of the classes
+    traces.push({x: [null], y: [null], mode: "markers", name: k,
+                 marker: {color: COLORS[k], size: 9}, hoverinfo: "skip"});
+  }
+  const shapes = [], annotations = [];
+  let jumps = (sweepMeta && sweepMeta.jumps && sweepMeta.jumps[m]) || [];
+  // cold points do not depend on the direction: one branch's jumps say it all
+  if (sweepMeta && !sweepMeta.warm) jumps = jumps.filter((j) => j.direction === sweepMeta.directions[0]);
+  for (const j of jumps) {
+    const x = (j.at[0] + j.at[1]) / 2;
+    shapes.push({type: "line", x0: x, x1: x, yref: "paper", y0: 0, y1: 1,
+                 line: {color: j.direction === "up" ? "#e66" : "#66e", dash: "dot", width: 1}});
+    annotations.push({x, y: 1.04, yref: "paper", showarrow: false, font: {size: 12},
+                      text: !sweepMeta.warm ? "jump" : (j.direction === "up" ? "\u2192" : "\u2190")});
+  }
+  $("jumps").textContent = jumps.length
+    ? "jumps: " + jumps.map((j) => `${j.direction} ${j.at[0].toFixed(4)}\u2192${j.at[1].toFixed(4)}`).join("; ")
+    : "";
+  const layout = {margin: {l: 60, r: 10, t: 20, b: 45}, hovermode: "closest",
+                  xaxis: {title: {text: "\u03a9_h"}}, yaxis: {title: {text: MEASURE_LABEL[m]}},
+                  shapes, annotations, legend: {font: {size: 10}}, uirevision: "keep"};
+  if (sweepMeta && sweepMeta.frequencies) {
+    const vs = sweepMeta.values;
+    for (const f of sweepMeta.frequencies.filter((f) => f >= Math.min(...vs) && f <= Math.max(...vs))) {
+      shapes.push({type: "line", x0: f, x1: f, yref: "paper", y0: 0, y1: 0.04,
+                   line: {color: "#444", width: 2}});
+    }
+  }
+  return Plotly.react("plot-response", traces, layout, {responsive: true});
+}
+
+function interp(xs, ys, x) {
+  for (let i = 0; i + 1 < xs.length; i++) {
+    const a = xs[i], b = xs[i + 1];
+    if ((x - a) * (x - b) <= 0 && a !== b) return ys[i] + (ys[i + 1] - ys[i]) * (x - a) / (b - a);
+  }
+  return null;
+}
+
+function fmt(v, d) { return v === null || v === undefined ? "n/a" : Number(v).toPrecision(d || 4); }
+
+async function runBranch() {
+  showError("br-error");
+  const lo = Number($("sw-start").value), hi = Number($("sw-stop").value);
+  const body = Object.assign(systemSpec(), {
+    method: $("br-method").value, period: num("br-period"),
+    omega: {start: hi, stop: lo},
+  });
+  let r;
+  try { r = await api("POST", "/api/branch", body); } catch (e) { showError("br-error", e); return; }
+  $("br-error").textContent = "continuing...";
+  pollJob(r.job, (pts) => {
+    for (const p of pts) branches.push(Object.assign({method: body.method}, p));
+    drawResponse();
+  }, (snap) => {
+    $("br-error").textContent = snap && snap.status !== "done" ? `branch ${snap.status}: ${snap.error || ""}` : "";
+  }, "progress-bar", "br-error");
+}
+
+// -- point inspection --------------------------------------------------------------------------
+function activeState(full) {
+  // the sweep's final states are full 3-DOF states; a clamped system's y0 has fewer entries
+  const names = (sysInfo && sysInfo.state_names) || [];
+  const all = ["y_g1", "y_g2", "p", "y_g1_dot", "y_g2_dot", "p_dot"];
+  return names.map((n) => full[all.indexOf(n)]);
+}
+
+function inspectSweepPoint(direction, index) {
+  const pts = sweepPoints.filter((p) => p.direction === direction);
+  const p = pts.find((q) => q.index === index);
+  if (!p) return;
+  let y0 = "";
+  if (sweepMeta && sweepMeta.warm) {  // the point started from its predecessor's final state
+    const prev = pts.find((q) => q.index === (direction === "up" ? index - 1 : index + 1));
+    if (prev && prev.ok) y0 = activeState(prev.final_state).map((v) => v.toPrecision(12)).join(", ");
+  }
+  $("in-omega").value = p.value;
+  $("in-y0").value = y0;
+  $("in-transient").value = sweepMeta ? sweepMeta.settings.transient : $("sw-transient").value;
+  $("in-periods").value = sweepMeta ? Math.max(sweepMeta.settings.periods, 16) : $("sw-periods").value;
+  state.sel = {from: "sweep", direction, index, omega: p.value, at: {}};
+  return inspect(`sweep ${direction}, \u03a9 = ${p.value.toFixed(4)}: ${p.kind}`);
+}
+
+async function inspect(where) {
+  const t0 = performance.now();
+  showError("in-error");
+  const y0t = $("in-y0").value.trim();
+  let y0 = null;
+  if (y0t) y0 = y0t.split(/[\s,]+/).filter((s) => s).map((s) => (Number.isFinite(Number(s)) ? Number(s) : s));
+  const body = Object.assign(systemSpec(), {
+    omega: num("in-omega"), transient: num("in-transient"), periods: num("in-periods"),
+    y0, observable: $("in-coord").value, at: (state.sel && state.sel.at) || {},
+  });
+  lastInspect = body;
+  let r;
+  try { r = await api("POST", "/api/simulate", body); } catch (e) { showError("in-error", e); return; }
+  $("insp-where").textContent = where || "";
+  renderInspection(r);
+  await drawInspection(r);
+  window.geardynTimings.inspect_ms = performance.now() - t0;
+  window.geardynTimings.inspect_compute_s = r.compute_s;
+  $("insp-class").dataset.ready = "1";
+  saveUrl();
+}
+
+function renderInspection(r) {
+  if (!r.ok) {
+    $("insp-class").textContent = "simulation failed";
+    $("insp-reason").textContent = r.message;
+    return;
+  }
+  const c = r["class"];
+  $("insp-class").textContent = c.kind;
+  $("insp-class").style.color = COLORS[c.kind];
+  $("insp-period").textContent = c.period ? `(period ${c.period})` : "";
+  $("insp-lyap").textContent = fmt(c.lyapunov);
+  $("insp-lyap").dataset.value = c.lyapunov;
+  $("insp-lyap-err").textContent = c.lyapunov_stderr !== null ? `\u00b1 ${fmt(c.lyapunov_stderr, 2)}` : "";
+  $("insp-regime").textContent = Object.entries(r.regimes)
+    .map(([k, v]) => `${k}: ${v.regime} (${fmt(v.impacts_per_period, 3)} impacts/period)`).join("; ");
+  $("insp-evidence").textContent = c.evidence;
+  $("insp-reason").textContent = c.reason;
+}
+
+function drawInspection(r) {
+  if (!r.ok) return Promise.resolve();
+  const c = $("in-coord").value;
+  const m = {margin: {l: 55, r: 10, t: 28, b: 40}, showlegend: false};
+  const cfg = {responsive: true};
+  const tn = r.time;
+  const time = Plotly.react("plot-time", ["y_g1", "y_g2", "p"].filter((k) => tn[k]).map((k) => ({
+    x: tn.t, y: tn[k], mode: "lines", name: k, line: {width: k === c ? 1.6 : 0.8}})),
+    Object.assign({}, m, {title: {text: "time history", font: {size: 12}}, showlegend: true,
+                          xaxis: {title: {text: "t / forcing period"}}}), cfg);
+  const phase = Plotly.react("plot-phase", [{x: r.phase[c], y: r.phase[c + "_dot"], mode: "lines",
+    line: {width: 0.6, color: "#345"}}, {x: r.poincare[c], y: r.poincare[c + "_dot"], mode: "markers",
+    marker: {size: 4, color: "#d62728"}}],
+    Object.assign({}, m, {title: {text: `phase plane (${c}, ${c}')`, font: {size: 12}},
+                          xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
+  const pc = Plotly.react("plot-poincare", [{x: r.poincare[c], y: r.poincare[c + "_dot"],
+    mode: "markers", marker: {size: 4, color: "#d62728"}}],
+    Object.assign({}, m, {title: {text: `Poincare map (${r.poincare[c].length} points)`, font: {size: 12}},
+                          xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
+  const sp = Plotly.react("plot-spectrum", [{x: r.spectrum.frequency, y: r.spectrum.amplitude,
+    type: "bar", marker: {color: "#345"}}],
+    Object.assign({}, m, {title: {text: `spectrum of ${r.spectrum.observable}`, font: {size: 12}},
+                          xaxis: {title: {text: "frequency / \u03a9_h"}},
+                          yaxis: {type: "log", title: {text: "amplitude"}}}), cfg);
+  return Promise.all([time, phase, pc, sp]);
+}
+
+// -- maps --------------------------------------------------------------------------------------
+async function runBifurcation() {
+  showError("bf-error");
+  if (bfJob) await cancelJob(bfJob);
+  const par = $("bf-parameter").value;
+  const spec = {start: num("bf-start"), stop: num("bf-stop"), num: num("bf-num")};
+  const body = Object.assign(systemSpec(), {
+    parameter: par, direction: $("bf-direction").value, warm: $("bf-warm").value === "1",
+    observable: $("bf-observable").value, transient: num("sw-transient"),
+    periods: num("sw-periods"),
+  });
+  if (par === "omega") body.omega = spec; else { body.values = spec; body.omega = num("bf-omega"); }
+  let r;
+  try { r = await api("POST", "/api/sweep", body); } catch (e) { showError("bf-error", e); return; }
+  bfJob = r.job; bfPoints = []; bfMeta = null;
+  $("bf-cancel").disabled = false;
+  $("dl-bf-nc").disabled = $("dl-bf-csv").disabled = true;
+  saveUrl();
+  pollJob(r.job, (pts, snap) => { bfMeta = snap.meta; bfPoints.push(...pts); drawBifurcation(); },
+    (snap) => {
+      $("bf-cancel").disabled = true;
+      if (snap && snap.status === "done") $("dl-bf-nc").disabled = $("dl-bf-csv").disabled = false;
+      drawBifurcation();
+    }, "bf-bar", "bf-text");
+}
+
+function drawBifurcation() {
+  const traces = [];
+  for (const d of ["up", "down"]) {
+    const pts = bfPoints.filter((p) => p.direction === d && p.ok);
+    if (!pts.length) continue;
+    const x = [], y = [], col = [], cd = [];
+    for (const p of pts) {
+      for (const v of p.poincare) { x.push(p.value); y.push(v); col.push(COLORS[p.kind]); cd.push([d, p.index]); }
+    }
+    traces.push({x, y, mode: "markers", type: "scattergl", name: d, customdata: cd,
+                 marker: {size: 3, color: col}});
+  }
+  const par = bfMeta ? bfMeta.parameter : $("bf-parameter").value;
+  return Plotly.react("plot-bifurcation", traces, {
+    margin: {l: 60, r: 10, t: 10, b: 45}, hovermode: "closest",
+    xaxis: {title: {text: par}}, yaxis: {title: {text: `Poincare ${$("bf-observable").value}`}},
+  }, {responsive: true});
+}
+
+function inspectBifurcation(direction, index) {
+  const p = bfPoints.find((q) => q.direction === direction && q.index === index);
+  if (!p) return;
+  const par = bfMeta.parameter;
+  $("in-y0").value = "";
+  $("in-transient").value = bfMeta.settings.transient;
+  $("in-periods").value = bfMeta.settings.periods;
+  if (par === "omega") { $("in-omega").value = p.value; state.sel = {from: "bifurcation", at: {}}; }
+  else { $("in-omega").value = $("bf-omega").value; state.sel = {from: "bifurcation", at: {[par]: p.value}}; }
+  return inspect(`bifurcation diagram, ${par} = ${fmt(p.value, 5)}: ${p.kind}`);
+}
+
+async function runMap() {
+  showError("mp-error");
+  if (mpJob) await cancelJob(mpJob);
+  const body = Object.assign(systemSpec(), {
+    x: {name: $("mp-x").value, start: num("mp-x-start"), stop: num("mp-x-stop"), num: num("mp-x-num")},
+    y: {name: $("mp-y").value, start: num("mp-y-start"), stop: num("mp-y-stop"), num: num("mp-y-num")},
+    omega: num("mp-omega"), transient: num("sw-transient"), periods: num("sw-periods"),
+  });
+  let r;
+  try { r = await api("POST", "/api/map", body); } catch (e) { showError("mp-error", e); return; }
+  mpJob = r.job; mpPoints = []; mpMeta = null;
+  $("mp-cancel").disabled = false;
+  $("dl-mp-nc").disabled = $("dl-mp-csv").disabled = true;
+  saveUrl();
+  pollJob(r.job, (pts, snap) => { mpMeta = snap.meta; mpPoints.push(...pts); drawMap(); },
+    (snap) => {
+      $("mp-cancel").disabled = true;
+      if (snap && snap.status === "done") $("dl-mp-nc").disabled = $("dl-mp-csv").disabled = false;
+      drawMap();
+    }, "mp-bar", "mp-text");
+}
+
+function drawMap() {
+  if (!mpMeta) return Promise.resolve();
+  const layer = $("mp-layer").value;
+  const xv = mpMeta.x.values, yv = mpMeta.y.values;
+  const z = yv.map(() => xv.map(() => null)), text = yv.map(() => xv.map(() => ""));
+  for (const p of mpPoints) {
+    let v;
+    if (layer === "class") v = CLASSES.indexOf(p.ok ? p.kind : "failed");
+    else if (layer === "lyapunov") v = p.lyapunov;
+    else v = REGIMES.indexOf(p.regime.p);
+    z[p.iy][p.ix] = v;
+    text[p.iy][p.ix] = `${p.kind}, \u03bb=${fmt(p.lyapunov)}, ${p.regime.p}`;
+  }
+  let trace = {x: xv, y: yv, z, text, type: "heatmap", hovertemplate: "%{x:.4g}, %{y:.4g}<br>%{text}<extra></extra>"};
+  if (layer === "class") {
+    const n = CLASSES.length;
+    trace.colorscale = CLASSES.flatMap((k, i) => [[i / n, COLORS[k]], [(i + 1) / n, COLORS[k]]]);
+    trace.zmin = -0.5; trace.zmax = n - 0.5;
+    trace.colorbar = {tickvals: CLASSES.map((_, i) => i), ticktext: CLASSES};
+  } else if (layer === "regime") {
+    trace.zmin = -0.5; trace.zmax = REGIMES.length - 0.5;
+    trace.colorscale = "Viridis";
+    trace.colorbar = {tickvals: REGIMES.map((_, i) => i), ticktext: REGIMES};
+  } else {
+    trace.colorscale = "RdBu"; trace.reversescale = true; trace.zmid = 0;
+    trace.colorbar = {title: {text: "\u03bb"}};
+  }
+  return Plotly.react("plot-map", [trace], {
+    margin: {l: 60, r: 10, t: 10, b: 45}, xaxis: {title: {text: mpMeta.x.name}},
+    yaxis: {title: {text: mpMeta.y.name}},
+  }, {responsive: true});
+}
+
+function inspectMap(ix, iy) {
+  const p = mpPoints.find((q) => q.ix === ix && q.iy === iy);
+  if (!p) return;
+  const at = {};
+  if (mpMeta.x.name === "omega") $("in-omega").value = p.x; else at[mpMeta.x.name] = p.x;
+  if (mpMeta.y.name === "omega") $("in-omega").value = p.y; else at[mpMeta.y.name] = p.y;
+  if (mpMeta.x.name !== "omega" && mpMeta.y.name !== "omega") $("in-omega").value = $("mp-omega").value;
+  $("in-y0").value = "";
+  $("in-transient").value = mpMeta.settings.transient;
+  $("in-periods").value = mpMeta.settings.periods;
+  state.sel = {from: "map", at};
+  return inspect(`map cell ${mpMeta.x.name} = ${fmt(p.x, 5)}, ${mpMeta.y.name} = ${fmt(p.y, 5)}: ${p.kind}`);
+}
+
+// -- downloads ---------------------------------------------------------------------------------
+function download(url) {
+  const a = document.createElement("a");
+  a.href = url; a.download = "";
+  document.body.append(a); a.click(); a.remove();
+}
+
+async function downloadPoint(fmtName) {
+  if (!lastInspect) return;
+  const r = await fetch("/api/simulate?format=" + fmtName, {method: "POST",
+    headers: {"content-type": "application/json"}, body: JSON.stringify(lastInspect)});
+  if (!r.ok) { showError("in-error", new Error((await r.json()).error)); return; }
+  const blob = await r.blob();
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = `geardyn-point-${lastInspect.omega}.${fmtName}`;
+  document.body.append(a); a.click(); a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+function png(div, name) {
+  return Plotly.downloadImage(div, {format: "png", filename: name, width: 1200, height: 600});
+}
+
+// -- wiring ------------------------------------------------------------------------------------
+function setTab(tab) {
+  state.tab = tab;
+  for (const b of document.querySelectorAll("nav .tab")) b.classList.toggle("active", b.dataset.tab === tab);
+  $("view-response").classList.toggle("hidden", tab !== "response");
+  $("view-maps").classList.toggle("hidden", tab !== "maps");
+  window.dispatchEvent(new Event("resize"));
+  saveUrl();
+}
+
+async function main() {
+  const restored = loadUrl();
+  const list = await api("GET", "/api/presets");
+  for (const p of list) $("preset").add(new Option(`${p.name}${p.figure ? " (" + p.figure + ")" : ""}`, p.name));
+  for (const sel of ["bf-parameter", "mp-x", "mp-y"]) {
+    for (const p of SWEEP_PARAMS) $(sel).add(new Option(p, p));
+  }
+  $("bf-parameter").value = "omega"; $("mp-x").value = "omega"; $("mp-y").value = "Fm";
+  $(state.mode === "si" ? "mode-si" : "mode-dimless").checked = true;
+  const keep = Object.keys(state.set).length > 0;
+  await selectPreset(list.some((p) => p.name === state.preset) ? state.preset : "fig17", keep);
+  for (const [id, v] of Object.entries(restored.inputs)) $(id).value = v;
+  setTab(state.tab);
+
+  $("preset").addEventListener("change", () => selectPreset($("preset").value, false));
+  for (const r of document.querySelectorAll("input[name=mode]")) {
+    r.addEventListener("change", () => { state.mode = r.value; buildFields(); validateSystem(); });
+  }
+  $("reset-system").addEventListener("click", () => {
+    state.phys = Object.assign({}, SI_DEFAULTS); selectPreset(state.preset, false);
+  });
+  for (const b of document.querySelectorAll("nav .tab")) b.addEventListener("click", () => setTab(b.dataset.tab));
+  $("sw-run").addEventListener("click", runSweep);
+  $("sw-cancel").addEventListener("click", () => sweepJob && cancelJob(sweepJob));
+  $("sw-measure").addEventListener("change", () => { drawResponse(); saveUrl(); });
+  $("br-run").addEventListener("click", runBranch);
+  $("in-run").addEventListener("click", () => { state.sel = Object.assign({}, state.sel || {}, {from: "manual"}); inspect("manual"); });
+  $("in-coord").addEventListener("change", () => inspect($("insp-where").textContent));
+  $("bf-run").addEventListener("click", runBifurcation);
+  $("bf-cancel").addEventListener("click", () => bfJob && cancelJob(bfJob));
+  $("mp-run").addEventListener("click", runMap);
+  $("mp-cancel").addEventListener("click", () => mpJob && cancelJob(mpJob));
+  $("mp-layer").addEventListener("change", () => { drawMap(); saveUrl(); });
+  $("dl-sweep-nc").addEventListener("click", () => download(`/api/jobs/${sweepJob}/result.nc`));
+  $("dl-sweep-csv").addEventListener("click", () => download(`/api/jobs/${sweepJob}/result.csv`));
+  $("dl-sweep-png").addEventListener("click", () => png("plot-response", "geardyn-response"));
+  $("dl-bf-nc").addEventListener("click", () => download(`/api/jobs/${bfJob}/result.nc`));
+  $("dl-bf-csv").addEventListener("click", () => download(`/api/jobs/${bfJob}/result.csv`));
+  $("dl-bf-png").addEventListener("click", () => png("plot-bifurcation", "geardyn-bifurcation"));
+  $("dl-mp-nc").addEventListener("click", () => download(`/api/jobs/${mpJob}/result.nc`));
+  $("dl-mp-csv").addEventListener("click", () => download(`/api/jobs/${mpJob}/result.csv`));
+  $("dl-mp-png").addEventListener("click", () => png("plot-map", "geardyn-map"));
+  $("dl-pt-nc").addEventListener("click", () => downloadPoint("nc"));
+  $("dl-pt-csv").addEventListener("click", () => downloadPoint("csv"));
+  for (const id of URL_INPUTS) $(id).addEventListener("change", saveUrl);
+
+  await drawResponse();
+  await drawBifurcation();
+  $("plot-response").on("plotly_click", (ev) => {
+    const pt = ev.points.find((p) => p.customdata);
+    if (pt) inspectSweepPoint(pt.customdata[0], pt.customdata[1]);
+  });
+  $("plot-bifurcation").on("plotly_click", (ev) => {
+    const pt = ev.points.find((p) => p.customdata);
+    if (pt) inspectBifurcation(pt.customdata[0], pt.customdata[1]);
+  });
+  Plotly.newPlot("plot-map", [], {margin: {l: 60, r: 10, t: 10, b: 45}}, {responsive: true});
+  $("plot-map").on("plotly_click", (ev) => {
+    const p = ev.points[0];
+    if (p && mpMeta) inspectMap(mpMeta.x.values.indexOf(p.x), mpMeta.y.values.indexOf(p.y));
+  });
+  // a shared URL with a selection shows that point again (one quick simulation)
+  if (restored.sel) { state.sel = restored.sel; inspect("from the URL"); }
+  $("status-line").textContent = "ready";
+  document.body.dataset.ready = "1";
+}
+
+main().catch((e) => { $("status-line").textContent = "error: " + e.message; });

@@ -118,6 +118,16 @@ def _short(v) -> str:
     return t if len(t) <= 60 else t[:57] + "..."
 
 
+def _parameter(name, field: str) -> str:
+    """A name a study can vary (the API's check), its message prefixed with ``field``."""
+    from ..study import params as P
+
+    try:
+        return P.check_parameter(name)
+    except ParameterError as e:
+        raise ParameterError(f"`{field}`: {e}") from None
+
+
 def check_body(body) -> dict:
     if not isinstance(body, dict):
         raise ParameterError(f"`body` must be a JSON object (got {_short(body)}).")
@@ -262,7 +272,7 @@ def run_point(body: dict):
         from ..study import params as P
 
         for k, v in at.items():
-            P.check_parameter(k)
+            _parameter(k, "at")
             s, w, wT = P.apply(s, w, wT, k, P.finite_scalar(k, v))
         from .._validate import check_omega
 
@@ -384,12 +394,11 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     ``"periods"``, ``"per_period"``, ``"method"``, ``"observable"`` (Poincare samples per
     point, for a bifurcation diagram), ``"n_keep"``.
     """
-    from ..study import params as P
     from ..study.sweep import _split_parameters, settings_from, sweep, sweep_tasks
 
     check_body(body)
     system = system_from(body)
-    parameter = P.check_parameter(body.get("parameter", "omega"))
+    parameter = _parameter(body.get("parameter", "omega"), "parameter")
     direction = check_choice("direction", body.get("direction", "both"), ("up", "down", "both"))
     warm = check_bool("warm", body.get("warm", True))
     st = _settings(body, periods=64)
@@ -439,7 +448,6 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
     ``"omega"`` when neither axis is omega, ``"warm"`` (warm rows), and the settings of
     :func:`start_sweep`.
     """
-    from ..study import params as P
     from ..study.maps import _axis, map_tasks, regime_map
     from ..study.sweep import settings_from
 
@@ -452,7 +460,7 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
         if not isinstance(name, str):
             raise ParameterError(f"`{label}.name` must be a parameter name (got "
                                  f"{_short(name)}).")  # fmt: skip
-        P.check_parameter(name)
+        _parameter(name, f"{label}.name")
         axes.append(_axis(label, (name, _values(spec, label, "num"))))
     nx, ny = axes[0][1].size, axes[1][1].size
     if nx * ny > CAPS["cells"]:

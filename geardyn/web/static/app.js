@@ -415,9 +415,10 @@ async function inspect(where) {
   lastInspect = body;
   let r;
   try { r = await api("POST", "/api/simulate", body); } catch (e) { showError("in-error", e); return; }
+  window.geardynTimings.inspect_fetch_ms = performance.now() - t0;
   $("insp-where").textContent = where || "";
   renderInspection(r);
-  await drawInspection(r);
+  await drawInspection(r, t0);
   window.geardynTimings.inspect_ms = performance.now() - t0;
   window.geardynTimings.inspect_compute_s = r.compute_s;
   $("insp-class").dataset.ready = "1";
@@ -443,31 +444,41 @@ function renderInspection(r) {
   $("insp-reason").textContent = c.reason;
 }
 
-function drawInspection(r) {
-  if (!r.ok) return Promise.resolve();
+async function drawInspection(r, t0) {
+  if (!r.ok) return;
   const c = $("in-coord").value;
   const m = {margin: {l: 55, r: 10, t: 28, b: 40}, showlegend: false};
   const cfg = {responsive: true};
   const tn = r.time;
-  const time = Plotly.react("plot-time", ["y_g1", "y_g2", "p"].filter((k) => tn[k]).map((k) => ({
-    x: tn.t, y: tn[k], mode: "lines", name: k, line: {width: k === c ? 1.6 : 0.8}})),
-    Object.assign({}, m, {title: {text: "time history", font: {size: 12}}, showlegend: true,
-                          xaxis: {title: {text: "t / forcing period"}}}), cfg);
-  const phase = Plotly.react("plot-phase", [{x: r.phase[c], y: r.phase[c + "_dot"], mode: "lines",
+  // the orbit first (phase plane with its Poincare points), then the other three
+  const phase = () => Plotly.react("plot-phase", [{x: r.phase[c], y: r.phase[c + "_dot"], mode: "lines",
     line: {width: 0.6, color: "#345"}}, {x: r.poincare[c], y: r.poincare[c + "_dot"], mode: "markers",
     marker: {size: 4, color: "#d62728"}}],
     Object.assign({}, m, {title: {text: `phase plane (${c}, ${c}')`, font: {size: 12}},
                           xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
-  const pc = Plotly.react("plot-poincare", [{x: r.poincare[c], y: r.poincare[c + "_dot"],
+  const time = () => Plotly.react("plot-time", ["y_g1", "y_g2", "p"].filter((k) => tn[k]).map((k) => ({
+    x: tn.t, y: tn[k], mode: "lines", name: k, line: {width: k === c ? 1.6 : 0.8}})),
+    Object.assign({}, m, {title: {text: "time history", font: {size: 12}}, showlegend: true,
+                          xaxis: {title: {text: "t / forcing period"}}}), cfg);
+  const pc = () => Plotly.react("plot-poincare", [{x: r.poincare[c], y: r.poincare[c + "_dot"],
     mode: "markers", marker: {size: 4, color: "#d62728"}}],
     Object.assign({}, m, {title: {text: `Poincare map (${r.poincare[c].length} points)`, font: {size: 12}},
                           xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
-  const sp = Plotly.react("plot-spectrum", [{x: r.spectrum.frequency, y: r.spectrum.amplitude,
-    type: "bar", marker: {color: "#345"}}],
-    Object.assign({}, m, {title: {text: `spectrum of ${r.spectrum.observable}`, font: {size: 12}},
-                          xaxis: {title: {text: "frequency / \u03a9_h"}},
-                          yaxis: {type: "log", title: {text: "amplitude"}}}), cfg);
-  return Promise.all([time, phase, pc, sp]);
+  // spectral lines as stems: one path (hundreds of SVG bars would draw slowly)
+  const sp = () => {
+    const amp = r.spectrum.amplitude, fr = r.spectrum.frequency;
+    const top = Math.max(...amp.filter((a) => a > 0), 1e-300), floor = top * 1e-7;
+    const sx = [], sy = [];
+    fr.forEach((f, i) => { if (amp[i] > floor) { sx.push(f, f, null); sy.push(floor, amp[i], null); } });
+    return Plotly.react("plot-spectrum", [{x: sx, y: sy, mode: "lines",
+      line: {color: "#345", width: 1.2}}],
+      Object.assign({}, m, {title: {text: `spectrum of ${r.spectrum.observable}`, font: {size: 12}},
+                            xaxis: {title: {text: "frequency / \u03a9_h"}},
+                            yaxis: {type: "log", title: {text: "amplitude"}}}), cfg);
+  };
+  await phase();
+  if (t0 !== undefined) window.geardynTimings.orbit_ms = performance.now() - t0;
+  await Promise.all([time(), pc(), sp()]);
 }
 
 // -- maps --------------------------------------------------------------------------------------
@@ -688,6 +699,10 @@ async function main() {
     if (pt) inspectBifurcation(pt.customdata[0], pt.customdata[1]);
   });
   Plotly.newPlot("plot-map", [], {margin: {l: 60, r: 10, t: 10, b: 45}}, {responsive: true});
+  for (const id of ["plot-time", "plot-phase", "plot-poincare", "plot-spectrum"]) {
+    // made once, empty, so that showing a point only updates them
+    Plotly.newPlot(id, [], {margin: {l: 55, r: 10, t: 28, b: 40}}, {responsive: true});
+  }
   $("plot-map").on("plotly_click", (ev) => {
     const p = ev.points[0];
     if (p && mpMeta) inspectMap(mpMeta.x.values.indexOf(p.x), mpMeta.y.values.indexOf(p.y));

@@ -318,6 +318,24 @@ def test_warm_sweep_job_points_arrive_in_the_direction_of_travel(client):
         pytest.approx(sw.measure("y_g2a", "down").tolist())
 
 
+def test_a_warm_point_is_reproduced_from_its_predecessors_final_state(client):
+    # what the page does when a point of a warm branch is clicked
+    body = {"preset": "fig6a", "omega": {"start": 0.4, "stop": 0.5, "num": 3},
+            "direction": "up", "warm": True, "transient": 200, "periods": 64}  # fmt: skip
+    _, points = _wait(client, client.post("/api/sweep", json=body).json()["job"])
+    prev, p = points[0], points[1]
+    names = client.get("/api/presets/fig6a").json()["state_names"]  # (a clamped model)
+    full = ["y_g1", "y_g2", "p", "y_g1_dot", "y_g2_dot", "p_dot"]
+    y0 = [prev["final_state"][full.index(n)] for n in names]
+    r = client.post("/api/simulate", json={"preset": "fig6a", "omega": p["value"], "y0": y0,
+                                           "transient": 200, "periods": 64})  # fmt: skip
+    assert r.status_code == 200, r.text
+    d = r.json()
+    assert d["class"]["kind"] == p["kind"]
+    for k in ("p_a", "y_g2a", "dte_a"):
+        assert d["measures"][k] == pytest.approx(p["measures"][k], rel=1e-12), k
+
+
 def test_bifurcation_job_carries_the_poincare_samples(client):
     body = {"preset": "fig17", "parameter": "Fm", "values": {"start": 0.1, "stop": 0.12,
             "num": 2}, "omega": 1.44, "observable": "p", "warm": False, "direction": "up",

@@ -209,7 +209,7 @@ async function selectPreset(name, keepChanges) {
 // -- jobs --------------------------------------------------------------------------------------
 function progress(bar, text, snap) {
   const frac = snap.total ? snap.done / snap.total : 0;
-  $(bar).style.width = (100 * frac).toFixed(1) + "%";
+  if (bar) $(bar).style.width = (100 * frac).toFixed(1) + "%";
   let t = `${snap.status}: ${snap.done} / ${snap.total} points, ${snap.elapsed_s.toFixed(1)} s`;
   if (snap.eta_s !== null && snap.status === "running") t += `, ETA ${snap.eta_s.toFixed(1)} s`;
   if (snap.error) t += ` (${snap.error})`;
@@ -374,7 +374,7 @@ async function runBranch() {
     drawResponse();
   }, (snap) => {
     $("br-error").textContent = snap && snap.status !== "done" ? `branch ${snap.status}: ${snap.error || ""}` : "";
-  }, "progress-bar", "br-error");
+  }, null, "br-error");
 }
 
 // -- point inspection --------------------------------------------------------------------------
@@ -392,7 +392,7 @@ function inspectSweepPoint(direction, index) {
   let y0 = "";
   if (sweepMeta && sweepMeta.warm) {  // the point started from its predecessor's final state
     const prev = pts.find((q) => q.index === (direction === "up" ? index - 1 : index + 1));
-    if (prev && prev.ok) y0 = activeState(prev.final_state).map((v) => v.toPrecision(12)).join(", ");
+    if (prev && prev.ok) y0 = activeState(prev.final_state).map(String).join(", ");  // exact
   }
   $("in-omega").value = p.value;
   $("in-y0").value = y0;

@@ -22,6 +22,9 @@ from .analysis import lyapunov as lyapunov
 from .analysis import lyapunov_from_jacobians as lyapunov_from_jacobians
 from .analysis import measures as measures
 from .analysis import spectrum as spectrum
+from .basins import Basins as Basins
+from .basins import attractors as attractors
+from .basins import basins as basins
 from .continuation import Bifurcation as Bifurcation
 from .continuation import Branch as Branch
 from .continuation import PeriodicOrbit as PeriodicOrbit
@@ -75,3 +78,4 @@ __all__ = [
     "measures", "presets", "preset", "regime_map", "run_study", "set_limits", "shoot",
     "simulate", "solve_hb", "spectrum", "sweep",
 ]  # fmt: skip
+__all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)

@@ -1,0 +1,322 @@
+"""The per-cell engine of :func:`geardyn.basins`: a start state integrated to its attractor.
+
+A cell is integrated in chunks of forcing periods straight through the solver back ends
+(``exact.run`` / ``rk.run`` with the :class:`~geardyn.integrate._common.Job` contract; Job.x0
+is the state at t = 0 and the forcing is T-periodic, so a chunk restarts from the previous
+chunk's final state). :func:`geardyn.simulate` would validate and assemble a Trajectory per
+chunk: measured at ~0.2 ms of Python per call here against 12 us for the bare back end and
+~0.5 us per forcing period of the Fig. 4 kernel, so the engine calls the back end itself
+(validation is done once per study, in :func:`geardyn.basins`).
+
+After each chunk the latest Poincare points are tested against the attractors already
+found (:class:`Registry`):
+
+* a periodic attractor (period n, points P_0 .. P_{n-1}) matches when each of the last
+  ``max(2n, 4)`` points lies within ``tol`` of a point of the orbit, in the orbit's cyclic
+  order; distances are max_j |x_j - P_j| / s_j with s_j the attractor's column ranges
+  (floored at 1e-3 of the largest), the scale :func:`geardyn.classify` uses;
+* a quasi-periodic or chaotic attractor (its invariant measure: a cloud of section points,
+  its bounding box, class and Lyapunov exponent) matches when the last 16 points are not
+  themselves periodic, lie inside its bounding box (widened by its match radius) and each
+  lies within the match radius of a cloud point (4x the cloud's own 90 % nearest-neighbour
+  spacing, between 0.02 and 0.2 of the attractor's size).
+
+A cell that matches nothing is integrated on. When its window recurs with some period
+n <= ``max_period`` to ``NEW_TOL`` it is a new periodic attractor, refined by
+:func:`geardyn.shoot` (Floquet multipliers) and classified by :func:`geardyn.classify`; when
+``transient`` periods pass without a match or a recurrence, the motion is classified from a
+tangent run, and a quasi-periodic or chaotic motion becomes a new aperiodic attractor (a
+periodic one is refined as above; one still converging goes on to ``max_periods``). Failed
+runs (runaway, chatter, event budget) and motions that cannot be classified are the
+"escape / failed" label -1.
+
+Threads: the registry is append-only and its ``add`` holds a lock and first matches the
+candidate against every attractor already there, so two cells that find the same attractor
+at once register it once.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..integrate._common import SUCCESS, Job
+from . import _kernels as _k
+
+__all__ = ["Entry", "Registry", "CellEngine", "FAILED", "NEW_TOL"]
+
+#: label of a cell whose run failed (runaway / chatter / event budget) or cannot be classified
+FAILED = -1
+#: recurrence (relative to the window's size, at least 1) below which a window is a new
+#: periodic attractor (then refined by shooting to 1e-10)
+NEW_TOL = 1e-6
+#: periods integrated per chunk between two recurrence checks
+CHUNK = 32
+#: last Poincare points an aperiodic attractor must hold
+CLOUD_WINDOW = 16
+#: section points kept per aperiodic attractor (its invariant measure)
+CLOUD_POINTS = 1024
+_PERIODIC = ("harmonic", "period-one-nonharmonic", "subharmonic")
+
+
+@dataclass
+class Entry:
+    """One attractor of the registry (internal; :class:`geardyn.basins.Attractor` is public)."""
+
+    kind: str
+    period: int  # 0 for an aperiodic attractor
+    points: np.ndarray  # (n, ns) orbit points in cyclic order, or (M, ns) cloud
+    scale: np.ndarray  # (ns,) per-component size
+    lyapunov: float
+    radius: float = 0.0  # aperiodic: match radius in units of scale
+    orbit: object = None  # PeriodicOrbit
+    amplitude: np.ndarray = field(default=None)  # (ns,) half peak-to-peak of the motion
+    lo: np.ndarray = field(default=None)
+    hi: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        self.points = np.ascontiguousarray(self.points, dtype=float)
+        self.scale = np.ascontiguousarray(self.scale, dtype=float)
+        if self.amplitude is None:
+            self.amplitude = np.full(self.points.shape[1], np.nan)
+        if self.lo is None:
+            self.lo, self.hi = self.points.min(axis=0), self.points.max(axis=0)
+        if self.period == 0 and self.radius == 0.0:
+            self.radius = cloud_radius(self.points, self.scale)
+
+
+def cloud_radius(points: np.ndarray, scale: np.ndarray) -> float:
+    """Match radius of a cloud: 4x its 90 % nearest-neighbour spacing, within [0.02, 0.2]."""
+    z = points / scale
+    m = len(z)
+    if m < 2:
+        return 0.02
+    nn = np.empty(m)
+    for i in range(0, m, 256):  # blocks: a (256, m, ns) difference at a time
+        d = np.abs(z[i:i + 256, None, :] - z[None, :, :]).max(axis=2)
+        d[np.arange(d.shape[0]), np.arange(i, i + d.shape[0])] = np.inf
+        nn[i:i + 256] = d.min(axis=1)
+    return float(np.clip(4.0 * np.quantile(nn, 0.9), 0.02, 0.2))
+
+
+def sizes(x: np.ndarray) -> np.ndarray:
+    """Column ranges floored at 1e-3 of the largest (and at 1e-12): the matching scale."""
+    s = x.max(axis=0) - x.min(axis=0)
+    top = max(float(s.max()), 1e-9)
+    return np.maximum(s, 1e-3 * top)
+
+
+def half_range(x: np.ndarray) -> np.ndarray:
+    """Half peak-to-peak of each column (the paper's alternating amplitude)."""
+    return 0.5 * (x.max(axis=0) - x.min(axis=0))
+
+
+def match_periodic(e: Entry, w: np.ndarray, tol: float) -> bool:
+    """Whether the window ``w`` (k, ns) ends on the periodic attractor ``e``."""
+    return bool(_k.match_periodic(e.points, e.scale, w, tol))
+
+
+def match_cloud(e: Entry, w: np.ndarray) -> bool:
+    """Whether the window ``w`` (k, ns) lies on the aperiodic attractor ``e``."""
+    return bool(_k.match_cloud(e.points, e.scale, e.lo, e.hi, e.radius, w, CLOUD_WINDOW))
+
+
+def recurrence(w: np.ndarray, max_period: int, tol: float = NEW_TOL) -> tuple[int, float]:
+    """(n, residual): the smallest n <= max_period with max |x_{k+n} - x_k| over the last 2n
+    points <= tol relative to max(1, |x|max) of the window, else the best n."""
+    n, r = _k.recurrence(np.ascontiguousarray(w), int(max_period), float(tol))
+    return int(n), float(r)
+
+
+class Registry:
+    """Append-only, thread-safe list of the attractors found so far."""
+
+    def __init__(self, tol: float):
+        self.tol = tol
+        self.entries: list[Entry] = []
+        self._lock = threading.Lock()
+
+    def match(self, w: np.ndarray) -> int | None:
+        """Index of the attractor the window ``w`` ends on, or None."""
+        entries = list(self.entries)  # a snapshot (another thread may append)
+        periodic_like = None
+        for i, e in enumerate(entries):
+            if e.period:
+                if match_periodic(e, w, self.tol):
+                    return i
+            else:
+                if periodic_like is None:  # a converging window is no aperiodic attractor
+                    periodic_like = recurrence(w[-CLOUD_WINDOW:], 5)[1] < 10 * self.tol
+                if not periodic_like and match_cloud(e, w):
+                    return i
+        return None
+
+    def same(self, a: Entry, b: Entry) -> bool:
+        if bool(a.period) != bool(b.period):
+            return False
+        if a.period:
+            if a.period != b.period:
+                return False
+            reps = -(-max(2 * a.period, 4) // a.period) + 1
+            w = np.ascontiguousarray(np.concatenate([a.points] * reps))
+            return match_periodic(b, w, self.tol)
+        return match_cloud(b, a.points[-CLOUD_WINDOW:]) or match_cloud(a, b.points[-CLOUD_WINDOW:])
+
+    def add(self, e: Entry) -> int:
+        """Register ``e`` (or find it already there) and return its index."""
+        with self._lock:
+            for i, old in enumerate(self.entries):
+                if self.same(e, old):
+                    return i
+            self.entries.append(e)
+            return len(self.entries) - 1
+
+
+class CellEngine:
+    """Integrates start states to their attractors for one system and frequency.
+
+    Parameters
+    ----------
+    system, omega, method
+        ``method`` is "exact" or "rk" (resolved by the caller).
+    transient : int
+        Periods after which a cell that matched nothing is classified as it stands.
+    max_periods : int
+        Most periods integrated per cell (a still-converging motion goes on to here).
+    tol : float
+        Match tolerance of periodic attractors, in units of their size.
+    max_period : int
+        Longest period looked for by recurrence.
+    """
+
+    def __init__(self, system, omega, method, transient, max_periods, tol=1e-3, max_period=32,
+                 registry: Registry | None = None, rtol=1e-9, atol=1e-12):  # fmt: skip
+        from ..integrate.simulate import forcing_period
+        from ..model.core import core_arrays
+
+        self.system, self.omega, self.method = system, float(omega), method
+        self.transient, self.max_periods = int(transient), int(max_periods)
+        self.tol, self.max_period = float(tol), int(max_period)
+        self.registry = registry if registry is not None else Registry(tol)
+        self.core = core_arrays(system)
+        self.T = forcing_period(system, omega, omega)
+        self.rtol, self.atol = rtol, atol
+        self.ns = 2 * system.n_dof
+        if method == "exact":
+            from ..integrate import exact
+
+            self._tables = exact.prepare(self.core, self.omega, self.omega)
+            if self._tables[1]:
+                raise ValueError(self._tables[1])
+            self._run = lambda job: exact.run(self.core, job, self._tables)
+        else:
+            from ..integrate import rk
+
+            self._run = lambda job: rk.run(self.core, job)
+
+    def chunk(self, x0, n: int, tangent: bool = False):
+        """(status, poincare (n, ns), final, jacobians) of n periods from x0 at t = 0."""
+        job = Job(self.omega, self.omega, self.T, np.ascontiguousarray(x0, dtype=float), 0, n,
+                  0, 10_000_000, 0, 10_000, tangent, self.rtol, self.atol, 0.0,
+                  max(10**6, 10_000 * n))  # fmt: skip
+        try:
+            with np.errstate(all="ignore"):
+                out = self._run(job)
+        except (ZeroDivisionError, OverflowError, FloatingPointError):
+            return 6, np.zeros((0, self.ns)), np.asarray(x0, float), None
+        k = out.periods_done
+        return out.status, out.poincare[:k], out.final, (out.jac[:k] if tangent else None)
+
+    def settle(self, x0) -> tuple[int, int]:
+        """(label, periods integrated) of the start state x0 (label -1: escape / failed)."""
+        x = np.asarray(x0, dtype=float)
+        window = np.empty((0, self.ns))
+        done, next_try = 0, self.transient
+        while done < self.max_periods:
+            n = min(CHUNK if done else 2 * CHUNK, self.max_periods - done)
+            status, pts, x, _ = self.chunk(x, n)
+            done += len(pts)
+            if status != SUCCESS or not np.all(np.isfinite(x)):
+                return FAILED, done
+            window = np.ascontiguousarray(
+                np.concatenate([window, pts])[-4 * self.max_period - CLOUD_WINDOW:])
+            hit = self.registry.match(window)
+            if hit is not None:
+                return hit, done
+            n_rec, r = recurrence(window, self.max_period)
+            if r <= NEW_TOL:
+                label = self._new_periodic(window[-n_rec:], n_rec)
+                if label is not None:
+                    return label, done
+            if done >= next_try:  # (a motion still converging is tried again later)
+                label, extra = self._new_from_classify(x)
+                if label is not None:
+                    return label, done + extra
+                next_try = done + self.transient
+        return FAILED, done
+
+    # -- new attractors ---------------------------------------------------------------------
+    def _new_periodic(self, pts: np.ndarray, n: int) -> int | None:
+        """Refine a recurring window by shooting and register it (None: shooting failed or the
+        orbit has another period)."""
+        from ..continuation import shoot
+
+        orbit = shoot(self.system, self.omega, period=n, y0=pts[-n], method=self.method,
+                      tol=1e-10, throw=False)  # fmt: skip
+        if not orbit.ok:
+            return None
+        status, P, _, _ = self.chunk(orbit.state, n)
+        if status != SUCCESS or len(P) < n:
+            return None
+        # P holds x(0), x(T), ..., x((n-1)T); a shorter true period (a harmonic orbit found
+        # as a recurrence of 3) is its smallest divisor d with P shifted by d equal to P
+        ref = max(1.0, float(np.abs(P).max()))
+        d = next(d for d in range(1, n + 1) if n % d == 0 and (d == n or float(
+            np.abs(np.roll(P, -d, axis=0) - P).max()) <= 1e-8 * ref))  # fmt: skip
+        if d < n:
+            return self._new_periodic(P[:d], d)
+        kind, lyap, scale, amp = self._classify_orbit(orbit.state, n)
+        if kind not in _PERIODIC:
+            return None
+        mu = float(np.max(np.abs(orbit.multipliers)))
+        lyap = math.log(mu) / n if mu > 0 else -math.inf
+        return self.registry.add(Entry(kind, n, P, scale, lyap, orbit=orbit, amplitude=amp))
+
+    def _classify_orbit(self, x, n):
+        from ..analysis import classify
+        from ..integrate import simulate
+
+        periods = max(64, 8 * n)
+        tr = simulate(self.system, self.omega, periods=periods, y0=x, method=self.method,
+                      save=32, tangent=True, throw=False)  # fmt: skip
+        if not tr.ok:
+            return "undetermined", math.nan, None, None
+        st = classify(tr, max_period=self.max_period)
+        return st.kind, st.lyapunov, sizes(tr.dense), half_range(tr.dense)
+
+    def _new_from_classify(self, x) -> tuple[int | None, int]:
+        """Classify the motion from x with a tangent run; register what it is."""
+        from ..analysis import classify
+        from ..integrate import simulate
+
+        periods = 256
+        tr = simulate(self.system, self.omega, periods=periods, y0=x, method=self.method,
+                      save=32, tangent=True, throw=False)  # fmt: skip
+        if not tr.ok:
+            return FAILED, tr.n_periods
+        st = classify(tr, max_period=self.max_period)
+        if st.kind in _PERIODIC and st.period:
+            n = int(st.period)
+            label = self._new_periodic(tr.poincare[-n:], n)
+            return label, periods
+        if st.kind in ("quasi-periodic", "chaotic"):
+            # the invariant measure: more section points from the end of the tangent run
+            status, more, _, _ = self.chunk(tr.final_state, CLOUD_POINTS - periods)
+            cloud = np.concatenate([tr.poincare, more]) if status == SUCCESS else tr.poincare
+            e = Entry(st.kind, 0, cloud, sizes(tr.dense), float(st.lyapunov),
+                      amplitude=half_range(tr.dense))
+            return self.registry.add(e), periods + len(more)
+        return None, periods

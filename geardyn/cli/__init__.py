@@ -143,3 +143,6 @@ main.add_command(paper_cmd)
 from .sweep_cmd import sweep_cmd  # noqa: E402
 
 main.add_command(sweep_cmd)
+from .basins_cmd import basins_cmd  # noqa: E402
+
+main.add_command(basins_cmd)

@@ -1,0 +1,59 @@
+"""``geardyn basins``: basins of attraction from the shell, resumable with --store."""
+
+from __future__ import annotations
+
+import json
+
+import xarray as xr
+from click.testing import CliRunner
+
+from geardyn.cli import main
+
+GRID = ("--x", "p:-6:6:6", "--y", "p_dot:-6:6:5")
+
+
+def _run(*args):
+    return CliRunner().invoke(main, ["basins", *args])
+
+
+def test_basins_writes_files_and_resumes(tmp_path):
+    nc, png, st = tmp_path / "b.nc", tmp_path / "b.png", tmp_path / "store"
+    r = _run("fig4", "--omega", "1.15", *GRID, "--store", str(st), "--out", str(nc),
+             "--plot", str(png), "--no-progress")  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "harmonic" in r.output and "period-3 subharmonic" in r.output
+    assert "0 of 5 rows loaded" in r.output
+    with xr.open_dataset(nc) as ds:
+        assert ds["label"].dims == ("p_dot", "p") and ds.sizes["attractor"] == 2
+        assert ds.attrs["study_kind"] == "basins"
+    assert png.stat().st_size > 10_000
+    r2 = _run("fig4", "--omega", "1.15", *GRID, "--store", str(st), "--no-progress", "--json")
+    assert r2.exit_code == 0, r2.output
+    doc = json.loads(r2.output)
+    assert sorted((a["kind"], a["period"]) for a in doc["attractors"]) == [
+        ("harmonic", 1), ("subharmonic", 3)]  # fmt: skip
+    # another computation in the same store is refused, the store left as it was
+    r3 = _run("fig4", "--omega", "1.2", *GRID, "--store", str(st), "--no-progress")
+    assert r3.exit_code == 2 and "different study" in r3.output, r3.output
+
+
+def test_basins_refuses_bad_input_in_one_line(tmp_path):
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "mine.txt").write_text("not geardyn's")
+    for args, text in (
+        (["--x", "p:-6:6", "--y", "p_dot:-6:6:4"], "is not NAME:LO:HI:N"),
+        (["--x", "q:-6:6:4", "--y", "p_dot:-6:6:4"], "`x` coordinate must be one of"),
+        (["--x", "p:6:-6:4", "--y", "p_dot:-6:6:4"], "`x` low must be < high"),
+        ([*GRID, "--fix", "y_g2"], "is not NAME=VALUE"),
+        ([*GRID, "--fix", "p=1"], "an axis of the grid"),
+        ([*GRID, "--out", str(tmp_path / "b.txt")], "must end in .nc"),
+        ([*GRID, "--plot", str(tmp_path / "b.nc")], "must end in .png, .pdf or .svg"),
+        ([*GRID, "--store", str(foreign)], "is not a geardyn store"),
+    ):
+        r = _run("fig4", "--omega", "1.15", *args, "--no-progress")
+        assert r.exit_code == 2, (args, r.output)
+        assert text in r.output and "Traceback" not in r.output, (args, r.output)
+        assert len(r.output.strip().splitlines()) == 1, r.output
+    assert (foreign / "mine.txt").read_text() == "not geardyn's"
+    assert sorted(p.name for p in foreign.iterdir()) == ["mine.txt"]

@@ -53,6 +53,9 @@ FAILED = -1
 #: recurrence (relative to the window's size, at least 1) below which a window is a new
 #: periodic attractor (then refined by shooting to 1e-10)
 NEW_TOL = 1e-6
+#: recurrence residual (as NEW_TOL) below which a window counts as converging onto a
+#: periodic orbit and is not matched to an aperiodic attractor's cloud
+PERIODIC_LIKE = 1e-3
 #: periods integrated per chunk between two recurrence checks
 CHUNK = 32
 #: last Poincare points an aperiodic attractor must hold
@@ -73,6 +76,7 @@ class Entry:
     lyapunov: float
     radius: float = 0.0  # aperiodic: match radius in units of scale
     orbit: object = None  # PeriodicOrbit
+    stable: bool = True  # periodic: every Floquet multiplier inside the unit circle
     amplitude: np.ndarray = field(default=None)  # (ns,) half peak-to-peak of the motion
     lo: np.ndarray = field(default=None)
     hi: np.ndarray = field(default=None)
@@ -131,6 +135,25 @@ def recurrence(w: np.ndarray, max_period: int, tol: float = NEW_TOL) -> tuple[in
     return int(n), float(r)
 
 
+def mirror_symmetric(core) -> bool:
+    """Whether the 3-DOF eq. (3a) is equivariant under the mirror
+    S: (y_g1, y_g2, p) -> (-y_g2, -y_g1, p) (identical bearings; the test of the exact
+    solver's ``_mirror_symmetric``, kept here so that this module calls no private name)."""
+    if core.n != 3 or core.kind[0] != core.kind[1] or core.gap[0] != core.gap[1]:
+        return False
+    S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    for a, b in ((S @ core.Ci, core.Ci @ S), (S @ core.Ki, core.Ki @ S), (S @ core.F0i, core.F0i),
+                 (S @ core.Fhi, core.Fhi), (S @ core.FTi, core.FTi)):  # fmt: skip
+        if np.abs(a - b).max() > 1e-14 * (1.0 + np.abs(b).max()):
+            return False
+    return True
+
+
+def on_mirror_subspace(x) -> bool:
+    """Whether a 3-DOF state lies exactly on the mirror-invariant subspace y_g1 = -y_g2."""
+    return bool(x[0] == -x[1] and x[3] == -x[4])
+
+
 class Registry:
     """Append-only, thread-safe list of the attractors found so far."""
 
@@ -139,17 +162,20 @@ class Registry:
         self.entries: list[Entry] = []
         self._lock = threading.Lock()
 
-    def match(self, w: np.ndarray) -> int | None:
-        """Index of the attractor the window ``w`` ends on, or None."""
+    def match(self, w: np.ndarray, saddles: bool = True) -> int | None:
+        """Index of the attractor the window ``w`` ends on, or None (unstable periodic
+        orbits only with ``saddles``)."""
         entries = list(self.entries)  # a snapshot (another thread may append)
         periodic_like = None
         for i, e in enumerate(entries):
             if e.period:
+                if not saddles and not e.stable:
+                    continue
                 if match_periodic(e, w, self.tol):
                     return i
             else:
                 if periodic_like is None:  # a converging window is no aperiodic attractor
-                    periodic_like = recurrence(w[-CLOUD_WINDOW:], 5)[1] < 10 * self.tol
+                    periodic_like = recurrence(w[-CLOUD_WINDOW:], 5)[1] < PERIODIC_LIKE
                 if not periodic_like and match_cloud(e, w):
                     return i
         return None
@@ -205,6 +231,7 @@ class CellEngine:
         self.T = forcing_period(system, omega, omega)
         self.rtol, self.atol = rtol, atol
         self.ns = 2 * system.n_dof
+        self.mirror = mirror_symmetric(self.core)
         if method == "exact":
             from ..integrate import exact
 
@@ -231,37 +258,55 @@ class CellEngine:
         return out.status, out.poincare[:k], out.final, (out.jac[:k] if tangent else None)
 
     def settle(self, x0) -> tuple[int, int]:
-        """(label, periods integrated) of the start state x0 (label -1: escape / failed)."""
+        """(label, periods integrated) of the start state x0 (label -1: escape / failed).
+
+        An unstable periodic orbit counts as an attractor only for starts on the
+        mirror-invariant subspace of a symmetric system (:func:`on_mirror_subspace`), which
+        the solvers keep exactly; any other start near it is integrated on until it leaves
+        (round-off off the subspace grows there, as the flow's own perturbations would), or
+        labelled with it when it is still there after ``max_periods``.
+        """
         x = np.asarray(x0, dtype=float)
+        sub = self.mirror and on_mirror_subspace(x)
         window = np.empty((0, self.ns))
         done, next_try = 0, self.transient
         while done < self.max_periods:
             n = min(CHUNK if done else 2 * CHUNK, self.max_periods - done)
+            if self.mirror and not sub and on_mirror_subspace(x):
+                # a start off the subspace whose state rounds onto it at a chunk end: the
+                # exact solver would project the restart onto the subspace and keep it there
+                # (a single run from the start would not); one ulp off it is the round-off
+                # the single run carries on with
+                x = x.copy()
+                x[0] = np.nextafter(x[0], np.inf)
             status, pts, x, _ = self.chunk(x, n)
             done += len(pts)
             if status != SUCCESS or not np.all(np.isfinite(x)):
                 return FAILED, done
             window = np.ascontiguousarray(
                 np.concatenate([window, pts])[-4 * self.max_period - CLOUD_WINDOW:])
-            hit = self.registry.match(window)
+            hit = self.registry.match(window, saddles=sub)
             if hit is not None:
                 return hit, done
             n_rec, r = recurrence(window, self.max_period)
             if r <= NEW_TOL:
-                label = self._new_periodic(window[-n_rec:], n_rec)
+                label = self._new_periodic(window[-n_rec:], n_rec, sub)
                 if label is not None:
                     return label, done
             if done >= next_try:  # (a motion still converging is tried again later)
-                label, extra = self._new_from_classify(x)
+                label, extra = self._new_from_classify(x, sub)
                 if label is not None:
                     return label, done + extra
                 next_try = done + self.transient
-        return FAILED, done
+        # still on an unstable orbit after max_periods (a start within round-off of the
+        # mirror subspace, where the transverse growth starts from 1e-16): its label
+        hit = self.registry.match(window)
+        return (FAILED if hit is None else hit), done
 
     # -- new attractors ---------------------------------------------------------------------
-    def _new_periodic(self, pts: np.ndarray, n: int) -> int | None:
-        """Refine a recurring window by shooting and register it (None: shooting failed or the
-        orbit has another period)."""
+    def _new_periodic(self, pts: np.ndarray, n: int, saddle_ok: bool) -> int | None:
+        """Refine a recurring window by shooting and register it (None: shooting failed, the
+        orbit is unstable and ``saddle_ok`` is False, or it is not periodic after all)."""
         from ..continuation import shoot
 
         orbit = shoot(self.system, self.omega, period=n, y0=pts[-n], method=self.method,
@@ -277,13 +322,16 @@ class CellEngine:
         d = next(d for d in range(1, n + 1) if n % d == 0 and (d == n or float(
             np.abs(np.roll(P, -d, axis=0) - P).max()) <= 1e-8 * ref))  # fmt: skip
         if d < n:
-            return self._new_periodic(P[:d], d)
+            return self._new_periodic(P[:d], d, saddle_ok)
+        if not (orbit.stable or saddle_ok):
+            return None
         kind, lyap, scale, amp = self._classify_orbit(orbit.state, n)
         if kind not in _PERIODIC:
             return None
         mu = float(np.max(np.abs(orbit.multipliers)))
         lyap = math.log(mu) / n if mu > 0 else -math.inf
-        return self.registry.add(Entry(kind, n, P, scale, lyap, orbit=orbit, amplitude=amp))
+        return self.registry.add(Entry(kind, n, P, scale, lyap, orbit=orbit,
+                                       stable=bool(orbit.stable), amplitude=amp))
 
     def _classify_orbit(self, x, n):
         from ..analysis import classify
@@ -297,7 +345,7 @@ class CellEngine:
         st = classify(tr, max_period=self.max_period)
         return st.kind, st.lyapunov, sizes(tr.dense), half_range(tr.dense)
 
-    def _new_from_classify(self, x) -> tuple[int | None, int]:
+    def _new_from_classify(self, x, saddle_ok: bool) -> tuple[int | None, int]:
         """Classify the motion from x with a tangent run; register what it is."""
         from ..analysis import classify
         from ..integrate import simulate
@@ -310,7 +358,7 @@ class CellEngine:
         st = classify(tr, max_period=self.max_period)
         if st.kind in _PERIODIC and st.period:
             n = int(st.period)
-            label = self._new_periodic(tr.poincare[-n:], n)
+            label = self._new_periodic(tr.poincare[-n:], n, saddle_ok)
             return label, periods
         if st.kind in ("quasi-periodic", "chaotic"):
             # the invariant measure: more section points from the end of the tangent run

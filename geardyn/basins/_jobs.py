@@ -89,6 +89,7 @@ def table(entries, ns: int) -> dict:
         "att_scale": np.array([e.scale for e in entries], dtype=float).reshape(-1, ns),
         "att_lyapunov": np.array([e.lyapunov for e in entries], dtype=float),
         "att_radius": np.array([e.radius for e in entries], dtype=float),
+        "att_stable": np.array([bool(e.stable) for e in entries], dtype=np.int64),
         "att_amplitude": np.array([e.amplitude for e in entries], dtype=float).reshape(-1, ns),
     }
 
@@ -102,6 +103,7 @@ def entries_of(result: TaskResult) -> list[Entry]:
         out.append(Entry(str(a["att_kind"][j]), int(a["att_period"][j]),
                          a["att_points"][j, :k].copy(), a["att_scale"][j].copy(),
                          float(a["att_lyapunov"][j]), radius=float(a["att_radius"][j]),
+                         stable=bool(a["att_stable"][j]),
                          amplitude=a["att_amplitude"][j].copy()))  # fmt: skip
     return out
 

@@ -100,7 +100,8 @@ class Attractor:
 
     def entry(self) -> Entry:
         return Entry(self.kind, self.period or 0, self.points, self.scale, self.lyapunov,
-                     orbit=self.orbit, amplitude=self.amplitude)  # fmt: skip
+                     orbit=self.orbit, stable=self.stable is not False,
+                     amplitude=self.amplitude)  # fmt: skip
 
 
 class _Settings:

@@ -185,3 +185,13 @@ def test_uncertainty_exponent_fig4():
     # a smooth boundary in the grid plane: f(eps) ~ eps (alpha near 1)
     assert 0.6 < u.alpha < 1.3, u
     assert np.all(np.diff(u.fraction) <= 0)
+
+
+def test_results_pickle(fig4):
+    # the paper builds its figures in other processes: results travel pickled
+    import pickle
+
+    b = pickle.loads(pickle.dumps(fig4))
+    assert np.array_equal(b.labels, fig4.labels)
+    a = b.attractors[1]
+    assert b.attractor_of(np.concatenate([a.points] * 3)) == a.index

@@ -22,7 +22,8 @@ from ._engine import FAILED, CellEngine, Entry, Registry
 from ._jobs import CellsJob, entries_of, merge, relabel
 from .measures import UncertaintyExponent, basin_entropy, fit_uncertainty
 
-__all__ = ["Attractor", "Basins", "basins", "resolve_method", "check_axis"]
+__all__ = ["Attractor", "BasinPlan", "Basins", "basin_plan", "basins", "resolve_method",
+           "check_axis"]  # fmt: skip
 
 #: most cells along one grid axis
 MAX_AXIS = 2000
@@ -93,9 +94,9 @@ class Attractor:
         return self.points.min(axis=0), self.points.max(axis=0)
 
     def describe(self) -> str:
-        what = f"period-{self.period} {self.kind}" if self.periodic else self.kind
-        if self.kind == "harmonic":
-            what = "harmonic"
+        """E.g. ``"period-3 subharmonic (45.0 %)"``."""
+        what = {"harmonic": "harmonic", "period-one-nonharmonic": "period-one non-harmonic",
+                "subharmonic": f"period-{self.period} subharmonic"}.get(self.kind, self.kind)
         return f"{what} ({100 * self.fraction:.1f} %)"
 
     def entry(self) -> Entry:
@@ -144,7 +145,9 @@ class Basins:
     fixed: dict
     settings: dict
     stats: dict = field(default_factory=dict)
-    _engine: object = field(default=None, repr=False)
+
+    def __getstate__(self):  # (the cached registry holds a lock; it is rebuilt on demand)
+        return {k: v for k, v in self.__dict__.items() if k != "_reg"}
 
     # -- measures ---------------------------------------------------------------------------
     @property
@@ -480,6 +483,41 @@ def basins(system: GearRotorSystem, omega: float, *, x, y, fixed=None, transient
     not depend on the number of workers; the periods a cell needs can (what was found
     before it).
     """
+    check_bool("progress", progress)
+    plan = basin_plan(system, omega, x=x, y=y, fixed=fixed, transient=transient,
+                      max_periods=max_periods, tol=tol, max_period=max_period, method=method)
+    results, stats = _execute(plan.jobs, plan.engine, store, workers, progress, plan.manifest,
+                              plan.label)  # fmt: skip
+    return plan.finish(results, stats)
+
+
+@dataclass
+class BasinPlan:
+    """The study-engine jobs of a basin computation (one per grid row) and how to turn
+    their results into a :class:`Basins` (``finish(results_by_key, stats)``); used by
+    :func:`basins` and by ``geardyn paper``, whose store keys get ``prefix``."""
+
+    system: GearRotorSystem
+    omega: float
+    axes: tuple
+    fixed: dict
+    settings: dict
+    engine: CellEngine
+    jobs: list
+    manifest: dict
+    label: str
+
+    def finish(self, results: dict, stats: dict | None = None) -> Basins:
+        (xn, xv), (yn, yv) = self.axes
+        ordered = [results[j.key] for j in self.jobs]
+        labels, periods, atts = assemble(self.system, self.omega, self.settings, ordered)
+        return Basins(self.system, self.omega, xn, yn, xv, yv, labels, periods, atts,
+                      self.fixed, self.settings, dict(stats or {}))  # fmt: skip
+
+
+def basin_plan(system, omega, *, x, y, fixed=None, transient=500, max_periods=4000, tol=1e-3,
+               max_period=32, method="auto", prefix: str = "") -> BasinPlan:  # fmt: skip
+    """Validate the arguments of :func:`basins` and make its jobs (nothing runs)."""
     if not isinstance(system, GearRotorSystem):
         raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")
     omega = check_omega("omega", omega)
@@ -490,22 +528,18 @@ def basins(system: GearRotorSystem, omega: float, *, x, y, fixed=None, transient
         raise ParameterError(f"`x` and `y` must be different coordinates (both {xn!r}).")
     fixed = check_fixed(fixed, names, (xn, yn))
     s = check_settings(transient, max_periods, tol, max_period)
-    check_bool("progress", progress)
     s["method"] = resolve_method(system, omega, method)
     engine = CellEngine(system, omega, s["method"], s["transient"], s["max_periods"], s["tol"],
                         s["max_period"])  # fmt: skip
-    jobs = [CellsJob(f"row-{iy:05d}", np.array([_start(system, xn, yn, fixed, a, b)
-                                                for a in xv]), engine, CELL_S * len(xv))
+    jobs = [CellsJob(f"{prefix}row-{iy:05d}", np.array([_start(system, xn, yn, fixed, a, b)
+                                                         for a in xv]), engine,
+                     CELL_S * len(xv))
             for iy, b in enumerate(yv)]  # fmt: skip
     manifest = {"kind": "basins", "omega": omega, "x": [xn, xv.tolist()],
                 "y": [yn, yv.tolist()], "fixed": fixed, "settings": s,
                 "system": system.parameters()}  # fmt: skip
-    results, stats = _execute(jobs, engine, store, workers, progress, manifest,
-                              f"basins {yn} x {xn}")  # fmt: skip
-    ordered = [results[j.key] for j in jobs]
-    labels, periods, atts = assemble(system, omega, s, ordered)
-    return Basins(system, omega, xn, yn, xv, yv, labels, periods, atts, fixed, s, stats,
-                  engine)  # fmt: skip
+    return BasinPlan(system, omega, ((xn, xv), (yn, yv)), fixed, s, engine, jobs, manifest,
+                     f"basins {yn} x {xn}")  # fmt: skip
 
 
 def check_fixed(fixed, names, axes) -> dict:

@@ -16,10 +16,10 @@ import numpy as np
 from .._validate import ParameterError, check_bool, check_finite, check_int, check_omega
 from ..model.system import GearRotorSystem
 from ._engine import FAILED, CellEngine
-from ._jobs import CellsJob
+from ._jobs import CellsJob, merge, relabel
 from .basins import CELL_S, check_settings, number, resolve_method
 
-__all__ = ["AttractorScan", "attractors", "DEFAULT_SPAN"]
+__all__ = ["AttractorScan", "ScanPlan", "attractors", "scan_plan", "DEFAULT_SPAN"]
 
 #: half width of the default start box of every state coordinate (units of b_c, and b_c
 #: per unit dimensionless time for the rates)
@@ -156,6 +156,48 @@ def attractors(system: GearRotorSystem, *, omega, samples: int = 60, box=None, s
     -------
     AttractorScan
     """
+    check_bool("progress", progress)
+    plan = scan_plan(system, omega=omega, samples=samples, box=box, seed=seed,
+                     transient=transient, max_periods=max_periods, tol=tol,
+                     max_period=max_period, method=method)  # fmt: skip
+    results, stats = _scan_execute(plan.jobs, store, workers, progress, plan.manifest)
+    return plan.finish(results, stats)
+
+
+@dataclass
+class ScanPlan:
+    """The jobs of :func:`attractors` (one per frequency) and ``finish(results, stats)``."""
+
+    system: GearRotorSystem
+    omega: np.ndarray
+    samples: int
+    box: dict
+    settings: dict
+    methods: list
+    jobs: list
+    manifest: dict
+
+    def finish(self, results: dict, stats: dict | None = None) -> AttractorScan:
+        s = self.settings
+        per, failed, count = [], [], []
+        for i, j in enumerate(self.jobs):
+            entries, maps = merge([results[j.key]], s["tol"])
+            lab = relabel(results[j.key], maps[0])[None, :]
+            _, atts = number(self.system, self.omega[i], {**s, "method": self.methods[i]},
+                             lab, entries)  # fmt: skip
+            atts.sort(key=lambda a: -a.fraction)
+            for k, a in enumerate(atts):
+                a.index = k
+            per.append(atts)
+            failed.append(float(np.count_nonzero(lab == FAILED)) / self.samples)
+            count.append(len(atts))
+        return AttractorScan(self.system, self.omega, per, np.array(count), np.array(failed),
+                             self.samples, self.box, s, dict(stats or {}))  # fmt: skip
+
+
+def scan_plan(system, *, omega, samples=60, box=None, seed=0, transient=500, max_periods=4000,
+              tol=1e-3, max_period=32, method="auto", prefix: str = "") -> ScanPlan:
+    """Validate the arguments of :func:`attractors` and make its jobs (nothing runs)."""
     if not isinstance(system, GearRotorSystem):
         raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")
     w = np.atleast_1d(np.asarray(omega, dtype=object))
@@ -169,7 +211,6 @@ def attractors(system: GearRotorSystem, *, omega, samples: int = 60, box=None, s
     names = system.state_names
     box = _check_box(box, names)
     s = check_settings(transient, max_periods, tol, max_period)
-    check_bool("progress", progress)
     rng = np.random.default_rng(seed)
     lo = np.array([box[n][0] for n in names])
     hi = np.array([box[n][1] for n in names])
@@ -180,28 +221,12 @@ def attractors(system: GearRotorSystem, *, omega, samples: int = 60, box=None, s
         methods.append(m)
         eng = CellEngine(system, wi, m, s["transient"], s["max_periods"], s["tol"],
                          s["max_period"])  # fmt: skip
-        jobs.append(CellsJob(f"omega-{i:05d}", starts, eng, CELL_S * samples))
+        jobs.append(CellsJob(f"{prefix}omega-{i:05d}", starts, eng, CELL_S * samples))
     s["method"] = methods[0] if len(set(methods)) == 1 else "mixed"
     manifest = {"kind": "attractors", "omega": w.tolist(), "samples": samples, "seed": seed,
                 "box": {k: list(v) for k, v in box.items()}, "settings": s,
                 "system": system.parameters()}  # fmt: skip
-    results, stats = _scan_execute(jobs, store, workers, progress, manifest)
-    from ._jobs import merge, relabel
-
-    per, failed, count = [], [], []
-    for i, j in enumerate(jobs):
-        entries, maps = merge([results[j.key]], s["tol"])
-        lab = relabel(results[j.key], maps[0])[None, :]
-        si = {**s, "method": methods[i]}
-        _, atts = number(system, w[i], si, lab, entries)
-        atts.sort(key=lambda a: -a.fraction)
-        for k, a in enumerate(atts):
-            a.index = k
-        per.append(atts)
-        failed.append(float(np.count_nonzero(lab == FAILED)) / samples)
-        count.append(len(atts))
-    return AttractorScan(system, w, per, np.array(count), np.array(failed), samples, box, s,
-                         stats)  # fmt: skip
+    return ScanPlan(system, w, samples, box, s, methods, jobs, manifest)
 
 
 def _scan_execute(jobs, store, workers, progress, manifest):

@@ -195,3 +195,19 @@ def test_results_pickle(fig4):
     assert np.array_equal(b.labels, fig4.labels)
     a = b.attractors[1]
     assert b.attractor_of(np.concatenate([a.points] * 3)) == a.index
+
+
+def test_paper_section_beyond_the_paper(tmp_path):
+    from geardyn.paper import reproduce
+
+    rep = reproduce(tmp_path / "p", only="basins", quick=True, progress=False)
+    res = rep.results["basins"]
+    assert not res["errors"], res["errors"]
+    verdicts = {k: r.verdict for k, _, r in res["checks"]}
+    assert verdicts["basins-fig4-coexist"] == "agrees"
+    # from rest and from every (p, p_dot) start at 1.1 the Fig. 18 system settles on a
+    # period-one non-harmonic orbit, not the paper's period three (as fig18-1.1 from rest)
+    assert verdicts["basins-fig18-p3"] == "differs"
+    html = (tmp_path / "p" / "report.html").read_text()
+    assert "Beyond the paper" in html and "figures/basins-fig4-1.15.png" in html
+    assert len(res["datasets"]) == 5

@@ -101,13 +101,11 @@ def plot_attractor_scan(scan, observable: str | None = None, axes=None):
             base += a.fraction
         if scan.failed[i]:
             bottom.bar(w[i], scan.failed[i], width=0.8 * dw, bottom=base, color="k")
-    ax2 = bottom.twinx()
-    ax2.step(w, scan.count, where="mid", color="C0", lw=1.2)
-    ax2.set_ylabel("attractors", color="C0")
-    ax2.set_ylim(0, max(1, int(np.max(scan.count, initial=1))) + 0.5)
+    for i in range(len(w)):  # the number of coexisting attractors above each bar
+        bottom.text(w[i], 1.02, str(int(scan.count[i])), ha="center", va="bottom", fontsize=7)
     top.set_ylabel(_LABEL.get(obs, obs)[:-1] + r"_a$" if obs in _LABEL else f"{obs} amplitude")
-    bottom.set_ylabel("basin fraction")
-    bottom.set_ylim(0, 1)
+    bottom.set_ylabel("basin fraction\n(count above)")
+    bottom.set_ylim(0, 1.15)
     bottom.set_xlabel(r"$\Omega_h$")
     hs = [Line2D([], [], marker=m, ls="none", mfc="none", mec="k", label=k)
           for k, m in _KIND_MARK.items()]  # fmt: skip

@@ -155,8 +155,9 @@ def entries() -> list[Entry]:
     if not _ENTRIES:
         from . import sections34 as e3
         from . import sections56 as e5
+        from . import sections_basins as eb  # beyond the paper (issue 16)
 
-        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES)
+        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES + eb.ENTRIES)
     return list(_ENTRIES)
 
 

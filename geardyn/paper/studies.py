@@ -161,6 +161,8 @@ def job_plan(spec: StudySpec, cfg: RunConfig) -> JobPlan:
         job = DescribingFunctionJob(key, spec.system, tuple(spec.omega), n_scan=500,
                                     estimate_s=spec.cost)  # fmt: skip
         return JobPlan(spec, (job,), lambda res: job.load(res[key]))
+    if spec.kind == "plan":  # a job that plans itself (the basins entry, issue 16)
+        return spec.meta["plan"](spec, cfg, key)
     raise ValueError(f"unknown study kind {spec.kind!r}")
 
 

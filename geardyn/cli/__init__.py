@@ -146,3 +146,6 @@ main.add_command(sweep_cmd)
 from .serve_cmd import serve_cmd  # noqa: E402
 
 main.add_command(serve_cmd)
+from .basins_cmd import basins_cmd  # noqa: E402
+
+main.add_command(basins_cmd)

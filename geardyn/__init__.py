@@ -36,8 +36,10 @@ from .integrate import Trajectory as Trajectory
 from .integrate import simulate as simulate
 from .linear import LinearModes as LinearModes
 from .linear import LinearResponse as LinearResponse
+from .linear import ParametricStability as ParametricStability
 from .linear import linear_modes as linear_modes
 from .linear import linear_response as linear_response
+from .linear import parametric_stability as parametric_stability
 from .model import BALL as BALL
 from .model import ROLLER as ROLLER
 from .model import CompiledLaw as CompiledLaw
@@ -68,12 +70,13 @@ __all__ = [
     "BALL", "CLASSES", "MEASURE_NAMES", "ROLLER", "Bifurcation", "BifurcationDiagram",
     "Branch", "CompiledLaw", "ContactRegime", "GearRotorSystem", "GeardynError",
     "HBSolution", "Jump", "LinearModes", "LinearResponse", "LyapunovResult",
-    "MeshStiffness", "MissingScaleError", "ParameterError", "PeriodicOrbit", "PhysicalScale",
-    "Preset",
+    "MeshStiffness", "MissingScaleError", "ParameterError", "ParametricStability",
+    "PeriodicOrbit", "PhysicalScale", "Preset",
     "RegimeMap", "RollingBearing", "SaveAt", "SimulationError", "Spectrum", "Status",
     "SteadyState", "Study", "StudyFileError", "StudyResult", "Sweep", "Trajectory",
     "__version__", "bifurcation_diagram", "classify", "continue_branch", "contact_regimes",
     "linear_modes", "linear_response", "load_study", "lyapunov", "lyapunov_from_jacobians",
-    "measures", "presets", "preset", "regime_map", "run_study", "set_limits", "shoot",
+    "measures", "parametric_stability", "presets", "preset", "regime_map", "run_study",
+    "set_limits", "shoot",
     "simulate", "solve_hb", "spectrum", "sweep",
 ]  # fmt: skip

@@ -155,6 +155,18 @@ def linear_response(
     """
     check_choice("excitation", excitation, EXCITATIONS)
     check_choice("method", method, METHODS)
+    if system.time_varying_stiffness:
+        raise GeardynError(
+            "linear_response needs a constant mesh stiffness (got `mesh_stiffness` = "
+            f"{system.mesh_stiffness.describe()}); the time-periodic system couples the "
+            "harmonics. Use system.replace(mesh_stiffness=None) for the mean stiffness, "
+            "geardyn.parametric_stability for its stability, or geardyn.solve_hb."
+        )
+    if system.multi_harmonic and excitation != "external":
+        raise GeardynError(
+            f"linear_response takes one harmonic; `Fah` must be a scalar (got {system.Fah}). "
+            "Use geardyn.solve_hb (the response of each harmonic superposes)."
+        )
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     if np.any(~np.isfinite(omega)) or np.any(omega <= 0):
         raise GeardynError(f"`omega` must be finite and > 0 (got {omega}).")

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import cmath
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -70,6 +71,9 @@ __all__ = ["run", "applicable", "regimes"]
 
 _COND_LIMIT = 1e8  # eigenbasis condition number above which the closed form is refused
 _SUBDIVISION = 16  # sub-intervals per fastest period
+_ZERO_MODE = 1e-13  # |lambda| below this (times the largest, at least 1): a zero mode
+_RESONANCE = 1e-10  # |i Omega - lambda| below this (times the scale): a resonance, refused
+_GRID_EXP_LIMIT = 600.0  # |Re lambda| T above which exp(-lambda t_s) could overflow
 
 
 # ---------------------------------------------------------------------------------------------
@@ -172,7 +176,7 @@ def _eigen_tables(core: CoreArrays, key: tuple):
         lam[r, :m] = lr[keep]
         A[r], c[r], valid[r], nm[r] = Ar, cr, True, m
         cm[r, :m] = Wr[keep, :] @ cr
-        zero[r, :m] = np.abs(lr[keep]) < 1e-13 * max(1.0, float(np.max(np.abs(lr))))
+        zero[r, :m] = np.abs(lr[keep]) < _ZERO_MODE * max(1.0, float(np.max(np.abs(lr))))
     tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max,
                   nm=nm)  # fmt: skip
     return _remember(_EIG_CACHE, key, (tables, problem))
@@ -206,7 +210,7 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
         den_p = 2j * (1j * w - lam)
         den_m = 2j * (-1j * w - lam)
         active = valid[:, None] & (gm != 0)
-        if not problem and np.any(active & (np.abs(1j * w - lam) < 1e-10 * scale[:, None])):
+        if not problem and np.any(active & (np.abs(1j * w - lam) < _RESONANCE * scale[:, None])):
             problem = (
                 f"excitation frequency {w} coincides with an undamped natural frequency of a "
                 "contact regime"
@@ -318,7 +322,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     # their amplitudes); refused when exp(-lambda t_s) could overflow (|Re lambda| T > 600)
     tj = np.arange(n_sub + 1) * (job.T / n_sub)
     tj[-1] = job.T
-    grid_ok = bool(np.max(np.abs(lam.real)) * job.T < 600.0)
+    grid_ok = bool(np.max(np.abs(lam.real)) * job.T < _GRID_EXP_LIMIT)
     Lg = _exp_table(lam, valid, tj) if grid_ok else np.ones((1, 1, 1), complex)
     Pg = _phasor_table(job.omega_h, job.omega_T, tj)
     # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
@@ -371,7 +375,13 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     td = np.arange(job.n_dense) * (job.T / max(job.n_dense, 1))
     Ld = _exp_table(lam, valid, td) if grid_ok and job.n_dense else np.ones((1, 1, 1), complex)
     Pd = _phasor_table(job.omega_h, job.omega_T, td)
-    out = (Mt, VW, tab["nm"], Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg, Ld, Pd)
+    out = _Tables(
+        Mt=Mt, VW=VW, nm=tab["nm"], Ac=Ac, G=G, Vabs=Vabs, Bt=Bt, Lg=Lg, Lga=Lga, Pg=Pg,
+        Ld=Ld, Pd=Pd, switching=(core.kind == DEADZONE).astype(np.int64),
+        sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64), gap=core.gap, wjet=wjet,
+        n_sub=int(n_sub), grid_ok=grid_ok, om_h=float(job.omega_h), om_T=float(job.omega_T),
+        T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T),
+    )  # fmt: skip
     return _remember(memo, (job.T, job.n_dense), out, 8)
 
 
@@ -393,18 +403,16 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
     ev_i = np.empty((n_log, 3), np.int64)
     counters = np.zeros(5, np.int64)
     jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
-    switching = (core.kind == DEADZONE).astype(np.int64)
-    mirror = _mirror_invariant(core, job.x0)
-    tables = _kernel_tables(core, job, tab)
-    Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, n_sub, grid_ok, Lg, Pg, Ld, Pd = tables
-    status, done, n_logged = _kernel(
-        Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet,
-        switching, core.gap, core.phi_h, core.phi_T,
-        job.omega_h, job.omega_T, job.T, np.ascontiguousarray(job.x0, dtype=np.float64),
-        job.n_transient, job.n_periods, job.n_dense, n_sub, job.max_events, job.chatter,
-        job.tangent, poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg,
-        Ld, Pd, mirror,
+    tabs = _kernel_tables(core, job, tab)
+    ctl = _Control(
+        n_transient=int(job.n_transient), n_periods=int(job.n_periods),
+        n_dense=int(job.n_dense), max_events=int(job.max_events), chatter=int(job.chatter),
+        tangent=bool(job.tangent), mirror=_mirror_invariant(core, job.x0),
     )  # fmt: skip
+    out = _Out(poincare=poincare, dense=dense, final=final, ev_t=ev_t, ev_i=ev_i,
+               counters=counters, jac=jac)  # fmt: skip
+    x0 = np.ascontiguousarray(job.x0, dtype=np.float64)
+    status, done, n_logged = _kernel(tabs, ctl, out, x0)
     return KernelOutput(
         status=status, poincare=poincare, dense=dense, final=final,
         ev_t=ev_t[:n_logged], ev_el=ev_i[:n_logged, 0], ev_from=ev_i[:n_logged, 1],
@@ -419,9 +427,11 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 # (see _conjugate_halves), so every modal loop runs over k < m and the state is
 # x = Re(V_r eta).
 #
-# The tables travel packed, because every array handed to a compiled helper costs a pair of
-# atomic reference-count updates per call (measured: half the kernel time with one array
-# per quantity):
+# The tables travel packed in few arrays, named by the NamedTuples below (_Tables, _Control,
+# _Out, _Work): every array handed to a compiled helper compiled with reference counting
+# costs a pair of atomic updates per call (measured: half the kernel time with one array
+# per quantity), so the kernel and its helpers run with _nrt=False, and the per-interval
+# helpers of the main loop are inlined:
 #   Mt[r, q, k]  complex modal table: q = _LAM lambda_k, _CM the constant of the particular
 #                solution (-c_k / lambda_k; the ramp rate c_k for a zero mode), _BPH/_BMH/
 #                _BPT/_BMT the sinusoid amplitudes b+-h, b+-T, _ZERO 1 for a zero mode;
@@ -449,6 +459,90 @@ _EXPK = _EPH + 1  # exp(lambda_k d) of the tangent propagator
 _JT = _EXPK + 1  # the time of the jet (entry 0)
 _NZ = _JT + 1
 _UA, _VA, _AA, _MA, _UB, _VB, _AB, _MB = range(8)
+
+# tolerances of the kernel (relative to 1 + the scale named)
+_MARGIN = 1e-12  # margin of a range or Taylor bound against a boundary (1 + b)
+_ON_BOUNDARY = 1e-15  # |u - b| below this (1 + b): on the boundary (just switched)
+_TIME_ROUNDOFF = 1e-13  # (1 + T): switches this close happen together; a piece this short
+#                         shrank to round-off in _hidden_crossing (a touch)
+_SAME_TIME = 1e-12  # (1 + T): a root this close to the interval start is at it
+_ROUNDOFF = 2e-16  # round-off of the closed form (relative) in the root finders
+_TAYLOR_SHORT = 1e-3  # |s| wjet below which the jet's Taylor sum is exact to round-off
+_HERMITE_TOL = 1e-9  # convergence of the Hermite-cubic root guess (unit interval)
+
+
+class _Tables(NamedTuple):
+    """What the kernel reads, per system, frequency, period and dense grid (cached by
+    :func:`_kernel_tables`; the layout of the packed arrays is above)."""
+
+    Mt: np.ndarray  # (R, 13, ns) complex modal table
+    VW: np.ndarray  # (R, 2 ns, ns) complex V_r over W_r
+    nm: np.ndarray  # (R,) int64 modes kept per regime
+    Ac: np.ndarray  # (R, ns, ns + 1) the regime matrix A_r and its constant c_r
+    G: np.ndarray  # (2, ns) forcing columns gh, gT (real arithmetic of _rate)
+    Vabs: np.ndarray  # (R, n, ns) |V_r| of the switching rows
+    Bt: np.ndarray  # (R, _B_VL + ns, n) per-regime bounds
+    Lg: np.ndarray  # (R, n_sub + 1, ns) exp(lambda_k t_j) at the grid, or (1, 1, 1)
+    Lga: np.ndarray  # |Lg|
+    Pg: np.ndarray  # (2, n_sub + 1) exp(i Omega t_j) at the grid
+    Ld: np.ndarray  # (R, n_dense, ns) exp(lambda_k t_j) at the dense samples, or (1, 1, 1)
+    Pd: np.ndarray  # (2, n_dense) exp(i Omega t_j) at the dense samples
+    switching: np.ndarray  # (n,) int64 1 for a dead-zone element
+    sw: np.ndarray  # (n_sw,) int64 indices of the switching elements
+    gap: np.ndarray  # (n,) clearance half-widths
+    wjet: float  # fastest rate present (scale of the Taylor expansions)
+    n_sub: int  # bracketing sub-intervals per period
+    grid_ok: bool  # the grid tables exist (no overflow of exp(-lambda t_s))
+    om_h: float  # Omega_h
+    om_T: float  # Omega_T
+    T: float  # forcing period
+    phi_h: float  # phases of the excitations
+    phi_T: float
+
+
+class _Control(NamedTuple):
+    """The job's counts and switches, as the kernel reads them."""
+
+    n_transient: int
+    n_periods: int
+    n_dense: int
+    max_events: int
+    chatter: int
+    tangent: bool
+    mirror: bool  # project on the mirror-invariant subspace (see _mirror_invariant)
+
+
+class _Out(NamedTuple):
+    """Preallocated outputs the kernel writes (the fields of KernelOutput)."""
+
+    poincare: np.ndarray  # (n_periods, ns)
+    dense: np.ndarray  # (n_periods n_dense, ns)
+    final: np.ndarray  # (ns,)
+    ev_t: np.ndarray  # (max_log,)
+    ev_i: np.ndarray  # (max_log, 3) int64 element, zone before, zone after
+    counters: np.ndarray  # (5,) int64 steps, rejected, events, grazings, events kept
+    jac: np.ndarray  # (n_periods or 0, ns, ns)
+
+
+class _Work(NamedTuple):
+    """Work arrays of one run (allocated by :func:`_kernel`)."""
+
+    x: np.ndarray  # (ns,) state at the period start
+    xa: np.ndarray  # (ns,) state at the interval start / a switch
+    xd: np.ndarray  # (ns,) a rate
+    xt: np.ndarray  # (ns,) a state
+    Z: np.ndarray  # (_NZ, ns) complex modal work rows
+    U: np.ndarray  # (8, n) switching-row values at the interval ends
+    C: np.ndarray  # (3, n, ns) complex segment coefficients of u, u', u'' per element
+    Cm: np.ndarray  # (n, ns) and of the bound on the third derivative
+    tmpc: np.ndarray  # (ns, ns) complex
+    tmpr: np.ndarray  # (ns, ns)
+    J: np.ndarray  # (ns, ns) tangent flow of the current period
+    fresh: np.ndarray  # (n,) bool: switched at the interval start
+    th_el: np.ndarray  # (n,) earliest crossing time of each element in an interval
+    side_el: np.ndarray  # (n,) int64 boundary it crosses (0: +b, 1: -b)
+    zone: np.ndarray  # (n,) int64 current zones
+    stk: np.ndarray  # (64, 8) pieces of an interval under test (_hidden_crossing)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -571,7 +665,7 @@ def _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap):
                 ubar += (VW[r, i, k] * Z[_HOM, k]).real
             else:
                 bound += Vabs[r, i, k] * abs(Z[_HOM, k])
-        margin = 1e-12 * (1.0 + gap[i] + abs(ubar))
+        margin = _MARGIN * (1.0 + gap[i] + abs(ubar))
         lo = ubar - bound - margin
         hi = ubar + bound + margin
         if zone[i] == 1 and not lo > gap[i]:
@@ -658,62 +752,45 @@ def _copy(dst, src):
 
 
 @njit(cache=True, nogil=True)
-def _kernel(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T, T, x0,
-            n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent, poincare,
-            dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror):  # fmt: skip
+def _kernel(tab, ctl, out, x0):
     """Allocate the work arrays and run :func:`_integrate`."""
-    n = switching.shape[0]
+    n = tab.switching.shape[0]
     ns = 2 * n
-    x = x0.copy()
-    xa = np.zeros(ns)
-    xd = np.zeros(ns)
-    xt = np.zeros(ns)
-    Z = np.zeros((_NZ, ns), np.complex128)
-    U = np.zeros((8, n))
-    C = np.zeros((3, n, ns), np.complex128)  # segment coefficients of u_i, u_i', u_i''
-    Cm = np.zeros((n, ns))  # and of the |u'''| bound
-    tmpc = np.zeros((ns, ns), np.complex128)
-    tmpr = np.zeros((ns, ns))
-    J = np.eye(ns)
-    fresh = np.zeros(n, np.bool_)
-    th_el = np.full(n, 2.0 * T)  # earliest crossing time of each element in an interval
-    sw = np.flatnonzero(switching)
-    side_el = np.zeros(n, np.int64)
-    zone = np.ones(n, np.int64)
-    stk = np.zeros((64, 8))  # pieces of an interval under test (_hidden_crossing)
-    return _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T,
-                      om_h, om_T, T, x0, n_transient, n_periods, n_dense, n_sub, max_events,
-                      chatter, tangent, poincare, dense, final, ev_t, ev_i, counters, jac,
-                      grid_ok, Lg, Pg, Ld, Pd, mirror, x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr,
-                      J, fresh, th_el, sw, side_el, zone, stk)  # fmt: skip
+    wk = _Work(
+        x=x0.copy(), xa=np.zeros(ns), xd=np.zeros(ns), xt=np.zeros(ns),
+        Z=np.zeros((_NZ, ns), np.complex128), U=np.zeros((8, n)),
+        C=np.zeros((3, n, ns), np.complex128), Cm=np.zeros((n, ns)),
+        tmpc=np.zeros((ns, ns), np.complex128), tmpr=np.zeros((ns, ns)), J=np.eye(ns),
+        fresh=np.zeros(n, np.bool_), th_el=np.full(n, 2.0 * tab.T),
+        side_el=np.zeros(n, np.int64), zone=np.ones(n, np.int64), stk=np.zeros((64, 8)),
+    )  # fmt: skip
+    return _integrate(tab, ctl, out, wk)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, phi_T, om_h, om_T,
-               T, x0, n_transient, n_periods, n_dense, n_sub, max_events, chatter, tangent,
-               poincare, dense, final, ev_t, ev_i, counters, jac, grid_ok, Lg, Pg, Ld, Pd, mirror,
-               x, xa, xd, xt, Z, U, C, Cm, tmpc, tmpr, J, fresh, th_el, sw, side_el,
-               zone, stk):  # fmt: skip
+def _integrate(tab, ctl, out, wk):
     """The event-driven integration, on work arrays allocated by :func:`_kernel`.
+
+    Each forcing period: the segment of the current regime (carried over, or formed from x
+    at the period start), then the bracketing grid of ``n_sub`` sub-intervals, each step
+    (1) the values at its start (:func:`_interval_start`), (2) the grid skip
+    (:func:`_grid_skip`), (3) the values at its end (:func:`_interval_end`), (4) the
+    earliest crossing of every element (:func:`_earliest_crossing`), then either the advance
+    to the next grid point (:func:`_advance`) or the switches at the crossing
+    (:func:`_switches`); finally the period end (:func:`_period_end`). The helpers are
+    inlined (``inline="always"``), so this is the same machine code as one loop.
 
     Compiled without Numba's reference counting (``_nrt=False``: nothing here creates an
     array, slices are written out as loops), which otherwise costs two atomic updates for
     every array a call or a loop touches, a sixth of the run time. Its helpers likewise.
     """
-    n = switching.shape[0]
-    ns = 2 * n
-    n_sw = sw.shape[0]  # (sw is indexed, never iterated)
-    # initial zones
-    for i in range(n):
-        if switching[i]:
-            u, v = x[i], x[n + i]
-            if u > gap[i] or (u == gap[i] and v > 0.0):
-                zone[i] = 1
-            elif u < -gap[i] or (u == -gap[i] and v < 0.0):
-                zone[i] = -1
-            else:
-                zone[i] = 0
-    n_total = n_transient + n_periods
+    T = tab.T
+    n_sub = tab.n_sub
+    n_dense = ctl.n_dense
+    Z = wk.Z
+    counters = out.counters
+    _initial_zones(tab, wk)
+    n_total = ctl.n_transient + ctl.n_periods
     theta_h = 0.0
     theta_T = 0.0
     n_events = 0
@@ -725,47 +802,37 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
     safe = False
     ev_period = 0  # switches in the current (at its start: the previous) period
     for kp in range(n_total):
-        kept = kp - n_transient
-        psi_h = theta_h + phi_h
-        psi_T = theta_T + phi_T
+        kept = kp - ctl.n_transient
+        psi_h = theta_h + tab.phi_h
+        psi_T = theta_T + tab.phi_T
         if kept >= 0:
-            for i in range(ns):
-                poincare[kept, i] = x[i]
-            if n_dense > 0:
-                for i in range(ns):
-                    dense[kept * n_dense, i] = x[i]
-            if tangent:
-                for i in range(ns):
-                    for jj in range(ns):
-                        J[i, jj] = 1.0 if i == jj else 0.0
+            _store_period_start(ctl, out, wk, kept)
         nd = 1  # next dense sample of this period (sample 0 is the period start)
         if kept < 0:
             nd = n_dense
-        r = 0
-        for i in range(n):
-            r += (zone[i] + 1) * 3**i
-        m = nm[r]
+        r = _regime(wk.zone)
+        m = tab.nm[r]
         tau_s = 0.0
         eph = cmath.exp(1j * psi_h)
         epT = cmath.exp(1j * psi_T)
         if restart:
-            _start_segment(r, m, 0.0, x, Mt, VW, Z, eph, epT)
+            _start_segment(r, m, 0.0, wk.x, tab.Mt, tab.VW, Z, eph, epT)
             safe = False
             ev_period = 0
         if not safe and ev_period == 0:
             # (a safe segment carried over stays safe, as its bound only shrinks; after a
             # period with switches the bound of the last switch is recent enough)
-            safe = _no_crossing(r, m, Z, Mt, VW, Vabs, Bt, switching, zone, gap)
-        if grid_ok:
+            safe = _no_crossing(r, m, Z, tab.Mt, tab.VW, tab.Vabs, tab.Bt, tab.switching,
+                                wk.zone, tab.gap)  # fmt: skip
+        if tab.grid_ok:
             for k in range(m):
                 Z[_HOMG, k] = Z[_HOM, k]  # segment starts at 0: exp(-lambda 0) = 1
         Eh_a = eph  # excitation phasors at ta
         ET_a = epT
         ta = 0.0
-        for i in range(ns):
-            xa[i] = x[i]
-        for i in range(n):
-            fresh[i] = False  # True for elements that switched at ta (function zero there)
+        _copy(wk.xa, wk.x)
+        for i in range(wk.fresh.shape[0]):
+            wk.fresh[i] = False  # True for elements that switched at ta (function zero there)
         ev_period = 0
         a_valid = False
         seg_new = True
@@ -773,348 +840,510 @@ def _integrate(Mt, VW, nm, Ac, G, Vabs, Bt, Lga, wjet, switching, gap, phi_h, ph
         while j < n_sub:
             if safe:
                 # no boundary reachable in this regime: jump to the end of the period
-                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd,
-                                  eph, epT, grid_ok, om_h, psi_h, om_T, psi_T, xt,
-                                  dense)  # fmt: skip
+                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, tab.Mt, tab.VW, Z,
+                                  tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok, tab.om_h,
+                                  psi_h, tab.om_T, psi_T, wk.xt, out.dense)  # fmt: skip
                 counters[0] += 1
                 break
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
-                if not grid_ok:
-                    _rate(r, xa, Ac, G, Eh_a.imag, ET_a.imag, xd)
-                for i in range(n):
-                    U[_UA, i] = xa[i]
-                    U[_VA, i] = xa[n + i]
-                    if not switching[i]:
-                        continue
-                    if grid_ok:  # u_i'' at ta from the switching row (the segment starts at ta)
-                        a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh_a).real
-                             + (Mt[r, _PAT, i] * ET_a).real)  # fmt: skip
-                        for k in range(m):
-                            a += (VW[r, n + i, k] * Mt[r, _LAM, k] * Z[_HOM, k]).real
-                        U[_AA, i] = a
-                    else:
-                        U[_AA, i] = xd[n + i]
-                    b = Bt[r, 4, i]  # bound on |u'''| from here on
-                    for k in range(m):
-                        b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
-                    U[_MA, i] = b
-                if grid_ok and seg_new:  # coefficients of the switching rows in this segment
-                    for q in range(n_sw):  # (the switching elements)
-                        i = sw[q]
-                        for k in range(m):
-                            hg = Z[_HOMG, k]
-                            C[0, i, k] = VW[r, i, k] * hg
-                            C[1, i, k] = VW[r, n + i, k] * hg
-                            C[2, i, k] = VW[r, n + i, k] * Mt[r, _LAM, k] * hg
-                            Cm[i, k] = Bt[r, _B_VL + k, i] * abs(hg)
+                _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new)
+                if tab.grid_ok:
                     seg_new = False
                 a_valid = True
             # next grid point: j + 1, or further when no boundary can be reached before it
-            jt = j + 1
-            skipping = False
-            if grid_ok and Bt[r, 3, 0] != 0.0:
-                # Taylor with remainder: u(ta + x) = u + u' x + u'' x^2 / 2 + R, |R| <= M x^3 / 6
-                # with M >= |u'''| for all later times of the segment (U[_MA]); _side_bound
-                # turns that into a bound for every x <= D on each side. The grid points
-                # before the first D that fails need no bracketing (most of a free flight or
-                # a contact).
-                jn = j
-                while jn < n_sub:
-                    D = (jn + 1) * dt_sub - ta
-                    ok = True
-                    for q in range(n_sw):  # (the switching elements)
-                        i = sw[q]
-                        u, v, a, M3 = U[_UA, i], U[_VA, i], U[_AA, i], U[_MA, i]
-                        margin = 1e-12 * (1.0 + gap[i])
-                        if zone[i] != -1:  # stays above -b (zone 0) or +b (zone 1)
-                            b_lo = -gap[i] if zone[i] == 0 else gap[i]
-                            ok = _side_bound(u - b_lo, v, a, M3, D)[0] > margin
-                        if ok and zone[i] != 1:  # stays below +b (zone 0) or -b (zone -1)
-                            b_hi = gap[i] if zone[i] == 0 else -gap[i]
-                            ok = _side_bound(b_hi - u, -v, -a, M3, D)[0] > margin
-                        if not ok:
-                            break
-                    if not ok:
-                        break
-                    jn += 1
-                if jn > j:
-                    jt = jn
-                    skipping = True
+            jt, skipping = _grid_skip(tab, wk, r, j, ta, dt_sub)
             tb = jt * dt_sub
             if jt == n_sub:
                 tb = T
-            if grid_ok:
-                # (u, u', u'') of the switching coordinates at grid point jt, and the bound on
-                # |u'''| after it: physical rows of the particular solution plus the segment's
-                # coefficients C times the tabulated exp(lambda t_j), no exponential and no
-                # modal state. Written out here, not in a helper: each array handed to a
-                # compiled call costs atomic reference counting.
-                Eh = Pg[0, jt] * eph
-                ET = Pg[1, jt] * epT
-                for q in range(n_sw):  # (the switching elements)
-                    i = sw[q]
-                    u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
-                         + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
-                    v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
-                         + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
-                    a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh).real
-                         + (Mt[r, _PAT, i] * ET).real)  # fmt: skip
-                    b = Bt[r, 4, i]
-                    for k in range(m):
-                        L = Lg[r, jt, k]
-                        u += (C[0, i, k] * L).real
-                        v += (C[1, i, k] * L).real
-                        a += (C[2, i, k] * L).real
-                        b += Cm[i, k] * Lga[r, jt, k]
-                    U[_UB, i] = u
-                    U[_VB, i] = v
-                    U[_AB, i] = a
-                    U[_MB, i] = b
-            else:
-                _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
-                _rate(r, xt, Ac, G, math.sin(om_h * tb + psi_h), math.sin(om_T * tb + psi_T),
-                      xd)  # fmt: skip
-                for i in range(n):
-                    U[_UB, i] = xt[i]
-                    U[_VB, i] = xt[n + i]
-                    U[_AB, i] = xd[n + i]
-            # --- earliest crossing of every element in (ta, tb] ------------------------------
-            t_hit = 2.0 * T
-            t_eta = 3.0 * T  # time at which Z[_EHIT] holds the modal state (none yet)
-            for q in range(n_sw):
-                i = sw[q]
-                th_el[i] = 2.0 * T
-                if skipping:
-                    continue
-                for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
-                    if zone[i] == 1 and side == 1:
-                        continue
-                    if zone[i] == -1 and side == 0:
-                        continue
-                    off = gap[i] if side == 0 else -gap[i]
-                    g0 = U[_UA, i] - off
-                    g1 = U[_UB, i] - off
-                    v0 = U[_VA, i]
-                    v1 = U[_VB, i]
-                    if abs(g0) <= 1e-15 * (1.0 + gap[i]):
-                        # on the boundary (just switched, or two elements switched together):
-                        # the side the motion goes to is given by the rates
-                        s0 = _sign_with_rate(0.0, v0, U[_AA, i])
-                        if v0 == 0.0:
-                            v0 = s0
-                    else:
-                        s0 = 1.0 if g0 > 0.0 else -1.0
-                    inside = -1.0 if (side == 0) == (zone[i] == 0) else 1.0
-                    if s0 != inside and not fresh[i]:
-                        # leaving its zone now, or already past the boundary by round-off
-                        # (it crossed together with an element that switched at ta, and the
-                        # two roots differ in the last bits): switch at ta
-                        th_el[i] = ta
-                        side_el[i] = side
-                        t_hit = ta
-                        continue
-                    lo = ta
-                    hi = tb
-                    a_lo = U[_AA, i]  # u'' at the bracket ends
-                    a_hi = U[_AB, i]
-                    found = False
-                    if s0 * g1 <= 0.0:
-                        found = True
-                    elif grid_ok and Bt[r, 3, 0] != 0.0:
-                        # same sign at both ends: a double crossing or a touch inside is ruled
-                        # out, or bracketed, rigorously (Taylor bounds with the |u'''| bound,
-                        # which needs Re lambda <= 0 in the regime)
-                        gh0 = 0.0 if abs(g0) <= 1e-15 * (1.0 + gap[i]) else g0  # (on it)
-                        st = _hidden_crossing(r, m, i, off, s0, ta, gh0, v0, U[_AA, i], tb, g1,
-                                              v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
-                                              om_h, psi_h, om_T, psi_T, stk)  # fmt: skip
-                        if st == 1:
-                            lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
-                            hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
-                            found = True
-                        elif st == 2:
-                            counters[3] += 1  # a touch of the boundary within round-off
-                    else:
-                        # same sign: an extremum (sign change of u') may cross and return.
-                        # With u'(te) = 0 inside, |g(te) - g(end)| <= M d^2 / 2 from the
-                        # nearer end (d <= h/2), so a crossing needs min|g_end| <= M h^2 / 8,
-                        # M = max|u''| on the interval. M is bounded by the sum of the end
-                        # values (h is 1/16 of the fastest period: u'' cannot vanish at both
-                        # ends and peak between); a factor 2 of safety on top. (Used only
-                        # where the |u'''| bound is not formed or does not hold.)
-                        reach = (abs(U[_AA, i]) + abs(U[_AB, i])) * (tb - ta) ** 2 / 4.0
-                        if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
-                            t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
-                            te = _root_rate(r, m, i, ta, tb, v0, t0, tau_s, Mt, VW, Z, om_h,
-                                            psi_h, om_T, psi_T)  # fmt: skip
-                            _state(r, m, te, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
-                            if s0 * (xt[i] - off) < 0.0:
-                                hi = te
-                                g1 = xt[i] - off
-                                v1 = 0.0
-                                found = True
-                    if not found:
-                        continue
-                    for _ in range(8):
-                        if abs(g0) <= 1e-15 * (1.0 + gap[i]):
-                            # on the boundary at lo: iterate from the far end, away from it
-                            t0 = hi
-                        else:
-                            t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
-                        th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW,
-                                                   Z, om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
-                        if not (grid_ok and Bt[r, 3, 0] != 0.0):
-                            break
-                        # the root is the earliest if g is strictly monotone on the bracket
-                        # (Taylor bounds on -s0 g' from both ends, |g'''| <= M), else if
-                        # (lo, th) has no sign change either (the rigorous test up to th)
-                        D = 0.5 * (hi - lo)
-                        M3 = U[_MA, i]
-                        w0 = -s0 * v0 + D * min(0.0, -s0 * a_lo) - M3 * D * D * 0.5
-                        w1 = -s0 * v1 + D * min(0.0, s0 * a_hi) - M3 * D * D * 0.5
-                        if (w0 > 0.0 and w1 > 0.0) or th - lo <= 1e-12 * (1.0 + T):
-                            break
-                        vt, at_ = _rates_at(r, m, i, th, Z, VW)
-                        st = _hidden_crossing(r, m, i, off, s0, lo, g0, v0, a_lo, th, 0.0, vt,
-                                              at_, M3, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T,
-                                              psi_T, stk)  # fmt: skip
-                        if st != 1:
-                            if st == 2:
-                                counters[3] += 1  # a touch before the crossing: no switch
-                            # (the root's jet in Z was overwritten: recompute the state)
-                            th, have_eta = _root_value(r, m, i, off, lo, hi, s0, th, tau_s, Mt,
-                                                       VW, Z, om_h, psi_h, om_T, psi_T,
-                                                       wjet)  # fmt: skip
-                            break
-                        lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
-                        hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
-                    if th - ta <= 1e-12 * (1.0 + T):
-                        if fresh[i]:
-                            counters[3] += 1  # grazing re-touch of the boundary just left
-                            continue
-                        th = ta  # crossing now (it missed a simultaneous switch by round-off)
-                        have_eta = False
-                    if th < th_el[i]:
-                        th_el[i] = th
-                        side_el[i] = side
-                        if have_eta and th < t_eta:
-                            t_eta = th
-                            for k in range(m):
-                                Z[_EHIT, k] = Z[_EROOT, k]
-                            Eh_hit = Z[_EPH, 0]
-                            ET_hit = Z[_EPH, 1]
-                if th_el[i] < t_hit:
-                    t_hit = th_el[i]
+            _interval_end(tab, wk, r, m, jt, tb, tau_s, eph, epT, psi_h, psi_T)
+            t_hit, t_eta, Eh_hit, ET_hit = _earliest_crossing(
+                tab, wk, counters, r, m, ta, tb, skipping, tau_s, psi_h, psi_T, Eh_hit, ET_hit
+            )
             # dense samples of the current segment up to the switch (or the grid point)
             if nd < n_dense:
-                nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z,
-                                  Bt, Ld, Pd, eph, epT, grid_ok, om_h, psi_h, om_T, psi_T, xt,
-                                  dense)  # fmt: skip
+                nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, tab.Mt,
+                                  tab.VW, Z, tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok,
+                                  tab.om_h, psi_h, tab.om_T, psi_T, wk.xt,
+                                  out.dense)  # fmt: skip
             if t_hit > T:
                 # no switch: advance to the next grid point
-                for q in range(n_sw):
-                    i = sw[q]
-                    U[_UA, i] = U[_UB, i]
-                    U[_VA, i] = U[_VB, i]
-                    U[_AA, i] = U[_AB, i]
-                    U[_MA, i] = U[_MB, i]
-                    fresh[i] = False
-                    if not abs(U[_UB, i]) <= RUNAWAY_LIMIT:  # also catches NaN
-                        _state(r, m, tb, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, final)
-                        return RUNAWAY, max(kept, 0), n_log
+                if not _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, out.final):
+                    return RUNAWAY, max(kept, 0), n_log
                 a_valid = True
                 counters[0] += 1
                 ta = tb
                 j = jt
                 continue
-            # --- switches at t_hit (all elements crossing within round-off of it) ------------
-            at_root = t_eta == t_hit
-            if at_root:  # the root finder's Taylor sum gave the modal state there
-                _to_state(r, m, VW, Z, _EHIT, xa)
-            else:
-                _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
-            if tangent and kept >= 0:
-                _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, Z, J, tmpc, tmpr)
-            if mirror:
-                # on the mirror subspace the two bearings switch together, on mirrored sides
-                tol = t_hit + 1e-13 * (1.0 + T)
-                if th_el[0] <= tol and th_el[1] > tol:
-                    th_el[1] = t_hit
-                    side_el[1] = 1 - side_el[0]
-                elif th_el[1] <= tol and th_el[0] > tol:
-                    th_el[0] = t_hit
-                    side_el[0] = 1 - side_el[1]
-            for e in range(n):
-                fresh[e] = False
-                if th_el[e] > t_hit + 1e-13 * (1.0 + T):
-                    continue
-                side = side_el[e]
-                xa[e] = gap[e] if side == 0 else -gap[e]
-                old = zone[e]
-                new = (1 if side == 0 else -1) if old == 0 else 0
-                zone[e] = new
-                fresh[e] = True
-                counters[2] += 1
-                n_events += 1
-                ev_period += 1
-                if kept >= 0:
-                    counters[4] += 1
-                    if n_log < ev_t.shape[0]:
-                        ev_t[n_log] = kp * T + t_hit
-                        ev_i[n_log, 0] = e
-                        ev_i[n_log, 1] = old
-                        ev_i[n_log, 2] = new
-                        n_log += 1
-            if mirror:
-                _project_mirror(xa)
-            r = 0
-            for i in range(n):
-                r += (zone[i] + 1) * 3**i
-            m = nm[r]
+            status, r, n_events, ev_period, n_log, Eh_a, ET_a = _switches(
+                tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi_T, Eh_hit,
+                ET_hit, n_events, ev_period, n_log,
+            )  # fmt: skip
+            m = tab.nm[r]
             ta = t_hit
             tau_s = t_hit
             a_valid = False
             seg_new = True
-            if at_root:  # (and the phasors)
-                Eh_a = Eh_hit
-                ET_a = ET_hit
-            else:
-                Eh_a, ET_a = _phasors(ta, om_h, psi_h, om_T, psi_T)
-            _start_segment(r, m, ta, xa, Mt, VW, Z, Eh_a, ET_a)
-            if grid_ok:
-                for k in range(m):
-                    Z[_HOMG, k] = Z[_HOM, k] * cmath.exp(-Mt[r, _LAM, k] * ta)
             # the range bound is checked at the start of the next period without switches
             # (a period late at worst): right after a switch it holds hardly ever
             safe = False
-            if n_events >= max_events:
-                _copy(final, xa)
-                return MAX_EVENTS, max(kept, 0), n_log
-            if ev_period > chatter:
-                _copy(final, xa)
-                return CHATTER, max(kept, 0), n_log
-        # end of period: state at T, and the segment carried into the next period
-        _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, Lg, Pg,
-                     eph, epT, xa)  # fmt: skip
+            if status != SUCCESS:
+                return status, max(kept, 0), n_log
+        if not _period_end(tab, ctl, out, wk, kept, r, m, tau_s, eph, epT, psi_h, psi_T):
+            return RUNAWAY, max(kept, 0), n_log
+        restart = ctl.mirror  # the projection moved x off the carried segment
+        theta_h = np.fmod(theta_h + tab.om_h * T, 2.0 * math.pi)
+        theta_T = np.fmod(theta_T + tab.om_T * T, 2.0 * math.pi)
+    _copy(out.final, wk.x)
+    return SUCCESS, ctl.n_periods, n_log
+
+
+# --- period start ----------------------------------------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _regime(zone):
+    """Regime number sum_i (z_i + 1) 3^i of the zones."""
+    r = 0
+    for i in range(zone.shape[0]):
+        r += (zone[i] + 1) * 3**i
+    return r
+
+
+@njit(inline="always", nogil=True, _nrt=False)
+def _initial_zones(tab, wk):
+    """Zones of the switching elements at x0 (a state on a boundary goes the way it moves)."""
+    x, gap, zone = wk.x, tab.gap, wk.zone
+    n = zone.shape[0]
+    for i in range(n):
+        if tab.switching[i]:
+            u, v = x[i], x[n + i]
+            if u > gap[i] or (u == gap[i] and v > 0.0):
+                zone[i] = 1
+            elif u < -gap[i] or (u == -gap[i] and v < 0.0):
+                zone[i] = -1
+            else:
+                zone[i] = 0
+
+
+@njit(inline="always", nogil=True, _nrt=False)
+def _store_period_start(ctl, out, wk, kept):
+    """Poincare sample and dense sample 0 of kept period ``kept``; tangent flow reset."""
+    x = wk.x
+    ns = x.shape[0]
+    for i in range(ns):
+        out.poincare[kept, i] = x[i]
+    if ctl.n_dense > 0:
         for i in range(ns):
-            if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
-                _copy(final, xa)
-                return RUNAWAY, max(kept, 0), n_log
-        restart = False
-        if mirror:
-            _project_mirror(xa)
-            restart = True  # the projection moved x off the carried segment
+            out.dense[kept * ctl.n_dense, i] = x[i]
+    if ctl.tangent:
+        J = wk.J
         for i in range(ns):
-            x[i] = xa[i]
-        if tangent and kept >= 0:
-            _propagate_tangent(r, m, T - tau_s, Mt, VW, Z, J, tmpc, tmpr)
-            for i in range(ns):
-                for jj in range(ns):
-                    jac[kept, i, jj] = J[i, jj]
-        theta_h = np.fmod(theta_h + om_h * T, 2.0 * math.pi)
-        theta_T = np.fmod(theta_T + om_T * T, 2.0 * math.pi)
-    _copy(final, x)
-    return SUCCESS, n_periods, n_log
+            for jj in range(ns):
+                J[i, jj] = 1.0 if i == jj else 0.0
+
+
+# --- values at the interval start ------------------------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new):
+    """U[_UA.._MA] at ta from the state xa (and, for a new segment, its coefficients C)."""
+    xa, xd, U, Z, Mt, VW, Bt = wk.xa, wk.xd, wk.U, wk.Z, tab.Mt, tab.VW, tab.Bt
+    n = U.shape[1]
+    if not tab.grid_ok:
+        _rate(r, xa, tab.Ac, tab.G, Eh_a.imag, ET_a.imag, xd)
+    for i in range(n):
+        U[_UA, i] = xa[i]
+        U[_VA, i] = xa[n + i]
+        if not tab.switching[i]:
+            continue
+        if tab.grid_ok:  # u_i'' at ta from the switching row (the segment starts at ta)
+            a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh_a).real
+                 + (Mt[r, _PAT, i] * ET_a).real)  # fmt: skip
+            for k in range(m):
+                a += (VW[r, n + i, k] * Mt[r, _LAM, k] * Z[_HOM, k]).real
+            U[_AA, i] = a
+        else:
+            U[_AA, i] = xd[n + i]
+        b = Bt[r, 4, i]  # bound on |u'''| from here on
+        for k in range(m):
+            b += Bt[r, _B_VL + k, i] * abs(Z[_HOM, k])
+        U[_MA, i] = b
+    if tab.grid_ok and seg_new:  # coefficients of the switching rows in this segment
+        C, Cm, sw = wk.C, wk.Cm, tab.sw
+        for q in range(sw.shape[0]):  # (the switching elements)
+            i = sw[q]
+            for k in range(m):
+                hg = Z[_HOMG, k]
+                C[0, i, k] = VW[r, i, k] * hg
+                C[1, i, k] = VW[r, n + i, k] * hg
+                C[2, i, k] = VW[r, n + i, k] * Mt[r, _LAM, k] * hg
+                Cm[i, k] = Bt[r, _B_VL + k, i] * abs(hg)
+
+
+# --- grid skip -------------------------------------------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _grid_skip(tab, wk, r, j, ta, dt_sub):
+    """(jt, skipping): the next grid point to evaluate, past those no boundary can reach.
+
+    Taylor with remainder: u(ta + x) = u + u' x + u'' x^2 / 2 + R, |R| <= M x^3 / 6 with
+    M >= |u'''| for all later times of the segment (U[_MA]); _side_bound turns that into a
+    bound for every x <= D on each side. The grid points before the first D that fails need
+    no bracketing (most of a free flight or a contact).
+    """
+    jt = j + 1
+    skipping = False
+    if tab.grid_ok and tab.Bt[r, 3, 0] != 0.0:
+        U, zone, gap, sw = wk.U, wk.zone, tab.gap, tab.sw
+        n_sub = tab.n_sub
+        jn = j
+        while jn < n_sub:
+            D = (jn + 1) * dt_sub - ta
+            ok = True
+            for q in range(sw.shape[0]):  # (the switching elements)
+                i = sw[q]
+                u, v, a, M3 = U[_UA, i], U[_VA, i], U[_AA, i], U[_MA, i]
+                margin = _MARGIN * (1.0 + gap[i])
+                if zone[i] != -1:  # stays above -b (zone 0) or +b (zone 1)
+                    b_lo = -gap[i] if zone[i] == 0 else gap[i]
+                    ok = _side_bound(u - b_lo, v, a, M3, D)[0] > margin
+                if ok and zone[i] != 1:  # stays below +b (zone 0) or -b (zone -1)
+                    b_hi = gap[i] if zone[i] == 0 else -gap[i]
+                    ok = _side_bound(b_hi - u, -v, -a, M3, D)[0] > margin
+                if not ok:
+                    break
+            if not ok:
+                break
+            jn += 1
+        if jn > j:
+            jt = jn
+            skipping = True
+    return jt, skipping
+
+
+# --- values at the interval end --------------------------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _interval_end(tab, wk, r, m, jt, tb, tau_s, eph, epT, psi_h, psi_T):
+    """U[_UB.._MB] at grid point jt (time tb).
+
+    (u, u', u'') of the switching coordinates and the bound on |u'''| after it: physical
+    rows of the particular solution plus the segment's coefficients C times the tabulated
+    exp(lambda t_j), no exponential and no modal state. Without the grid tables: the state
+    from the closed form.
+    """
+    U, Mt, Bt = wk.U, tab.Mt, tab.Bt
+    if tab.grid_ok:
+        C, Cm, Lg, Lga, sw = wk.C, wk.Cm, tab.Lg, tab.Lga, tab.sw
+        Eh = tab.Pg[0, jt] * eph
+        ET = tab.Pg[1, jt] * epT
+        for q in range(sw.shape[0]):  # (the switching elements)
+            i = sw[q]
+            u = (Bt[r, 0, i] + Bt[r, _B_RU, i] * tb + (Mt[r, _PUH, i] * Eh).real
+                 + (Mt[r, _PUT, i] * ET).real)  # fmt: skip
+            v = (Bt[r, _B_CV, i] + Bt[r, _B_RV, i] * tb + (Mt[r, _PVH, i] * Eh).real
+                 + (Mt[r, _PVT, i] * ET).real)  # fmt: skip
+            a = (Bt[r, _B_RV, i] + (Mt[r, _PAH, i] * Eh).real
+                 + (Mt[r, _PAT, i] * ET).real)  # fmt: skip
+            b = Bt[r, 4, i]
+            for k in range(m):
+                L = Lg[r, jt, k]
+                u += (C[0, i, k] * L).real
+                v += (C[1, i, k] * L).real
+                a += (C[2, i, k] * L).real
+                b += Cm[i, k] * Lga[r, jt, k]
+            U[_UB, i] = u
+            U[_VB, i] = v
+            U[_AB, i] = a
+            U[_MB, i] = b
+    else:
+        xt, xd = wk.xt, wk.xd
+        om_h, om_T = tab.om_h, tab.om_T
+        _state(r, m, tb, tau_s, Mt, tab.VW, wk.Z, om_h, psi_h, om_T, psi_T, xt)
+        _rate(r, xt, tab.Ac, tab.G, math.sin(om_h * tb + psi_h), math.sin(om_T * tb + psi_T),
+              xd)  # fmt: skip
+        n = U.shape[1]
+        for i in range(n):
+            U[_UB, i] = xt[i]
+            U[_VB, i] = xt[n + i]
+            U[_AB, i] = xd[n + i]
+
+
+_NONE, _LEAVING, _ROOT = 0, 1, 2  # outcomes of _crossing
+
+
+# --- brackets: earliest crossing of every element in (ta, tb] --------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _earliest_crossing(tab, wk, counters, r, m, ta, tb, skipping, tau_s, psi_h, psi_T, Eh_hit,
+                       ET_hit):  # fmt: skip
+    """(t_hit, t_eta, Eh_hit, ET_hit): the earliest switch in (ta, tb] (2T when none).
+
+    Per switching element, th_el / side_el get its earliest crossing and the boundary
+    crossed; t_eta is the time at which Z[_EHIT] holds the modal state from the root
+    finder's Taylor sum (3T when none), Eh_hit, ET_hit the phasors there.
+    """
+    T = tab.T
+    th_el, side_el, sw, Z = wk.th_el, wk.side_el, tab.sw, wk.Z
+    t_hit = 2.0 * T
+    t_eta = 3.0 * T  # time at which Z[_EHIT] holds the modal state (none yet)
+    for q in range(sw.shape[0]):
+        i = sw[q]
+        th_el[i] = 2.0 * T
+        if skipping:
+            continue
+        for side in range(2):  # 0: boundary +b (u - b), 1: boundary -b (u + b)
+            if wk.zone[i] == 1 and side == 1:
+                continue
+            if wk.zone[i] == -1 and side == 0:
+                continue
+            what, th, have_eta = _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s,
+                                           psi_h, psi_T)  # fmt: skip
+            if what == _LEAVING:
+                th_el[i] = ta
+                side_el[i] = side
+                t_hit = ta
+            elif what == _ROOT and th < th_el[i]:
+                th_el[i] = th
+                side_el[i] = side
+                if have_eta and th < t_eta:
+                    t_eta = th
+                    for k in range(m):
+                        Z[_EHIT, k] = Z[_EROOT, k]
+                    Eh_hit = Z[_EPH, 0]
+                    ET_hit = Z[_EPH, 1]
+        if th_el[i] < t_hit:
+            t_hit = th_el[i]
+    return t_hit, t_eta, Eh_hit, ET_hit
+
+
+@njit(inline="always", nogil=True, _nrt=False)
+def _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s, psi_h, psi_T):
+    """(what, th, have_eta): the earliest crossing of boundary ``side`` by element i.
+
+    ``what`` is _NONE (no crossing in (ta, tb]), _LEAVING (leaving its zone at ta) or _ROOT
+    (a crossing at th; have_eta when the root finder left the modal state in Z[_EROOT]).
+    """
+    U, gap, Mt, VW, Z, stk = wk.U, tab.gap, tab.Mt, tab.VW, wk.Z, wk.stk
+    T, wjet, om_h, om_T = tab.T, tab.wjet, tab.om_h, tab.om_T
+    rigorous = tab.grid_ok and tab.Bt[r, 3, 0] != 0.0  # the |u'''| bound holds
+    off = gap[i] if side == 0 else -gap[i]
+    g0 = U[_UA, i] - off
+    g1 = U[_UB, i] - off
+    v0 = U[_VA, i]
+    v1 = U[_VB, i]
+    on_boundary = _ON_BOUNDARY * (1.0 + gap[i])
+    if abs(g0) <= on_boundary:
+        # on the boundary (just switched, or two elements switched together):
+        # the side the motion goes to is given by the rates
+        s0 = _sign_with_rate(0.0, v0, U[_AA, i])
+        if v0 == 0.0:
+            v0 = s0
+    else:
+        s0 = 1.0 if g0 > 0.0 else -1.0
+    inside = -1.0 if (side == 0) == (wk.zone[i] == 0) else 1.0
+    if s0 != inside and not wk.fresh[i]:
+        # leaving its zone now, or already past the boundary by round-off
+        # (it crossed together with an element that switched at ta, and the
+        # two roots differ in the last bits): switch at ta
+        return _LEAVING, ta, False
+    lo = ta
+    hi = tb
+    a_lo = U[_AA, i]  # u'' at the bracket ends
+    a_hi = U[_AB, i]
+    found = False
+    if s0 * g1 <= 0.0:
+        found = True
+    elif rigorous:
+        # same sign at both ends: a double crossing or a touch inside is ruled
+        # out, or bracketed, rigorously (Taylor bounds with the |u'''| bound,
+        # which needs Re lambda <= 0 in the regime)
+        gh0 = 0.0 if abs(g0) <= on_boundary else g0  # (on it)
+        st = _hidden_crossing(r, m, i, off, s0, ta, gh0, v0, U[_AA, i], tb, g1,
+                              v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
+                              om_h, psi_h, om_T, psi_T, stk)  # fmt: skip
+        if st == 1:
+            lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
+            hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
+            found = True
+        elif st == 2:
+            counters[3] += 1  # a touch of the boundary within round-off
+    else:
+        # same sign: an extremum (sign change of u') may cross and return.
+        # With u'(te) = 0 inside, |g(te) - g(end)| <= M d^2 / 2 from the
+        # nearer end (d <= h/2), so a crossing needs min|g_end| <= M h^2 / 8,
+        # M = max|u''| on the interval. M is bounded by the sum of the end
+        # values (h is 1/16 of the fastest period: u'' cannot vanish at both
+        # ends and peak between); a factor 2 of safety on top. (Used only
+        # where the |u'''| bound is not formed or does not hold.)
+        reach = (abs(U[_AA, i]) + abs(U[_AB, i])) * (tb - ta) ** 2 / 4.0
+        if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
+            t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
+            te = _root_rate(r, m, i, ta, tb, v0, t0, tau_s, Mt, VW, Z, om_h,
+                            psi_h, om_T, psi_T)  # fmt: skip
+            xt = wk.xt
+            _state(r, m, te, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
+            if s0 * (xt[i] - off) < 0.0:
+                hi = te
+                g1 = xt[i] - off
+                v1 = 0.0
+                found = True
+    if not found:
+        return _NONE, 0.0, False
+    th = hi
+    have_eta = False
+    for _ in range(8):
+        if abs(g0) <= on_boundary:
+            # on the boundary at lo: iterate from the far end, away from it
+            t0 = hi
+        else:
+            t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
+        th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW,
+                                   Z, om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
+        if not rigorous:
+            break
+        # the root is the earliest if g is strictly monotone on the bracket
+        # (Taylor bounds on -s0 g' from both ends, |g'''| <= M), else if
+        # (lo, th) has no sign change either (the rigorous test up to th)
+        D = 0.5 * (hi - lo)
+        M3 = U[_MA, i]
+        w0 = -s0 * v0 + D * min(0.0, -s0 * a_lo) - M3 * D * D * 0.5
+        w1 = -s0 * v1 + D * min(0.0, s0 * a_hi) - M3 * D * D * 0.5
+        if (w0 > 0.0 and w1 > 0.0) or th - lo <= _SAME_TIME * (1.0 + T):
+            break
+        vt, at_ = _rates_at(r, m, i, th, Z, VW)
+        st = _hidden_crossing(r, m, i, off, s0, lo, g0, v0, a_lo, th, 0.0, vt,
+                              at_, M3, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T,
+                              psi_T, stk)  # fmt: skip
+        if st != 1:
+            if st == 2:
+                counters[3] += 1  # a touch before the crossing: no switch
+            # (the root's jet in Z was overwritten: recompute the state)
+            th, have_eta = _root_value(r, m, i, off, lo, hi, s0, th, tau_s, Mt,
+                                       VW, Z, om_h, psi_h, om_T, psi_T,
+                                       wjet)  # fmt: skip
+            break
+        lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
+        hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
+    if th - ta <= _SAME_TIME * (1.0 + T):
+        if wk.fresh[i]:
+            counters[3] += 1  # grazing re-touch of the boundary just left
+            return _NONE, 0.0, False
+        th = ta  # crossing now (it missed a simultaneous switch by round-off)
+        have_eta = False
+    return _ROOT, th, have_eta
+
+
+# --- no switch: advance to the next grid point -----------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, final):
+    """The interval end becomes the next start; False (state in ``final``) on a runaway."""
+    U, sw = wk.U, tab.sw
+    for q in range(sw.shape[0]):
+        i = sw[q]
+        U[_UA, i] = U[_UB, i]
+        U[_VA, i] = U[_VB, i]
+        U[_AA, i] = U[_AB, i]
+        U[_MA, i] = U[_MB, i]
+        wk.fresh[i] = False
+        if not abs(U[_UB, i]) <= RUNAWAY_LIMIT:  # also catches NaN
+            _state(r, m, tb, tau_s, tab.Mt, tab.VW, wk.Z, tab.om_h, psi_h, tab.om_T, psi_T,
+                   final)  # fmt: skip
+            return False
+    return True
+
+
+# --- switches at t_hit (all elements crossing within round-off of it) ------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _switches(tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi_T, Eh_hit,
+              ET_hit, n_events, ev_period, n_log):  # fmt: skip
+    """Switch every element crossing at t_hit and start the new regime's segment there.
+
+    Returns (status, r, n_events, ev_period, n_log, Eh_a, ET_a): SUCCESS, or MAX_EVENTS /
+    CHATTER (state in out.final) when a budget is spent; the new regime and the phasors at
+    t_hit.
+    """
+    T, Mt, VW, gap, om_h, om_T = tab.T, tab.Mt, tab.VW, tab.gap, tab.om_h, tab.om_T
+    xa, Z, zone, th_el, side_el, fresh = wk.xa, wk.Z, wk.zone, wk.th_el, wk.side_el, wk.fresh
+    counters, ev_t, ev_i = out.counters, out.ev_t, out.ev_i
+    at_root = t_eta == t_hit
+    if at_root:  # the root finder's Taylor sum gave the modal state there
+        _to_state(r, m, VW, Z, _EHIT, xa)
+    else:
+        _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
+    if ctl.tangent and kept >= 0:
+        _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, Z, wk.J, wk.tmpc, wk.tmpr)
+    tol = t_hit + _TIME_ROUNDOFF * (1.0 + T)
+    if ctl.mirror:
+        # on the mirror subspace the two bearings switch together, on mirrored sides
+        if th_el[0] <= tol and th_el[1] > tol:
+            th_el[1] = t_hit
+            side_el[1] = 1 - side_el[0]
+        elif th_el[1] <= tol and th_el[0] > tol:
+            th_el[0] = t_hit
+            side_el[0] = 1 - side_el[1]
+    for e in range(zone.shape[0]):
+        fresh[e] = False
+        if th_el[e] > tol:
+            continue
+        side = side_el[e]
+        xa[e] = gap[e] if side == 0 else -gap[e]
+        old = zone[e]
+        new = (1 if side == 0 else -1) if old == 0 else 0
+        zone[e] = new
+        fresh[e] = True
+        counters[2] += 1
+        n_events += 1
+        ev_period += 1
+        if kept >= 0:
+            counters[4] += 1
+            if n_log < ev_t.shape[0]:
+                ev_t[n_log] = kp * T + t_hit
+                ev_i[n_log, 0] = e
+                ev_i[n_log, 1] = old
+                ev_i[n_log, 2] = new
+                n_log += 1
+    if ctl.mirror:
+        _project_mirror(xa)
+    r = _regime(zone)
+    m = tab.nm[r]
+    if at_root:  # (and the phasors)
+        Eh_a = Eh_hit
+        ET_a = ET_hit
+    else:
+        Eh_a, ET_a = _phasors(t_hit, om_h, psi_h, om_T, psi_T)
+    _start_segment(r, m, t_hit, xa, Mt, VW, Z, Eh_a, ET_a)
+    if tab.grid_ok:
+        for k in range(m):
+            Z[_HOMG, k] = Z[_HOM, k] * cmath.exp(-Mt[r, _LAM, k] * t_hit)
+    status = SUCCESS
+    if n_events >= ctl.max_events:
+        _copy(out.final, xa)
+        status = MAX_EVENTS
+    elif ev_period > ctl.chatter:
+        _copy(out.final, xa)
+        status = CHATTER
+    return status, r, n_events, ev_period, n_log, Eh_a, ET_a
+
+
+# --- end of period: state at T, and the segment carried into the next period -----------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _period_end(tab, ctl, out, wk, kept, r, m, tau_s, eph, epT, psi_h, psi_T):
+    """x <- x(T) (projected on the mirror subspace), the per-period Jacobian of a kept
+    period; False (state in out.final) on a runaway."""
+    T, xa, x = tab.T, wk.xa, wk.x
+    _state_carry(r, m, T, tau_s, tab.Mt, tab.VW, wk.Z, tab.om_h, psi_h, tab.om_T, psi_T,
+                 tab.grid_ok, tab.Lg, tab.Pg, eph, epT, xa)  # fmt: skip
+    ns = x.shape[0]
+    for i in range(ns):
+        if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
+            _copy(out.final, xa)
+            return False
+    if ctl.mirror:
+        _project_mirror(xa)
+    for i in range(ns):
+        x[i] = xa[i]
+    if ctl.tangent and kept >= 0:
+        J = wk.J
+        _propagate_tangent(r, m, T - tau_s, tab.Mt, tab.VW, wk.Z, J, wk.tmpc, wk.tmpr)
+        for i in range(ns):
+            for jj in range(ns):
+                out.jac[kept, i, jj] = J[i, jj]
+    return True
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1153,7 +1382,7 @@ def _guess_root(lo, hi, s0, g0, v0, g1, v1):
         sn = s - H / dH if dH != 0.0 else 0.5 * (a + b)
         if not (a < sn < b):
             sn = 0.5 * (a + b)
-        if abs(sn - s) <= 1e-9 or b - a <= 1e-9:
+        if abs(sn - s) <= _HERMITE_TOL or b - a <= _HERMITE_TOL:
             return lo + sn * h
         s = sn
     return lo + s * h
@@ -1263,7 +1492,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
         u3 = _jet_row(r, m, i, 3, VW, Z)
         u4 = _jet_row(r, m, i, 4, VW, Z)
         g = _jet_row(r, m, i, 0, VW, Z) - off
-        if abs(g) <= 2e-16 * (1.0 + abs(off)):  # at the round-off level of the closed form
+        if abs(g) <= _ROUNDOFF * (1.0 + abs(off)):  # at the round-off level of the closed form
             for k in range(m):
                 Z[_EROOT, k] = Z[_JET, k]
             return t, True
@@ -1271,7 +1500,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
             lo = t
         else:
             hi = t
-        tol = 2e-16 * max(abs(t), 1.0)
+        tol = _ROUNDOFF * max(abs(t), 1.0)
         # root of the cubic Taylor polynomial near s = 0 (Newton on the polynomial)
         s = -g / u1 if u1 != 0.0 else 0.0
         dp = u1
@@ -1290,7 +1519,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
             continue
         err = abs(u4) * s**4 / 24.0 / abs(dp) if dp != 0.0 else math.inf
         if err <= tol or abs(s) <= tol:
-            if abs(s) * wjet <= 1e-3:
+            if abs(s) * wjet <= _TAYLOR_SHORT:
                 for k in range(m):
                     Z[_EROOT, k] = Z[_JET, k] + s * (Z[_JET + 1, k] + s / 2.0 * (
                         Z[_JET + 2, k] + s / 3.0 * (Z[_JET + 3, k] + s / 4.0 * Z[_JET + 4, k])))
@@ -1332,7 +1561,7 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
     stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3] = ta, g0, v0, a0
     stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7] = tb, g1, v1, a1
     top = 1
-    tiny = 1e-13 * (1.0 + T)
+    tiny = _TIME_ROUNDOFF * (1.0 + T)
     touched = False
     while top > 0:
         top -= 1
@@ -1400,7 +1629,9 @@ def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi
         tn = t - v / a if a != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
-        if abs(tn - t) <= 2e-16 * max(abs(t), 1.0) or hi - lo <= 4e-16 * max(abs(hi), 1.0):
+        if abs(tn - t) <= _ROUNDOFF * max(abs(t), 1.0) or hi - lo <= 2.0 * _ROUNDOFF * max(
+            abs(hi), 1.0
+        ):
             return tn
         t = tn
     return t

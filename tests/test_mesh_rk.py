@@ -36,7 +36,7 @@ def _system(case, form, te):
 def test_rk_matches_solve_ivp_reference(case, form, te):
     s = _system(case, form, te)
     y0 = np.zeros(6)
-    tr = gd.simulate(s, OMEGA, periods=20, y0=y0, rtol=1e-12, atol=1e-14)
+    tr = gd.simulate(s, OMEGA, periods=20, y0=y0, method="rk", rtol=1e-12, atol=1e-14)
     assert tr.method == "rk"
     ref = reference(s, OMEGA, 20, y0)
     err = max(np.abs(tr.poincare[1:] - ref[:-1]).max(), np.abs(tr.final_state - ref[-1]).max())
@@ -68,7 +68,9 @@ def test_auto_picks_rk_for_a_varying_stiffness():
     s = gd.GearRotorSystem.from_dimensionless(**CASES["backlash"], Fah=0.1)
     assert gd.simulate(s, OMEGA, periods=1).method == "exact"
     for k in STIFFNESS.values():
-        assert gd.simulate(s.replace(mesh_stiffness=k), OMEGA, periods=1).method == "rk"
+        # (the exact kernel takes the rectangular form: EXACTK)
+        expected = "exact" if k.piecewise_constant else "rk"
+        assert gd.simulate(s.replace(mesh_stiffness=k), OMEGA, periods=1).method == expected
 
 
 def _flow(s, x0, periods=1):

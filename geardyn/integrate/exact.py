@@ -49,13 +49,14 @@ with an undamped natural frequency of a regime. ``method="auto"`` falls back to 
 from __future__ import annotations
 
 import cmath
+import itertools
 import math
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from ..model.core import CoreArrays
+from ..model.core import KT_FOURIER, KT_RECTANGULAR, CoreArrays
 from ..model.elements import DEADZONE, HERTZ, LINEAR
 from ._common import (
     CHATTER,
@@ -116,7 +117,31 @@ _CACHE_SIZE = 128
 
 def _core_key(core: CoreArrays) -> tuple:
     return tuple(np.ascontiguousarray(a).tobytes() for a in (core.Ci, core.Ki, core.F0i,
-                                                             core.gap, core.kind))  # fmt: skip
+                                                             core.gap, core.kind)) + (
+        _stiffness_levels(core),)  # fmt: skip
+
+
+def _stiffness_levels(core: CoreArrays) -> tuple:
+    """The mesh stiffness levels over the mean the regime tables are formed for: (1.0,) for a
+    constant stiffness, (k_two_pairs, k_one_pair) for the rectangular form (issue 15), level
+    index s = 0 while two tooth pairs are in contact, 1 while one is."""
+    if core.kt_kind != KT_RECTANGULAR:
+        return (1.0,)
+    a, cr = float(core.kt_a), float(core.kt_cr)
+    return (1.0 + a * (2.0 - cr), 1.0 - a * (cr - 1.0))
+
+
+def _level_matrices(core: CoreArrays, levels: tuple) -> list:
+    """M^-1 K with the mesh element's column (the last coordinate, ``core.kt_col``) times
+    each stiffness level: k(t) multiplies the mesh force of eq. (3a)."""
+    if levels == (1.0,):
+        return [core.Ki]
+    out = []
+    for k in levels:
+        Ks = np.array(core.Ki, dtype=float)
+        Ks[:, core.n - 1] = k * np.asarray(core.kt_col)
+        out.append(Ks)
+    return out
 
 
 def _remember(cache: dict, key, value, size: int = _CACHE_SIZE):
@@ -138,7 +163,8 @@ def _eigen_tables(core: CoreArrays, key: tuple):
         return hit
     n = core.n
     ns = 2 * n
-    R = 3**n
+    levels = _stiffness_levels(core)
+    R = 3**n * len(levels)  # regimes: contact regime r + 3^n s for stiffness level s
     V = np.zeros((R, ns, ns), complex)
     W = np.zeros((R, ns, ns), complex)
     A = np.zeros((R, ns, ns))
@@ -150,21 +176,23 @@ def _eigen_tables(core: CoreArrays, key: tuple):
     nm = np.zeros(R, np.int64)  # modes kept per regime (one of each conjugate pair)
     problem = ""
     w_max = 0.0
-    for zones in _zone_sets(core):
-        r = _regime_index(zones)
+    for (s, Ks), zones in itertools.product(enumerate(_level_matrices(core, levels)),
+                                           _zone_sets(core)):  # fmt: skip
+        r = _regime_index(zones) + 3**n * s
         z = np.array(zones, float)
         Ar = np.zeros((ns, ns))
         Ar[:n, n:] = np.eye(n)
-        Ar[n:, :n] = -core.Ki * np.abs(z)[None, :]
+        Ar[n:, :n] = -Ks * np.abs(z)[None, :]
         Ar[n:, n:] = -core.Ci
         cr = np.zeros(ns)
-        cr[n:] = core.F0i + core.Ki @ (z * core.gap)
+        cr[n:] = core.F0i + Ks @ (z * core.gap)
         lr, Vr = np.linalg.eig(Ar)
         cond = np.linalg.cond(Vr)
         if not np.isfinite(cond) or cond > _COND_LIMIT:
+            where = "" if len(levels) == 1 else f" at mesh stiffness {levels[s]:.6g}"
             problem = problem or (
-                f"regime {zones} is (nearly) defective (eigenbasis condition {cond:.3g}); "
-                "typically an undamped free flight inside a clearance"
+                f"regime {zones}{where} is (nearly) defective (eigenbasis condition "
+                f"{cond:.3g}); typically an undamped free flight inside a clearance"
             )
             continue
         Wr = np.linalg.inv(Vr)
@@ -236,6 +264,11 @@ def prepare(core: CoreArrays, omega_h: float, omega_T: float):
         what = ("the exact rolling-element bearing law" if np.any(core.kind[other] == HERTZ)
                 else "a user-supplied compiled law")  # fmt: skip
         return None, f"{what} is not piecewise linear"
+    if core.kt_kind == KT_FOURIER:
+        return None, ("the Fourier mesh stiffness varies smoothly in time (no closed form "
+                      "between events)")  # fmt: skip
+    if core.Fhl is not None and len(core.Fhl) > 1:
+        return None, "a multi-harmonic transmission error is not taken by the exact kernel yet"
     return regimes(core, omega_h, omega_T)
 
 
@@ -380,9 +413,27 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         Ld=Ld, Pd=Pd, switching=(core.kind == DEADZONE).astype(np.int64),
         sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64), gap=core.gap, wjet=wjet,
         n_sub=int(n_sub), grid_ok=grid_ok, om_h=float(job.omega_h), om_T=float(job.omega_T),
-        T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T),
+        T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T), n_reg=3**n,
+        **_stiffness_schedule(core, job),
     )  # fmt: skip
     return _remember(memo, (job.T, job.n_dense), out, 8)
+
+
+def _stiffness_schedule(core: CoreArrays, job: Job) -> dict:
+    """The kernel's fields of the rectangular stiffness: the switch times are where the mesh
+    phase u = Omega_h t / 2 pi + phase (in mesh cycles) crosses an integer (to two pairs,
+    level 0) or an integer + cr - 1 (to one pair, level 1). The kernel carries
+    u at the period start in [0, 1), advanced by rho = Omega_h T / 2 pi each period (exactly
+    1 when the forcing period is the mesh period, so the switch times repeat bit for bit)."""
+    if core.kt_kind != KT_RECTANGULAR:
+        return dict(kt_rect=False, kt_cr1=0.0, kt_c=1.0, kt_rho=0.0, kt_u0=0.0)
+    rho = job.omega_h * job.T / (2.0 * math.pi)
+    if abs(rho - round(rho)) <= 1e-12 * max(1.0, rho):
+        rho = float(round(rho))
+    u0 = float(core.kt_phase0) % 1.0
+    return dict(kt_rect=True, kt_cr1=float(core.kt_cr) - 1.0,
+                kt_c=2.0 * math.pi / job.omega_h, kt_rho=float(rho),
+                kt_u0=u0 if u0 < 1.0 else 0.0)  # fmt: skip
 
 
 def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
@@ -498,6 +549,12 @@ class _Tables(NamedTuple):
     T: float  # forcing period
     phi_h: float  # phases of the excitations
     phi_T: float
+    n_reg: int  # contact regimes 3^n (regime r + n_reg s at stiffness level s)
+    kt_rect: bool  # rectangular mesh stiffness (issue 15): time events at its switches
+    kt_cr1: float  # contact ratio - 1: mesh phase (cycles) of the switch to one pair
+    kt_c: float  # mesh period 2 pi / Omega_h
+    kt_rho: float  # mesh cycles per forcing period
+    kt_u0: float  # mesh phase at t = 0 (cycles, in [0, 1))
 
 
 class _Control(NamedTuple):
@@ -801,6 +858,13 @@ def _integrate(tab, ctl, out, wk):
     restart = True  # the segment must be formed from x at the period start
     safe = False
     ev_period = 0  # switches in the current (at its start: the previous) period
+    # rectangular mesh stiffness: level (0 two pairs, 1 one pair), mesh phase at the period
+    # start, and the next switch in this period (time t_k, phase e_k, level after lev_k)
+    lev = 0
+    u_start = tab.kt_u0
+    t_k = 4.0 * T  # (none in this period)
+    e_k = 0.0
+    lev_k = 0
     for kp in range(n_total):
         kept = kp - ctl.n_transient
         psi_h = theta_h + tab.phi_h
@@ -810,7 +874,15 @@ def _integrate(tab, ctl, out, wk):
         nd = 1  # next dense sample of this period (sample 0 is the period start)
         if kept < 0:
             nd = n_dense
-        r = _regime(wk.zone)
+        if tab.kt_rect:
+            lev0 = 0 if u_start < tab.kt_cr1 else 1
+            if lev0 != lev:  # a switch at the period boundary: the carried segment is stale
+                lev = lev0
+                restart = True
+            e_k = tab.kt_cr1 if lev == 0 else 1.0
+            lev_k = 1 - lev
+            t_k = _stiffness_time(tab, e_k, u_start)
+        r = _regime(wk.zone, tab.n_reg, lev)
         m = tab.nm[r]
         tau_s = 0.0
         eph = cmath.exp(1j * psi_h)
@@ -839,12 +911,25 @@ def _integrate(tab, ctl, out, wk):
         j = 0
         while j < n_sub:
             if safe:
-                # no boundary reachable in this regime: jump to the end of the period
-                nd = _dense_until(T, nd, n_dense, T, kept, r, m, tau_s, tab.Mt, tab.VW, Z,
+                # no boundary reachable in this regime: jump to the end of the period, or to
+                # the next stiffness switch (the bound holds for this segment only)
+                t_end = min(t_k, T)
+                nd = _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, tab.Mt, tab.VW, Z,
                                   tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok, tab.om_h,
                                   psi_h, tab.om_T, psi_T, wk.xt, out.dense)  # fmt: skip
                 counters[0] += 1
-                break
+                if t_k >= T:
+                    break
+                for q in range(tab.sw.shape[0]):
+                    wk.th_el[tab.sw[q]] = 2.0 * T  # (no contact switch at t_k)
+                status, r, n_events, ev_period, n_log, Eh_a, ET_a = _switches(
+                    tab, ctl, out, wk, kp, kept, r, m, t_k, 3.0 * T, tau_s, psi_h, psi_T,
+                    Eh_hit, ET_hit, n_events, ev_period, n_log, lev_k,
+                )  # fmt: skip
+                j = max(j, min(n_sub - 1, int(t_k / dt_sub)))
+                lev, e_k, lev_k, t_k, m, ta, tau_s, a_valid, seg_new, safe = _after_stiffness(
+                    tab, wk, r, lev_k, e_k, u_start, t_k, True)  # fmt: skip
+                continue
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
                 _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new)
                 if tab.grid_ok:
@@ -859,13 +944,18 @@ def _integrate(tab, ctl, out, wk):
             t_hit, t_eta, Eh_hit, ET_hit = _earliest_crossing(
                 tab, wk, counters, r, m, ta, tb, skipping, tau_s, psi_h, psi_T, Eh_hit, ET_hit
             )
+            # a stiffness switch first (or together with a contact switch, within round-off)
+            stiff = t_k <= tb and t_k <= t_hit + _TIME_ROUNDOFF * (1.0 + T)
+            pure = stiff and t_k < t_hit - _TIME_ROUNDOFF * (1.0 + T)
+            if pure:
+                t_hit = t_k  # (every th_el is later: no contact switch at t_k)
             # dense samples of the current segment up to the switch (or the grid point)
             if nd < n_dense:
                 nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, tab.Mt,
                                   tab.VW, Z, tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok,
                                   tab.om_h, psi_h, tab.om_T, psi_T, wk.xt,
                                   out.dense)  # fmt: skip
-            if t_hit > T:
+            if t_hit > T and not stiff:
                 # no switch: advance to the next grid point
                 if not _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, out.final):
                     return RUNAWAY, max(kept, 0), n_log
@@ -876,8 +966,15 @@ def _integrate(tab, ctl, out, wk):
                 continue
             status, r, n_events, ev_period, n_log, Eh_a, ET_a = _switches(
                 tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi_T, Eh_hit,
-                ET_hit, n_events, ev_period, n_log,
+                ET_hit, n_events, ev_period, n_log, lev_k if stiff else lev,
             )  # fmt: skip
+            if stiff:
+                j = max(j, min(jt - 1, int(t_hit / dt_sub)))
+                lev, e_k, lev_k, t_k, m, ta, tau_s, a_valid, seg_new, safe = _after_stiffness(
+                    tab, wk, r, lev_k, e_k, u_start, t_hit, pure)  # fmt: skip
+                if status != SUCCESS:
+                    return status, max(kept, 0), n_log
+                continue
             m = tab.nm[r]
             ta = t_hit
             tau_s = t_hit
@@ -893,18 +990,54 @@ def _integrate(tab, ctl, out, wk):
         restart = ctl.mirror  # the projection moved x off the carried segment
         theta_h = np.fmod(theta_h + tab.om_h * T, 2.0 * math.pi)
         theta_T = np.fmod(theta_T + tab.om_T * T, 2.0 * math.pi)
+        if tab.kt_rect:
+            u_start += tab.kt_rho
+            u_start -= math.floor(u_start)
     _copy(out.final, wk.x)
     return SUCCESS, ctl.n_periods, n_log
 
 
 # --- period start ----------------------------------------------------------------------------
 @njit(inline="always", nogil=True, _nrt=False)
-def _regime(zone):
-    """Regime number sum_i (z_i + 1) 3^i of the zones."""
+def _regime(zone, n_reg, lev):
+    """Regime number sum_i (z_i + 1) 3^i of the zones, + n_reg lev at stiffness level lev."""
     r = 0
     for i in range(zone.shape[0]):
         r += (zone[i] + 1) * 3**i
-    return r
+    return r + n_reg * lev
+
+
+# --- rectangular mesh stiffness: time events -------------------------------------------------
+@njit(inline="always", nogil=True, _nrt=False)
+def _stiffness_time(tab, e, u_start):
+    """Time in the period of the switch at mesh phase e (cycles from the period start phase
+    u_start), or 4T when it is not before the period end (the next period starts at the
+    level after it)."""
+    t = (e - u_start) * tab.kt_c
+    return t if t < tab.T else 4.0 * tab.T
+
+
+@njit(inline="always", nogil=True, _nrt=False)
+def _after_stiffness(tab, wk, r, lev_new, e_k, u_start, t_s, pure):
+    """State of the loop after a stiffness switch at t_s (the new segment formed by
+    :func:`_switches`): (lev, e_k, lev_k, t_k, m, ta, tau_s, a_valid, seg_new, safe).
+
+    The next switch alternates: from phase m + cr - 1 (to one pair) to m + 1 (to two pairs),
+    from an integer m to m + cr - 1. After a switch with no contact switch at the same
+    instant, the range bound of the new segment is checked at once (a no-impact motion then
+    costs one evaluation per stiffness interval).
+    """
+    if lev_new == 1:
+        e_next = math.floor(e_k) + 1.0
+    else:
+        e_next = e_k + tab.kt_cr1
+    m = tab.nm[r]
+    safe = False
+    if pure:
+        safe = _no_crossing(r, m, wk.Z, tab.Mt, tab.VW, tab.Vabs, tab.Bt, tab.switching,
+                            wk.zone, tab.gap)  # fmt: skip
+    return (lev_new, e_next, 1 - lev_new, _stiffness_time(tab, e_next, u_start), m, t_s, t_s,
+            False, True, safe)  # fmt: skip
 
 
 @njit(inline="always", nogil=True, _nrt=False)
@@ -1250,8 +1383,10 @@ def _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, final):
 # --- switches at t_hit (all elements crossing within round-off of it) ------------------------
 @njit(inline="always", nogil=True, _nrt=False)
 def _switches(tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi_T, Eh_hit,
-              ET_hit, n_events, ev_period, n_log):  # fmt: skip
-    """Switch every element crossing at t_hit and start the new regime's segment there.
+              ET_hit, n_events, ev_period, n_log, lev):  # fmt: skip
+    """Switch every element crossing at t_hit and start the new regime's segment there, at
+    stiffness level ``lev`` (a stiffness switch at t_hit changes it; none crossing then: a
+    time event only, the state passes unchanged).
 
     Returns (status, r, n_events, ev_period, n_log, Eh_a, ET_a): SUCCESS, or MAX_EVENTS /
     CHATTER (state in out.final) when a budget is spent; the new regime and the phasors at
@@ -1299,7 +1434,7 @@ def _switches(tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi
                 n_log += 1
     if ctl.mirror:
         _project_mirror(xa)
-    r = _regime(zone)
+    r = _regime(zone, tab.n_reg, lev)
     m = tab.nm[r]
     if at_root:  # (and the phasors)
         Eh_a = Eh_hit

@@ -85,8 +85,9 @@ def simulate(
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
         exact where it applies, else rk. With a :class:`~geardyn.MeshStiffness`, the Fourier
-        form runs on rk ("exact" refuses it); a multi-harmonic ``Fah`` and the rectangular
-        form run on rk until the exact kernel takes them.
+        form runs on rk ("exact" refuses it); the rectangular form runs on exact (its
+        switch times are time events); a multi-harmonic ``Fah`` runs on rk until the exact
+        kernel takes it.
     save : SaveAt or int, optional
         Dense output; an int n means ``SaveAt(per_period=n)``. At most
         ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
@@ -304,11 +305,7 @@ def _exact_supports(system) -> None:
             "method='rk' (or 'auto')."
         )
     # -- EXACTK: the lines below are the refusal that the exact kernel's support removes --
-    if ks is not None and not ks.is_constant:
-        raise ParameterError(
-            "`method`='exact' does not take a time-varying mesh stiffness yet (the "
-            "rectangular form is on its way); use method='rk' (or 'auto')."
-        )
+    # (the rectangular stiffness is taken by the exact kernel: no refusal for it)
     if system.multi_harmonic:
         raise ParameterError(
             "`method`='exact' does not take a multi-harmonic transmission error `Fah` yet; "

@@ -153,6 +153,8 @@ class ThreadExecutor(_Pool):
 
         pool = self._get_pool()
         cancel = threading.Event()
+        if on_row is not None:
+            on_row = _stop_on_raise(on_row, cancel)
         futures = [pool.submit(run_task, t, on_point, cancel, on_row) for t in tasks]
         try:
             for f in as_completed(futures):
@@ -168,6 +170,24 @@ class ThreadExecutor(_Pool):
                     except BaseException:  # noqa: BLE001 -- a second Ctrl-C: stop waiting
                         break
             raise
+
+
+def _stop_on_raise(on_row, cancel: threading.Event):
+    """``on_row`` for worker threads: once it has raised (the caller's way to stop a study),
+    the other workers stop at their next point and call it no more."""
+
+    def guarded(*args):
+        if cancel.is_set():
+            from ._task import Cancelled
+
+            raise Cancelled("the study was stopped by its on_point callback")
+        try:
+            on_row(*args)
+        except BaseException:
+            cancel.set()
+            raise
+
+    return guarded
 
 
 def _worker_init(parent: int):

@@ -20,11 +20,13 @@ EXPECTED = (
     + [f"fig{n}{p}" for n in range(23, 29) for p in "abc"]
     + ["munro-1", "munro-0.75", "munro-0.5", "munro-0.25"]
 )
+#: beyond the paper (issue 15): the time-varying mesh stiffness, after the paper's sets
+MESH = [f"mesh-{n}-{f}" for n in ("sdof", "3dof") for f in ("rectangular", "fourier")]
 OBSERVABLES = {"y_g1", "y_g2", "p", "dte"}
 
 
 def test_registry_is_exactly_the_expected_names_in_paper_order():
-    assert list(REGISTRY) == EXPECTED
+    assert list(REGISTRY) == EXPECTED + MESH
 
 
 def test_every_figure_of_sections_4_and_5_has_a_preset():
@@ -32,7 +34,7 @@ def test_every_figure_of_sections_4_and_5_has_a_preset():
         assert any(k == f"fig{n}" or k.startswith((f"fig{n}a", f"fig{n}-")) for k in REGISTRY), n
 
 
-@pytest.mark.parametrize("name", EXPECTED)
+@pytest.mark.parametrize("name", EXPECTED + MESH)
 def test_every_preset_builds_and_is_documented(name):
     rec = REGISTRY[name]
     assert isinstance(rec, Preset) and rec.name == name

@@ -3,6 +3,10 @@
 ``preset(name)`` returns the :class:`GearRotorSystem`; ``presets()`` the registry of
 :class:`Preset` records with the paper's statement, figure, frequency range and observables.
 
+Beyond the paper (issue 15): ``mesh-sdof-rectangular|fourier`` (the torsional gear pair)
+and ``mesh-3dof-rectangular|fourier`` (the Fig. 17 system) with a time-varying mesh stiffness
+(:class:`~geardyn.MeshStiffness`).
+
 Naming: ``table1-k1|k5|k10``; ``fig4`` ... ``fig28c`` with a panel letter only where the
 panels differ in system parameters (``fig6a``, ``fig6b``, ``fig6c``; but ``fig17``, whose
 panels differ only in Omega_h); ``fig5-A``/``fig5-B`` (the two approximate bearing laws of
@@ -484,6 +488,48 @@ for _name, _load, _fm, _fah, _kh_si, _kap, _figs, _says in _MUNRO:
                   if _name == "munro-1" else {})},
         Fm=_fm, Fah=_fah, bh=1.0, kappa11=_kap, kappa22=_kap, kappa13=0.242, kappa23=0.242,
         zeta11=0.01, zeta22=0.01, zeta13=0.00375, zeta23=0.00375, zeta33=0.015,
+    )  # fmt: skip
+
+
+# -- Beyond the paper (issue 15): a time-varying mesh stiffness --------------------------------
+# The single / double tooth contact alternation (rectangular, contact ratio 1.6, levels
+# 1.08 / 0.88) and a one-harmonic Fourier stiffness of about the rectangular wave's first
+# harmonic (0.2 (2 / pi) sin(0.6 pi) = 0.121), after Kahraman & Singh, J. Sound Vib. 146(1)
+# (1991); the rest of each system is a set of the paper.
+from .stiffness import MeshStiffness  # noqa: E402  (beside the presets that use it)
+
+_MESH_FORMS = {
+    "rectangular": (MeshStiffness.rectangular(1.6, 0.2),
+                    "rectangular mesh stiffness, contact ratio 1.6, peak-to-peak 0.2 "
+                    "(levels 1.08 / 0.88)"),
+    "fourier": (MeshStiffness.fourier([0.1]), "Fourier mesh stiffness 1 + 0.1 cos(Omega_h t)"),
+}  # fmt: skip
+for _form, (_ks, _what) in _MESH_FORMS.items():
+    _add(
+        f"mesh-sdof-{_form}",
+        f"Beyond the paper (issue 15): torsional gear pair (SDOF, y_g1 and y_g2 clamped) with "
+        f"backlash bh = 1, F_m = 0.1, F_ah = 0.05, zeta_33 = 0.05 and a {_what}",
+        "Not in the paper: with a time-varying mesh stiffness the gear pair has parametric "
+        "resonances besides the primary one (principal near Omega_h = 2, onset at "
+        "amplitude 4 zeta_33 for the clearance-free pair, the damped Mathieu equation).",
+        figure="beyond the paper (issue 15)", omega_range=(0.3, 2.5), observables=("p",),
+        omega_range_note="chosen to cover the primary (1) and principal parametric (2) "
+        "resonances of the mean system",
+        Fm=0.1, Fah=0.05, bh=1.0, zeta33=0.05, clamp=("y_g1", "y_g2"), mesh_stiffness=_ks,
+    )  # fmt: skip
+for _form, (_ks, _what) in _MESH_FORMS.items():
+    _add(
+        f"mesh-3dof-{_form}",
+        f"Beyond the paper (issue 15): the Fig. 17 system (3-DOF, backlash only, k-hat = 5, "
+        f"F_m = 0.1, F_ah = 0.05, b_c = b_h = 0.1 mm assumed) with a {_what}",
+        "Not in the paper: how the stiffness variation changes the period-doubling route "
+        "to chaos of Fig. 17 (period-one at 1.5, two at 1.48, four at 1.44, eight at 1.402, "
+        "chaos at 1.40 with a constant stiffness).",
+        figure="beyond the paper (issue 15)", omega_range=(1.35, 1.55),
+        omegas=(1.5, 1.48, 1.44, 1.402, 1.4), observables=("p", "y_g1"),
+        scale=_paper_scale(_BH, 5, 0.1),
+        extra={"initial_conditions": "zero", "direction": "down", "base": "fig17"},
+        Fm=0.1, Fah=0.05, bh=1.0, **_k(5), **_DAMPING, mesh_stiffness=_ks,
     )  # fmt: skip
 
 

@@ -18,6 +18,20 @@ Derived parameters (:data:`DERIVED`)
     F_ah / F_m, the excitation-to-load ratio of section 5.3.1 (Figs 23-24): sets
     F_ah = value * F_m of the system being varied.
 
+Beyond the paper (issue 15), the time-varying mesh stiffness and the multi-harmonic
+transmission error:
+
+``stiffness_amplitude``
+    The amplitude of the system's :class:`~geardyn.MeshStiffness`: peak-to-peak of the
+    rectangular form, a_1 of the Fourier form (its other harmonics kept).
+``contact_ratio``
+    The contact ratio of the rectangular form, in (1, 2).
+``stiffness_phase``
+    The phase of the rectangular form (mesh cycles) or phi_1 of the Fourier form (rad).
+``Fah2``, ``Fah3``
+    The amplitude of harmonic 2 (3) of the static transmission error (``Fah`` becomes a
+    sequence; missing harmonics are 0).
+
 Caps (:data:`CAPS`)
 -------------------
 So that no study can exhaust memory or run without bound by mistake, the sizes that set the
@@ -64,12 +78,67 @@ def _k_hat(system: GearRotorSystem, value: float) -> dict:
     return {"kappa11": value * system.kappa13, "kappa22": value * system.kappa23}
 
 
+def _stiffness(field: str):
+    """Changes of the system's MeshStiffness: ``field`` (a derived name) set to the value."""
+
+    def change(system: GearRotorSystem, value: float) -> dict:
+        ks = system.mesh_stiffness
+        if ks is None:
+            raise ParameterError(
+                f"cannot vary `{field}`: the system has no `mesh_stiffness`; give it one "
+                "(MeshStiffness.rectangular(...) or MeshStiffness.fourier(...))."
+            )
+        if field == "contact_ratio" and ks.kind != "rectangular":
+            raise ParameterError(
+                "cannot vary `contact_ratio`: the system's mesh stiffness is the Fourier form; "
+                "only the rectangular form has a contact ratio."
+            )
+        if ks.kind == "rectangular":
+            arg = {"stiffness_amplitude": "amplitude", "contact_ratio": "contact_ratio",
+                   "stiffness_phase": "phase"}[field]  # fmt: skip
+            new = {arg: value}
+        elif field == "stiffness_amplitude":
+            new = {"amplitudes": (value,) + tuple(ks.amplitudes[1:])}
+        else:
+            new = {"phases": (value,) + tuple(ks.phases[1:])}
+        try:
+            return {"mesh_stiffness": ks.with_(**new)}
+        except ParameterError as exc:
+            raise ParameterError(f"`{field}` = {value:g}: {exc}") from None
+
+    return change
+
+
+def _te_harmonic(ell: int):
+    """Changes of Fah: the amplitude of harmonic ``ell`` set to the value."""
+
+    def change(system: GearRotorSystem, value: float) -> dict:
+        amps = [a for _, a, _ in system.te_harmonics]
+        amps += [0.0] * (ell - len(amps))
+        amps[ell - 1] = value
+        if value < 0 or not np.isfinite(value):
+            raise ParameterError(f"`Fah{ell}` must be >= 0 and finite (got {value:g}).")
+        change = {"Fah": tuple(amps)}
+        if isinstance(system.phi_h, tuple):  # one phase per harmonic: 0 for the new ones
+            change["phi_h"] = tuple(system.phi_h) + (0.0,) * (len(amps) - len(system.phi_h))
+        return change
+
+    return change
+
+
 #: derived name -> (function(system, value) -> field changes, one-line description)
 DERIVED = {
     "k_hat": (_k_hat, "k_bi/k_h: kappa11 = k_hat kappa13, kappa22 = k_hat kappa23"),
     "bb": (lambda s, v: {"bb1": v, "bb2": v}, "both bearing clearances, bb1 = bb2"),
     "Fah_ratio": (lambda s, v: {"Fah": v * s.Fm}, "F_ah / F_m: Fah = value * Fm"),
-}
+    "stiffness_amplitude": (_stiffness("stiffness_amplitude"),
+                            "mesh stiffness amplitude (rectangular peak-to-peak; Fourier a_1)"),
+    "contact_ratio": (_stiffness("contact_ratio"), "rectangular mesh stiffness contact ratio"),
+    "stiffness_phase": (_stiffness("stiffness_phase"),
+                        "mesh stiffness phase (rectangular, mesh cycles; Fourier phi_1)"),
+    "Fah2": (_te_harmonic(2), "amplitude of harmonic 2 of the static transmission error"),
+    "Fah3": (_te_harmonic(3), "amplitude of harmonic 3 of the static transmission error"),
+}  # fmt: skip
 
 
 def allowed_parameters() -> tuple[str, ...]:

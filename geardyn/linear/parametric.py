@@ -163,7 +163,9 @@ class ParametricStability:
                         ls = "--" if r == s else ":"
                         ax.axvline(w, color="tab:blue", ls=ls, lw=0.7)
         ax.set_xlabel(r"$\Omega_h$")
-        ax.set_ylabel(self.parameter.replace("_", " "))
+        what = {"amplitude": "stiffness amplitude (rectangular: peak-to-peak; Fourier: a_1)",
+                "contact_ratio": "contact ratio"}[self.parameter]  # fmt: skip
+        ax.set_ylabel(what, fontsize=8)
         ax.set_title("Parametric instability of the clearance-free system "
                      "(beyond the paper)", fontsize=9)  # fmt: skip
         return ax

@@ -5,7 +5,8 @@ An :class:`Entry` declares its jobs by panel label (``specs(cfg) -> {label: spec
 functions of an :class:`EntryData` (the computed results by label) that draw its figures,
 return its datasets and check its statements. The entries themselves are defined in
 :mod:`geardyn.paper.sections34` and :mod:`geardyn.paper.sections56`
-and collected in :data:`ENTRIES` in the paper's order.
+and collected in :data:`ENTRIES` in the paper's order; :mod:`geardyn.paper.beyond_mesh`
+(beyond the paper, issue 15) comes last.
 """
 
 from __future__ import annotations
@@ -153,10 +154,11 @@ _ENTRIES: list = []
 def entries() -> list[Entry]:
     """All entries in the paper's order."""
     if not _ENTRIES:
+        from . import beyond_mesh as eb
         from . import sections34 as e3
         from . import sections56 as e5
 
-        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES)
+        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES + eb.ENTRIES)  # beyond the paper last
     return list(_ENTRIES)
 
 

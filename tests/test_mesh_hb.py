@@ -69,3 +69,42 @@ def test_refusals():
         describing_function(s.replace(mesh_stiffness=None, Fah=(0.5, 0.1)), [0.5, 1.0])
     with pytest.raises(ParameterError, match=r"`harmonics` must be >= 3 \(the 3 harmonics"):
         gd.solve_hb(s.replace(Fah=(0.5, 0.1, 0.1)), 1.0, harmonics=2)
+
+
+def _pd_system():
+    k = MeshStiffness.rectangular(1.6, 0.05)
+    return gd.GearRotorSystem.from_dimensionless(**BASE, Fah=0.05, mesh_stiffness=k)
+
+
+def test_shooting_continuation_in_the_stiffness_amplitude():
+    """Growing the stiffness variation at Omega_h = 1.5 period-doubles the Fig. 17 orbit:
+    the branch ends on a directly shot orbit and the located point has a multiplier -1."""
+    s = _pd_system()
+    tr = gd.simulate(s, OMEGA, periods=1, transient=300)
+    orb = gd.shoot(s, OMEGA, y0=tr.final_state)
+    br = gd.continue_branch(orb, "stiffness_amplitude", stop=0.4, max_step=0.05)
+    assert br.values[-1] == pytest.approx(0.4)
+    end = gd.shoot(s.replace(mesh_stiffness=MeshStiffness.rectangular(1.6, 0.4)), OMEGA,
+                   y0=br.states[-1])  # fmt: skip
+    assert np.abs(br.states[-1] - end.state).max() <= 1e-9
+    (pd,) = [b for b in br.bifurcations if b.kind == "period-doubling"]
+    assert 0.2 < pd.value < 0.4
+    at = gd.shoot(s.replace(mesh_stiffness=MeshStiffness.rectangular(1.6, pd.value)), OMEGA,
+                  y0=pd.state)  # fmt: skip
+    assert np.min(np.abs(at.multipliers + 1.0)) <= 1e-5
+    with pytest.raises(ParameterError, match="needs a system with a `mesh_stiffness`"):
+        gd.continue_branch(gd.shoot(s.replace(mesh_stiffness=None), OMEGA, y0=orb.state),
+                           "stiffness_amplitude", stop=0.4)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_hb_continuation_locates_the_same_period_doubling():
+    s = _pd_system()
+    tr = gd.simulate(s, OMEGA, periods=1, transient=300)
+    orb = gd.shoot(s, OMEGA, y0=tr.final_state)
+    pd_s = gd.continue_branch(orb, "stiffness_amplitude", stop=0.4, max_step=0.05).bifurcations
+    br = gd.continue_branch(gd.solve_hb(s, OMEGA, harmonics=20), "stiffness_amplitude",
+                            stop=0.4, max_step=0.05)  # fmt: skip
+    (a,) = [b.value for b in br.bifurcations if b.kind == "period-doubling"]
+    (b,) = [b.value for b in pd_s if b.kind == "period-doubling"]
+    assert a == pytest.approx(b, abs=1e-4)  # measured: 0.327942 (HB, H = 20) vs 0.327949

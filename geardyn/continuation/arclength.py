@@ -142,7 +142,8 @@ def continue_branch(
         period-2n branch born there is followed (branch switching along the critical
         eigenvector, orthogonal to the period-n branch).
     parameter : str
-        "omega" or any dimensionless system parameter ("Fm", "Fah", "zeta33", ...).
+        "omega" or any dimensionless system parameter ("Fm", "Fah", "zeta33", ...), or
+        "stiffness_amplitude" / "contact_ratio" of the system's mesh stiffness.
     stop : float
         The branch is followed while the parameter stays between its start value and
         ``stop`` (folds included); the last point is put exactly on the boundary. Finite

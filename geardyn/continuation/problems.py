@@ -2,7 +2,9 @@
 
 A problem provides ``residual(u, lam) -> (R, dR/du)``, ``dlam(u, lam)`` (dR/dlambda, by
 central differences), ``monodromy(u, lam)``, ``measures(u, lam)`` and ``solution(u, lam)``.
-The parameter is "omega" or any dimensionless parameter of :class:`GearRotorSystem`.
+The parameter is "omega" or any dimensionless parameter of :class:`GearRotorSystem`, or
+(issue 15) ``stiffness_amplitude`` / ``contact_ratio`` of its :class:`~geardyn.MeshStiffness`
+(the rectangular peak-to-peak amplitude or the Fourier a_1; the rectangular contact ratio).
 """
 
 from __future__ import annotations
@@ -14,7 +16,11 @@ from ..hb.aft import HBModel, HBSolution, HBStatus
 from ..hb.floquet import hb_monodromy
 from ..model.system import DIMENSIONLESS_PARAMETERS
 
-__all__ = ["HBProblem", "check_parameter", "system_at"]
+__all__ = ["HBProblem", "STIFFNESS_PARAMETERS", "check_parameter", "parameter_value",
+           "system_at"]  # fmt: skip
+
+#: parameters of the system's mesh stiffness a branch can follow
+STIFFNESS_PARAMETERS = ("stiffness_amplitude", "contact_ratio")
 
 _BOUNDS = {  # the parameters that must stay > 0 or >= 0 along a branch
     **{k: 0.0 for k in ("kappa11", "kappa22", "kappa13", "kappa23")},
@@ -29,6 +35,19 @@ def check_parameter(parameter: str, system) -> str:
         )
     if parameter == "omega":
         return parameter
+    if parameter in STIFFNESS_PARAMETERS:
+        ks = getattr(system, "mesh_stiffness", None)
+        if ks is None:
+            raise ParameterError(
+                f"`parameter`={parameter!r} needs a system with a `mesh_stiffness` "
+                "(MeshStiffness.rectangular(...) or MeshStiffness.fourier(...))."
+            )
+        if parameter == "contact_ratio" and ks.kind != "rectangular":
+            raise ParameterError(
+                "`parameter`='contact_ratio' needs the rectangular mesh stiffness (the "
+                "system's is the Fourier form)."
+            )
+        return parameter
     if parameter not in DIMENSIONLESS_PARAMETERS:
         raise ParameterError(
             f"`parameter` must be 'omega' or one of {', '.join(DIMENSIONLESS_PARAMETERS)} "
@@ -41,7 +60,28 @@ def system_at(system, parameter: str, lam: float):
     """The system with ``parameter`` set to ``lam`` (unchanged for "omega")."""
     if parameter == "omega":
         return system
+    if parameter in STIFFNESS_PARAMETERS:
+        ks = system.mesh_stiffness
+        if parameter == "contact_ratio":
+            new = ks.with_(contact_ratio=float(lam))
+        elif ks.kind == "rectangular":
+            new = ks.with_(amplitude=float(lam))
+        else:
+            new = ks.with_(amplitudes=(float(lam),) + tuple(ks.amplitudes[1:]))
+        return system.replace(mesh_stiffness=new)
     return system.replace(**{parameter: float(lam)})
+
+
+def parameter_value(system, parameter: str, omega: float) -> float:
+    """The current value of ``parameter`` (``omega`` for "omega")."""
+    if parameter == "omega":
+        return float(omega)
+    if parameter in STIFFNESS_PARAMETERS:
+        ks = system.mesh_stiffness
+        if parameter == "contact_ratio":
+            return float(ks.contact_ratio)
+        return float(ks.amplitude if ks.kind == "rectangular" else ks.amplitudes[0])
+    return float(getattr(system, parameter))
 
 
 class _Cached:
@@ -80,7 +120,7 @@ class HBProblem(_Cached):
         self.period = self.nu
         self._models = {}
         self.u0 = start.vector.copy()
-        self.lam0 = start.omega if parameter == "omega" else float(getattr(start.system, parameter))
+        self.lam0 = parameter_value(start.system, parameter, start.omega)
 
     # -- model -----------------------------------------------------------------------------
     def omega(self, lam):

@@ -30,7 +30,7 @@ from .._validate import (
 from ..hb.aft import HBError, HBSolution, HBStatus, newton
 from ..integrate import SaveAt, simulate
 from ..model.system import GearRotorSystem
-from .problems import _Cached, check_parameter, system_at
+from .problems import _Cached, check_parameter, parameter_value, system_at
 
 __all__ = ["PeriodicOrbit", "ShootingProblem", "shoot"]
 
@@ -223,7 +223,7 @@ class ShootingProblem(_Cached):
         self.method = method
         self.ratio_T = None if omega_T is None else float(omega_T) / float(omega)
         self.u0 = None if x0 is None else np.asarray(x0, dtype=float).copy()
-        self.lam0 = self.omega0 if parameter == "omega" else float(getattr(system, parameter))
+        self.lam0 = parameter_value(system, parameter, self.omega0)
 
     @classmethod
     def from_orbit(cls, orbit: PeriodicOrbit, parameter: str, period: int | None = None):

@@ -81,6 +81,15 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
     A[n:, n:] = -c.Ci
+    if smooth_k and not hertz:  # every sub-step's exponential at once
+        from ..linear.parametric import expm_batch
+
+        Ab = np.broadcast_to(A, (len(t1),) + A.shape).copy()
+        Ab[:, n:, :n] = -c.Ki[None, :, :] * kmat[:, None, :]
+        E = expm_batch(Ab * (t2 - t1)[:, None, None])
+        for k in range(len(t1)):
+            Phi = E[k] @ Phi
+        return Phi
     prop = _Propagators()
     for k in range(len(t1)):
         A[n:, :n] = -c.Ki * kmat[k][None, :]

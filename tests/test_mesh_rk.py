@@ -90,3 +90,24 @@ def test_tangent_monodromy_matches_finite_differences(form):
         d[j] = eps
         fd[:, j] = (_flow(s, x0 + d, 2) - _flow(s, x0 - d, 2)) / (2 * eps)
     assert np.abs(tr.monodromy - fd).max() <= 1e-5 * max(1.0, np.abs(fd).max())
+
+
+def test_mesh_force_carries_the_stiffness():
+    """The mesh row of eq. (3a): p'' + 2 zeta_33 p' + k(t) f_h(p) = F(t) - (kappa13 y1 ...);
+    for the torsional pair (SDOF) the mesh force balances inertia and excitation."""
+    s = gd.GearRotorSystem.from_dimensionless(Fm=0.1, Fah=(0.05, 0.01), bh=1.0,
+                                              clamp=("y_g1", "y_g2"),
+                                              mesh_stiffness=STIFFNESS["rectangular"])  # fmt: skip
+    tr = gd.simulate(s, OMEGA, periods=2, transient=5, save=200, rtol=1e-12, atol=1e-14)
+    t = tr.t
+    q, v = tr.coordinate("p"), tr.coordinate("p_dot")
+    k = s.mesh_stiffness(t, OMEGA)
+    ok = np.abs(np.diff(k, prepend=k[0])) == 0  # away from the stiffness jumps
+    f = tr.mesh_force
+    assert np.allclose(f, k * np.where(np.abs(q) > 1, q - np.sign(q), 0.0) + 0.1 * v)
+    # p'' from the dense velocity (central differences) closes the equation of motion
+    a = np.gradient(v, t)
+    F = 0.1 + sum(amp * (ell * OMEGA) ** 2 * np.sin(ell * OMEGA * t + ph)
+                  for ell, amp, ph in s.te_harmonics)  # fmt: skip
+    inner = slice(2, -2)
+    assert np.abs((a + f - F)[inner][ok[inner]]).max() < 1e-3

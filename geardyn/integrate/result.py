@@ -280,7 +280,8 @@ class Trajectory:
 
     @property
     def static_te(self) -> np.ndarray:
-        """e(t) = F_ah sin(Omega_h t + phi_h) at the dense sample times."""
+        """e(t) = F_ah sin(Omega_h t + phi_h) at the dense sample times (the sum over the
+        harmonics of a multi-harmonic ``Fah``)."""
         return self.system.static_te(self.t, self.omega)
 
     @property
@@ -290,11 +291,15 @@ class Trajectory:
 
     def _element_force(self, coord: str) -> np.ndarray:
         i = self.system.dofs.index(coord)
-        return self.system.elements[i].force(self.coordinate(coord))
+        f = self.system.elements[i].force(self.coordinate(coord))
+        if coord == "p" and self.system.time_varying_stiffness:  # k(t) f_h(p), issue 15
+            f = f * self.system.mesh_stiffness(self.t, self.omega)
+        return f
 
     @property
     def mesh_force(self) -> np.ndarray:
-        """Dimensionless mesh force f_h(p) + 2 zeta_33 p' (row 3 of eq. 3a), dense samples."""
+        """Dimensionless mesh force f_h(p) + 2 zeta_33 p' (row 3 of eq. 3a), dense samples;
+        k(t) f_h(p) + 2 zeta_33 p' with a time-varying mesh stiffness."""
         return self._element_force("p") + 2.0 * self.system.zeta33 * self.coordinate("p_dot")
 
     def bearing_force(self, i: int) -> np.ndarray:

@@ -76,6 +76,48 @@ class MeshStiffness:
                 f"`kind` must be one of {', '.join(KINDS)} (got {self.kind!r}); build a "
                 "MeshStiffness with MeshStiffness.fourier or MeshStiffness.rectangular."
             )
+        if self.kind == "fourier":
+            self._check_fourier()
+        else:
+            self._check_rectangular()
+
+    def _check_fourier(self):
+        amps = _as_tuple("amplitudes", self.amplitudes, check_nonneg)
+        if not 1 <= len(amps) <= MAX_HARMONICS:
+            raise ParameterError(
+                f"`amplitudes` must hold 1 to {MAX_HARMONICS} harmonics (got {len(amps)})."
+            )
+        phs = self.phases if len(self.phases) or not amps else (0.0,) * len(amps)
+        phs = _as_tuple("phases", phs, check_finite)
+        if len(phs) != len(amps):
+            raise ParameterError(
+                f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
+            )
+        object.__setattr__(self, "amplitudes", amps)
+        object.__setattr__(self, "phases", phs)
+        kmin = self.minimum()
+        if not kmin > 0.0:
+            raise ParameterError(
+                f"`amplitudes` {list(amps)} make k(t) reach {kmin:.4g} <= 0; the mesh "
+                "stiffness must stay positive (keep the sum of the amplitudes below 1)."
+            )
+
+    def _check_rectangular(self):
+        cr = check_finite("contact_ratio", self.contact_ratio)
+        if not 1.0 < cr < 2.0:
+            raise ParameterError(
+                f"`contact_ratio` must be in (1, 2) (got {cr}); it is the mean number of tooth "
+                "pairs in contact."
+            )
+        a = check_nonneg("amplitude", self.amplitude)
+        ph = check_finite("phase", self.phase)
+        if not 1.0 - a * (cr - 1.0) > 0.0:
+            raise ParameterError(
+                f"`amplitude` must be < 1 / (contact_ratio - 1) = {1.0 / (cr - 1.0):.6g} (got "
+                f"{a}); the one-pair stiffness 1 - amplitude (contact_ratio - 1) must stay > 0."
+            )
+        for name, v in (("contact_ratio", cr), ("amplitude", a), ("phase", ph)):
+            object.__setattr__(self, name, v)
 
     # -- constructors --------------------------------------------------------------------
     @classmethod
@@ -101,26 +143,14 @@ class MeshStiffness:
             phase: the minimum of k is checked on a fine grid as well).
         """
         amps = _as_tuple("amplitudes", amplitudes, check_nonneg)
-        if not 1 <= len(amps) <= MAX_HARMONICS:
-            raise ParameterError(
-                f"`amplitudes` must hold 1 to {MAX_HARMONICS} harmonics (got {len(amps)})."
-            )
         if phases is None:
-            phs = (0.0,) * len(amps)
-        else:
-            phs = _as_tuple("phases", phases, check_finite)
-            if len(phs) != len(amps):
-                raise ParameterError(
-                    f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
-                )
-        self = cls("fourier", amplitudes=amps, phases=phs)
-        kmin = self.minimum()
-        if not kmin > 0.0:
+            return cls("fourier", amplitudes=amps, phases=(0.0,) * len(amps))
+        phs = _as_tuple("phases", phases, check_finite)
+        if len(phs) != len(amps):  # (checked here too: an empty sequence is not "none")
             raise ParameterError(
-                f"`amplitudes` {list(amps)} make k(t) reach {kmin:.4g} <= 0; the mesh "
-                "stiffness must stay positive (keep the sum of the amplitudes below 1)."
+                f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
             )
-        return self
+        return cls("fourier", amplitudes=amps, phases=phs)
 
     @classmethod
     def rectangular(cls, contact_ratio, amplitude, phase=0.0) -> MeshStiffness:
@@ -149,20 +179,7 @@ class MeshStiffness:
             For cr outside (1, 2), a negative amplitude, or one that makes the one-pair level
             1 - a (cr - 1) <= 0.
         """
-        cr = check_finite("contact_ratio", contact_ratio)
-        if not 1.0 < cr < 2.0:
-            raise ParameterError(
-                f"`contact_ratio` must be in (1, 2) (got {cr}); it is the mean number of tooth "
-                "pairs in contact."
-            )
-        a = check_nonneg("amplitude", amplitude)
-        ph = check_finite("phase", phase)
-        if not 1.0 - a * (cr - 1.0) > 0.0:
-            raise ParameterError(
-                f"`amplitude` must be < 1 / (contact_ratio - 1) = {1.0 / (cr - 1.0):.6g} (got "
-                f"{a}); the one-pair stiffness 1 - amplitude (contact_ratio - 1) must stay > 0."
-            )
-        return cls("rectangular", contact_ratio=cr, amplitude=a, phase=ph)
+        return cls("rectangular", contact_ratio=contact_ratio, amplitude=amplitude, phase=phase)
 
     # -- views ---------------------------------------------------------------------------
     @property

@@ -238,3 +238,18 @@ def test_simulate_command_errors():
     assert r.exit_code == 2 and "--dense must be >= 4" in r.output
     r = CliRunner().invoke(simulate_cmd, ["no-such-preset", "--omega", "1.5"])
     assert isinstance(r.exception, ParameterError) and "no-such-preset" in str(r.exception)
+
+
+def test_measures_and_dte_sections_take_a_multi_harmonic_te():
+    """A second TE harmonic of zero amplitude is the scalar model (on the RK solver, which
+    takes a multi-harmonic Fah): same measures, same DTE on the Poincare section."""
+    s1 = geardyn.preset("fig17").replace(Fah=0.05, phi_h=0.3)
+    s2 = s1.replace(Fah=(0.05, 0.0), phi_h=(0.3, 0.9))
+    kw = dict(periods=16, transient=300, method="rk", rtol=1e-11, atol=1e-13)
+    m1, m2 = measures(simulate(s1, 1.5, **kw)), measures(simulate(s2, 1.5, **kw))
+    for k in ("p_a", "dte_a", "p_h1", "p_h1_phase", "dte_h1_phase", "dynamic_factor"):
+        assert m2[k] == pytest.approx(m1[k], rel=1e-7, abs=1e-9), k
+    w = np.array([1.45, 1.5])
+    d1, d2 = (geardyn.sweep(s, w, transient=200, periods=8, method="rk", progress=False)
+              .poincare("dte") for s in (s1, s2))  # fmt: skip
+    np.testing.assert_allclose(d2, d1, atol=1e-7)

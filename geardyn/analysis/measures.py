@@ -102,7 +102,8 @@ def measures(trajectory) -> dict[str, float]:
     X[:, 1] = tr.coordinate("y_g1")
     X[:, 2] = tr.coordinate("y_g2")
     X[:, 3] = p + tr.static_te
-    out = _stats(X, p.size // n, t_first, tr.omega, s.phi_h)
+    # phases relative to the first harmonic of the transmission error (phi_h of a scalar Fah)
+    out = _stats(X, p.size // n, t_first, tr.omega, s.te_harmonics[0][2])
     del out["dte_mean"]
     f = tr.mesh_force
     out["mesh_force_peak"] = float(f.max())

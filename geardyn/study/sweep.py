@@ -13,7 +13,6 @@ numbers, computed once.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -126,7 +125,8 @@ class Sweep:
         d = self._d(direction or self.directions[0])
         pc = self.data["poincare"][d]
         if observable == "dte":
-            e = np.array([s.Fah * math.sin(s.phi_h) for s in self.systems])
+            # the sections are at t = k T: every harmonic of e(t) is at its phase there
+            e = np.array([float(s.static_te(0.0, 1.0)) for s in self.systems])
             return pc[:, :, STATE_NAMES.index("p")] + e[:, None]
         return pc[:, :, STATE_NAMES.index(observable)]
 

@@ -33,6 +33,8 @@ def _allowed(key) -> str:
         return ""
     if isinstance(a, str):
         return _text(a)
+    if len(a) > 8:  # the parameter names: listed once, in their own section
+        return f"any of the :ref:`{len(a)} parameters <study-parameters>`"
     return ", ".join(_literal(x) for x in a)
 
 

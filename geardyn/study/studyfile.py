@@ -156,9 +156,9 @@ def _measures():
     return MEASURE_NAMES
 
 
-_Y0 = Key("y0", "list of numbers", "start state (y_g1, y_g2, p and their velocities, units "
-          "of b_c; up to 6 entries, |entry| <= 1e6, padded with zeros); default: at rest",
-          None)  # fmt: skip
+_Y0 = Key("y0", "list of numbers", "start state, one entry per state of the system "
+          "(displacements then velocities, system.state_names; 6 for the 3-DOF model), units "
+          "of b_c, |entry| <= 1e6; default: at rest", None)  # fmt: skip
 _FIXED = Key("fixed", "table", "other parameters held fixed, name = number (frequencies "
              "in the omega range)", {}, allowed=P.allowed_parameters)  # fmt: skip
 _VALUES = Key("values", "list of numbers or {start, stop, num}", "the values (sorted, distinct, "

@@ -1,6 +1,6 @@
 """Sphinx configuration of the geardyn documentation.
 
-Build (from the repository root): ``sphinx-build -W --keep-going -b html docs docs/_build/html``.
+Build (from the repository root): ``sphinx-build -E -W --keep-going -b html docs docs/_build/html``.
 Every page with code is a MyST-Markdown notebook executed at each build, so every example
 runs against the current API; the study-file reference is rendered from the schema the
 validator uses (``docs/_ext/studyschema.py``).

@@ -43,7 +43,6 @@ extensions = [
 
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "jupyter_execute"]
 templates_path = ["_templates"]
-html_static_path = ["_static"]
 
 # -- MyST and notebook execution --------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]

@@ -1,6 +1,6 @@
 """Sphinx configuration of the geardyn documentation.
 
-Build (from the repository root): ``sphinx-build -W --keep-going -b html docs docs/_build/html``.
+Build (from the repository root): ``sphinx-build -E -W --keep-going -b html docs docs/_build/html``.
 Every page with code is a MyST-Markdown notebook executed at each build, so every example
 runs against the current API; the study-file reference is rendered from the schema the
 validator uses (``docs/_ext/studyschema.py``).
@@ -21,6 +21,8 @@ sys.path.insert(0, ROOT)
 os.environ["PYTHONPATH"] = os.pathsep.join(
     [ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
 os.environ.setdefault("MPLBACKEND", "Agg")
+# `!geardyn ...` cells run the command of the environment that builds the docs
+os.environ["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
 
 import geardyn  # noqa: E402
 
@@ -41,7 +43,6 @@ extensions = [
 
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "jupyter_execute"]
 templates_path = ["_templates"]
-html_static_path = ["_static"]
 
 # -- MyST and notebook execution --------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
@@ -62,6 +63,7 @@ autodoc_member_order = "bysource"
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 napoleon_use_rtype = False
+napoleon_use_param = False         # "a, b : int" stays one entry
 napoleon_use_ivar = True
 
 intersphinx_mapping = {}             # no network at build time

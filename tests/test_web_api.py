@@ -5,6 +5,7 @@ that streams the points (cross-checked against the results the public API return
 
 from __future__ import annotations
 
+import socket
 import threading
 import time
 import warnings
@@ -519,6 +520,12 @@ def test_cli_serve_options():
 
     r = CliRunner().invoke(main, ["serve", "--port", "0"])
     assert r.exit_code == 2 and r.output.startswith("error:") and "Traceback" not in r.output
+    with socket.socket() as s:  # a port in use: one line, exit 2
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        r = CliRunner().invoke(main, ["serve", "--port", str(s.getsockname()[1])])
+    assert r.exit_code == 2 and r.output.startswith("error: cannot serve on 127.0.0.1:")
+    assert len(r.output.strip().splitlines()) == 1
     r = CliRunner().invoke(main, ["serve", "--help"])
     assert r.exit_code == 0 and "--open" in r.output and "--host" in r.output
 

@@ -37,5 +37,5 @@ def serve_cmd(host, port, open_browser) -> None:
 
     try:
         serve(host=host, port=port, open_browser=open_browser, echo=click.echo)
-    except OSError as e:  # port in use, address not available
-        raise CliError(f"cannot serve on {host}:{port}: {e.strerror or e}") from None
+    except OSError as e:  # port in use, address not available, unknown host name
+        raise CliError(f"cannot serve on {host}:{port}: {e.strerror or e}.") from None

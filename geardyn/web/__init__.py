@@ -53,6 +53,7 @@ def serve(host: str = "127.0.0.1", port: int = 8765, open_browser: bool = False,
 
     import uvicorn
 
+    _check_bind(host, port)  # a taken port: one clear error before anything starts
     if token is None and not is_loopback(host):
         token = secrets.token_urlsafe(24)
     app = create_app(token=token, host=host)
@@ -65,3 +66,14 @@ def serve(host: str = "127.0.0.1", port: int = 8765, open_browser: bool = False,
     if open_browser:
         threading.Timer(1.0, webbrowser.open, args=(url,)).start()
     uvicorn.run(app, host=host, port=port, log_level="warning")
+
+
+def _check_bind(host: str, port: int) -> None:
+    """Raise OSError if ``host:port`` cannot be bound (in use, no such address)."""
+    import socket
+
+    infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    family, _, _, _, addr = infos[0]
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind(addr)

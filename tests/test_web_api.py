@@ -145,6 +145,8 @@ def test_system_frequencies_follow_the_edit_and_match_an_eigen_solution(client):
      lambda: geardyn.preset("fig17", kappa11=-1)),
     ({"preset": "fig17", "set": {"Fm": "abc"}}, lambda: geardyn.preset("fig17", Fm="abc")),
     ({"system": {"zeta33": -0.1}}, lambda: geardyn.GearRotorSystem(zeta33=-0.1)),
+    ({"preset": "fig17", "set": {"foo": 1}}, lambda: geardyn.preset("fig17", foo=1)),
+    ({"preset": "fig17", "set": {"scale": "x"}}, lambda: geardyn.preset("fig17", scale="x")),
     ({"preset": "fig17", "set": {"bearing": "zz"}},
      lambda: geardyn.preset("fig17", bearing="zz")),
 ])  # fmt: skip

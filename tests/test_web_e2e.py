@@ -25,7 +25,8 @@ import pytest
 
 CHROMIUM = os.environ.get("GEARDYN_CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--disable-dev-shm-usage"]  # (containers often have a tiny /dev/shm)
 ARTIFACTS = Path(__file__).parent / "artifacts" / "web"
 
 #: pixel position of the plotted sweep point nearest an Omega (read from Plotly's axes)
@@ -64,8 +65,7 @@ def _browser_or_fail():
 
 @pytest.fixture
 def server():
-    pytest.importorskip("uvicorn")
-    import uvicorn
+    import uvicorn  # (the web extra, in the test extra: missing is a failure, not a skip)
 
     from geardyn.web import create_app
 

@@ -173,7 +173,9 @@ def system_from(body: dict) -> GearRotorSystem:
         changes = body.get("set") or {}
         if not isinstance(changes, dict):
             raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
-        return preset(name, **_system_dict(changes, "set"))
+        # the preset's own checks (unknown names and bad values: the API's messages)
+        return preset(name, **{k: (_clamp(v) if k == "clamp" else v)
+                               for k, v in changes.items()})  # fmt: skip
     if kind == "system":
         return GearRotorSystem(**_system_dict(_obj(body, "system"), "system"))
     phys = dict(_obj(body, "physical"))

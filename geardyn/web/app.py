@@ -196,7 +196,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
 
     async def api_index(request):
         doc = (__doc__ or "").split("Routes")[1].split("Security")[0]
-        rows = [" ".join(ln.split()) for ln in doc.splitlines() if ln.startswith("``")]
+        rows = [" ".join(ln.replace("``", "").split()) for ln in doc.splitlines()
+                if ln.startswith("``")]
         return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": rows,
                              "caps": api.CAPS})  # fmt: skip
 

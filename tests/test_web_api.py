@@ -251,8 +251,14 @@ def test_body_cap_and_bad_json(client):
     big = b'{"preset": "fig17", "pad": "' + b"x" * CAPS["body_bytes"] + b'"}'
     r = client.post("/api/simulate", content=big, headers={"content-type": "application/json"})
     assert r.status_code == 413 and r.json()["field"] == "body"
-    r = client.post("/api/simulate", content=b"{not json", headers={"content-type": "x"})
+    r = client.post("/api/simulate", content=b"{not json",
+                    headers={"content-type": "application/json"})
     assert r.status_code == 422 and r.json()["field"] == "body"
+    # a form or text body (what another site's page could send without a preflight)
+    r = client.post("/api/sweep", content=b'{"preset": "fig17"}',
+                    headers={"content-type": "text/plain"})
+    assert r.status_code == 415 and r.json()["field"] == "content-type"
+    assert not client.app.state.jobs.running()
     r = client.post("/api/simulate", json=[1, 2])
     assert r.status_code == 422 and r.json()["field"] == "body"
 

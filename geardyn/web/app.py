@@ -26,7 +26,8 @@ not carry it (``?token=``, ``Authorization: Bearer``, or the cookie the page get
 first ``?token=`` load); :func:`geardyn.web.serve` makes one for any host but loopback.
 Bound to loopback, only ``localhost`` / ``127.0.0.1`` / ``[::1]`` Host headers are served
 (no DNS rebinding). Bodies above :data:`~geardyn.web.api.CAPS` ``["body_bytes"]`` get 413,
-a job beyond the concurrent cap 429, and no request names a file-system path.
+a job beyond the concurrent cap 429, a body that is not ``application/json`` 415 (so no
+page of another site can start work here), and no request names a file-system path.
 """
 
 from __future__ import annotations
@@ -76,12 +77,21 @@ class BodyTooLarge(GeardynError):
     pass
 
 
+class NotJson(GeardynError):
+    pass
+
+
 def _error(e: Exception, status: int = 422) -> JSONResponse:
     msg = " ".join(str(e).split())
     return JSONResponse({"error": msg, "field": api.field_of(msg)}, status_code=status)
 
 
 async def _body(request: Request):
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype != "application/json":
+        # (a page of another site cannot send this type here without a CORS preflight,
+        # which this server never grants: no cross-site request starts work)
+        raise NotJson(f"`content-type` must be application/json (got {ctype or 'none'!r}).")
     cap = api.CAPS["body_bytes"]
     n = request.headers.get("content-length")
     if n is not None and n.isdigit() and int(n) > cap:
@@ -212,6 +222,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             body = await _body(request)
         except BodyTooLarge as e:
             return _error(e, 413)
+        except NotJson as e:
+            return _error(e, 415)
         except GeardynError as e:
             return _error(e)
         return await guarded(fn, body, status=status)
@@ -228,6 +240,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             content, name = await run(api.point_file, body, fmt)
         except BodyTooLarge as e:
             return _error(e, 413)
+        except NotJson as e:
+            return _error(e, 415)
         except GeardynError as e:
             return _error(e)
         return _file(content, name)
@@ -239,6 +253,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
                 job = await run(fn, jobs, body)
             except BodyTooLarge as e:
                 return _error(e, 413)
+            except NotJson as e:
+                return _error(e, 415)
             except TooManyJobs as e:
                 return _error(e, 429)
             except GeardynError as e:

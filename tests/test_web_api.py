@@ -450,6 +450,24 @@ def test_concurrent_job_cap_is_429():
     assert not _study_threads()
 
 
+def test_quick_requests_are_capped_too():
+    app = create_app(warmup=False, workers=1, max_pending=1)
+    heavy = {"preset": "fig17", "omega": 1.4, "transient": 20_000, "periods": 2048}
+    codes = []
+    with TestClient(app, base_url=BASE) as c:
+        def post():
+            codes.append(c.post("/api/simulate", json=heavy).status_code)
+
+        threads = [threading.Thread(target=post) for _ in range(3)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(60)
+        assert sorted(codes)[0] == 200 and 429 in codes, codes
+        r = c.post("/api/simulate", json={"preset": "fig17", "omega": 1.4, "periods": 8})
+        assert r.status_code == 200  # answered again once the others are
+
+
 def test_job_errors(client):
     assert client.get("/api/jobs/nope").status_code == 404
     job = client.post("/api/sweep", json={"preset": "fig17", "omega": {"start": 1.3,
@@ -463,7 +481,9 @@ def test_job_errors(client):
 def test_page_and_static_files_are_served_offline(client):
     r = client.get("/")
     assert r.status_code == 200 and "geardyn explorer" in r.text
-    assert 'src="static/plotly.min.js"' in r.text and "http" not in r.text.split("<body>")[0]
+    assert 'src="static/plotly.min.js"' in r.text
+    for page in (r.text, client.get("/static/app.js").text):  # nothing from the network
+        assert "http://" not in page and "https://" not in page and "//cdn" not in page
     js = client.get("/static/plotly.min.js")
     assert js.status_code == 200 and len(js.content) > 1_000_000  # the plotly package's bundle
     assert client.get("/static/app.js").status_code == 200

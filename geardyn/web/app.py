@@ -81,6 +81,18 @@ class NotJson(GeardynError):
     pass
 
 
+class Busy(GeardynError):
+    """Too many quick requests queued at once (HTTP 429)."""
+
+
+def _status_of(e: GeardynError) -> int:
+    """The HTTP status of a refused request: 413, 415, 429, or 422 (a user mistake)."""
+    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429)):
+        if isinstance(e, cls):
+            return status
+    return 422
+
+
 def _error(e: Exception, status: int = 422) -> JSONResponse:
     msg = " ".join(str(e).split())
     return JSONResponse({"error": msg, "field": api.field_of(msg)}, status_code=status)
@@ -156,7 +168,8 @@ class _TokenGuard:
 
 
 def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: int = 2,
-               max_jobs: int = 2, abandon_s: float = 60.0, warmup: bool = True) -> Starlette:
+               max_jobs: int = 2, max_pending: int = 8, abandon_s: float = 60.0,
+               warmup: bool = True) -> Starlette:
     """The explorer as an ASGI application.
 
     Parameters
@@ -170,6 +183,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         job's points run on the study engine's own workers.
     max_jobs : int
         Jobs running at once (one more gets HTTP 429).
+    max_pending : int
+        Quick requests waiting for or running on those threads (one more gets HTTP 429).
     abandon_s : float
         A running job whose client has not polled it for this long is cancelled.
     warmup : bool
@@ -184,14 +199,23 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
     jobs = JobRegistry(max_running=max_jobs, abandon_s=abandon_s)
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="geardyn-web")
 
+    pending = [0]  # quick requests queued or running on the pool
+
     async def run(fn, *args):
-        return await asyncio.get_running_loop().run_in_executor(pool, fn, *args)
+        if pending[0] >= max_pending:
+            raise Busy(f"`requests`: {pending[0]} are waiting for a worker, the explorer's "
+                       f"cap ({max_pending}); retry when they are answered.")  # fmt: skip
+        pending[0] += 1
+        try:
+            return await asyncio.get_running_loop().run_in_executor(pool, fn, *args)
+        finally:
+            pending[0] -= 1
 
     async def guarded(fn, *args, status=200):
         try:
             return JSONResponse(await run(fn, *args), status_code=status)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
 
     async def index(request):
         return FileResponse(STATIC / "index.html", media_type="text/html")
@@ -220,12 +244,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
     async def with_body(request, fn, status=200):
         try:
             body = await _body(request)
-        except BodyTooLarge as e:
-            return _error(e, 413)
-        except NotJson as e:
-            return _error(e, 415)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return await guarded(fn, body, status=status)
 
     async def system(request):
@@ -238,12 +258,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         try:
             body = await _body(request)
             content, name = await run(api.point_file, body, fmt)
-        except BodyTooLarge as e:
-            return _error(e, 413)
-        except NotJson as e:
-            return _error(e, 415)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return _file(content, name)
 
     def starter(fn):
@@ -251,14 +267,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             try:
                 body = await _body(request)
                 job = await run(fn, jobs, body)
-            except BodyTooLarge as e:
-                return _error(e, 413)
-            except NotJson as e:
-                return _error(e, 415)
-            except TooManyJobs as e:
-                return _error(e, 429)
             except GeardynError as e:
-                return _error(e)
+                return _error(e, _status_of(e))
             return JSONResponse({"job": job.id, "total": job.total}, status_code=202)
         return start
 
@@ -294,7 +304,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         try:
             content, name = await run(api.job_file, job, request.path_params["fmt"])
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return _file(content, name)
 
     routes = [

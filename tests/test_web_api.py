@@ -356,6 +356,13 @@ def test_bifurcation_job_carries_the_poincare_samples(client):
                                      **FAST)  # fmt: skip
     for p in points:
         np.testing.assert_allclose(p["poincare"], bd.sweep.poincare("p", "up")[p["index"]])
+    body = {**body, "observable": "dte", "set": {"phi_h": 0.5}}  # dte = p + e at a sample
+    _, points = _wait(client, client.post("/api/sweep", json=body).json()["job"])
+    bd = geardyn.bifurcation_diagram(geardyn.preset("fig17", phi_h=0.5), "Fm", [0.1, 0.12],
+                                     omega=1.44, observable="dte", direction="up",
+                                     warm_start=False, progress=False, **FAST)  # fmt: skip
+    for p in points:
+        np.testing.assert_allclose(p["poincare"], bd.sweep.poincare("dte", "up")[p["index"]])
 
 
 def test_map_job_matches_regime_map(client):

@@ -347,7 +347,7 @@ def _values(spec, name: str, cap: str = "num") -> np.ndarray:
     return np.linspace(lo, hi, n)
 
 
-def _point_json(values, parameter, observable=None):
+def _point_json(values, parameter, observable=None, static_te=None):
     """on_point(direction, index, row, reason) -> a JSON-ready point of a sweep job."""
     names = [MEASURE_NAMES.index(k) for k in PLOT_MEASURES]
 
@@ -366,6 +366,8 @@ def _point_json(values, parameter, observable=None):
         if observable is not None:
             pc = row["poincare"]
             y = pc[:, STATE_NAMES.index("p" if observable == "dte" else observable)]
+            if observable == "dte":  # dte = p + e, as Sweep.poincare("dte")
+                y = y + static_te[index]
             p["poincare"] = y[np.isfinite(y)]
         return clean(p)
 
@@ -418,7 +420,9 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
         given = {"omega": check_finite("omega", body.get("omega")), parameter: values}
     settings = settings_from(n_keep=n_keep, **st)
     name, vals, fixed = _split_parameters(given.pop("omega"), given)
-    sweep_tasks(system, name, vals, fixed, settings, direction, warm)  # validates every point
+    # every point validated before the job starts; e: the static TE at a Poincare sample
+    _, pts, _, _ = sweep_tasks(system, name, vals, fixed, settings, direction, warm)
+    e = [p[0].Fah * math.sin(p[0].phi_h) for p in pts]
     dirs = ("up", "down") if direction == "both" else (direction,)
     meta = {"parameter": parameter, "values": vals, "directions": list(dirs), "warm": warm,
             "settings": {**st, "n_keep": n_keep}, "observable": observable,
@@ -427,7 +431,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
         meta["linear"] = _linear(system, vals)
     job = Job("sweep" if observable is None else "bifurcation", vals.size * len(dirs),
               clean(meta))  # fmt: skip
-    make = _point_json(vals, parameter, observable)
+    make = _point_json(vals, parameter, observable, e)
     kw = {"omega": vals} if parameter == "omega" else {"omega": fixed["omega"], name: vals}
 
     def work(job: Job):

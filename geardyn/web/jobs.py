@@ -93,7 +93,8 @@ class Job:
             "total": self.total, "elapsed_s": round(elapsed, 3),
             "eta_s": None if eta is None else round(eta, 3),
             "first_point_s": None if self.first_point_s is None else round(self.first_point_s, 4),
-            "error": self.error, "since": since, "points": pts, "meta": self.meta,
+            "error": self.error, "since": since, "points": pts,
+            "meta": dict(self.meta),  # (a copy: the work adds to it when it ends)
         }  # fmt: skip
 
 

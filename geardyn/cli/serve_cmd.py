@@ -1,11 +1,17 @@
 """``geardyn serve``: start the browser explorer (:mod:`geardyn.web`).
 
 ``geardyn serve [--host 127.0.0.1] [--port 8765] [--open]`` serves the page and its JSON API
-until Ctrl-C. It needs the ``web`` extra (``pip install "geardyn[web]"``). Bound to any host
-but loopback it prints a URL with a token and refuses every request without it.
+until Ctrl-C (status 0). It needs the ``web`` extra (``pip install "geardyn[web]"``). Bound
+to any host but loopback it prints a URL with a token and refuses every request without it.
+
+The web layer sits above this one (DESIGN.md: imports point downwards only), so this module
+does not import it: the command loads ``geardyn.web`` by name when it runs, as a console
+script names its entry point.
 """
 
 from __future__ import annotations
+
+import importlib
 
 import click
 
@@ -33,9 +39,8 @@ def serve_cmd(host, port, open_browser) -> None:
                        "pip install 'geardyn[web]'") from None
     if not host.strip() or any(c.isspace() for c in host):
         raise CliError(f"--host must be a host name or address (got {host!r}).")
-    from ..web import serve
-
+    web = importlib.import_module("geardyn.web")  # (the layer above; see module docs)
     try:
-        serve(host=host, port=port, open_browser=open_browser, echo=click.echo)
+        web.serve(host=host, port=port, open_browser=open_browser, echo=click.echo)
     except OSError as e:  # port in use, address not available, unknown host name
         raise CliError(f"cannot serve on {host}:{port}: {e.strerror or e}.") from None

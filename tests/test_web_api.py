@@ -512,6 +512,10 @@ def test_loopback_server_refuses_foreign_host_headers():
         assert c.get("/api/presets").status_code == 400
     with TestClient(app, base_url="http://localhost:8765") as c:
         assert c.get("/api/presets").status_code == 200
+    with TestClient(app, base_url="http://[::1]:8765") as c:
+        assert c.get("/api/presets").status_code == 200
+    with TestClient(app, base_url="http://127.0.0.1.evil.example") as c:
+        assert c.get("/api/presets").status_code == 400
 
 
 def test_token_is_required_when_given():

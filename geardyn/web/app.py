@@ -44,7 +44,6 @@ from urllib.parse import parse_qs
 
 from starlette.applications import Starlette
 from starlette.middleware import Middleware
-from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
@@ -121,6 +120,35 @@ async def _body(request: Request):
         return json.loads(raw)
     except (ValueError, UnicodeDecodeError) as e:
         raise api.ParameterError(f"`body` is not valid JSON ({e}).") from None
+
+
+def _host_name(header: str) -> str:
+    """The host of a Host header, without its port (``[::1]:8765`` -> ``::1``)."""
+    h = header.strip().lower()
+    if h.startswith("["):
+        return h[1:h.find("]")] if "]" in h else h
+    return h.split(":")[0]
+
+
+class _LoopbackHosts:
+    """ASGI middleware of a loopback server: serve only Host headers that name this machine,
+    so that a page of another site cannot reach it through DNS rebinding (400 otherwise)."""
+
+    ALLOWED = ("127.0.0.1", "localhost", "::1")
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] == "http":
+            headers = dict(scope.get("headers") or [])
+            host = _host_name(headers.get(b"host", b"").decode("latin-1"))
+            if host not in self.ALLOWED:
+                resp = JSONResponse({"error": f"`host` {host!r} is not this machine; a "
+                                     "loopback explorer answers localhost / 127.0.0.1 / [::1] "
+                                     "only", "field": "host"}, status_code=400)  # fmt: skip
+                return await resp(scope, receive, send)
+        return await self.app(scope, receive, send)
 
 
 class _TokenGuard:
@@ -335,9 +363,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             jobs.shutdown()
             pool.shutdown(wait=True, cancel_futures=True)
 
-    loopback = host in LOOPBACK
-    middleware = [Middleware(TrustedHostMiddleware, allowed_hosts=(
-        ["127.0.0.1", "localhost", "[::1]", "::1"] if loopback else ["*"]))]  # fmt: skip
+    middleware = [Middleware(_LoopbackHosts)] if host in LOOPBACK else []
     if token is not None:
         middleware.append(Middleware(_TokenGuard, token=token))
     app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan)

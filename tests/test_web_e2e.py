@@ -212,6 +212,17 @@ def _explore(page, ctx, server, errors):
     assert page.text_content("#insp-where").startswith("map cell")
     _shot(page, "4-map-cell-inspection")
 
+    # a long sweep shows its ETA, and the cancel button stops it
+    page.click("#tab-response")
+    page.fill("#sw-num", "401")
+    page.fill("#sw-transient", "20000")
+    page.click("#sw-run")
+    page.wait_for_function("document.getElementById('progress-text').textContent"
+                           ".includes('ETA')", timeout=30_000)  # fmt: skip
+    page.click("#sw-cancel")
+    page.wait_for_selector("#progress-text[data-status='cancelled']", timeout=30_000)
+    assert page.text_content("#progress-text").startswith("cancelled:")
+
     # the system in SI units (from_physical): frequencies of the SI data shown
     page.click("#mode-si")
     page.wait_for_selector("#f-k_h")

@@ -253,6 +253,7 @@ async function runSweep() {
   let r;
   try { r = await api("POST", "/api/sweep", body); } catch (e) { showError("sw-error", e); return; }
   sweepJob = r.job; sweepPoints = []; sweepMeta = null; branches = [];
+  delete $("progress-text").dataset.status;
   $("sw-cancel").disabled = false;
   $("dl-sweep-nc").disabled = $("dl-sweep-csv").disabled = true;
   drawResponse();

@@ -157,9 +157,26 @@ def _system_dict(d: dict, where: str) -> dict:
 
 
 def system_from(body: dict) -> GearRotorSystem:
-    """The system of a request: ``"preset"`` (+ ``"set"`` changes), ``"system"`` (every
-    dimensionless parameter by name) or ``"physical"`` (the SI arguments of
-    :meth:`GearRotorSystem.from_physical`)."""
+    """The system of a request.
+
+    Parameters
+    ----------
+    body : dict
+        Exactly one of ``"preset"`` (a name, with optional ``"set"``: changes by parameter
+        name, checked by :func:`geardyn.preset`), ``"system"`` (dimensionless parameters of
+        :class:`GearRotorSystem` by name) or ``"physical"`` (the SI arguments of
+        :meth:`GearRotorSystem.from_physical`, plus ``bearing``, ``clamp``, ``phi_h``,
+        ``phi_T``).
+
+    Returns
+    -------
+    GearRotorSystem
+
+    Raises
+    ------
+    ParameterError
+        The API's own one-line message for a bad value; the field named first.
+    """
     given = [k for k in ("preset", "system", "physical") if body.get(k) is not None]
     if len(given) != 1:
         raise ParameterError("`system` must be given once: as \"preset\" (a name, with "
@@ -290,8 +307,25 @@ def run_point(body: dict):
 
 
 def simulate_point(body: dict) -> dict:
-    """POST /api/simulate: time history, phase plane, Poincare map, spectrum, contact regime,
-    Lyapunov exponent and class of one steady state."""
+    """POST /api/simulate: one steady state and its analysis.
+
+    Parameters
+    ----------
+    body : dict
+        The system (:func:`system_from`), ``"omega"``, and optionally ``"transient"``
+        (300), ``"periods"`` (128), ``"per_period"`` (64), ``"method"``, ``"y0"`` (start
+        state, one number per state of the system), ``"at"`` (parameter values applied
+        first, e.g. ``{"Fm": 0.12}``: a map cell), ``"observable"`` of the spectrum.
+
+    Returns
+    -------
+    dict
+        ``class`` (kind, period, reason, evidence, Lyapunov exponent and its error, ...),
+        ``regimes``, ``measures``, ``time`` (the last 16 periods), ``phase`` (the last 48),
+        ``poincare``, ``spectrum`` (up to 6 x Omega), ``final_state``, ``compute_s``; from
+        :func:`geardyn.simulate` (with tangent dynamics), :func:`geardyn.classify`,
+        :func:`geardyn.spectrum` and :func:`geardyn.measures`.
+    """
     import time
 
     t0 = time.perf_counter()
@@ -568,7 +602,21 @@ def _csv_bytes(header, rows) -> bytes:
 
 
 def job_file(job: Job, fmt: str) -> tuple[bytes, str]:
-    """``(content, file name)`` of a finished job's result in ``fmt`` ("nc" or "csv")."""
+    """A finished job's result as a file.
+
+    Parameters
+    ----------
+    job : Job
+    fmt : {"nc", "csv"}
+        NetCDF-4 (:meth:`Sweep.to_xarray`, :meth:`RegimeMap.to_xarray`) or a CSV table of
+        the points (a branch: CSV only).
+
+    Returns
+    -------
+    content : bytes
+    name : str
+        The file name offered to the browser.
+    """
     check_choice("format", fmt, ("nc", "csv"))
     if job.status != "done":
         raise ParameterError(f"`job` {job.id} is {job.status}; only a finished job has a "
@@ -599,7 +647,20 @@ def job_file(job: Job, fmt: str) -> tuple[bytes, str]:
 
 
 def point_file(body: dict, fmt: str) -> tuple[bytes, str]:
-    """``(content, file name)`` of one simulated point (its trajectory) in ``fmt``."""
+    """One simulated point (its trajectory) as a file.
+
+    Parameters
+    ----------
+    body : dict
+        As for :func:`simulate_point`.
+    fmt : {"nc", "csv"}
+        NetCDF-4 (:meth:`Trajectory.to_xarray`) or CSV (t and the state).
+
+    Returns
+    -------
+    content : bytes
+    name : str
+    """
     check_choice("format", fmt, ("nc", "csv"))
     _, w, _, tr = run_point(body)
     if not tr.ok:

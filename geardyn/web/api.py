@@ -425,12 +425,27 @@ def _linear(system, omegas) -> dict:
 def start_sweep(reg: JobRegistry, body: dict) -> Job:
     """POST /api/sweep: a sweep (or, with ``"observable"``, a bifurcation diagram) as a job.
 
-    Body: the system, ``"parameter"`` (default ``"omega"``), its values ``{"start",
-    "stop", "num"}`` under ``"omega"`` (or ``"values"`` when another parameter is swept,
-    with ``"omega"`` then the fixed frequency), ``"direction"`` (up / down / both),
-    ``"warm"`` (true: each point from the previous one's final state), ``"transient"``,
-    ``"periods"``, ``"per_period"``, ``"method"``, ``"observable"`` (Poincare samples per
-    point, for a bifurcation diagram), ``"n_keep"``.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"parameter"`` (default ``"omega"``), its values ``{"start",
+        "stop", "num"}`` under ``"omega"`` (or ``"values"`` when another parameter is
+        swept, with ``"omega"`` then the fixed frequency), ``"direction"`` (up / down /
+        both), ``"warm"`` (true: each point from the previous one's final state),
+        ``"transient"``, ``"periods"``, ``"per_period"``, ``"method"``, ``"observable"``
+        (Poincare samples per point, for a bifurcation diagram), ``"n_keep"``.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.sweep` in its own thread; every point is added to
+        ``job.points`` as it finishes (``on_point``), the jumps to ``job.meta`` at the end.
+
+    Raises
+    ------
+    ParameterError
+        Any bad value, checked for every point before the job starts.
     """
     from ..study.sweep import _split_parameters, settings_from, sweep, sweep_tasks
 
@@ -484,9 +499,18 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
 def start_map(reg: JobRegistry, body: dict) -> Job:
     """POST /api/map: a 2-D regime map as a job.
 
-    Body: the system, ``"x"`` and ``"y"`` as ``{"name", "start", "stop", "num"}``, fixed
-    ``"omega"`` when neither axis is omega, ``"warm"`` (warm rows), and the settings of
-    :func:`start_sweep`.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"x"`` and ``"y"`` as ``{"name", "start", "stop", "num"}``, fixed
+        ``"omega"`` when neither axis is omega, ``"warm"`` (warm rows), and the settings of
+        :func:`start_sweep`.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.regime_map`; each cell is added as it finishes.
     """
     from ..study.maps import _axis, map_tasks, regime_map
     from ..study.sweep import settings_from
@@ -539,10 +563,21 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
 def start_branch(reg: JobRegistry, body: dict) -> Job:
     """POST /api/branch: a continued branch of periodic solutions (HB or shooting) in Omega.
 
-    Body: the system, ``"method"`` (``"hb"`` or ``"shooting"``), ``"omega": {"start",
-    "stop"}``, ``"period"`` (forcing periods of the orbit, nu or n), ``"harmonics"`` (HB),
-    ``"max_points"``. The branch's points, stability and bifurcation points come back as the
-    job's single point.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"method"`` (``"hb"`` or ``"shooting"``), ``"omega": {"start",
+        "stop"}``, ``"period"`` (forcing periods of the orbit, nu or n), ``"harmonics"``
+        (HB), ``"max_points"``.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.solve_hb` or :func:`geardyn.shoot`, then
+        :func:`geardyn.continue_branch`; the branch's points, stability and bifurcation
+        points come back as the job's single point. A cancel takes effect between those
+        calls (the continuation itself cannot be interrupted; its size is capped).
     """
     from ..continuation import continue_branch, shoot
     from ..hb import solve_hb

@@ -5,6 +5,7 @@ that streams the points (cross-checked against the results the public API return
 
 from __future__ import annotations
 
+import socket
 import threading
 import time
 import warnings
@@ -144,6 +145,8 @@ def test_system_frequencies_follow_the_edit_and_match_an_eigen_solution(client):
      lambda: geardyn.preset("fig17", kappa11=-1)),
     ({"preset": "fig17", "set": {"Fm": "abc"}}, lambda: geardyn.preset("fig17", Fm="abc")),
     ({"system": {"zeta33": -0.1}}, lambda: geardyn.GearRotorSystem(zeta33=-0.1)),
+    ({"preset": "fig17", "set": {"foo": 1}}, lambda: geardyn.preset("fig17", foo=1)),
+    ({"preset": "fig17", "set": {"scale": "x"}}, lambda: geardyn.preset("fig17", scale="x")),
     ({"preset": "fig17", "set": {"bearing": "zz"}},
      lambda: geardyn.preset("fig17", bearing="zz")),
 ])  # fmt: skip
@@ -248,8 +251,14 @@ def test_body_cap_and_bad_json(client):
     big = b'{"preset": "fig17", "pad": "' + b"x" * CAPS["body_bytes"] + b'"}'
     r = client.post("/api/simulate", content=big, headers={"content-type": "application/json"})
     assert r.status_code == 413 and r.json()["field"] == "body"
-    r = client.post("/api/simulate", content=b"{not json", headers={"content-type": "x"})
+    r = client.post("/api/simulate", content=b"{not json",
+                    headers={"content-type": "application/json"})
     assert r.status_code == 422 and r.json()["field"] == "body"
+    # a form or text body (what another site's page could send without a preflight)
+    r = client.post("/api/sweep", content=b'{"preset": "fig17"}',
+                    headers={"content-type": "text/plain"})
+    assert r.status_code == 415 and r.json()["field"] == "content-type"
+    assert not client.app.state.jobs.running()
     r = client.post("/api/simulate", json=[1, 2])
     assert r.status_code == 422 and r.json()["field"] == "body"
 
@@ -347,6 +356,13 @@ def test_bifurcation_job_carries_the_poincare_samples(client):
                                      **FAST)  # fmt: skip
     for p in points:
         np.testing.assert_allclose(p["poincare"], bd.sweep.poincare("p", "up")[p["index"]])
+    body = {**body, "observable": "dte", "set": {"phi_h": 0.5}}  # dte = p + e at a sample
+    _, points = _wait(client, client.post("/api/sweep", json=body).json()["job"])
+    bd = geardyn.bifurcation_diagram(geardyn.preset("fig17", phi_h=0.5), "Fm", [0.1, 0.12],
+                                     omega=1.44, observable="dte", direction="up",
+                                     warm_start=False, progress=False, **FAST)  # fmt: skip
+    for p in points:
+        np.testing.assert_allclose(p["poincare"], bd.sweep.poincare("dte", "up")[p["index"]])
 
 
 def test_map_job_matches_regime_map(client):
@@ -441,6 +457,24 @@ def test_concurrent_job_cap_is_429():
     assert not _study_threads()
 
 
+def test_quick_requests_are_capped_too():
+    app = create_app(warmup=False, workers=1, max_pending=1)
+    heavy = {"preset": "fig17", "omega": 1.4, "transient": 20_000, "periods": 2048}
+    codes = []
+    with TestClient(app, base_url=BASE) as c:
+        def post():
+            codes.append(c.post("/api/simulate", json=heavy).status_code)
+
+        threads = [threading.Thread(target=post) for _ in range(3)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(60)
+        assert sorted(codes)[0] == 200 and 429 in codes, codes
+        r = c.post("/api/simulate", json={"preset": "fig17", "omega": 1.4, "periods": 8})
+        assert r.status_code == 200  # answered again once the others are
+
+
 def test_job_errors(client):
     assert client.get("/api/jobs/nope").status_code == 404
     job = client.post("/api/sweep", json={"preset": "fig17", "omega": {"start": 1.3,
@@ -454,7 +488,9 @@ def test_job_errors(client):
 def test_page_and_static_files_are_served_offline(client):
     r = client.get("/")
     assert r.status_code == 200 and "geardyn explorer" in r.text
-    assert 'src="static/plotly.min.js"' in r.text and "http" not in r.text.split("<body>")[0]
+    assert 'src="static/plotly.min.js"' in r.text
+    for page in (r.text, client.get("/static/app.js").text):  # nothing from the network
+        assert "http://" not in page and "https://" not in page and "//cdn" not in page
     js = client.get("/static/plotly.min.js")
     assert js.status_code == 200 and len(js.content) > 1_000_000  # the plotly package's bundle
     assert client.get("/static/app.js").status_code == 200
@@ -476,6 +512,10 @@ def test_loopback_server_refuses_foreign_host_headers():
         assert c.get("/api/presets").status_code == 400
     with TestClient(app, base_url="http://localhost:8765") as c:
         assert c.get("/api/presets").status_code == 200
+    with TestClient(app, base_url="http://[::1]:8765") as c:
+        assert c.get("/api/presets").status_code == 200
+    with TestClient(app, base_url="http://127.0.0.1.evil.example") as c:
+        assert c.get("/api/presets").status_code == 400
 
 
 def test_token_is_required_when_given():
@@ -519,6 +559,12 @@ def test_cli_serve_options():
 
     r = CliRunner().invoke(main, ["serve", "--port", "0"])
     assert r.exit_code == 2 and r.output.startswith("error:") and "Traceback" not in r.output
+    with socket.socket() as s:  # a port in use: one line, exit 2
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        r = CliRunner().invoke(main, ["serve", "--port", str(s.getsockname()[1])])
+    assert r.exit_code == 2 and r.output.startswith("error: cannot serve on 127.0.0.1:")
+    assert len(r.output.strip().splitlines()) == 1
     r = CliRunner().invoke(main, ["serve", "--help"])
     assert r.exit_code == 0 and "--open" in r.output and "--host" in r.output
 

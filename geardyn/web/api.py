@@ -157,9 +157,26 @@ def _system_dict(d: dict, where: str) -> dict:
 
 
 def system_from(body: dict) -> GearRotorSystem:
-    """The system of a request: ``"preset"`` (+ ``"set"`` changes), ``"system"`` (every
-    dimensionless parameter by name) or ``"physical"`` (the SI arguments of
-    :meth:`GearRotorSystem.from_physical`)."""
+    """The system of a request.
+
+    Parameters
+    ----------
+    body : dict
+        Exactly one of ``"preset"`` (a name, with optional ``"set"``: changes by parameter
+        name, checked by :func:`geardyn.preset`), ``"system"`` (dimensionless parameters of
+        :class:`GearRotorSystem` by name) or ``"physical"`` (the SI arguments of
+        :meth:`GearRotorSystem.from_physical`, plus ``bearing``, ``clamp``, ``phi_h``,
+        ``phi_T``).
+
+    Returns
+    -------
+    GearRotorSystem
+
+    Raises
+    ------
+    ParameterError
+        The API's own one-line message for a bad value; the field named first.
+    """
     given = [k for k in ("preset", "system", "physical") if body.get(k) is not None]
     if len(given) != 1:
         raise ParameterError("`system` must be given once: as \"preset\" (a name, with "
@@ -173,7 +190,9 @@ def system_from(body: dict) -> GearRotorSystem:
         changes = body.get("set") or {}
         if not isinstance(changes, dict):
             raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
-        return preset(name, **_system_dict(changes, "set"))
+        # the preset's own checks (unknown names and bad values: the API's messages)
+        return preset(name, **{k: (_clamp(v) if k == "clamp" else v)
+                               for k, v in changes.items()})  # fmt: skip
     if kind == "system":
         return GearRotorSystem(**_system_dict(_obj(body, "system"), "system"))
     phys = dict(_obj(body, "physical"))
@@ -288,8 +307,25 @@ def run_point(body: dict):
 
 
 def simulate_point(body: dict) -> dict:
-    """POST /api/simulate: time history, phase plane, Poincare map, spectrum, contact regime,
-    Lyapunov exponent and class of one steady state."""
+    """POST /api/simulate: one steady state and its analysis.
+
+    Parameters
+    ----------
+    body : dict
+        The system (:func:`system_from`), ``"omega"``, and optionally ``"transient"``
+        (300), ``"periods"`` (128), ``"per_period"`` (64), ``"method"``, ``"y0"`` (start
+        state, one number per state of the system), ``"at"`` (parameter values applied
+        first, e.g. ``{"Fm": 0.12}``: a map cell), ``"observable"`` of the spectrum.
+
+    Returns
+    -------
+    dict
+        ``class`` (kind, period, reason, evidence, Lyapunov exponent and its error, ...),
+        ``regimes``, ``measures``, ``time`` (the last 16 periods), ``phase`` (the last 48),
+        ``poincare``, ``spectrum`` (up to 6 x Omega), ``final_state``, ``compute_s``; from
+        :func:`geardyn.simulate` (with tangent dynamics), :func:`geardyn.classify`,
+        :func:`geardyn.spectrum` and :func:`geardyn.measures`.
+    """
     import time
 
     t0 = time.perf_counter()
@@ -345,7 +381,7 @@ def _values(spec, name: str, cap: str = "num") -> np.ndarray:
     return np.linspace(lo, hi, n)
 
 
-def _point_json(values, parameter, observable=None):
+def _point_json(values, parameter, observable=None, static_te=None):
     """on_point(direction, index, row, reason) -> a JSON-ready point of a sweep job."""
     names = [MEASURE_NAMES.index(k) for k in PLOT_MEASURES]
 
@@ -364,6 +400,8 @@ def _point_json(values, parameter, observable=None):
         if observable is not None:
             pc = row["poincare"]
             y = pc[:, STATE_NAMES.index("p" if observable == "dte" else observable)]
+            if observable == "dte":  # dte = p + e, as Sweep.poincare("dte")
+                y = y + static_te[index]
             p["poincare"] = y[np.isfinite(y)]
         return clean(p)
 
@@ -387,12 +425,27 @@ def _linear(system, omegas) -> dict:
 def start_sweep(reg: JobRegistry, body: dict) -> Job:
     """POST /api/sweep: a sweep (or, with ``"observable"``, a bifurcation diagram) as a job.
 
-    Body: the system, ``"parameter"`` (default ``"omega"``), its values ``{"start",
-    "stop", "num"}`` under ``"omega"`` (or ``"values"`` when another parameter is swept,
-    with ``"omega"`` then the fixed frequency), ``"direction"`` (up / down / both),
-    ``"warm"`` (true: each point from the previous one's final state), ``"transient"``,
-    ``"periods"``, ``"per_period"``, ``"method"``, ``"observable"`` (Poincare samples per
-    point, for a bifurcation diagram), ``"n_keep"``.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"parameter"`` (default ``"omega"``), its values ``{"start",
+        "stop", "num"}`` under ``"omega"`` (or ``"values"`` when another parameter is
+        swept, with ``"omega"`` then the fixed frequency), ``"direction"`` (up / down /
+        both), ``"warm"`` (true: each point from the previous one's final state),
+        ``"transient"``, ``"periods"``, ``"per_period"``, ``"method"``, ``"observable"``
+        (Poincare samples per point, for a bifurcation diagram), ``"n_keep"``.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.sweep` in its own thread; every point is added to
+        ``job.points`` as it finishes (``on_point``), the jumps to ``job.meta`` at the end.
+
+    Raises
+    ------
+    ParameterError
+        Any bad value, checked for every point before the job starts.
     """
     from ..study.sweep import _split_parameters, settings_from, sweep, sweep_tasks
 
@@ -416,7 +469,9 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
         given = {"omega": check_finite("omega", body.get("omega")), parameter: values}
     settings = settings_from(n_keep=n_keep, **st)
     name, vals, fixed = _split_parameters(given.pop("omega"), given)
-    sweep_tasks(system, name, vals, fixed, settings, direction, warm)  # validates every point
+    # every point validated before the job starts; e: the static TE at a Poincare sample
+    _, pts, _, _ = sweep_tasks(system, name, vals, fixed, settings, direction, warm)
+    e = [p[0].Fah * math.sin(p[0].phi_h) for p in pts]
     dirs = ("up", "down") if direction == "both" else (direction,)
     meta = {"parameter": parameter, "values": vals, "directions": list(dirs), "warm": warm,
             "settings": {**st, "n_keep": n_keep}, "observable": observable,
@@ -425,7 +480,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
         meta["linear"] = _linear(system, vals)
     job = Job("sweep" if observable is None else "bifurcation", vals.size * len(dirs),
               clean(meta))  # fmt: skip
-    make = _point_json(vals, parameter, observable)
+    make = _point_json(vals, parameter, observable, e)
     kw = {"omega": vals} if parameter == "omega" else {"omega": fixed["omega"], name: vals}
 
     def work(job: Job):
@@ -444,9 +499,18 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
 def start_map(reg: JobRegistry, body: dict) -> Job:
     """POST /api/map: a 2-D regime map as a job.
 
-    Body: the system, ``"x"`` and ``"y"`` as ``{"name", "start", "stop", "num"}``, fixed
-    ``"omega"`` when neither axis is omega, ``"warm"`` (warm rows), and the settings of
-    :func:`start_sweep`.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"x"`` and ``"y"`` as ``{"name", "start", "stop", "num"}``, fixed
+        ``"omega"`` when neither axis is omega, ``"warm"`` (warm rows), and the settings of
+        :func:`start_sweep`.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.regime_map`; each cell is added as it finishes.
     """
     from ..study.maps import _axis, map_tasks, regime_map
     from ..study.sweep import settings_from
@@ -499,10 +563,21 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
 def start_branch(reg: JobRegistry, body: dict) -> Job:
     """POST /api/branch: a continued branch of periodic solutions (HB or shooting) in Omega.
 
-    Body: the system, ``"method"`` (``"hb"`` or ``"shooting"``), ``"omega": {"start",
-    "stop"}``, ``"period"`` (forcing periods of the orbit, nu or n), ``"harmonics"`` (HB),
-    ``"max_points"``. The branch's points, stability and bifurcation points come back as the
-    job's single point.
+    Parameters
+    ----------
+    reg : JobRegistry
+    body : dict
+        The system, ``"method"`` (``"hb"`` or ``"shooting"``), ``"omega": {"start",
+        "stop"}``, ``"period"`` (forcing periods of the orbit, nu or n), ``"harmonics"``
+        (HB), ``"max_points"``.
+
+    Returns
+    -------
+    Job
+        Running :func:`geardyn.solve_hb` or :func:`geardyn.shoot`, then
+        :func:`geardyn.continue_branch`; the branch's points, stability and bifurcation
+        points come back as the job's single point. A cancel takes effect between those
+        calls (the continuation itself cannot be interrupted; its size is capped).
     """
     from ..continuation import continue_branch, shoot
     from ..hb import solve_hb
@@ -562,7 +637,21 @@ def _csv_bytes(header, rows) -> bytes:
 
 
 def job_file(job: Job, fmt: str) -> tuple[bytes, str]:
-    """``(content, file name)`` of a finished job's result in ``fmt`` ("nc" or "csv")."""
+    """A finished job's result as a file.
+
+    Parameters
+    ----------
+    job : Job
+    fmt : {"nc", "csv"}
+        NetCDF-4 (:meth:`Sweep.to_xarray`, :meth:`RegimeMap.to_xarray`) or a CSV table of
+        the points (a branch: CSV only).
+
+    Returns
+    -------
+    content : bytes
+    name : str
+        The file name offered to the browser.
+    """
     check_choice("format", fmt, ("nc", "csv"))
     if job.status != "done":
         raise ParameterError(f"`job` {job.id} is {job.status}; only a finished job has a "
@@ -593,7 +682,20 @@ def job_file(job: Job, fmt: str) -> tuple[bytes, str]:
 
 
 def point_file(body: dict, fmt: str) -> tuple[bytes, str]:
-    """``(content, file name)`` of one simulated point (its trajectory) in ``fmt``."""
+    """One simulated point (its trajectory) as a file.
+
+    Parameters
+    ----------
+    body : dict
+        As for :func:`simulate_point`.
+    fmt : {"nc", "csv"}
+        NetCDF-4 (:meth:`Trajectory.to_xarray`) or CSV (t and the state).
+
+    Returns
+    -------
+    content : bytes
+    name : str
+    """
     check_choice("format", fmt, ("nc", "csv"))
     _, w, _, tr = run_point(body)
     if not tr.ok:

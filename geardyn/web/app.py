@@ -26,7 +26,8 @@ not carry it (``?token=``, ``Authorization: Bearer``, or the cookie the page get
 first ``?token=`` load); :func:`geardyn.web.serve` makes one for any host but loopback.
 Bound to loopback, only ``localhost`` / ``127.0.0.1`` / ``[::1]`` Host headers are served
 (no DNS rebinding). Bodies above :data:`~geardyn.web.api.CAPS` ``["body_bytes"]`` get 413,
-a job beyond the concurrent cap 429, and no request names a file-system path.
+a job beyond the concurrent cap 429, a body that is not ``application/json`` 415 (so no
+page of another site can start work here), and no request names a file-system path.
 """
 
 from __future__ import annotations
@@ -43,7 +44,6 @@ from urllib.parse import parse_qs
 
 from starlette.applications import Starlette
 from starlette.middleware import Middleware
-from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
@@ -76,12 +76,33 @@ class BodyTooLarge(GeardynError):
     pass
 
 
+class NotJson(GeardynError):
+    pass
+
+
+class Busy(GeardynError):
+    """Too many quick requests queued at once (HTTP 429)."""
+
+
+def _status_of(e: GeardynError) -> int:
+    """The HTTP status of a refused request: 413, 415, 429, or 422 (a user mistake)."""
+    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429)):
+        if isinstance(e, cls):
+            return status
+    return 422
+
+
 def _error(e: Exception, status: int = 422) -> JSONResponse:
     msg = " ".join(str(e).split())
     return JSONResponse({"error": msg, "field": api.field_of(msg)}, status_code=status)
 
 
 async def _body(request: Request):
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype != "application/json":
+        # (a page of another site cannot send this type here without a CORS preflight,
+        # which this server never grants: no cross-site request starts work)
+        raise NotJson(f"`content-type` must be application/json (got {ctype or 'none'!r}).")
     cap = api.CAPS["body_bytes"]
     n = request.headers.get("content-length")
     if n is not None and n.isdigit() and int(n) > cap:
@@ -99,6 +120,35 @@ async def _body(request: Request):
         return json.loads(raw)
     except (ValueError, UnicodeDecodeError) as e:
         raise api.ParameterError(f"`body` is not valid JSON ({e}).") from None
+
+
+def _host_name(header: str) -> str:
+    """The host of a Host header, without its port (``[::1]:8765`` -> ``::1``)."""
+    h = header.strip().lower()
+    if h.startswith("["):
+        return h[1:h.find("]")] if "]" in h else h
+    return h.split(":")[0]
+
+
+class _LoopbackHosts:
+    """ASGI middleware of a loopback server: serve only Host headers that name this machine,
+    so that a page of another site cannot reach it through DNS rebinding (400 otherwise)."""
+
+    ALLOWED = ("127.0.0.1", "localhost", "::1")
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] == "http":
+            headers = dict(scope.get("headers") or [])
+            host = _host_name(headers.get(b"host", b"").decode("latin-1"))
+            if host not in self.ALLOWED:
+                resp = JSONResponse({"error": f"`host` {host!r} is not this machine; a "
+                                     "loopback explorer answers localhost / 127.0.0.1 / [::1] "
+                                     "only", "field": "host"}, status_code=400)  # fmt: skip
+                return await resp(scope, receive, send)
+        return await self.app(scope, receive, send)
 
 
 class _TokenGuard:
@@ -146,7 +196,8 @@ class _TokenGuard:
 
 
 def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: int = 2,
-               max_jobs: int = 2, abandon_s: float = 60.0, warmup: bool = True) -> Starlette:
+               max_jobs: int = 2, max_pending: int = 8, abandon_s: float = 60.0,
+               warmup: bool = True) -> Starlette:
     """The explorer as an ASGI application.
 
     Parameters
@@ -160,6 +211,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         job's points run on the study engine's own workers.
     max_jobs : int
         Jobs running at once (one more gets HTTP 429).
+    max_pending : int
+        Quick requests waiting for or running on those threads (one more gets HTTP 429).
     abandon_s : float
         A running job whose client has not polled it for this long is cancelled.
     warmup : bool
@@ -174,14 +227,23 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
     jobs = JobRegistry(max_running=max_jobs, abandon_s=abandon_s)
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="geardyn-web")
 
+    pending = [0]  # quick requests queued or running on the pool
+
     async def run(fn, *args):
-        return await asyncio.get_running_loop().run_in_executor(pool, fn, *args)
+        if pending[0] >= max_pending:
+            raise Busy(f"`requests`: {pending[0]} are waiting for a worker, the explorer's "
+                       f"cap ({max_pending}); retry when they are answered.")  # fmt: skip
+        pending[0] += 1
+        try:
+            return await asyncio.get_running_loop().run_in_executor(pool, fn, *args)
+        finally:
+            pending[0] -= 1
 
     async def guarded(fn, *args, status=200):
         try:
             return JSONResponse(await run(fn, *args), status_code=status)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
 
     async def index(request):
         return FileResponse(STATIC / "index.html", media_type="text/html")
@@ -196,7 +258,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
 
     async def api_index(request):
         doc = (__doc__ or "").split("Routes")[1].split("Security")[0]
-        rows = [" ".join(ln.split()) for ln in doc.splitlines() if ln.startswith("``")]
+        rows = [" ".join(ln.replace("``", "").split()) for ln in doc.splitlines()
+                if ln.startswith("``")]
         return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": rows,
                              "caps": api.CAPS})  # fmt: skip
 
@@ -209,10 +272,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
     async def with_body(request, fn, status=200):
         try:
             body = await _body(request)
-        except BodyTooLarge as e:
-            return _error(e, 413)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return await guarded(fn, body, status=status)
 
     async def system(request):
@@ -225,10 +286,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         try:
             body = await _body(request)
             content, name = await run(api.point_file, body, fmt)
-        except BodyTooLarge as e:
-            return _error(e, 413)
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return _file(content, name)
 
     def starter(fn):
@@ -236,12 +295,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             try:
                 body = await _body(request)
                 job = await run(fn, jobs, body)
-            except BodyTooLarge as e:
-                return _error(e, 413)
-            except TooManyJobs as e:
-                return _error(e, 429)
             except GeardynError as e:
-                return _error(e)
+                return _error(e, _status_of(e))
             return JSONResponse({"job": job.id, "total": job.total}, status_code=202)
         return start
 
@@ -277,7 +332,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         try:
             content, name = await run(api.job_file, job, request.path_params["fmt"])
         except GeardynError as e:
-            return _error(e)
+            return _error(e, _status_of(e))
         return _file(content, name)
 
     routes = [
@@ -308,9 +363,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             jobs.shutdown()
             pool.shutdown(wait=True, cancel_futures=True)
 
-    loopback = host in LOOPBACK
-    middleware = [Middleware(TrustedHostMiddleware, allowed_hosts=(
-        ["127.0.0.1", "localhost", "[::1]", "::1"] if loopback else ["*"]))]  # fmt: skip
+    middleware = [Middleware(_LoopbackHosts)] if host in LOOPBACK else []
     if token is not None:
         middleware.append(Middleware(_TokenGuard, token=token))
     app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan)

@@ -334,7 +334,7 @@ def test_element_vectorised_shape():
 
 # -- layering: imports point downwards only (DESIGN.md) --------------------------------------
 LAYERS = ["model", "linear", "integrate", "analysis", "hb", "continuation", "study", "plot",
-          "basins", "paper", "web", "cli"]  # fmt: skip
+          "basins", "paper", "cli", "web"]  # fmt: skip
 
 
 def _imported_layers(path: Path, pkg_root: Path) -> set[str]:

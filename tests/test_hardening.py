@@ -202,3 +202,13 @@ def test_check_array_formats_its_value_only_for_a_message():
     assert out.tolist() == [1.0, 2.0]
     a = np.ones((4, 3))
     assert check_array("dense", a) is a  # float64 passes as it is, not copied
+
+
+def test_statuses_print_as_their_names_and_compare_as_codes():
+    from geardyn.continuation.branch import BranchStatus
+    from geardyn.hb import HBStatus
+
+    tr = gd.simulate(gd.preset("fig17"), 1.5, periods=2, save=None, tangent=False)
+    assert str(tr.status) == "SUCCESS" and f"{tr.status}" == "SUCCESS" and tr.status == 0
+    assert f"{tr.status:d}" == "0" and f"[{tr.status:>8}]" == "[ SUCCESS]"
+    assert str(HBStatus(0)) == "SUCCESS" and str(BranchStatus(0)) == BranchStatus(0).name

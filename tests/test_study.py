@@ -99,6 +99,8 @@ def _doc(**changes):
         ({"run": {"workers": 0}}, r"`run.workers` must be an integer >= 1 \(got 0\)"),
         ({"map": {"x": {}}}, r"table \[map\] does not belong to a study of kind 'sweep'"),
         ({"sweep__parameter": "Fm"}, r"sweeping `Fm` needs `fixed.omega`"),
+        ({"sweep__y0": [0.1, 0.2]}, r"`sweep.y0` must have 4 entries, one per state of the "
+                                    r"system \(y_g2, p, y_g2_dot, p_dot\) \(got 2\)"),  # fmt: skip
         (
             {
                 "sweep__parameter": "zeta22",

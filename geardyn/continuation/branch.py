@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .._enum import StatusCode
 
 __all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
 
@@ -14,7 +15,7 @@ __all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
 BIFURCATION_KINDS = ("fold", "period-doubling", "neimark-sacker", "branch-point")
 
 
-class BranchStatus(enum.IntEnum):
+class BranchStatus(StatusCode):
     """Why a continuation run stopped."""
 
     REACHED_STOP = 0

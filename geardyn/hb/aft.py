@@ -30,12 +30,12 @@ harmonic l nu of w (so H >= L nu).
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import StatusCode
 from .._validate import (
     GeardynError,
     ParameterError,
@@ -65,7 +65,7 @@ __all__ = ["HBModel", "HBSolution", "HBStatus", "HBError", "solve_hb"]
 MEASURES = ("half-pp", "rms", "first-harmonic", "mean")
 
 
-class HBStatus(enum.IntEnum):
+class HBStatus(StatusCode):
     """Outcome of a harmonic-balance solve."""
 
     SUCCESS = 0

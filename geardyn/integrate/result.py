@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import StatusCode
 from .._io import clean_attr
 from .._validate import GeardynError, check_bool, check_int, limit
 from ..model.system import GearRotorSystem
@@ -37,7 +37,7 @@ _TRAJECTORY_CF = {
 
 
 
-class Status(enum.IntEnum):
+class Status(StatusCode):
     """Outcome of a simulation; the value is the kernels' integer status code."""
 
     SUCCESS = 0

@@ -170,6 +170,8 @@ def simulate(
 
 
 _WARM: set = set()  # back ends already called in this process
+_COMPILING: set = set()  # back ends whose first call is running (its thread shows the notice)
+_NOTICE_LOCK = threading.Lock()
 #: seconds of a first call before the compile notice shows (loading from Numba's cache
 #: takes well under this; compiling takes 15-20 s per back end)
 NOTICE_AFTER_S = 1.5
@@ -180,7 +182,11 @@ def compile_notice(name: str):
     """Say on stderr that the ``name`` kernels are being compiled when the first call of
     this process takes longer than :data:`NOTICE_AFTER_S` (so a first run on a fresh
     machine is not silent for half a minute), and how long it took."""
-    if name in _WARM:
+    with _NOTICE_LOCK:  # one notice per back end, also when several threads start at once
+        first = name not in _WARM and name not in _COMPILING
+        if first:
+            _COMPILING.add(name)
+    if not first:
         yield
         return
     t0 = time.perf_counter()
@@ -198,7 +204,9 @@ def compile_notice(name: str):
         yield
     finally:
         timer.cancel()
-        _WARM.add(name)
+        with _NOTICE_LOCK:
+            _WARM.add(name)
+            _COMPILING.discard(name)
         if shown:
             print(f"geardyn: {name} kernels ready after {time.perf_counter() - t0:.1f} s",
                   file=sys.stderr, flush=True)  # fmt: skip

@@ -544,6 +544,10 @@ def parse_study(doc: dict, source: str = "") -> Study:
         _fail("table [system] is required (preset, dimensionless or physical).")
     system = _system(doc["system"])
     plan = _plan(kind, doc.get(kind, {}))
+    y0 = plan.get("y0")
+    if y0 is not None and len(y0) != len(system.state_names):
+        _fail(f"`{kind}.y0` must have {len(system.state_names)} entries, one per state of the "
+              f"system ({', '.join(system.state_names)}) (got {len(y0)}).")  # fmt: skip
     settings = _settings(doc.get("solver", {}))
     run = _keys(doc.get("run", {}), _RUN, "run")
     workers = run.get("workers")

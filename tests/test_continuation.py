@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import geardyn
 from geardyn import GearRotorSystem, ParameterError, simulate
 from geardyn.continuation import Branch, continue_branch, shoot
 from geardyn.hb import solve_hb
@@ -172,3 +173,18 @@ def test_hb_period_doubling_converges_to_shooting():
         errs.append(abs(pd.value - pd_s.value))
         assert np.min(np.abs(pd.multipliers + 1)) < 1e-8
     assert errs[1] < errs[0] / 20 and errs[1] < 1e-7
+
+
+def test_branch_measures_also_carry_the_sweep_names():
+    """A branch and a sweep overlay with one measure name (y_g2a, p_mean as in measures())."""
+    orb = geardyn.shoot(geardyn.preset("fig17"), 1.5, period=1)
+    br = geardyn.continue_branch(orb, "omega", 1.51, max_points=4)
+    for alias, own in (("y_g1a", "y_g1_a"), ("y_g2a", "y_g2_a"), ("p_mean", "p_m")):
+        np.testing.assert_array_equal(br.measures[alias], br.measures[own])
+    ds = br.to_xarray()
+    assert "y_g2_a" in ds and "y_g2a" not in ds  # one variable per quantity in the file
+    sw = geardyn.sweep(geardyn.preset("fig17"), [1.5], transient=400, periods=16,
+                       progress=False)  # fmt: skip
+    # the same quantity: half peak-to-peak of sampled signals (64 vs 128 samples per period,
+    # so the peaks agree to the sampling's (pi/64)^2 / 2 ~ 1e-3)
+    assert sw.measure("y_g2a", "up")[0] == pytest.approx(br.measures["y_g2a"][0], rel=1e-3)

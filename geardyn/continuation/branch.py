@@ -90,7 +90,9 @@ class Branch:
     multipliers : ndarray (n_points, 2 n_dof) complex
     measures : dict of ndarray (n_points,)
         Response measures, e.g. "p_a" (half peak-to-peak, the paper's amplitude), "p_h1"
-        (first-harmonic amplitude), "p_m" (mean), "p_rms", for each coordinate.
+        (first-harmonic amplitude), "p_m" (mean), "p_rms", for each coordinate; also under
+        the names of :func:`geardyn.measures` and sweeps ("y_g2a" = "y_g2_a", "p_mean" =
+        "p_m"), so a branch and a sweep overlay with one name.
     bifurcations : list of Bifurcation
     kind : str
         "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
@@ -170,7 +172,8 @@ class Branch:
             ),
         }
         for k, v in self.measures.items():
-            data[k] = ("point", np.asarray(v, dtype=float))
+            if k not in SWEEP_NAMES:  # one variable per quantity (the aliases are not written)
+                data[k] = ("point", np.asarray(v, dtype=float))
         name = self.parameter if self.parameter != "omega" else "parameter_omega"
         ds = xr.Dataset(data, coords={name: ("point", self.values)})
         attrs = {f"system_{k}": str(v) for k, v in self.system.parameters().items()}
@@ -197,3 +200,18 @@ class Branch:
             f"[{np.min(self.values):.6g}, {np.max(self.values):.6g}], {len(self)} points, "
             f"bifurcations=[{bif}], status={self.status.name})"
         )
+
+
+#: the aliases :func:`with_sweep_names` adds
+SWEEP_NAMES = frozenset({"y_g1a", "y_g2a", "p_mean", "y_g1_mean", "y_g2_mean"})
+
+
+def with_sweep_names(out: dict) -> dict:
+    """Add the :data:`geardyn.MEASURE_NAMES` spelling of each branch measure: ``y_g1_a`` ->
+    ``y_g1a``, ``<q>_m`` -> ``<q>_mean`` (``p_a`` and ``dte_a`` are spelt alike)."""
+    for k in list(out):
+        if k.endswith("_a") and k[:-2] in ("y_g1", "y_g2"):
+            out.setdefault(k[:-2] + "a", out[k])
+        elif k.endswith("_m"):
+            out.setdefault(k[:-2] + "_mean", out[k])
+    return out

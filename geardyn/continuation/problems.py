@@ -15,6 +15,7 @@ from .._validate import ParameterError
 from ..hb.aft import HBModel, HBSolution, HBStatus
 from ..hb.floquet import hb_monodromy
 from ..model.system import DIMENSIONLESS_PARAMETERS
+from .branch import with_sweep_names
 
 __all__ = ["HBProblem", "STIFFNESS_PARAMETERS", "check_parameter", "parameter_value",
            "system_at"]  # fmt: skip
@@ -186,4 +187,4 @@ class HBProblem(_Cached):
         if "p" in m.system.dofs:
             lo_, hi_ = sol.extremes("dte")
             out["dte_a"] = 0.5 * (hi_ - lo_)
-        return out
+        return with_sweep_names(out)

@@ -30,6 +30,7 @@ from .._validate import (
 from ..hb.aft import HBError, HBSolution, HBStatus, newton
 from ..integrate import SaveAt, simulate
 from ..model.system import GearRotorSystem
+from .branch import with_sweep_names
 from .problems import _Cached, check_parameter, parameter_value, system_at
 
 __all__ = ["PeriodicOrbit", "ShootingProblem", "shoot"]
@@ -303,4 +304,4 @@ class ShootingProblem(_Cached):
         if "p" in sys_.dofs and tr.dense.shape[0]:
             d = tr.dte
             out["dte_a"] = 0.5 * (d.max() - d.min())
-        return out
+        return with_sweep_names(out)

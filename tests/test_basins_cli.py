@@ -57,3 +57,14 @@ def test_basins_refuses_bad_input_in_one_line(tmp_path):
         assert len(r.output.strip().splitlines()) == 1, r.output
     assert (foreign / "mine.txt").read_text() == "not geardyn's"
     assert sorted(p.name for p in foreign.iterdir()) == ["mine.txt"]
+
+
+def test_basins_exit_3_when_starts_escape(tmp_path):
+    # starts beyond the runaway limit (1e12) end at once: label -1, exit status 3
+    nc = tmp_path / "e.nc"
+    r = _run("fig4", "--omega", "1.15", "--x", "p:1e13:2e13:2", "--y", "p_dot:0:1:2",
+             "--out", str(nc), "--no-progress")  # fmt: skip
+    assert r.exit_code == 3, r.output
+    assert "4 start(s) escaped or failed" in r.output and "escape / failed: 100.0 %" in r.output
+    with xr.open_dataset(nc) as ds:
+        assert (ds["label"].values == -1).all() and ds.sizes["attractor"] == 0

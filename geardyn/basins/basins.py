@@ -585,9 +585,9 @@ def number(system, omega, settings, labels, entries):
     vals, first = np.unique(labels.ravel(), return_index=True)
     keep = vals != FAILED
     order = [int(v) for v in vals[keep][np.argsort(first[keep])]]
-    new = np.full(len(entries), FAILED, dtype=np.int64)
+    new = np.full(len(entries) + 1, FAILED, dtype=np.int64)  # (index -1: FAILED itself)
     new[order] = np.arange(len(order))
-    out = np.where(labels == FAILED, FAILED, new[np.maximum(labels, 0)])
+    out = new[labels]
     atts = []
     for i, g in enumerate(order):
         e = entries[g]

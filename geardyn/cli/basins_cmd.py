@@ -5,7 +5,7 @@ runs :func:`geardyn.basins`, prints the attractors found (class, period, Floquet
 basin fraction) and the basin entropies, and writes the dataset (:meth:`Basins.to_xarray`,
 NetCDF-4) and the figure. ``--store DIR`` keeps every finished grid row in a study store,
 so a killed run resumes with only the missing rows (a store of another computation is
-refused, as for every study).
+refused, as for every study). Exit status 3 when some starts escaped or failed (label -1).
 """
 
 from __future__ import annotations
@@ -125,6 +125,10 @@ def basins_cmd(preset_name, omega, x_text, y_text, fixes, transient, max_periods
         fig = b.plot()
         replace_file(plot_path, lambda tmp: fig.savefig(tmp, dpi=120))
         click.echo(f"figure: {plot_path}", err=True)
+    failed = int((b.labels == -1).sum())
+    if failed:  # as every study: done, but some starts did not reach an attractor
+        click.echo(f"{failed} start(s) escaped or failed (label -1)", err=True)
+        raise SystemExit(3)
 
 
 def _describe(a) -> dict:

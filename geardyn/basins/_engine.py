@@ -293,10 +293,16 @@ class CellEngine:
                 label = self._new_periodic(window[-n_rec:], n_rec, sub)
                 if label is not None:
                     return label, done
-            if done >= next_try:  # (a motion still converging is tried again later)
-                label, extra = self._new_from_classify(x, sub)
+            if done >= next_try:  # (a motion still converging goes on from the run's end)
+                last = done + self.transient >= self.max_periods
+                label, tr = self._new_from_classify(x, sub, last)
+                done += tr.n_periods
                 if label is not None:
-                    return label, done + extra
+                    return label, done
+                if not tr.ok:
+                    return FAILED, done
+                x = np.asarray(tr.final_state, dtype=float)
+                window = np.ascontiguousarray(tr.poincare[-len(window):])
                 next_try = done + self.transient
         # still on an unstable orbit after max_periods (a start within round-off of the
         # mirror subspace, where the transverse growth starts from 1e-16): its label
@@ -345,8 +351,14 @@ class CellEngine:
         st = classify(tr, max_period=self.max_period)
         return st.kind, st.lyapunov, sizes(tr.dense), half_range(tr.dense)
 
-    def _new_from_classify(self, x, saddle_ok: bool) -> tuple[int | None, int]:
-        """Classify the motion from x with a tangent run; register what it is."""
+    def _new_from_classify(self, x, saddle_ok: bool, last: bool):
+        """(label or None, the tangent run): classify the motion from x with a 256-period
+        tangent run and register what it is. None: a periodic class that shooting did not
+        confirm, an undetermined class, or a quasi-periodic / chaotic reading of a window
+        whose largest Lyapunov exponent is negative, before the ``last`` try (a motion still
+        contracting onto an orbit, 1-2 % per period near a Neimark-Sacker point, reads as
+        quasi-periodic in a 256-period window: the caller goes on, and finds the orbit by
+        recurrence)."""
         from ..analysis import classify
         from ..integrate import simulate
 
@@ -354,17 +366,16 @@ class CellEngine:
         tr = simulate(self.system, self.omega, periods=periods, y0=x, method=self.method,
                       save=32, tangent=True, throw=False)  # fmt: skip
         if not tr.ok:
-            return FAILED, tr.n_periods
+            return FAILED, tr
         st = classify(tr, max_period=self.max_period)
         if st.kind in _PERIODIC and st.period:
             n = int(st.period)
-            label = self._new_periodic(tr.poincare[-n:], n, saddle_ok)
-            return label, periods
-        if st.kind in ("quasi-periodic", "chaotic"):
+            return self._new_periodic(tr.poincare[-n:], n, saddle_ok), tr
+        if st.kind in ("quasi-periodic", "chaotic") and (last or not st.lyapunov < 0):
             # the invariant measure: more section points from the end of the tangent run
             status, more, _, _ = self.chunk(tr.final_state, CLOUD_POINTS - periods)
             cloud = np.concatenate([tr.poincare, more]) if status == SUCCESS else tr.poincare
             e = Entry(st.kind, 0, cloud, sizes(tr.dense), float(st.lyapunov),
                       amplitude=half_range(tr.dense))
-            return self.registry.add(e), periods + len(more)
-        return None, periods
+            return self.registry.add(e), tr
+        return None, tr

@@ -22,39 +22,43 @@ from .studies import JobPlan, StudySpec, _digest, _fingerprint
 
 __all__ = ["ENTRIES"]
 
-#: (label, preset, Omega_h, x axis, y axis) of the basin panels; starts with the other
-#: coordinates at rest (for Fig. 18, y_g1 = y_g2 = 0: the mirror-symmetric starts)
+#: (label, preset, Omega_h, x axis, y axis, cells per axis of the full run) of the basin
+#: panels; starts with the other coordinates at rest (for Fig. 18, y_g1 = y_g2 = 0: the
+#: mirror-symmetric starts). Full-run cost on one core of the shared machine: Fig. 4
+#: 100 x 100 ~5 s; Fig. 18 (3-DOF, contraction 4 % per period) 60 x 60 ~8 s
 _BASINS = (
-    ("fig4-1.15", "fig4", 1.15, ("p", -6.0, 6.0), ("p_dot", -6.0, 6.0)),
-    ("fig18-1.1", "fig18", 1.1, ("p", -3.0, 3.0), ("p_dot", -3.0, 3.0)),
+    ("fig4-1.15", "fig4", 1.15, ("p", -6.0, 6.0), ("p_dot", -6.0, 6.0), 100),
+    ("fig18-1.1", "fig18", 1.1, ("p", -3.0, 3.0), ("p_dot", -3.0, 3.0), 60),
 )
-#: (label, preset, Omega_h range, start box half width) of the attractor counts
+#: (label, preset, Omega_h range, start box half width, (frequencies, starts) of the full
+#: run) of the attractor counts; near Fig. 18's Neimark-Sacker points a start may need its
+#: whole 4000 periods (contraction 0.5-2 % per period), so that scan is the smaller
 _SCANS = (
-    ("count-fig4", "fig4", (0.9, 1.4), 3.0),
-    ("count-fig17", "fig17", (1.35, 1.55), 1.5),
-    ("count-fig18", "fig18", (1.05, 1.45), 1.5),
+    ("count-fig4", "fig4", (0.9, 1.4), 3.0, (26, 40)),
+    ("count-fig17", "fig17", (1.35, 1.55), 1.5, (26, 40)),
+    ("count-fig18", "fig18", (1.05, 1.45), 1.5, (21, 24)),
 )
 
 
-def _cells(cfg) -> int:
-    return 20 if cfg.quick else 100
+def _cells(cfg, full: int) -> int:
+    return 20 if cfg.quick else full
 
 
-def _scan_size(cfg) -> tuple[int, int]:
+def _scan_size(cfg, full: tuple) -> tuple[int, int]:
     """(frequencies, starts per frequency)."""
-    return (5, 8) if cfg.quick else (26, 40)
+    return (5, 8) if cfg.quick else full
 
 
-def _basin_spec(label, name, omega, x, y, cfg) -> StudySpec:
-    n = _cells(cfg)
+def _basin_spec(label, name, omega, x, y, full, cfg) -> StudySpec:
+    n = _cells(cfg, full)
     system = preset(name)
     meta = {"what": "basins", "x": (*x, n), "y": (*y, n), "plan": _basin_job_plan}
     key = f"basins:{_digest(_fingerprint(system), omega, meta['x'], meta['y'])}"
     return StudySpec(key, "plan", system, (omega,), cost=n * n * 1e-3, meta=meta)
 
 
-def _scan_spec(label, name, rng, half, cfg) -> StudySpec:
-    nw, ns = _scan_size(cfg)
+def _scan_spec(label, name, rng, half, full, cfg) -> StudySpec:
+    nw, ns = _scan_size(cfg, full)
     system = preset(name)
     w = tuple(float(v) for v in np.linspace(*rng, nw))
     meta = {"what": "attractors", "samples": ns, "half": half, "plan": _scan_job_plan}
@@ -81,8 +85,8 @@ def _scan_job_plan(spec, cfg, key) -> JobPlan:
 
 
 def _specs(cfg) -> dict:
-    out = {lab: _basin_spec(lab, name, w, x, y, cfg) for lab, name, w, x, y in _BASINS}
-    out.update({lab: _scan_spec(lab, name, rng, h, cfg) for lab, name, rng, h in _SCANS})
+    out = {b[0]: _basin_spec(*b, cfg) for b in _BASINS}
+    out.update({sc[0]: _scan_spec(*sc, cfg) for sc in _SCANS})
     return out
 
 
@@ -119,7 +123,7 @@ def _bands(scan) -> str:
 def _notes(D) -> str:
     rows = ["<b>Beyond the paper.</b> The paper reads single runs from rest; these grids and "
             "random starts show which motions coexist and how likely each is."]
-    for lab, name, w, x, y in _BASINS:
+    for lab, name, w, x, y, _ in _BASINS:
         b = D.raw(lab)
         sb, sbb = b.entropy()
         atts = "; ".join(
@@ -132,7 +136,7 @@ def _notes(D) -> str:
                     f"Basin entropy {sb:.3f}, boundary basin entropy {sbb:.3f} ({smooth}: "
                     f"S_bb &lt; ln 2); {b.periods.mean():.0f} periods per start "
                     "(early stop).")  # fmt: skip
-    for lab, name, rng, h in _SCANS:
+    for lab, name, rng, h, _ in _SCANS:
         s = D.raw(lab)
         kinds = sorted({a.kind for atts in s.attractors for a in atts})
         rows.append(f"{name}, Omega_h {rng[0]:g}-{rng[1]:g}, {s.samples} random starts in "

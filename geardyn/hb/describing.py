@@ -215,6 +215,17 @@ def _check_system(system):
             f"describing_function balances the internal excitation only; `FaT` must be 0 "
             f"(got {system.FaT}). Use geardyn.solve_hb."
         )
+    if system.time_varying_stiffness:
+        raise ParameterError(
+            "describing_function needs a constant mesh stiffness (got `mesh_stiffness` = "
+            f"{system.mesh_stiffness.describe()}); a time-varying stiffness couples the "
+            "harmonics, which the single-harmonic balance cannot hold. Use geardyn.solve_hb."
+        )
+    if system.multi_harmonic:
+        raise ParameterError(
+            f"describing_function balances one harmonic; `Fah` must be a scalar (got "
+            f"{system.Fah}). Use geardyn.solve_hb."
+        )
     return el.gap
 
 
@@ -289,7 +300,7 @@ def describing_function(
     Notes
     -----
     Derivation in the module docstring (eqs. 12-14 re-derived; the mean balance is eq. 14g,
-    p_m = F_m eq. 14e). The scan covers y_a in (0, 1.02 max_{N_a in [0,1]} |Y(N_a)|], which
+    p_m = F_m eq. 14e). The scan covers y_a in ``(0, 1.02 max_{N_a in [0,1]} |Y(N_a)|]``, which
     holds every solution since any solution has N_a in [0, 1].
     """
     b = _check_system(system)

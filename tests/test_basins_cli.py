@@ -68,3 +68,66 @@ def test_basins_exit_3_when_starts_escape(tmp_path):
     assert "4 start(s) escaped or failed" in r.output and "escape / failed: 100.0 %" in r.output
     with xr.open_dataset(nc) as ds:
         assert (ds["label"].values == -1).all() and ds.sizes["attractor"] == 0
+
+
+# -- study files: kind = "basins" / "attractors" ------------------------------------------
+def _basins_doc(**plan):
+    import tomllib
+    from pathlib import Path
+
+    doc = tomllib.loads((Path(__file__).resolve().parents[1] / "examples" /
+                         "basins.toml").read_text())  # fmt: skip
+    doc["basins"]["x"]["num"] = doc["basins"]["y"]["num"] = 4
+    doc["basins"].update(plan)
+    return doc
+
+
+def test_basins_study_file_runs_and_resumes(tmp_path):
+    from geardyn.study import parse_study, run_study
+
+    study = parse_study(_basins_doc())
+    r1 = run_study(study, out=tmp_path / "r", progress=False)
+    assert r1.status_line() == "points: 16 SUCCESS" and r1.failed == 0
+    assert {"harmonic", "period-3 subharmonic"} == set(r1.result.counts())
+    r2 = run_study(study, out=tmp_path / "r", progress=False)
+    assert r2.stats["tasks_loaded"] == 4 and r2.stats["tasks_computed"] == 0
+    with xr.open_dataset(r2.files["netcdf"]) as ds:
+        assert ds.attrs["study_kind"] == "basins" and ds.attrs["study_name"] == "fig4-basins"
+        assert (ds["label"].values == r1.result.labels).all()
+
+
+def test_attractors_study_file_runs(tmp_path):
+    from geardyn.study import parse_study, run_study
+
+    doc = {"kind": "attractors", "system": {"preset": "fig4"},
+           "attractors": {"omega": [1.15], "samples": 8, "box": {"p": [-6, 6]}}}
+    r = run_study(parse_study(doc), out=tmp_path / "a", progress=False)
+    assert r.result.count.tolist() == [2] and r.failed == 0
+    assert {(a.kind, a.period) for a in r.result.attractors[0]} == {("harmonic", 1),
+                                                                   ("subharmonic", 3)}
+    assert r.dataset.attrs["box_p"] == "-6 6"
+
+
+def test_basins_study_file_errors_name_the_key():
+    import pytest
+
+    from geardyn.study import StudyFileError, parse_study
+
+    for plan, text in (
+        ({"x": {"coordinate": "q", "start": -1, "stop": 1, "num": 4}},
+         r"`basins.x.coordinate` must be one of y_g2, p, y_g2_dot, p_dot \(got 'q'\)"),
+        ({"x": {"coordinate": "p_dot", "start": -1, "stop": 1, "num": 4}},
+         "`basins.y.coordinate` must differ from x's"),
+        ({"x": {"coordinate": "p", "start": 1, "stop": -1, "num": 4}},
+         "`basins.x.stop` must be > start"),
+        ({"x": {"coordinate": "p", "start": -1, "stop": 1, "num": 1}},
+         "`basins.x.num` must be between 2 and 2,000"),
+        ({"x": {"coordinate": "p", "start": -1, "stop": 1}}, "`basins.x` needs coordinate"),
+        ({"fixed": {"p": 1.0}}, "`basins.fixed.p`: 'p' is an axis of the grid"),
+        ({"fixed": {"y_g1": 1.0}}, "`basins.fixed.y_g1`: not a state coordinate"),
+        ({"tol": 0.5}, r"`basins.tol` must be in \(0, 0.1\]"),
+        ({"max_periods": 10}, "`basins.max_periods` must be between 500"),
+        ({"omega": -1.0}, "basins.omega"),
+    ):  # fmt: skip
+        with pytest.raises(StudyFileError, match=text):
+            parse_study(_basins_doc(**plan))

@@ -35,6 +35,10 @@ BASE = {
     "bifurcation": {"bifurcation": {"parameter": "omega", "values": [1.3, 1.4]}},
     "map": {"map": {"x": {"parameter": "omega", "values": [1.3, 1.4]},
                     "y": {"parameter": "Fm", "values": [0.1, 0.2]}}},
+    "basins": {"basins": {"omega": 1.4,
+                          "x": {"coordinate": "p", "start": -1.0, "stop": 1.0, "num": 3},
+                          "y": {"coordinate": "p_dot", "start": -1.0, "stop": 1.0, "num": 3}}},
+    "attractors": {"attractors": {"omega": [1.3, 1.4]}},
 }  # fmt: skip
 
 
@@ -68,6 +72,7 @@ def _probes():
     for k in KINDS:
         yield k, k
     yield "map.x", "map"
+    yield "basins.x", "basins"
 
 
 def _sections(text: str) -> dict[str, str]:
@@ -112,8 +117,8 @@ def test_required_keys_are_refused_when_missing(table, kind):
     t = SCHEMA[table]
     for key in t.required:
         doc = _doc(kind)
-        if table == "map.x":
-            del doc["map"]["x"][key]
+        if table in ("map.x", "basins.x"):
+            del doc[table.split(".")[0]]["x"][key]
         else:
             del _table_of(doc, table)[key]
         with pytest.raises(StudyFileError, match=re.escape(key)):

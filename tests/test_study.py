@@ -56,8 +56,8 @@ def _doc(**changes):
         ({"solver__dt": 0.1}, r"unknown key `solver.dt`; allowed: transient, periods"),
         (
             {"kind": "scan"},
-            r"`kind` must be one of 'simulate', 'sweep', 'bifurcation', 'map' "
-            r"\(got 'scan'\)",
+            r"`kind` must be one of 'simulate', 'sweep', 'bifurcation', 'map', 'basins', "
+            r"'attractors' \(got 'scan'\)",
         ),
         (
             {"sweep__direction": "left"},

@@ -174,6 +174,20 @@ class Basins:
         """S_bb of :meth:`entropy` with the default box."""
         return self.entropy()[1]
 
+    def counts(self) -> dict:
+        """{attractor description: cells}, "escape / failed" included when present."""
+        out = {a.describe().rsplit(" (", 1)[0]: int((self.labels == a.index).sum())
+               for a in self.attractors}  # fmt: skip
+        failed = int((self.labels == FAILED).sum())
+        return {**out, "escape / failed": failed} if failed else out
+
+    def status_counts(self) -> dict:
+        """{"SUCCESS": cells on an attractor, "ESCAPED_OR_FAILED": the others} (the
+        ``points:`` line of ``geardyn run``; exit status 3 when the second is not 0)."""
+        failed = int((self.labels == FAILED).sum())
+        out = {"SUCCESS": self.labels.size - failed}
+        return {**out, "ESCAPED_OR_FAILED": failed} if failed else out
+
     def start(self, ix: int, iy: int) -> np.ndarray:
         """The start state of cell (iy, ix) (``system.state_names`` order)."""
         return _start(self.system, self.x_name, self.y_name, self.fixed, self.x[ix], self.y[iy])

@@ -100,6 +100,17 @@ class AttractorScan:
         ds.attrs.update(attrs_for(self.system, _Settings(**self.settings), extra))
         return ds
 
+    def counts(self) -> dict:
+        """{"n coexisting": frequencies with n attractors}."""
+        u, c = np.unique(self.count, return_counts=True)
+        return {f"{int(k)} coexisting": int(n) for k, n in zip(u, c)}
+
+    def status_counts(self) -> dict:
+        """{"SUCCESS": starts on an attractor, "ESCAPED_OR_FAILED": the others}."""
+        failed = int(round(float(np.sum(self.failed)) * self.samples))
+        out = {"SUCCESS": len(self.omega) * self.samples - failed}
+        return {**out, "ESCAPED_OR_FAILED": failed} if failed else out
+
     def plot(self, observable: str | None = None, axes=None):
         """Amplitude of each attractor over Omega, with the attractor count and the basin
         fractions below it (:func:`geardyn.basins.plot.plot_attractor_scan`)."""

@@ -16,7 +16,8 @@ foreign or other-study directory, replacing only geardyn's outputs. Exit status 
 Figures (``output.figures``): a sweep draws its frequency response of ``output.measure``
 (default ``p_a``) with the linear response dashed; a bifurcation study its diagram; a map
 draws, for its successive figure files, the layers class, lyapunov, regime_p, regime_y_g1,
-regime_y_g2; a simulate study the time-history layout of Figs 11-18.
+regime_y_g2; a simulate study the time-history layout of Figs 11-18; a basins study its
+basins, an attractors study its attractor counts (their ``plot()``).
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ def _figure(res, i):
         from ..plot.response import plot_regime_map
 
         return plot_regime_map(r, _MAP_LAYERS[i % len(_MAP_LAYERS)])
+    if kind != "simulate" and hasattr(r, "plot"):  # the basins and attractors kinds
+        return r.plot()
     from ..plot.trajectory import plot_trajectory
 
     return plot_trajectory(r, res.steady)

@@ -41,7 +41,14 @@ from .storage import STORE_DIR, Store, check_results_dir, claim_results_dir, saf
 from .studyfile import Study
 from .sweep import bifurcation_diagram, sweep
 
-__all__ = ["StudyResult", "run_study"]
+__all__ = ["StudyResult", "run_study", "RUNNERS"]
+
+#: runners of study kinds defined in a layer above this one, by kind:
+#: ``run(study, common) -> (result, stats, dataset)``, ``common`` the keyword arguments of
+#: the study engine (settings, workers, scheduler, executor, store, progress, y0); the result
+#: has ``counts()`` and ``status_counts()``. :mod:`geardyn.basins` registers "basins" and
+#: "attractors" when it is imported (``import geardyn`` does).
+RUNNERS: dict = {}
 
 
 @dataclass
@@ -60,6 +67,8 @@ class StudyResult:
         ...), most frequent first."""
         if self.study.kind == "simulate":
             return {self.result.status.name: 1}
+        if hasattr(self.result, "status_counts"):  # a kind of RUNNERS
+            return self.result.status_counts()
         sw = self.result.sweep if hasattr(self.result, "sweep") else self.result
         codes, n = np.unique(np.asarray(sw.data["status"]).ravel(), return_counts=True)
         counts = {STATUS_NAMES.get(int(c), f"status {int(c)}"): int(k) for c, k in zip(codes, n)}
@@ -245,6 +254,8 @@ def _run(study: Study, workers, scheduler, executor, store, progress) -> StudyRe
                                      warm_start=p["warm_start"], settings=s, **common,
                                      **p["fixed"])  # fmt: skip
         stats, ds = result.sweep.stats, result.to_xarray()
+    elif study.kind in RUNNERS:
+        result, stats, ds = RUNNERS[study.kind](study, common)
     else:
         ws = None if p["warm_start"] == "none" else "rows"
         result = regime_map(study.system, p["x"], p["y"], warm_start=ws, **common, **p["fixed"])

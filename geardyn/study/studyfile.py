@@ -2,7 +2,7 @@
 
 Layout (``examples/*.toml`` has one file per kind)::
 
-    kind = "sweep"                 # simulate | sweep | bifurcation | map
+    kind = "sweep"                 # simulate | sweep | bifurcation | map | basins | attractors
     name = "fig6a-jump"            # optional: label and default output directory
     description = "..."            # optional
 
@@ -26,7 +26,10 @@ Layout (``examples/*.toml`` has one file per kind)::
 ``[bifurcation]`` takes ``parameter``, ``values``, ``observable``, ``direction``,
 ``warm_start``, ``fixed``; ``[map]`` takes ``x`` and ``y`` (each ``{parameter, values}``),
 ``warm_start`` ("none" or "rows") and ``fixed``; ``[simulate]`` takes ``omega``, ``omega_T``
-and ``y0``.
+and ``y0``; ``[basins]`` takes ``omega``, ``x`` and ``y`` (each ``{coordinate, start, stop,
+num}``), ``fixed`` (start values) and the engine's ``transient``, ``max_periods``, ``tol``,
+``max_period``; ``[attractors]`` takes ``omega`` (values), ``samples``, ``seed``, ``box`` and
+the same engine keys (run by :mod:`geardyn.basins`, which registers their runners).
 
 Every error names the key (``sweep.direction``), the value and what is allowed; unknown keys
 are refused with the list of allowed ones.
@@ -172,6 +175,18 @@ _DIRECTION = Key("direction", "string", "sweep up, down or both ways (jumps show
 _WARM = Key("warm_start", "boolean", "start each point from the previous point's final state "
             "(follows a branch); false: every point from y0", True)  # fmt: skip
 
+#: keys shared by the basins and attractors kinds (geardyn.basins options)
+_BASIN_KEYS = (
+    Key("transient", "integer", "forcing periods after which a start that reached no known "
+        "attractor is classified as it stands", 500, allowed=_cap("transient", 1)),
+    Key("max_periods", "integer", "most forcing periods per start, then escape / failed "
+        "(>= transient)", 4000, allowed="transient <= value <= the transient cap"),
+    Key("tol", "number", "periodic attractors match within tol of their size", 1e-3,
+        allowed="0 < value <= 0.1"),
+    Key("max_period", "integer", "longest period n looked for", 32,
+        allowed="1 <= value <= 256"),
+)  # fmt: skip
+
 _KIND_TABLES = (
     Table("simulate", "One time history at one excitation frequency.", (
         Key("omega", "number", "mesh excitation frequency Omega_h", required=True,
@@ -194,6 +209,27 @@ _KIND_TABLES = (
         Key("warm_start", "string", "\"none\": every cell from y0; \"rows\": along each row "
             "from the previous cell", "none", allowed=("none", "rows")),
         _FIXED, _Y0), kind=True),
+    Table("basins", "Basins of attraction over a grid of start states of two state "
+          "coordinates (geardyn.basins): the attractor each start reaches.", (
+        Key("omega", "number", "mesh excitation frequency Omega_h", required=True,
+            allowed=_omega_range),
+        Key("x", "table {coordinate, start, stop, num}", "first start coordinate and its "
+            "grid (see [basins.x])", required=True),
+        Key("y", "table {coordinate, start, stop, num}", "second start coordinate and its "
+            "grid (see [basins.x])", required=True),
+        Key("fixed", "table", "start values of the other state coordinates, name = number "
+            "(y_g2, p_dot, ...); default: 0", {}),
+        *_BASIN_KEYS), kind=True),
+    Table("attractors", "Coexisting attractors over a frequency range from random starts "
+          "(geardyn.attractors): their number, classes and basin fractions.", (
+        Key("omega", "list of numbers or {start, stop, num}", "the frequencies Omega_h",
+            required=True),
+        Key("samples", "integer", "random starts per frequency (the same at each)", 60,
+            allowed="1 <= value <= 100,000"),
+        Key("seed", "integer", "seed of the random starts", 0, allowed=">= 0"),
+        Key("box", "table", "start box, coordinate = [low, high]; coordinates not given: "
+            "[-3, 3]", {}),
+        *_BASIN_KEYS), kind=True),
 )  # fmt: skip
 
 #: every study kind, the values of the top-level ``kind`` key
@@ -226,6 +262,13 @@ _TABLES = (
         Key("parameter", "string", "the parameter on this axis", required=True,
             allowed=P.allowed_parameters),
         Key("values", "list of numbers or {start, stop, num}", "its values", required=True))),
+    Table("basins.x", "An axis of a basins grid ([basins] x and y): all four keys required.", (
+        Key("coordinate", "string", "a state coordinate of the system (y_g1, y_g2, p and "
+            "their rates y_g1_dot, y_g2_dot, p_dot, as the system has them)", required=True),
+        Key("start", "number", "first value", required=True),
+        Key("stop", "number", "last value (> start)", required=True),
+        Key("num", "integer", "cells on the axis", required=True,
+            allowed="2 <= num <= 2000"))),
     Table("values", "A range of values (any values key): numpy.linspace(start, stop, num); "
           "all three keys required.", (
         Key("start", "number", "first value", required=True),
@@ -445,6 +488,8 @@ def _plan(kind: str, tab: dict) -> dict:
     for k in _REQUIRED[kind]:
         if k not in tab:
             _fail(f"`{kind}.{k}` is required (keys of [{kind}]: {', '.join(_SECTION[kind])}).")
+    if kind in ("basins", "attractors"):
+        return _basin_plan(kind, tab)
     plan = {"y0": _y0(tab.get("y0"), f"{kind}.y0"),
             "fixed": _fixed(tab.get("fixed", {}), f"{kind}.fixed")}  # fmt: skip
     if kind == "simulate":
@@ -477,6 +522,70 @@ def _plan(kind: str, tab: dict) -> dict:
     if kind == "bifurcation":
         plan["observable"] = _choice(tab.get("observable", t.default("observable")),
                                      OBSERVABLES, "bifurcation.observable")  # fmt: skip
+    return plan
+
+
+def _int(v, where: str, lo: int, hi: int) -> int:
+    _type(v, (int,), where, "an integer")
+    if not lo <= v <= hi:
+        _fail(f"`{where}` must be between {lo:,} and {hi:,} (got {v:,}).")
+    return v
+
+
+def _number(v, where: str) -> float:
+    _type(v, (int, float), where, "a number")
+    if not np.isfinite(v):
+        _fail(f"`{where}` must be finite (got {v!r}).")
+    return float(v)
+
+
+def _basin_plan(kind: str, tab: dict) -> dict:
+    """The plan of a basins / attractors study; coordinate names are checked against the
+    system in :func:`_dry_run`."""
+    from .._validate import limit
+
+    t = SCHEMA[kind]
+    plan = {}
+    plan["transient"] = _int(tab.get("transient", t.default("transient")),
+                             f"{kind}.transient", 1, limit("transient"))  # fmt: skip
+    plan["max_periods"] = _int(tab.get("max_periods", t.default("max_periods")),
+                               f"{kind}.max_periods", plan["transient"],
+                               limit("transient"))  # fmt: skip
+    tol = _number(tab.get("tol", t.default("tol")), f"{kind}.tol")
+    if not 0 < tol <= 0.1:
+        _fail(f"`{kind}.tol` must be in (0, 0.1] (got {tol:g}).")
+    plan["tol"] = tol
+    plan["max_period"] = _int(tab.get("max_period", t.default("max_period")),
+                              f"{kind}.max_period", 1, 256)  # fmt: skip
+    if kind == "basins":
+        plan["omega"] = _frequency(tab["omega"], "basins.omega")
+        ax = SCHEMA["basins.x"]
+        for a in ("x", "y"):
+            v = _keys(tab[a], ax.names, f"basins.{a}")
+            if set(v) != set(ax.required):
+                _fail(f"`basins.{a}` needs {', '.join(ax.required)} (got {', '.join(v)}).")
+            name = _type(v["coordinate"], (str,), f"basins.{a}.coordinate", "a string")
+            lo = _number(v["start"], f"basins.{a}.start")
+            hi = _number(v["stop"], f"basins.{a}.stop")
+            if not lo < hi:
+                _fail(f"`basins.{a}.stop` must be > start (got {lo:g} and {hi:g}).")
+            plan[a] = (name, lo, hi, _int(v["num"], f"basins.{a}.num", 2, 2000))
+        fixed = _keys(tab.get("fixed", {}), tab.get("fixed", {}), "basins.fixed")
+        plan["fixed"] = {k: _number(v, f"basins.fixed.{k}") for k, v in fixed.items()}
+        return plan
+    plan["omega"] = _values(tab["omega"], "attractors.omega", "omega")
+    plan["samples"] = _int(tab.get("samples", t.default("samples")), "attractors.samples", 1,
+                           100_000)  # fmt: skip
+    plan["seed"] = _int(tab.get("seed", t.default("seed")), "attractors.seed", 0, 2**63 - 1)
+    box = _keys(tab.get("box", {}), tab.get("box", {}), "attractors.box")
+    plan["box"] = {}
+    for k, v in box.items():
+        if not (isinstance(v, list) and len(v) == 2):
+            _fail(f"`attractors.box.{k}` must be [low, high] (got {v!r}).")
+        lo, hi = (_number(x, f"attractors.box.{k}") for x in v)
+        if lo > hi:
+            _fail(f"`attractors.box.{k}` low must be <= high (got {lo:g} and {hi:g}).")
+        plan["box"][k] = (lo, hi)
     return plan
 
 
@@ -565,6 +674,9 @@ def _dry_run(study: Study) -> None:
     from .sweep import sweep_tasks
 
     p, s = study.plan, study.settings
+    if study.kind in ("basins", "attractors"):
+        _dry_run_basins(study)
+        return
     try:
         if study.kind in ("sweep", "bifurcation"):
             sweep_tasks(study.system, p["parameter"], p["values"], _with_omega(p), s,
@@ -576,6 +688,27 @@ def _dry_run(study: Study) -> None:
         raise
     except ParameterError as e:
         _fail(f"[{study.kind}]: {e}")
+
+
+def _dry_run_basins(study: Study) -> None:
+    """The coordinates of a basins / attractors plan are the system's state coordinates."""
+    names, p = study.system.state_names, study.plan
+    allowed = ", ".join(names)
+    if study.kind == "basins":
+        for a in ("x", "y"):
+            if p[a][0] not in names:
+                _fail(f"`basins.{a}.coordinate` must be one of {allowed} (got {p[a][0]!r}).")
+        if p["x"][0] == p["y"][0]:
+            _fail(f"`basins.y.coordinate` must differ from x's (both {p['x'][0]!r}).")
+        for k in p["fixed"]:
+            if k not in names:
+                _fail(f"`basins.fixed.{k}`: not a state coordinate; allowed: {allowed}.")
+            if k in (p["x"][0], p["y"][0]):
+                _fail(f"`basins.fixed.{k}`: {k!r} is an axis of the grid; leave it out.")
+    else:
+        for k in p["box"]:
+            if k not in names:
+                _fail(f"`attractors.box.{k}`: not a state coordinate; allowed: {allowed}.")
 
 
 def _with_omega(p: dict) -> dict:

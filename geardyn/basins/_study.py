@@ -1,0 +1,56 @@
+"""Runners of the ``basins`` and ``attractors`` study-file kinds (``geardyn run``).
+
+The study layer sits below this package, so it cannot call :func:`geardyn.basins` itself:
+it keeps a table of runners (:data:`geardyn.study.run.RUNNERS`) that this module fills when
+:mod:`geardyn.basins` is imported (``import geardyn`` does). A runner gets the validated
+:class:`~geardyn.study.Study` and the engine's keyword arguments (the results directory's
+store among them, so a study file resumes like every study).
+"""
+
+from __future__ import annotations
+
+from .._validate import ParameterError
+
+__all__ = ["register"]
+
+
+def _local(study, common) -> None:
+    if common.get("scheduler") is not None or common.get("executor") is not None:
+        raise ParameterError(
+            f"a {study.kind} study runs on local threads (its attractors are found as it "
+            "runs and shared in memory by the workers); leave `run.scheduler` / "
+            "--scheduler out."
+        )
+
+
+def run_basins(study, common):
+    from .basins import basins
+
+    _local(study, common)
+    p = study.plan
+    b = basins(study.system, p["omega"], x=p["x"], y=p["y"], fixed=p["fixed"] or None,
+               transient=p["transient"], max_periods=p["max_periods"], tol=p["tol"],
+               max_period=p["max_period"], method=study.settings.method,
+               workers=common.get("workers"), progress=common.get("progress", True),
+               store=common.get("store"))  # fmt: skip
+    return b, b.stats, b.to_xarray()
+
+
+def run_attractors(study, common):
+    from .scan import attractors
+
+    _local(study, common)
+    p = study.plan
+    s = attractors(study.system, omega=p["omega"], samples=p["samples"], box=p["box"] or None,
+                   seed=p["seed"], transient=p["transient"], max_periods=p["max_periods"],
+                   tol=p["tol"], max_period=p["max_period"], method=study.settings.method,
+                   workers=common.get("workers"), progress=common.get("progress", True),
+                   store=common.get("store"))  # fmt: skip
+    return s, s.stats, s.to_xarray()
+
+
+def register() -> None:
+    from ..study.run import RUNNERS
+
+    RUNNERS.setdefault("basins", run_basins)
+    RUNNERS.setdefault("attractors", run_attractors)

@@ -110,6 +110,12 @@ def plot_attractor_scan(scan, observable: str | None = None, axes=None):
     hs = [Line2D([], [], marker=m, ls="none", mfc="none", mec="k", label=k)
           for k, m in _KIND_MARK.items()]  # fmt: skip
     top.legend(handles=hs, fontsize=7, ncol=3)
+    from matplotlib.patches import Patch
+
+    seen = sorted({a.kind for atts in scan.attractors for a in atts}, key=list(_KIND_COLOR).index)
+    bottom.legend(handles=[Patch(color=_KIND_COLOR[k], label=k) for k in seen]
+                  + ([Patch(color="k", label="escape / failed")] if np.any(scan.failed) else []),
+                  fontsize=7, ncol=3, loc="lower right", framealpha=0.85)  # fmt: skip
     top.set_title(f"Coexisting attractors from {scan.samples} random starts per frequency "
                   f"({scan.system.name or 'system'})", fontsize=10)  # fmt: skip
     return fig

@@ -99,6 +99,8 @@ def test_mirror_symmetry_maps_basins_onto_each_other():
     sym = [a for a in b.attractors if a.periodic and mirror[a.index] == a.index]
     for a in sym:
         assert a.stable is False
+    # the quasi-periodic attractors and the symmetric orbit, re-reached by the RK solver
+    assert b.verify(method="rk", cells=1) == {a.index: [a.index] for a in b.attractors}
 
 
 def test_basin_entropy_hand_count():

@@ -130,12 +130,13 @@ def _notes(D) -> str:
             a.describe() + (f", max |Floquet multiplier| {np.max(np.abs(a.multipliers)):.3f}"
                             if a.multipliers is not None else f", Lyapunov {a.lyapunov:.3f}")
             for a in b.attractors)  # fmt: skip
-        smooth = "smooth at this resolution" if sbb < math.log(2) else "possibly fractal"
+        fractal = ("above ln 2: a fractal boundary (Daza et al.'s sufficient condition)"
+                   if sbb > math.log(2) else "below ln 2: no sign of a fractal boundary at "
+                   "this resolution")  # fmt: skip
         rows.append(f"{name} at Omega_h = {w:g}, {b.labels.shape[1]} x {b.labels.shape[0]} "
                     f"starts over ({x[0]}, {y[0]}), the other coordinates at rest: {atts}. "
-                    f"Basin entropy {sb:.3f}, boundary basin entropy {sbb:.3f} ({smooth}: "
-                    f"S_bb &lt; ln 2); {b.periods.mean():.0f} periods per start "
-                    "(early stop).")  # fmt: skip
+                    f"Basin entropy {sb:.3f}, boundary basin entropy {sbb:.3f} ({fractal}); "
+                    f"{b.periods.mean():.0f} periods per start (early stop).")  # fmt: skip
     for lab, name, rng, h, _ in _SCANS:
         s = D.raw(lab)
         kinds = sorted({a.kind for atts in s.attractors for a in atts})

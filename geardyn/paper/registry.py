@@ -5,7 +5,8 @@ An :class:`Entry` declares its jobs by panel label (``specs(cfg) -> {label: spec
 functions of an :class:`EntryData` (the computed results by label) that draw its figures,
 return its datasets and check its statements. The entries themselves are defined in
 :mod:`geardyn.paper.sections34` and :mod:`geardyn.paper.sections56`
-and collected in :data:`ENTRIES` in the paper's order.
+and collected in :data:`ENTRIES` in the paper's order; :mod:`geardyn.paper.beyond_mesh`
+(beyond the paper, issue 15) comes last.
 """
 
 from __future__ import annotations
@@ -153,11 +154,12 @@ _ENTRIES: list = []
 def entries() -> list[Entry]:
     """All entries in the paper's order."""
     if not _ENTRIES:
+        from . import beyond_mesh as em  # beyond the paper (issue 15)
         from . import sections34 as e3
         from . import sections56 as e5
         from . import sections_basins as eb  # beyond the paper (issue 16)
 
-        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES + eb.ENTRIES)
+        _ENTRIES.extend(e3.ENTRIES + e5.ENTRIES + eb.ENTRIES + em.ENTRIES)  # beyond last
     return list(_ENTRIES)
 
 

@@ -164,9 +164,11 @@ values = {start = 1.38, stop = 1.52, num = 200}
 warm_start = false
 direction = "up"
 [solver]
-transient = 800
+transient = 8000
 periods = 64
 """
+# (about 20 ms a point, 4 s in all: the Ctrl-C lands mid-study however loaded the machine;
+# with 800 periods a loaded machine could finish the study before the signal reached it)
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_finished_tasks(tmp_path):

@@ -342,7 +342,10 @@ def _exp_table(lam, valid, t):
 def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     """Arrays the kernel reads, derived from the regime tables for this period (cached)."""
     memo = tab.setdefault("_kernel", {})
-    hit = memo.get((job.T, job.n_dense))
+    # (the regime tables are shared by systems that differ in the stiffness phase only)
+    mkey = (job.T, job.n_dense, int(core.kt_kind), float(core.kt_cr), float(core.kt_a),
+            float(core.kt_phase0))  # fmt: skip
+    hit = memo.get(mkey)
     if hit is not None:
         return hit
     n = core.n
@@ -416,7 +419,7 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T), n_reg=3**n,
         **_stiffness_schedule(core, job),
     )  # fmt: skip
-    return _remember(memo, (job.T, job.n_dense), out, 8)
+    return _remember(memo, mkey, out, 8)
 
 
 def _stiffness_schedule(core: CoreArrays, job: Job) -> dict:

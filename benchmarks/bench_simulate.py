@@ -1,7 +1,8 @@
 """Benchmark of :func:`geardyn.simulate` against SciPy ``solve_ivp(method="DOP853")``.
 
-Three cases of Kahraman & Singh (1991), each integrated from the zero state on the same model
-over the same forcing periods by
+Three cases of Kahraman & Singh (1991), and one beyond the paper (issue 15: the fig17 system
+with a rectangular time-varying mesh stiffness, single / double tooth contact), each
+integrated from the zero state on the same model over the same forcing periods by
 
 * geardyn ``method="exact"`` (event-driven closed-form solver),
 * geardyn ``method="rk"`` (compiled DOP853 with event location) at rtol 1e-9,
@@ -9,7 +10,8 @@ over the same forcing periods by
   plain-Python scalar right-hand side and terminal events at every clearance boundary of
   the current contact zone, restarted at each switch with the zone updated (what a careful
   user writes: steps never straddle a kink), one ``solve_ivp`` call per forcing period at
-  least, so the Poincare samples are exact.
+  least, so the Poincare samples are exact; with the rectangular stiffness, each call also
+  ends at the stiffness switches (breakpoints: k is constant between them).
 
 Printed per solver and case: microseconds per forcing period (SciPy over fewer periods,
 normalised), speed-up over SciPy, the deviation from the exact solution after a fixed
@@ -47,18 +49,29 @@ if ARGS.cold:  # must happen before numba is imported
 import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
+from geardyn import MeshStiffness  # noqa: E402
 from geardyn.integrate import simulate  # noqa: E402
 from geardyn.integrate.simulate import forcing_period  # noqa: E402
 from geardyn.model.core import core_arrays  # noqa: E402
 from geardyn.model.elements import DEADZONE, HERTZ  # noqa: E402
 from geardyn.model.presets import preset  # noqa: E402
 
+#: issue 15 case: contact ratio 1.6, peak-to-peak 0.3 of the mean mesh stiffness
+RECTANGULAR = MeshStiffness.rectangular(1.6, 0.3, phase=0.1)
 CASES = [
     # name, system, omega, periods for the accuracy comparison
     ("fig17 backlash, period-2", "fig17", 1.48, 40),
     ("fig4 bearing clearance", "fig4", 0.6, 40),
     ("fig17 chaotic", "fig17", 1.40, 10),
+    ("fig17 + rectangular k(t)", ("fig17", RECTANGULAR), 1.48, 40),
 ]
+
+
+def _system(spec):
+    """A preset, or (preset, mesh stiffness)."""
+    if isinstance(spec, tuple):
+        return preset(spec[0]).replace(mesh_stiffness=spec[1])
+    return preset(spec)
 
 
 # -- the SciPy reference, as a careful user writes it --------------------------------------
@@ -72,6 +85,8 @@ def scipy_simulate(system, omega, periods, rtol, atol):
     expo, scl, nel = c.expo.tolist(), c.scale.tolist(), c.nelem.tolist()
     wh = wT = omega
     ph, pT = c.phi_h, c.phi_T
+    ks = system.mesh_stiffness  # None or rectangular: k multiplies the mesh force f_p
+    kmul = [1.0]
     switching = [i for i in range(n) if kind[i] == DEADZONE or (kind[i] == HERTZ and gap[i] > 0)]
     zone = [0] * n  # zero state: every clearance element free
 
@@ -94,6 +109,8 @@ def scipy_simulate(system, omega, periods, rtol, atol):
         y = y.tolist()
         sh, sT = math.sin(wh * t + ph), math.sin(wT * t + pT)
         f = [force(i, y[i]) for i in range(n)]
+        if ks is not None:
+            f[-1] *= kmul[0]
         out = y[n:] + [0.0] * n
         for i in range(n):
             acc = F0[i] + Fh[i] * sh + FT[i] * sT
@@ -119,19 +136,24 @@ def scipy_simulate(system, omega, periods, rtol, atol):
     t, y, n_ev = 0.0, np.zeros(2 * n), 0
     for k in range(periods):
         t_end = (k + 1) * T
-        while True:
-            evs, meta = events()
-            sol = solve_ivp(rhs, (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
-                            events=evs)  # fmt: skip
-            if sol.status == 1:
-                hit = min((te[0], m) for te, m in zip(sol.t_events, range(len(evs))) if len(te))
-                m = hit[1]
-                t, y = sol.t_events[m][0], sol.y_events[m][0]
-                zone[meta[m][0]] = meta[m][1]
-                n_ev += 1
-            else:
-                t, y = t_end, sol.y[:, -1]
-                break
+        cuts = [] if ks is None else [c for c in ks.switch_times(t, t_end, wh) if c < t_end]
+        for stop in cuts + [t_end]:
+            if ks is not None:
+                kmul[0] = float(ks(0.5 * (t + stop), wh))
+            while True:
+                evs, meta = events()
+                sol = solve_ivp(rhs, (t, stop), y, method="DOP853", rtol=rtol, atol=atol,
+                                events=evs)  # fmt: skip
+                if sol.status == 1:
+                    hit = min((te[0], m) for te, m in zip(sol.t_events, range(len(evs)))
+                              if len(te))  # fmt: skip
+                    m = hit[1]
+                    t, y = sol.t_events[m][0], sol.y_events[m][0]
+                    zone[meta[m][0]] = meta[m][1]
+                    n_ev += 1
+                else:
+                    t, y = stop, sol.y[:, -1]
+                    break
     return y, n_ev
 
 
@@ -167,7 +189,7 @@ def main():
     sysA = preset("fig17")
     jit = {m: first_call_s(m, sysA, 1.48) for m in ("exact", "rk")}
     for name, pname, omega, n_acc in CASES:
-        system = preset(pname)
+        system = _system(pname)
         if ARGS.quick:
             n_acc = min(n_acc, 10)
         ref = simulate(system, omega, periods=1, transient=n_acc - 1, method="exact")

@@ -48,6 +48,29 @@ def test_exact_matches_solve_ivp_reference(case):
     assert np.abs(const.final_state - ref[-1]).max() > 1e-3
 
 
+THREE = dict(Fah=(0.1, 0.03, 0.01), phi_h=(0.0, 0.4, 1.1))  # a three-harmonic TE
+
+
+@pytest.mark.parametrize("stiffness", [None, RECT], ids=["constant", "rectangular"])
+@pytest.mark.parametrize("case", list(CASES))
+def test_three_harmonic_te_matches_solve_ivp_reference(case, stiffness):
+    s = _system(case, stiffness, **THREE)
+    y0 = np.zeros(6)
+    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, save=8)
+    assert tr.method == "exact"
+    ref = reference(s, OMEGA, PERIODS, y0)
+    assert np.abs(_period_ends(tr) - ref).max() <= 1e-8
+    crossed = np.bincount(tr.events["element"], minlength=3)
+    assert all(crossed[i] > 0 for i in CROSSED[case])
+    # the higher harmonics matter here: the first harmonic alone is far from it
+    first = gd.simulate(s.replace(Fah=0.1, phi_h=0.0), OMEGA, periods=PERIODS, y0=y0)
+    assert np.abs(first.final_state - ref[-1]).max() > 1e-3
+    # dense output (the particular solution of every harmonic at the samples) vs RK
+    rk = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, save=8, method="rk", rtol=1e-12,
+                     atol=1e-14)  # fmt: skip
+    assert np.abs(tr.dense - rk.dense).max() <= 1e-8
+
+
 @pytest.mark.parametrize("phase", [0.0, 0.6, 0.999])
 def test_switch_at_the_period_start_and_late_phases(phase):
     """phase 0: a switch to two pairs at every period boundary (t = kT exactly), the level

@@ -140,7 +140,7 @@ def test_exact_refuses():
     s = gd.preset("fig17")
     for changed in (
         s.replace(mesh_stiffness=MeshStiffness.fourier([0.1])),
-        s.replace(Fah=(s.Fah, 0.01)),
+        # (a multi-harmonic Fah is taken by the exact kernel: EXACTK)
     ):
         with pytest.raises(ParameterError, match=r"`method`='exact' "):
             gd.simulate(changed, 1.0, periods=1, method="exact")

@@ -218,7 +218,9 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
     frequency; the arrays are shared, not to be modified.
     """
     ckey = _core_key(core)
-    key = (ckey, core.Fhi.tobytes(), core.FTi.tobytes(), float(omega_h), float(omega_T))
+    xs = _extra_harmonics(core)
+    key = (ckey, core.Fhi.tobytes(), core.FTi.tobytes(), float(omega_h), float(omega_T),
+           tuple((ell, g.tobytes()) for ell, g, _ in xs))  # fmt: skip
     hit = _REG_CACHE.get(key)
     if hit is not None:
         return hit
@@ -248,8 +250,43 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
             tables["bm" + name] = np.where(active, -gm / den_m, 0)
         if np.any(g != 0):
             w_max = max(w_max, w)
+    # TE harmonics beyond the first (issue 15): the same sinusoidal particular solution at
+    # te_l Omega_h for each, summed (the equations are linear within a regime)
+    Lx = len(xs)
+    tables["wx"] = np.array([ell * omega_h for ell, _, _ in xs], dtype=float)
+    tables["bpx"] = np.zeros((Lx,) + lam.shape, complex)
+    tables["bmx"] = np.zeros((Lx,) + lam.shape, complex)
+    tables["gx"] = np.zeros((Lx, ns))
+    for x, (ell, fh, _) in enumerate(xs):
+        w = ell * omega_h
+        g = np.zeros(ns)
+        g[n:] = fh * w**2
+        gm = W @ g
+        active = valid[:, None] & (gm != 0)
+        if not problem and np.any(active & (np.abs(1j * w - lam) < _RESONANCE * scale[:, None])):
+            problem = (
+                f"excitation frequency {w} (TE harmonic {ell}) coincides with an undamped "
+                "natural frequency of a contact regime"
+            )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tables["bpx"][x] = np.where(active, gm / (2j * (1j * w - lam)), 0)
+            tables["bmx"][x] = np.where(active, -gm / (2j * (-1j * w - lam)), 0)
+        tables["gx"][x] = g
+        if np.any(g != 0):
+            w_max = max(w_max, w)
     tables["w_max"] = max(w_max, 1e-3)
     return _remember(_REG_CACHE, key, (tables, problem))
+
+
+def _extra_harmonics(core: CoreArrays) -> list:
+    """[(te_l, M^-1 Fh_l, phi_l)] of the TE harmonics beyond the first (issue 15; empty for
+    a scalar ``Fah``). Harmonic 1 is the paper's and stays in ``Fhi``, ``phi_h``."""
+    if core.Fhl is None or len(core.Fhl) <= 1:
+        return []
+    if int(core.te_l[0]) != 1:
+        raise ValueError(f"the first TE harmonic must be harmonic 1 (got {core.te_l[0]})")
+    return [(int(core.te_l[q]), np.asarray(core.Fhl[q], dtype=float), float(core.phi_hl[q]))
+            for q in range(1, len(core.Fhl))]  # fmt: skip
 
 
 def applicable(core: CoreArrays, omega_h: float, omega_T: float) -> str:
@@ -267,8 +304,6 @@ def prepare(core: CoreArrays, omega_h: float, omega_T: float):
     if core.kt_kind == KT_FOURIER:
         return None, ("the Fourier mesh stiffness varies smoothly in time (no closed form "
                       "between events)")  # fmt: skip
-    if core.Fhl is not None and len(core.Fhl) > 1:
-        return None, "a multi-harmonic transmission error is not taken by the exact kernel yet"
     return regimes(core, omega_h, omega_T)
 
 
@@ -304,7 +339,8 @@ def _mirror_symmetric(core: CoreArrays) -> bool:
         return False
     S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     for a, b in ((S @ core.Ci, core.Ci @ S), (S @ core.Ki, core.Ki @ S), (S @ core.F0i, core.F0i),
-                 (S @ core.Fhi, core.Fhi), (S @ core.FTi, core.FTi)):  # fmt: skip
+                 (S @ core.Fhi, core.Fhi), (S @ core.FTi, core.FTi)) + tuple(
+                     (S @ g, g) for _, g, _ in _extra_harmonics(core)):  # fmt: skip
         if np.abs(a - b).max() > 1e-14 * (1.0 + np.abs(b).max()):
             return False
     return True
@@ -378,13 +414,27 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         rows[:, 3 * q, :n] = P[:, :n]  # u_i
         rows[:, 3 * q + 1, :n] = P[:, n:]  # u_i'
         rows[:, 3 * q + 2, :n] = 1j * w * P[:, n:]  # u_i''
+    wx = tab["wx"]
+    Lx = len(wx)
+    xrows = np.zeros((R, 5 * Lx, ns), complex)  # rows _NMT + 5 x + _XBP .. _XPA
+    for x in range(Lx):
+        bp, bm = tab["bpx"][x], tab["bmx"][x]
+        P = np.einsum("rik,rk->ri", V, bp) + np.conj(np.einsum("rik,rk->ri", V, bm))
+        xrows[:, 5 * x + _XBP] = bp
+        xrows[:, 5 * x + _XBM] = bm
+        xrows[:, 5 * x + _XPU, :n] = P[:, :n]
+        xrows[:, 5 * x + _XPV, :n] = P[:, n:]
+        xrows[:, 5 * x + _XPA, :n] = 1j * wx[x] * P[:, n:]
     Mt = np.concatenate([np.stack([lam, pc, tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"],
-                                   zero.astype(complex)], axis=1), rows], axis=1)  # fmt: skip
+                                   zero.astype(complex)], axis=1), rows, xrows],
+                        axis=1)  # fmt: skip
     VW = np.concatenate([V, tab["W"]], axis=1)
     Ac = np.concatenate([tab["A"], tab["c"][:, :, None]], axis=2)
-    G = np.stack([tab["gh"], tab["gT"]])
+    G = np.concatenate([np.stack([tab["gh"], tab["gT"]]), tab["gx"]])
     # hom-free parts of the range bound of _no_crossing, per regime and element
     amp = np.abs(tab["bph"]) + np.abs(tab["bmh"]) + np.abs(tab["bpT"]) + np.abs(tab["bmT"])
+    for x in range(Lx):
+        amp = amp + np.abs(tab["bpx"][x]) + np.abs(tab["bmx"][x])
     Vabs = np.abs(V[:, :n, :])
     decaying = valid & np.all(lam.real <= 0.0, axis=1)
     Bt = np.zeros((R, _B_VL + ns, n))
@@ -399,6 +449,10 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         np.einsum("rik,rk->ri", Vv, tab["bm" + e])) for e in "hT"]  # fmt: skip
     ramp = np.einsum("rik,rk->ri", Vv, np.where(zero, pc, 0)).real
     Bt[:, 4] = job.omega_h**2 * np.abs(forced[0]) + job.omega_T**2 * np.abs(forced[1])
+    for x in range(Lx):
+        fx = np.einsum("rik,rk->ri", Vv, tab["bpx"][x]) + np.conj(
+            np.einsum("rik,rk->ri", Vv, tab["bmx"][x]))  # fmt: skip
+        Bt[:, 4] += wx[x] ** 2 * np.abs(fx)
     Bt[:, _B_VL:] = np.transpose(np.abs(Vv * lam[:, None, :] ** 2), (0, 2, 1))
     # constants and zero-mode ramps c_k t of the switching rows (u_i = ubar + ramp t + ...)
     Bt[:, _B_RU] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, pc, 0)).real
@@ -406,6 +460,8 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     Bt[:, _B_RV] = ramp
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
+    if Lx:
+        wjet = max(wjet, float(np.max(wx)))
     Lga = np.abs(Lg)
     # the same at the dense sample times j T / n_dense
     td = np.arange(job.n_dense) * (job.T / max(job.n_dense, 1))
@@ -417,7 +473,9 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64), gap=core.gap, wjet=wjet,
         n_sub=int(n_sub), grid_ok=grid_ok, om_h=float(job.omega_h), om_T=float(job.omega_T),
         T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T), n_reg=3**n,
-        **_stiffness_schedule(core, job),
+        **_stiffness_schedule(core, job), wx=np.ascontiguousarray(wx, dtype=float),
+        tex=np.array([ell for ell, _, _ in _extra_harmonics(core)], dtype=float),
+        phx=np.array([ph for _, _, ph in _extra_harmonics(core)], dtype=float),
     )  # fmt: skip
     return _remember(memo, mkey, out, 8)
 
@@ -491,7 +549,9 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                _BPT/_BMT the sinusoid amplitudes b+-h, b+-T, _ZERO 1 for a zero mode;
 #                and, indexed by element i instead of mode k, the physical amplitudes of the
 #                particular solution in u_i, u_i', u_i'' (_PUH, _PVH, _PAH for Omega_h,
-#                _PUT, _PVT, _PAT for Omega_T);
+#                _PUT, _PVT, _PAT for Omega_T); then, per TE harmonic beyond the first
+#                (issue 15), 5 rows from _NMT + 5 x: b+-, and its u_i, u_i', u_i'' rows;
+#                r = contact regime + 3^n stiffness level (rectangular mesh stiffness);
 #   VW[r]        V_r (rows 0 .. ns-1, weights folded in) over W_r = V_r^-1 (rows ns .. 2ns-1);
 #   Z[q, k]      complex work rows: _ETA modal state, _HOM homogeneous
 #                amplitudes of the segment, _HOMG the same times exp(-lambda t_s), _EROOT and
@@ -506,6 +566,10 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                ramp rate of u_i, _B_CV, _B_RV the constant and ramp rate of u_i', and
 #                _B_VL + k the factor of |hom_k| in the |u'''| bound.
 _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
+# rows of TE harmonic x (the (x + 2)-th, issue 15) at _NMT + 5 x + offset: modal b+-, and the
+# physical amplitudes in u_i, u_i', u_i''
+_NMT = 13
+_XBP, _XBM, _XPU, _XPV, _XPA = range(5)
 _B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
 _ETA, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(6)
 _EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
@@ -558,6 +622,9 @@ class _Tables(NamedTuple):
     kt_c: float  # mesh period 2 pi / Omega_h
     kt_rho: float  # mesh cycles per forcing period
     kt_u0: float  # mesh phase at t = 0 (cycles, in [0, 1))
+    wx: np.ndarray  # (L - 1,) frequencies te_l Omega_h of the TE harmonics beyond the first
+    tex: np.ndarray  # (L - 1,) their harmonic numbers te_l (float)
+    phx: np.ndarray  # (L - 1,) their phases phi_l
 
 
 class _Control(NamedTuple):
@@ -603,6 +670,7 @@ class _Work(NamedTuple):
     side_el: np.ndarray  # (n,) int64 boundary it crosses (0: +b, 1: -b)
     zone: np.ndarray  # (n,) int64 current zones
     stk: np.ndarray  # (64, 8) pieces of an interval under test (_hidden_crossing)
+    xh: np.ndarray  # (2, L - 1) frequency and phase (this period) of TE harmonics 2 .. L
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -612,7 +680,7 @@ def _phasors(tau, om_h, psi_h, om_T, psi_T):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _particular(r, m, tau, Mt, Eh, ET, Z, row):
+def _particular(r, m, tau, Mt, Eh, ET, Z, row, xh):
     """Z[row] = modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h))."""
     Ehc = Eh.conjugate()  # |Eh| = |ET| = 1 (real frequencies)
     ETc = ET.conjugate()
@@ -620,6 +688,28 @@ def _particular(r, m, tau, Mt, Eh, ET, Z, row):
         p = Mt[r, _CM, k] * tau if Mt[r, _ZERO, k].real != 0.0 else Mt[r, _CM, k]
         Z[row, k] = (p + Mt[r, _BPH, k] * Eh + Mt[r, _BMH, k] * Ehc + Mt[r, _BPT, k] * ET
                      + Mt[r, _BMT, k] * ETc)  # fmt: skip
+    for x in range(xh.shape[1]):  # the TE harmonics beyond the first
+        E = cmath.exp(1j * (xh[0, x] * tau + xh[1, x]))
+        Ec = E.conjugate()
+        base = _NMT + 5 * x
+        for k in range(m):
+            Z[row, k] += Mt[r, base + _XBP, k] * E + Mt[r, base + _XBM, k] * Ec
+
+
+@njit(inline="always", nogil=True, _nrt=False)
+def _extra_uva(r, i, t, Mt, xh):
+    """(u_i, u_i', u_i'') of the particular solution of the TE harmonics beyond the first at
+    t, from their physical rows (E_x = exp(i(w_x t + psi_x)), w_x, psi_x = xh[:, x])."""
+    du = 0.0
+    dv = 0.0
+    da = 0.0
+    for x in range(xh.shape[1]):
+        E = cmath.exp(1j * (xh[0, x] * t + xh[1, x]))
+        base = _NMT + 5 * x
+        du += (Mt[r, base + _XPU, i] * E).real
+        dv += (Mt[r, base + _XPV, i] * E).real
+        da += (Mt[r, base + _XPA, i] * E).real
+    return du, dv, da
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -634,10 +724,10 @@ def _to_state(r, m, VW, Z, row, x):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
+def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x, xh):
     """x(tau) of regime r from the homogeneous amplitudes Z[_HOM] fixed at tau_s."""
     Eh, ET = _phasors(tau, om_h, psi_h, om_T, psi_T)
-    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA)
+    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA, xh)
     d = tau - tau_s
     for k in range(m):
         Z[_ETA, k] += cmath.exp(Mt[r, _LAM, k] * d) * Z[_HOM, k]
@@ -646,7 +736,7 @@ def _state(r, m, tau, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, x):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, Lg, Pg, eph,
-                 epT, x):  # fmt: skip
+                 epT, x, xh):  # fmt: skip
     """x(T) at the period end, and Z[_HOM] carried over to a segment restarting at tau = 0.
 
     The particular solution depends on the absolute phase only (continuous across the period
@@ -662,7 +752,7 @@ def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, L
         ET = Pg[1, n_sub] * epT
     else:
         Eh, ET = _phasors(T, om_h, psi_h, om_T, psi_T)
-    _particular(r, m, T, Mt, Eh, ET, Z, _ETA)
+    _particular(r, m, T, Mt, Eh, ET, Z, _ETA, xh)
     d = T - tau_s
     for k in range(m):
         if Mt[r, _ZERO, k].real != 0.0:
@@ -679,21 +769,24 @@ def _state_carry(r, m, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, grid_ok, L
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _rate(r, x, Ac, G, sh, sT, xd):
-    """x' = A_r x + c_r + gh sh + gT sT (real arithmetic; sh, sT the excitation sines)."""
+def _rate(r, x, Ac, G, sh, sT, xd, tau, xh):
+    """x' = A_r x + c_r + gh sh + gT sT (real arithmetic; sh, sT the excitation sines), plus
+    the TE harmonics beyond the first at tau (rows 2 .. of G)."""
     ns = x.shape[0]
     for i in range(ns):
         s = Ac[r, i, ns] + G[0, i] * sh + G[1, i] * sT
+        for q in range(xh.shape[1]):
+            s += G[2 + q, i] * math.sin(xh[0, q] * tau + xh[1, q])
         for j in range(ns):
             s += Ac[r, i, j] * x[j]
         xd[i] = s
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET):
+def _start_segment(r, m, tau, x, Mt, VW, Z, Eh, ET, xh):
     """Homogeneous amplitudes Z[_HOM] = W x - P(tau) for a segment starting at tau."""
     ns = x.shape[0]
-    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA)
+    _particular(r, m, tau, Mt, Eh, ET, Z, _ETA, xh)
     for k in range(m):
         s = 0j
         for j in range(ns):
@@ -772,7 +865,7 @@ def _sign_with_rate(g, gd, gdd):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd, eph, epT,
-                 grid_ok, om_h, psi_h, om_T, psi_T, xt, dense):  # fmt: skip
+                 grid_ok, om_h, psi_h, om_T, psi_T, xt, dense, xh):  # fmt: skip
     """Store the dense samples j T / n_dense <= t_end (j >= nd) of the current segment.
 
     From the tables of exp(lambda t_j), exp(i Omega t_j) at the sample times (``Ld``, ``Pd``)
@@ -794,10 +887,14 @@ def _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, Mt, VW, Z, Bt, Ld, Pd
                     L = Ld[r, nd, k] * Z[_HOMG, k]
                     u += (VW[r, i, k] * L).real
                     v += (VW[r, n + i, k] * L).real
+                if xh.shape[1] > 0:
+                    du, dv, _ = _extra_uva(r, i, t, Mt, xh)
+                    u += du
+                    v += dv
                 dense[row, i] = u
                 dense[row, n + i] = v
         else:
-            _state(r, m, t, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
+            _state(r, m, t, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt, xh)
             for i in range(xt.shape[0]):
                 dense[row, i] = xt[i]
         nd += 1
@@ -823,7 +920,10 @@ def _kernel(tab, ctl, out, x0):
         tmpc=np.zeros((ns, ns), np.complex128), tmpr=np.zeros((ns, ns)), J=np.eye(ns),
         fresh=np.zeros(n, np.bool_), th_el=np.full(n, 2.0 * tab.T),
         side_el=np.zeros(n, np.int64), zone=np.ones(n, np.int64), stk=np.zeros((64, 8)),
+        xh=np.zeros((2, tab.wx.shape[0])),
     )  # fmt: skip
+    for x in range(tab.wx.shape[0]):
+        wk.xh[0, x] = tab.wx[x]
     return _integrate(tab, ctl, out, wk)
 
 
@@ -872,6 +972,8 @@ def _integrate(tab, ctl, out, wk):
         kept = kp - ctl.n_transient
         psi_h = theta_h + tab.phi_h
         psi_T = theta_T + tab.phi_T
+        for x in range(tab.wx.shape[0]):  # TE harmonic te_x: phase te_x theta_h + phi_x
+            wk.xh[1, x] = tab.tex[x] * theta_h + tab.phx[x]
         if kept >= 0:
             _store_period_start(ctl, out, wk, kept)
         nd = 1  # next dense sample of this period (sample 0 is the period start)
@@ -891,7 +993,7 @@ def _integrate(tab, ctl, out, wk):
         eph = cmath.exp(1j * psi_h)
         epT = cmath.exp(1j * psi_T)
         if restart:
-            _start_segment(r, m, 0.0, wk.x, tab.Mt, tab.VW, Z, eph, epT)
+            _start_segment(r, m, 0.0, wk.x, tab.Mt, tab.VW, Z, eph, epT, wk.xh)
             safe = False
             ev_period = 0
         if not safe and ev_period == 0:
@@ -919,7 +1021,7 @@ def _integrate(tab, ctl, out, wk):
                 t_end = min(t_k, T)
                 nd = _dense_until(t_end, nd, n_dense, T, kept, r, m, tau_s, tab.Mt, tab.VW, Z,
                                   tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok, tab.om_h,
-                                  psi_h, tab.om_T, psi_T, wk.xt, out.dense)  # fmt: skip
+                                  psi_h, tab.om_T, psi_T, wk.xt, out.dense, wk.xh)  # fmt: skip
                 counters[0] += 1
                 if t_k >= T:
                     break
@@ -934,7 +1036,7 @@ def _integrate(tab, ctl, out, wk):
                     tab, wk, r, lev_k, e_k, u_start, t_k, True)  # fmt: skip
                 continue
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
-                _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new)
+                _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new, ta)
                 if tab.grid_ok:
                     seg_new = False
                 a_valid = True
@@ -957,7 +1059,7 @@ def _integrate(tab, ctl, out, wk):
                 nd = _dense_until(min(t_hit, tb), nd, n_dense, T, kept, r, m, tau_s, tab.Mt,
                                   tab.VW, Z, tab.Bt, tab.Ld, tab.Pd, eph, epT, tab.grid_ok,
                                   tab.om_h, psi_h, tab.om_T, psi_T, wk.xt,
-                                  out.dense)  # fmt: skip
+                                  out.dense, wk.xh)  # fmt: skip
             if t_hit > T and not stiff:
                 # no switch: advance to the next grid point
                 if not _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, out.final):
@@ -1078,12 +1180,12 @@ def _store_period_start(ctl, out, wk, kept):
 
 # --- values at the interval start ------------------------------------------------------------
 @njit(inline="always", nogil=True, _nrt=False)
-def _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new):
+def _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new, ta):
     """U[_UA.._MA] at ta from the state xa (and, for a new segment, its coefficients C)."""
     xa, xd, U, Z, Mt, VW, Bt = wk.xa, wk.xd, wk.U, wk.Z, tab.Mt, tab.VW, tab.Bt
     n = U.shape[1]
     if not tab.grid_ok:
-        _rate(r, xa, tab.Ac, tab.G, Eh_a.imag, ET_a.imag, xd)
+        _rate(r, xa, tab.Ac, tab.G, Eh_a.imag, ET_a.imag, xd, ta, wk.xh)
     for i in range(n):
         U[_UA, i] = xa[i]
         U[_VA, i] = xa[n + i]
@@ -1094,6 +1196,8 @@ def _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new):
                  + (Mt[r, _PAT, i] * ET_a).real)  # fmt: skip
             for k in range(m):
                 a += (VW[r, n + i, k] * Mt[r, _LAM, k] * Z[_HOM, k]).real
+            if wk.xh.shape[1] > 0:
+                a += _extra_uva(r, i, ta, Mt, wk.xh)[2]
             U[_AA, i] = a
         else:
             U[_AA, i] = xd[n + i]
@@ -1183,6 +1287,11 @@ def _interval_end(tab, wk, r, m, jt, tb, tau_s, eph, epT, psi_h, psi_T):
                 v += (C[1, i, k] * L).real
                 a += (C[2, i, k] * L).real
                 b += Cm[i, k] * Lga[r, jt, k]
+            if wk.xh.shape[1] > 0:
+                du, dv, da = _extra_uva(r, i, tb, Mt, wk.xh)
+                u += du
+                v += dv
+                a += da
             U[_UB, i] = u
             U[_VB, i] = v
             U[_AB, i] = a
@@ -1190,9 +1299,9 @@ def _interval_end(tab, wk, r, m, jt, tb, tau_s, eph, epT, psi_h, psi_T):
     else:
         xt, xd = wk.xt, wk.xd
         om_h, om_T = tab.om_h, tab.om_T
-        _state(r, m, tb, tau_s, Mt, tab.VW, wk.Z, om_h, psi_h, om_T, psi_T, xt)
+        _state(r, m, tb, tau_s, Mt, tab.VW, wk.Z, om_h, psi_h, om_T, psi_T, xt, wk.xh)
         _rate(r, xt, tab.Ac, tab.G, math.sin(om_h * tb + psi_h), math.sin(om_T * tb + psi_T),
-              xd)  # fmt: skip
+              xd, tb, wk.xh)  # fmt: skip
         n = U.shape[1]
         for i in range(n):
             U[_UB, i] = xt[i]
@@ -1291,7 +1400,7 @@ def _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s, psi_h, psi_T):
         gh0 = 0.0 if abs(g0) <= on_boundary else g0  # (on it)
         st = _hidden_crossing(r, m, i, off, s0, ta, gh0, v0, U[_AA, i], tb, g1,
                               v1, U[_AB, i], U[_MA, i], T, tau_s, Mt, VW, Z,
-                              om_h, psi_h, om_T, psi_T, stk)  # fmt: skip
+                              om_h, psi_h, om_T, psi_T, stk, wk.xh)  # fmt: skip
         if st == 1:
             lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
             hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
@@ -1310,9 +1419,9 @@ def _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s, psi_h, psi_T):
         if v0 * v1 < 0.0 and min(abs(g0), abs(g1)) <= reach:
             t0 = _guess_extremum(ta, tb, g0, v0, g1, v1)
             te = _root_rate(r, m, i, ta, tb, v0, t0, tau_s, Mt, VW, Z, om_h,
-                            psi_h, om_T, psi_T)  # fmt: skip
+                            psi_h, om_T, psi_T, wk.xh)  # fmt: skip
             xt = wk.xt
-            _state(r, m, te, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt)
+            _state(r, m, te, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xt, wk.xh)
             if s0 * (xt[i] - off) < 0.0:
                 hi = te
                 g1 = xt[i] - off
@@ -1329,7 +1438,7 @@ def _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s, psi_h, psi_T):
         else:
             t0 = _guess_root(lo, hi, s0, g0, v0, g1, v1)
         th, have_eta = _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW,
-                                   Z, om_h, psi_h, om_T, psi_T, wjet)  # fmt: skip
+                                   Z, om_h, psi_h, om_T, psi_T, wjet, wk.xh)  # fmt: skip
         if not rigorous:
             break
         # the root is the earliest if g is strictly monotone on the bracket
@@ -1344,14 +1453,14 @@ def _crossing(tab, wk, counters, r, m, i, side, ta, tb, tau_s, psi_h, psi_T):
         vt, at_ = _rates_at(r, m, i, th, Z, VW)
         st = _hidden_crossing(r, m, i, off, s0, lo, g0, v0, a_lo, th, 0.0, vt,
                               at_, M3, T, tau_s, Mt, VW, Z, om_h, psi_h, om_T,
-                              psi_T, stk)  # fmt: skip
+                              psi_T, stk, wk.xh)  # fmt: skip
         if st != 1:
             if st == 2:
                 counters[3] += 1  # a touch before the crossing: no switch
             # (the root's jet in Z was overwritten: recompute the state)
             th, have_eta = _root_value(r, m, i, off, lo, hi, s0, th, tau_s, Mt,
                                        VW, Z, om_h, psi_h, om_T, psi_T,
-                                       wjet)  # fmt: skip
+                                       wjet, wk.xh)  # fmt: skip
             break
         lo, g0, v0, a_lo = stk[0, 0], stk[0, 1], stk[0, 2], stk[0, 3]
         hi, g1, v1, a_hi = stk[0, 4], stk[0, 5], stk[0, 6], stk[0, 7]
@@ -1378,7 +1487,7 @@ def _advance(tab, wk, r, m, tb, tau_s, psi_h, psi_T, final):
         wk.fresh[i] = False
         if not abs(U[_UB, i]) <= RUNAWAY_LIMIT:  # also catches NaN
             _state(r, m, tb, tau_s, tab.Mt, tab.VW, wk.Z, tab.om_h, psi_h, tab.om_T, psi_T,
-                   final)  # fmt: skip
+                   final, wk.xh)  # fmt: skip
             return False
     return True
 
@@ -1402,7 +1511,7 @@ def _switches(tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi
     if at_root:  # the root finder's Taylor sum gave the modal state there
         _to_state(r, m, VW, Z, _EHIT, xa)
     else:
-        _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa)
+        _state(r, m, t_hit, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xa, wk.xh)
     if ctl.tangent and kept >= 0:
         _propagate_tangent(r, m, t_hit - tau_s, Mt, VW, Z, wk.J, wk.tmpc, wk.tmpr)
     tol = t_hit + _TIME_ROUNDOFF * (1.0 + T)
@@ -1444,7 +1553,7 @@ def _switches(tab, ctl, out, wk, kp, kept, r, m, t_hit, t_eta, tau_s, psi_h, psi
         ET_a = ET_hit
     else:
         Eh_a, ET_a = _phasors(t_hit, om_h, psi_h, om_T, psi_T)
-    _start_segment(r, m, t_hit, xa, Mt, VW, Z, Eh_a, ET_a)
+    _start_segment(r, m, t_hit, xa, Mt, VW, Z, Eh_a, ET_a, wk.xh)
     if tab.grid_ok:
         for k in range(m):
             Z[_HOMG, k] = Z[_HOM, k] * cmath.exp(-Mt[r, _LAM, k] * t_hit)
@@ -1465,7 +1574,7 @@ def _period_end(tab, ctl, out, wk, kept, r, m, tau_s, eph, epT, psi_h, psi_T):
     period; False (state in out.final) on a runaway."""
     T, xa, x = tab.T, wk.xa, wk.x
     _state_carry(r, m, T, tau_s, tab.Mt, tab.VW, wk.Z, tab.om_h, psi_h, tab.om_T, psi_T,
-                 tab.grid_ok, tab.Lg, tab.Pg, eph, epT, xa)  # fmt: skip
+                 tab.grid_ok, tab.Lg, tab.Pg, eph, epT, xa, wk.xh)  # fmt: skip
     ns = x.shape[0]
     for i in range(ns):
         if not abs(xa[i]) <= RUNAWAY_LIMIT:  # also catches NaN
@@ -1554,7 +1663,7 @@ def _guess_extremum(lo, hi, g0, v0, g1, v1):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
+def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T, xh):
     """Z[_JET + q, k] = d^q eta_k / dtau^q at tau, q = 0 .. 4, from the closed form.
 
     Every term of the modal solution is an exponential, so each derivative multiplies it by
@@ -1590,6 +1699,19 @@ def _jet(r, m, tau, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T):
             hk *= lk
             Z[_JET + q, k] = ah + bh + aT + bT + hk
         Z[_JET + 1, k] += p1
+    for x in range(xh.shape[1]):  # the TE harmonics beyond the first
+        E = cmath.exp(1j * (xh[0, x] * tau + xh[1, x]))
+        Ec = E.conjugate()
+        wx = 1j * xh[0, x]
+        base = _NMT + 5 * x
+        for k in range(m):
+            a = Mt[r, base + _XBP, k] * E
+            b = Mt[r, base + _XBM, k] * Ec
+            Z[_JET, k] += a + b
+            for q in range(1, 5):
+                a *= wx
+                b *= -wx
+                Z[_JET + q, k] += a + b
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1609,7 +1731,8 @@ def _expi_small(x):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, wjet):
+def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, wjet,
+                xh):  # fmt: skip
     """Root of g = u_i - off in (lo, hi] where g has sign s0 just after lo.
 
     Each iterate evaluates the jet of the closed form (u_i and four derivatives, one
@@ -1624,7 +1747,7 @@ def _root_value(r, m, i, off, lo, hi, s0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_
     """
     t = t0 if lo < t0 < hi else hi
     for _ in range(100):
-        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T, xh)
         u1 = _jet_row(r, m, i, 1, VW, Z)
         u2 = _jet_row(r, m, i, 2, VW, Z)
         u3 = _jet_row(r, m, i, 3, VW, Z)
@@ -1684,7 +1807,7 @@ def _side_bound(sg, sv, sa, M, D):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau_s, Mt, VW, Z,
-                     om_h, psi_h, om_T, psi_T, stk):  # fmt: skip
+                     om_h, psi_h, om_T, psi_T, stk, xh):  # fmt: skip
     """Rigorous test of (ta, tb) for a sign change of g = u_i - off between ends of sign s0.
 
     Each piece is cleared when the Taylor bounds from both of its ends (with M >= |u_i'''|)
@@ -1716,7 +1839,7 @@ def _hidden_crossing(r, m, i, off, s0, ta, g0, v0, a0, tb, g1, v1, a1, M, T, tau
             touched = True
             continue
         tm = t0 + D
-        _jet(r, m, tm, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        _jet(r, m, tm, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T, xh)
         gm = _jet_row(r, m, i, 0, VW, Z) - off
         vm = _jet_row(r, m, i, 1, VW, Z)
         am = _jet_row(r, m, i, 2, VW, Z)
@@ -1748,14 +1871,14 @@ def _rates_at(r, m, i, t, Z, VW):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T):
+def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi_T, xh):
     """Root of u_i' in (lo, hi), where u_i' has sign of v0 at lo (an extremum of u_i).
 
     Safeguarded Newton, u_i' and u_i'' from the jet of the closed form.
     """
     t = t0 if lo < t0 < hi else 0.5 * (lo + hi)
     for _ in range(100):
-        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T)
+        _jet(r, m, t, tau_s, Mt, Z, om_h, psi_h, om_T, psi_T, xh)
         v = _jet_row(r, m, i, 1, VW, Z)
         a = _jet_row(r, m, i, 2, VW, Z)
         if v == 0.0:

@@ -85,9 +85,8 @@ def simulate(
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
         exact where it applies, else rk. With a :class:`~geardyn.MeshStiffness`, the Fourier
-        form runs on rk ("exact" refuses it); the rectangular form runs on exact (its
-        switch times are time events); a multi-harmonic ``Fah`` runs on rk until the exact
-        kernel takes it.
+        form runs on rk ("exact" refuses it); the rectangular form (its switch times are
+        time events) and a multi-harmonic ``Fah`` run on exact.
     save : SaveAt or int, optional
         Dense output; an int n means ``SaveAt(per_period=n)``. At most
         ``LIMITS["samples"]`` = 10**7 dense samples in all (``periods * per_period``).
@@ -305,12 +304,8 @@ def _exact_supports(system) -> None:
             "method='rk' (or 'auto')."
         )
     # -- EXACTK: the lines below are the refusal that the exact kernel's support removes --
-    # (the rectangular stiffness is taken by the exact kernel: no refusal for it)
-    if system.multi_harmonic:
-        raise ParameterError(
-            "`method`='exact' does not take a multi-harmonic transmission error `Fah` yet; "
-            "use method='rk' (or 'auto')."
-        )
+    # (the rectangular stiffness and a multi-harmonic TE are taken by the exact kernel:
+    # no refusal for them)
 
 
 def _exact_takes(system) -> bool:

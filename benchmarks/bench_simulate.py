@@ -203,7 +203,10 @@ def main():
         us_sp = 1e6 * t_sp / n_scipy
         dev_sp = np.abs(scipy_simulate(system, omega, n_acc, 1e-9, 1e-12)[0] - x_ref).max()
         dev_sp11 = np.abs(scipy_simulate(system, omega, n_acc, 1e-11, 1e-14)[0] - x_ref).max()
-        for method, rtol in (("exact", None), ("rk", 1e-9)):
+        solvers = [("exact", None), ("rk", 1e-9)]
+        if isinstance(pname, tuple):  # (issue 15: RK at equal or better accuracy than SciPy)
+            solvers.append(("rk", 1e-10))
+        for method, rtol in solvers:
             kw = dict(method=method) if rtol is None else dict(method=method, rtol=rtol)
 
             def fast(system=system, omega=omega, kw=kw):

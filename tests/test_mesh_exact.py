@@ -94,6 +94,20 @@ def test_exact_matches_rk_on_the_rectangular_form(case):
     assert np.abs(ex.events["t"] - rk.events["t"]).max() <= 1e-9
 
 
+def test_stiffness_not_commensurate_with_the_forcing_period_matches_rk():
+    """Torque excitation only: the forcing period is 2 pi / Omega_T, and the stiffness
+    switches (at the mesh frequency Omega_h) fall at other times in every period."""
+    s = _system("combined", Fah=0.0, FaT=0.2)
+    kw = dict(periods=15, save=8, omega_T=0.55)
+    ex = gd.simulate(s, OMEGA, method="exact", **kw)
+    rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw)
+    assert ex.period == pytest.approx(2 * np.pi / 0.55)
+    assert ex.stats["events"] == rk.stats["events"] > 0
+    assert np.abs(ex.dense - rk.dense).max() <= 1e-8
+    const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, method="exact", **kw)
+    assert np.abs(const.dense - ex.dense).max() > 1e-2
+
+
 def test_no_impact_motion_with_the_stiffness_matches_rk():
     """Far from the clearances every stiffness interval is proven contact-free by the range
     bound (one evaluation per interval): the parametric excitation alone, vs RK."""

@@ -39,6 +39,16 @@ ends the search for a period without switches; segments carried across period en
 tables packed in few arrays and the loop compiled without reference counting, which cost
 two atomic updates for every array handed to a compiled helper.
 
+Beyond the paper (issue 15): with the rectangular mesh stiffness k(t) (single / double
+tooth contact, :class:`~geardyn.MeshStiffness`) the system is still linear time-invariant
+between its switches in each contact regime, so the switches are time events: the regime
+tables are formed per contact regime and stiffness level (regime r + 3^n s), the kernel
+carries the mesh phase and, at each switch, restarts the segment from the state there (the
+state and the tangent flow pass unchanged: the switch time does not depend on the state, so
+the saltation matrix is the identity). A multi-harmonic transmission error adds one
+sinusoidal particular solution per harmonic l Omega_h, summed. The Fourier stiffness is not
+piecewise constant: :func:`prepare` refuses it (``method="auto"`` runs RK).
+
 There is no truncation error: the result is the accuracy reference for the RK solver.
 Limits (checked before the kernel runs, see :func:`applicable`): each regime matrix must be
 diagonalisable with a well-conditioned eigenbasis (an undamped free flight, zero stiffness and

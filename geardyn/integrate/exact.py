@@ -1044,6 +1044,8 @@ def _integrate(tab, ctl, out, wk):
                 j = max(j, min(n_sub - 1, int(t_k / dt_sub)))
                 lev, e_k, lev_k, t_k, m, ta, tau_s, a_valid, seg_new, safe = _after_stiffness(
                     tab, wk, r, lev_k, e_k, u_start, t_k, True)  # fmt: skip
+                if status != SUCCESS:  # (no contact switch here: a budget spent before)
+                    return status, max(kept, 0), n_log
                 continue
             if not a_valid:  # values at ta (kept from the previous interval otherwise)
                 _interval_start(tab, wk, r, m, Eh_a, ET_a, seg_new, ta)

@@ -293,9 +293,9 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
 
 
 def _exact_supports(system) -> None:
-    """Refuse what the exact solver does not take (issue 15): a time-varying mesh stiffness
-    and a multi-harmonic transmission error, until the exact kernel supports them. The
-    Fourier stiffness is not piecewise linear in time and stays refused for good."""
+    """Refuse what the exact solver does not take (issue 15): the Fourier stiffness is not
+    piecewise constant in time (no closed form between events). The rectangular stiffness
+    and a multi-harmonic transmission error are taken."""
     ks = system.mesh_stiffness
     if ks is not None and not ks.is_constant and not ks.piecewise_constant:
         raise ParameterError(

@@ -90,9 +90,8 @@ def simulate(
         truncation error). ``"rk"``: adaptive Dormand-Prince 8(5,3) with event location, any
         law (the exact rolling-element law, a :class:`~geardyn.CompiledLaw`). ``"auto"``:
         exact where it applies, else rk. With a :class:`~geardyn.MeshStiffness`, the Fourier
-        form runs on rk ("exact" refuses it); the rectangular form runs on exact (its
-        switch times are time events); a multi-harmonic ``Fah`` runs on rk until the exact
-        kernel takes it.
+        form runs on rk ("exact" refuses it); the rectangular form (its switch times are
+        time events) and a multi-harmonic ``Fah`` run on exact.
     save : SaveAt, int, "auto" or None
         Dense output; an int n means ``SaveAt(per_period=n)``, None none. ``"auto"`` (the
         default) keeps ``AUTO_PER_PERIOD`` = 64 samples per period, as the CLI does, when
@@ -322,9 +321,9 @@ def _validate(system, omega, periods, transient, y0, omega_T, method, save, tang
 
 
 def _exact_supports(system) -> None:
-    """Refuse what the exact solver does not take (issue 15): a time-varying mesh stiffness
-    and a multi-harmonic transmission error, until the exact kernel supports them. The
-    Fourier stiffness is not piecewise linear in time and stays refused for good."""
+    """Refuse what the exact solver does not take (issue 15): the Fourier stiffness is not
+    piecewise constant in time (no closed form between events). The rectangular stiffness
+    and a multi-harmonic transmission error are taken."""
     ks = system.mesh_stiffness
     if ks is not None and not ks.is_constant and not ks.piecewise_constant:
         raise ParameterError(
@@ -333,12 +332,8 @@ def _exact_supports(system) -> None:
             "method='rk' (or 'auto')."
         )
     # -- EXACTK: the lines below are the refusal that the exact kernel's support removes --
-    # (the rectangular stiffness is taken by the exact kernel: no refusal for it)
-    if system.multi_harmonic:
-        raise ParameterError(
-            "`method`='exact' does not take a multi-harmonic transmission error `Fah` yet; "
-            "use method='rk' (or 'auto')."
-        )
+    # (the rectangular stiffness and a multi-harmonic TE are taken by the exact kernel:
+    # no refusal for them)
 
 
 def _exact_takes(system) -> bool:

@@ -132,3 +132,22 @@ def test_fig16_panel_e_shows_the_motion_of_the_fig15_figure():
     assert tuple(specs["fig15"].y0) == S._ASYM
     assert specs["fig12"].y0 is None or not any(specs["fig12"].y0)
     assert S._twins_specs(RunConfig(quick=True))["kick"].y0 == specs["fig15"].y0
+
+
+def test_basin_figures_keep_their_legends_off_the_basins_and_bars():
+    s = geardyn.preset("fig4")
+    b = geardyn.basins(s, 1.15, x=("p", -6, 6, 12), y=("p_dot", -6, 6, 12), progress=False)
+    fig = b.plot()
+    ax = fig.axes[0]
+    r = _renderer(fig)
+    fig.get_layout_engine().execute(fig)
+    assert ax.get_legend().get_window_extent(r).y1 < ax.get_window_extent(r).y0  # below
+    scan = geardyn.attractors(s, omega=np.linspace(1.1, 1.2, 3), samples=8, progress=False)
+    fig = scan.plot()
+    for ax in fig.axes:  # amplitudes above, stacked fractions with their counts below
+        assert _inside_legend(ax) == 0
+        leg = ax.get_legend().get_window_extent(r := _renderer(fig))
+        for t in ax.texts:
+            assert not leg.overlaps(t.get_window_extent(r))
+        for p in ax.patches:
+            assert not leg.overlaps(p.get_window_extent(r))

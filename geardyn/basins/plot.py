@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plot._style import legend_clear
+
 __all__ = ["plot_basins", "plot_attractor_scan", "attractor_colors"]
 
 _FAILED_COLOR = "#000000"
@@ -63,7 +65,9 @@ def plot_basins(b, ax=None, *, points: bool = True):
     ax.set_ylabel(_LABEL.get(b.y_name, b.y_name) + " at t = 0")
     ax.set_title(rf"Basins of attraction, $\Omega_h$ = {b.omega:g} ({b.system.name or 'system'})",
                  fontsize=10)  # fmt: skip
-    ax.legend(handles=handles, fontsize=8, loc="upper right", framealpha=0.85)
+    # the basins fill the axes: the legend goes beside them, never over a basin
+    ax.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13),
+              ncols=2, borderaxespad=0.0)  # fmt: skip
     return fig
 
 
@@ -109,13 +113,13 @@ def plot_attractor_scan(scan, observable: str | None = None, axes=None):
     bottom.set_xlabel(r"$\Omega_h$")
     hs = [Line2D([], [], marker=m, ls="none", mfc="none", mec="k", label=k)
           for k, m in _KIND_MARK.items()]  # fmt: skip
-    top.legend(handles=hs, fontsize=7, ncol=3)
+    legend_clear(top, hs, ncols=3)
     from matplotlib.patches import Patch
 
     seen = sorted({a.kind for atts in scan.attractors for a in atts}, key=list(_KIND_COLOR).index)
-    bottom.legend(handles=[Patch(color=_KIND_COLOR[k], label=k) for k in seen]
-                  + ([Patch(color="k", label="escape / failed")] if np.any(scan.failed) else []),
-                  fontsize=7, ncol=3, loc="lower right", framealpha=0.85)  # fmt: skip
+    legend_clear(bottom, [Patch(color=_KIND_COLOR[k], label=k) for k in seen]
+                 + ([Patch(color="k", label="escape / failed")] if np.any(scan.failed) else []),
+                 ncols=3)  # fmt: skip
     top.set_title(f"Coexisting attractors from {scan.samples} random starts per frequency "
                   f"({scan.system.name or 'system'})", fontsize=10)  # fmt: skip
     return fig

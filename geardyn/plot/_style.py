@@ -89,8 +89,9 @@ def _renderer(fig):
         return FigureCanvasAgg(fig).get_renderer()
 
 
-def _data_top(ax) -> float:
-    """Highest finite data value drawn in ``ax`` (lines and markers), within the x-view."""
+def _data_top(ax, r) -> float:
+    """Highest finite data value drawn in ``ax`` (lines, markers, bars, data-placed text),
+    within the x-view."""
     x0, x1 = sorted(ax.get_xlim())
     top = -math.inf
     for line in ax.get_lines():
@@ -99,6 +100,15 @@ def _data_top(ax) -> float:
             y = y[(x >= x0) & (x <= x1) & np.isfinite(y)]
             if y.size:
                 top = max(top, float(y.max()))
+    for patch in ax.patches:  # bars
+        bb = patch.get_bbox()
+        if bb.x1 >= x0 and bb.x0 <= x1 and np.isfinite(bb.y1):
+            top = max(top, float(bb.y1))
+    for text in ax.texts:  # annotations in data coordinates (counts above bars): their top
+        if text.get_transform() == ax.transData and x0 <= text.get_position()[0] <= x1:
+            y1 = ax.transData.inverted().transform((0.0, text.get_window_extent(r).y1))[1]
+            if np.isfinite(y1):
+                top = max(top, float(y1))
     for coll in ax.collections:
         off = np.asarray(coll.get_offsets(), dtype=float)
         if off.ndim == 2 and off.shape[0] and off.shape[1] == 2:
@@ -126,7 +136,7 @@ def _make_room(ax, handles, ncols, kw, top0):
         leg.set_loc("upper left")
         leg.set_bbox_to_anchor((1.01, 1.0), transform=ax.transAxes)
         return leg
-    top = _data_top(ax)
+    top = _data_top(ax, r)
     log = ax.get_yscale() == "log"
     y0, y1 = ax.get_ylim()
     if not math.isfinite(top) or log and (top <= 0 or y0 <= 0):

@@ -14,6 +14,8 @@ Small by design: at ``--quick`` size its jobs are a few seconds of RK runs.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..model.presets import preset, preset_record
@@ -58,7 +60,10 @@ def _specs(cfg):
     return out
 
 
+@functools.lru_cache(maxsize=2)
 def _parametric(quick: bool):
+    """The parametric-stability chart of the figure, the data and the notes (computed once
+    per build process: it is deterministic, a few seconds at full resolution)."""
     from ..linear import parametric_stability
 
     s = preset(FORMS["rectangular"])

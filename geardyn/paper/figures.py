@@ -13,9 +13,26 @@ from matplotlib.figure import Figure
 from ..plot._style import legend_clear
 from . import measure as M
 
-__all__ = ["response_figure", "overlay_figure", "bifurcation_figure"]
+__all__ = ["response_figure", "overlay_figure", "bifurcation_figure", "grid_figure"]
 
 _YLABEL = {"p": "$p_a$", "y_g1": "$y_{g1a}$", "y_g2": "$y_{g2a}$", "dte": "DTE$_a$"}
+
+
+def grid_figure(figsize) -> Figure:
+    """A paper figure of a grid of axes whose layout engine comes once it is drawn.
+
+    A :func:`~geardyn.plot._style.legend_clear` legend is measured at the figure's layout
+    when it is made, and again at the final layout by the reproduction (the fixed margins
+    of a grid of axes; constrained layout otherwise). With constrained layout from the start,
+    each legend of a multi-panel figure ran a whole constrained-layout pass that the final
+    layout then discarded (a third of the plotting time of a ``--quick`` run). The figure is
+    made without a layout engine and marked: :func:`geardyn.paper.pipeline._build` gives it
+    its constrained layout where the fixed layout does not apply, before the legends are
+    measured again, so the saved figure is the same.
+    """
+    fig = Figure(figsize=figsize)
+    fig._geardyn_layout = "constrained"
+    return fig
 
 
 def response_figure(D, panels, observable, suptitle):
@@ -23,7 +40,7 @@ def response_figure(D, panels, observable, suptitle):
     from ..plot.response import plot_response
 
     n = len(panels)
-    fig = Figure(figsize=(4.8 * n, 4.0), layout="constrained")
+    fig = grid_figure((4.8 * n, 4.0))
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (label, title) in zip(axes, panels):
         plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
@@ -34,7 +51,7 @@ def response_figure(D, panels, observable, suptitle):
 def overlay_figure(D, curves, observables, suptitle, *, markers=None):
     """Several systems' sweeps on the same axes (Figs 5, 10, 30); ``curves``: (label, name,
     style) with style a matplotlib format; up sweep solid, down sweep thin."""
-    fig = Figure(figsize=(5.0 * len(observables), 4.0), layout="constrained")
+    fig = grid_figure((5.0 * len(observables), 4.0))
     axes = fig.subplots(1, len(observables), squeeze=False)[0]
     for ax, obs in zip(axes, observables):
         for label, name, style in curves:

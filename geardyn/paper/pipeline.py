@@ -114,7 +114,7 @@ def _owners(sel, cfg) -> dict:
 
 def _build(key, cfg, data, out: Path, formats, owners=None):
     """Figures, data and checks of one entry (in this thread: matplotlib is not shared)."""
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.thread_time()
     e = entry(key)
     D = EntryData(e, cfg, data)
     owners = owners or {}
@@ -136,9 +136,7 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
     if e.figures is not None and not missing:
         try:
             for name, fig in e.figures(D).items():
-                _caption(fig, name)
-                _fixed_layout(fig)
-                clear_legends(fig)  # legends measured again at the final layout
+                _finish_figure(fig, name)
                 for fmt in formats:
                     path = out / "figures" / f"{name}.{fmt}"
                     fig.savefig(path, dpi=100 if cfg.quick else 130)
@@ -168,7 +166,18 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
                             traceback.format_exc(limit=3))  # fmt: skip
         res["checks"].append((c.key, c.statement, r))
     res["seconds"] = time.perf_counter() - t
+    res["cpu_seconds"] = time.thread_time() - cpu
     return key, res
+
+
+def _finish_figure(fig, name: str) -> None:
+    """The caption title, the final layout (fixed margins for a grid of axes, else the
+    figure's own or deferred engine: :func:`geardyn.paper.figures.grid_figure`) and the
+    legends measured again at that layout."""
+    _caption(fig, name)
+    if not _fixed_layout(fig) and getattr(fig, "_geardyn_layout", None):
+        fig.set_layout_engine(fig._geardyn_layout)
+    clear_legends(fig)
 
 
 def _caption(fig, name: str) -> None:
@@ -185,7 +194,7 @@ def _caption(fig, name: str) -> None:
 _MARGINS = (0.8, 0.2, 0.55, 0.4, 0.95, 1.0)
 
 
-def _fixed_layout(fig) -> None:
+def _fixed_layout(fig) -> bool:
     """Replace a figure's constrained layout by fixed margins in inches.
 
     The paper's figures are single grids of axes (``Figure.subplots``) with a title, labels
@@ -193,12 +202,12 @@ def _fixed_layout(fig) -> None:
     pass at each save (~1 s per multi-panel figure and format, a third of the plotting
     time of the reproduction). Fixed margins sized for one line of tick labels, axis label
     and title give the same look at no cost. Single-axes figures (cheap) and figures that
-    are not one grid keep their layout engine.
+    are not one grid keep their layout engine. Returns whether the fixed layout was set.
     """
     axes = fig.get_axes()
     gs = {ax.get_subplotspec().get_gridspec() if ax.get_subplotspec() else None for ax in axes}
     if len(axes) < 2 or len(gs) != 1 or None in gs:
-        return
+        return False
     (g,) = gs
     rows, cols = g.get_geometry()
     w, h = fig.get_size_inches()
@@ -208,7 +217,7 @@ def _fixed_layout(fig) -> None:
     aw = (w - left - right - (cols - 1) * ws) / cols  # axes size in inches
     ah = (h - bottom - top - (rows - 1) * hs) / rows
     if aw <= 0.5 or ah <= 0.5:
-        return
+        return False
     # None, not "none": a placeholder engine still costs a layout draw at every save
     fig.set_layout_engine(None)
     for ax in axes:
@@ -224,6 +233,7 @@ def _fixed_layout(fig) -> None:
             ax.set_title(t.get_text(), y=1.0, fontsize=t.get_fontsize())
     fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
                         wspace=ws / aw, hspace=hs / ah)  # fmt: skip
+    return True
 
 
 def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int | None = None,
@@ -301,7 +311,16 @@ def _claim(out: Path, overwrite: bool):
                              command="geardyn paper", study="geardyn paper", kind="paper")
 
 
+def _children_cpu() -> float:
+    """User + system CPU seconds of this process's finished child processes."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> Reproduction:
+    children0 = _children_cpu()
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "data").mkdir(parents=True, exist_ok=True)
     builder = _Builder(default_workers() if workers is None else workers, cfg, out, formats,
@@ -318,6 +337,8 @@ def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> R
         builder.finish(progress)
     finally:
         builder.close()
+    # the build processes' CPU (reaped by the pool's shutdown), apart from the jobs'
+    workers_cpu = _children_cpu() - children0
     run.built = builder.built
     results = {e.key: run.built[e.key] for e in sel}
     for k, err in run.errors.items():
@@ -330,15 +351,19 @@ def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> R
         "jobs_computed": run.computed, "jobs_failed": len(run.errors),
         "tasks_loaded": stats["tasks_loaded"], "tasks_computed": stats["tasks_computed"],
         "jobs_s": t_jobs, "cpu_s": time.process_time() - cpu0,
-        "build_cpu_s": sum(r["seconds"] for r in run.built.values()),
+        "build_cpu_s": sum(r["cpu_seconds"] for r in run.built.values()),
+        "build_processes_cpu_s": workers_cpu,
         "job_done_s": dict(sorted(run.done_at.items(), key=lambda kv: -kv[1])),
         "build_s": {k: round(v["seconds"], 3) for k, v in run.built.items()},
+        "build_cpu_by_item_s": {k: round(v["cpu_seconds"], 3) for k, v in run.built.items()},
     })  # fmt: skip
+    t_report = time.perf_counter()
     _write_json(rep, out / "checks.json")
     if report:
         from .report import write_report
 
         write_report(rep, out / "report.html")
+    rep.timings["report_s"] = time.perf_counter() - t_report
     rep.timings["total_s"] = time.perf_counter() - t0
     return rep
 

@@ -1,6 +1,6 @@
 """What makes ``geardyn paper`` cheaper must not change what it draws or reports.
 
-A figure made by :func:`geardyn.paper.figures.grid_figure` (no layout engine until the
+A figure made by :func:`geardyn.paper.figures.deferred_figure` (no layout engine until the
 reproduction finishes it) is saved pixel for pixel as the same figure made with constrained
 layout from the start; the build timings split the CPU of jobs and figures. No timed
 assertions: the speed itself is measured by ``benchmarks/bench_paper.py``.
@@ -17,7 +17,7 @@ from matplotlib.layout_engine import ConstrainedLayoutEngine
 from PIL import Image
 
 from geardyn.paper import reproduce
-from geardyn.paper.figures import grid_figure
+from geardyn.paper.figures import deferred_figure
 from geardyn.paper.pipeline import _finish_figure
 from geardyn.plot._style import legend_clear
 
@@ -45,7 +45,7 @@ def test_deferred_layout_saves_the_same_figure(n):
     """One panel keeps constrained layout (set at the end), three get the fixed margins;
     either way the image equals that of the figure laid out from the start."""
     ref = _draw(Figure(figsize=(4.8 * n, 4.0), layout="constrained"), n)
-    new = _draw(grid_figure((4.8 * n, 4.0)), n)
+    new = _draw(deferred_figure((4.8 * n, 4.0)), n)
     assert new.get_layout_engine() is None  # no layout pass while the legends are made
     _finish_figure(ref, f"fig{n}")
     _finish_figure(new, f"fig{n}")

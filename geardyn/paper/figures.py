@@ -13,13 +13,13 @@ from matplotlib.figure import Figure
 from ..plot._style import legend_clear
 from . import measure as M
 
-__all__ = ["response_figure", "overlay_figure", "bifurcation_figure", "grid_figure"]
+__all__ = ["response_figure", "overlay_figure", "bifurcation_figure", "deferred_figure"]
 
 _YLABEL = {"p": "$p_a$", "y_g1": "$y_{g1a}$", "y_g2": "$y_{g2a}$", "dte": "DTE$_a$"}
 
 
-def grid_figure(figsize) -> Figure:
-    """A paper figure of a grid of axes whose layout engine comes once it is drawn.
+def deferred_figure(figsize) -> Figure:
+    """A paper figure whose constrained layout engine comes once its content is final.
 
     A :func:`~geardyn.plot._style.legend_clear` legend is measured at the figure's layout
     when it is made, and again at the final layout by the reproduction (the fixed margins
@@ -40,7 +40,7 @@ def response_figure(D, panels, observable, suptitle):
     from ..plot.response import plot_response
 
     n = len(panels)
-    fig = grid_figure((4.8 * n, 4.0))
+    fig = deferred_figure((4.8 * n, 4.0))
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (label, title) in zip(axes, panels):
         plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
@@ -51,7 +51,7 @@ def response_figure(D, panels, observable, suptitle):
 def overlay_figure(D, curves, observables, suptitle, *, markers=None):
     """Several systems' sweeps on the same axes (Figs 5, 10, 30); ``curves``: (label, name,
     style) with style a matplotlib format; up sweep solid, down sweep thin."""
-    fig = grid_figure((5.0 * len(observables), 4.0))
+    fig = deferred_figure((5.0 * len(observables), 4.0))
     axes = fig.subplots(1, len(observables), squeeze=False)[0]
     for ax, obs in zip(axes, observables):
         for label, name, style in curves:
@@ -74,7 +74,7 @@ def bifurcation_figure(sw, observable, title, marks=()):
     from ..plot.response import plot_bifurcation
     from ..study import BifurcationDiagram
 
-    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    fig = deferred_figure((7.5, 4.2))
     ax = fig.add_subplot()
     plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title=title)
     for om in marks:

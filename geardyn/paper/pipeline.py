@@ -172,7 +172,7 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
 
 def _finish_figure(fig, name: str) -> None:
     """The caption title, the final layout (fixed margins for a grid of axes, else the
-    figure's own or deferred engine: :func:`geardyn.paper.figures.grid_figure`) and the
+    figure's own or deferred engine: :func:`geardyn.paper.figures.deferred_figure`) and the
     legends measured again at that layout."""
     _caption(fig, name)
     if not _fixed_layout(fig) and getattr(fig, "_geardyn_layout", None):

@@ -10,7 +10,7 @@ from ..plot._style import axis_label, legend_clear
 from . import checks as C
 from . import measure as M
 from ._base import AGREES, DIFFERS, INCONCLUSIVE, Check, CheckResult, verdict
-from .figures import grid_figure, overlay_figure, response_figure
+from .figures import deferred_figure, overlay_figure, response_figure
 from .registry import Entry, grid, sweeps_of
 from .studies import df_spec, omega_grid, sweep_spec
 
@@ -238,7 +238,7 @@ def _fig4_specs(cfg):
 def _fig4_figures(D):
     sw, df = D.resp("sim"), D.raw("hbm")
     pts = df.points()
-    fig = grid_figure((10, 4))  # laid out when drawn: the legends are measured then
+    fig = deferred_figure((10, 4))  # laid out when drawn: the legends are measured then
     for ax, obs, key in zip(fig.subplots(1, 2), ("y_g2", "p"), ("ya", "pa")):
         for d, c in (("up", "k"), ("down", "C3")):
             ax.plot(

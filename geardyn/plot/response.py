@@ -30,6 +30,8 @@ CLASS_STYLE = {
     "chaotic": ("o", True, "quasi-periodic or chaotic"),
     "undetermined": ("x", True, "undetermined"),
 }
+#: markers of one artist above which :func:`plot_bifurcation` rasterizes it in vector output
+RASTER_POINTS = 5000
 _DIR_COLOR = {"up": "C0", "down": "C3"}
 _DIR_SIZE = {"up": 36, "down": 16}
 _MAP_COLORS = {"harmonic": "#4c72b0", "period-one-nonharmonic": "#55a868",
@@ -128,13 +130,16 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
 def plot_bifurcation(diagram, *, ax=None, title: str | None = None) -> Figure:
     """Bifurcation diagram: Poincare points of the observable against the parameter.
 
-    Up sweep blue, down sweep red (smaller, on top).
+    Up sweep blue, down sweep red (smaller, on top). A direction with more than
+    :data:`RASTER_POINTS` points is rasterized in vector output (SVG, PDF: one image
+    instead of an element per point, a quarter of the SVG time of Fig. 17); raster output
+    (PNG) is the same either way.
     """
     fig, ax = _axes(ax)
     for d in diagram.sweep.directions:
         x, y = diagram.points(d)
         ax.plot(x, y, ".", ms=2.5 if d == "up" else 1.2, color=_DIR_COLOR[d],
-                label=f"{d} sweep", rasterized=x.size > 20000)  # fmt: skip
+                label=f"{d} sweep", rasterized=x.size > RASTER_POINTS)  # fmt: skip
     ax.set_xlabel(axis_label(diagram.parameter))
     ax.set_ylabel(f"{axis_label(diagram.observable)} (Poincaré section)")
     legend_clear(ax, markerscale=4)

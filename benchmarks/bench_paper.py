@@ -74,9 +74,8 @@ def split(cpu, doc, task_cpu, cores):
     t = doc["timings"]
     jobs = sum(task_cpu.values())
     crit = max(task_cpu.values(), default=0.0)
-    figs = t.get("build_processes_cpu_s", 0.0)
-    if t["workers"] == 1:  # built in the main thread
-        figs = t["build_cpu_s"]
+    # built in forked processes, or (one worker, no fork) in the main thread
+    figs = t.get("build_processes_cpu_s", 0.0) or t["build_cpu_s"]
     rest = max(cpu - jobs - figs, 0.0)
     return {"total": cpu, "jobs": jobs, "critical": crit, "figures": figs, "rest": rest,
             "idle_wall": max(crit, (jobs + figs) / cores) + rest}  # fmt: skip

@@ -23,12 +23,23 @@ def deferred_figure(figsize) -> Figure:
 
     A :func:`~geardyn.plot._style.legend_clear` legend is measured at the figure's layout
     when it is made, and again at the final layout by the reproduction (the fixed margins
-    of a grid of axes; constrained layout otherwise). With constrained layout from the start,
-    each legend of a multi-panel figure ran a whole constrained-layout pass that the final
-    layout then discarded (a third of the plotting time of a ``--quick`` run). The figure is
-    made without a layout engine and marked: :func:`geardyn.paper.pipeline._build` gives it
-    its constrained layout where the fixed layout does not apply, before the legends are
-    measured again, so the saved figure is the same.
+    of a grid of axes; constrained layout otherwise). With constrained layout from the
+    start, each legend of a multi-panel figure ran a whole constrained-layout pass that the
+    final layout then discarded (measured: about a sixth of the figures' CPU of a ``--quick``
+    run). The figure is made without a layout engine and marked;
+    :func:`geardyn.paper.pipeline._finish_figure` gives it its constrained layout where the
+    fixed layout does not apply, before the legends are measured again, so the saved figure
+    is the same pixel for pixel.
+
+    Parameters
+    ----------
+    figsize : tuple of float
+        Width and height in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Without a layout engine until :func:`~geardyn.paper.pipeline._finish_figure`.
     """
     fig = Figure(figsize=figsize)
     fig._geardyn_layout = "constrained"

@@ -251,8 +251,8 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     quick : bool
         Coarse settings (:meth:`RunConfig.fast`).
     workers : int, optional
-        Threads of the jobs (default: the cores this process may use, serial for tiny
-        work); 1 runs everything in this thread.
+        Threads of the jobs (default: the cores this process may use); 1 runs every job
+        in this thread.
     progress : bool
         Progress bars on stderr (the jobs, then the figures left to draw).
     formats : tuple of str
@@ -288,8 +288,10 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     if cfg.quick and tuple(formats) == ("png", "svg"):
         formats = ("png",)  # a smoke run: SVG doubles the plotting time
     sel = select(only)
-    if workers is not None:
-        workers = check_int("workers", workers, minimum=1)
+    # all cores by default, as `geardyn paper --help` says: the engine's estimate for
+    # small studies (worth_threads) picked one thread for the full run, 80 s against 62 s
+    # on two threads (measured on 2 cores)
+    workers = default_workers() if workers is None else check_int("workers", workers, minimum=1)
     out = Path(out)
     with _claim(out, overwrite):
         return _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0)

@@ -83,7 +83,7 @@ class ParametricStability:
 
     @property
     def spectral_radius(self) -> np.ndarray:
-        """max |mu|, shape (n_omega, n_values)."""
+        """``max |mu|``, shape (n_omega, n_values)."""
         return np.abs(self.multipliers).max(axis=-1)
 
     @property
@@ -93,7 +93,7 @@ class ParametricStability:
 
     @property
     def growth_rate(self) -> np.ndarray:
-        """Largest Floquet exponent ln(max |mu|) / T, T = 2 pi / Omega_h (per unit time)."""
+        """Largest Floquet exponent ``ln(max |mu|) / T``, T = 2 pi / Omega_h (per unit time)."""
         return np.log(self.spectral_radius) * self.omega[:, None] / (2.0 * math.pi)
 
     def onset(self, omega_index: int) -> float:

@@ -574,3 +574,12 @@ def test_clean_json_values():
 
     out = clean({"a": np.array([1.0, np.nan, np.inf]), "b": np.int64(3), "c": (np.float32(2),)})
     assert out == {"a": [1.0, None, None], "b": 3, "c": [2.0]}
+
+
+def test_the_field_of_a_message_is_a_name_not_a_command():
+    from geardyn.web.api import field_of
+
+    assert field_of("unknown preset 'nope'; `geardyn presets` lists all 66") == "preset"
+    assert field_of("`omega` must be in [0.0001, 10000] (got -1)") == "omega"
+    assert field_of("see `geardyn presets`, then `periods` must be >= 1") == "periods"
+    assert field_of("no field here") is None

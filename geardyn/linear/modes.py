@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .._validate import GeardynError, check_choice
+from .._validate import GeardynError, ParameterError, check_choice
 from ..model.system import GearRotorSystem
 
 __all__ = ["LinearModes", "LinearResponse", "linear_modes", "linear_response"]
@@ -156,14 +156,14 @@ def linear_response(
     check_choice("excitation", excitation, EXCITATIONS)
     check_choice("method", method, METHODS)
     if system.time_varying_stiffness:
-        raise GeardynError(
+        raise ParameterError(
             "linear_response needs a constant mesh stiffness (got `mesh_stiffness` = "
             f"{system.mesh_stiffness.describe()}); the time-periodic system couples the "
             "harmonics. Use system.replace(mesh_stiffness=None) for the mean stiffness, "
             "geardyn.parametric_stability for its stability, or geardyn.solve_hb."
         )
     if system.multi_harmonic and excitation != "external":
-        raise GeardynError(
+        raise ParameterError(
             f"linear_response takes one harmonic; `Fah` must be a scalar (got {system.Fah}). "
             "Use geardyn.solve_hb (the response of each harmonic superposes)."
         )

@@ -56,9 +56,14 @@ _SYSTEM_FIELDS = tuple(f.name for f in fields(GearRotorSystem)
 
 
 def field_of(message: str) -> str | None:
-    """The field a one-line message names first (between backticks), if any."""
-    parts = message.split("`")
-    return parts[1] if len(parts) >= 3 else None
+    """The field a one-line message names first (between backticks, a name without
+    spaces: "`geardyn presets` lists ..." names a command, not a field), if any."""
+    if message.startswith("unknown preset"):
+        return "preset"
+    for name in message.split("`")[1::2]:
+        if name and " " not in name:
+            return name
+    return None
 
 
 def clean(obj):

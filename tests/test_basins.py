@@ -213,3 +213,15 @@ def test_paper_section_beyond_the_paper(tmp_path):
     html = (tmp_path / "p" / "report.html").read_text()
     assert "Beyond the paper" in html and "figures/basins-fig4-1.15.png" in html
     assert len(res["datasets"]) == 5
+
+
+def test_workers_none_keeps_a_basin_on_one_thread():
+    """A start is mostly Python between short kernel chunks (Fig. 4 at 1.15: 0.23 of its
+    0.28 ms), so threads queue for the GIL (200 x 200: 18.8 s on 2 threads, 11.2 s on one):
+    the engine's estimate keeps workers=None serial."""
+    from geardyn.basins.basins import basin_plan
+    from geardyn.study.executors import estimate_seconds, worth_threads
+
+    plan = basin_plan(geardyn.preset("fig4"), 1.15, x=("p", -6, 6, 50), y=("p_dot", -6, 6, 50))
+    free, held = estimate_seconds(plan.jobs)
+    assert held > free > 0 and not worth_threads(free, held)

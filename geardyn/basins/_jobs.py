@@ -21,6 +21,9 @@ from ._engine import FAILED, Entry, Registry
 
 __all__ = ["CellsJob", "entries_of", "merge"]
 
+#: share of a start's time spent in Python, GIL held (see :attr:`CellsJob.estimate_held_s`)
+HELD_SHARE = 0.8
+
 
 def _sha(doc) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
@@ -40,6 +43,14 @@ class CellsJob:
     starts: np.ndarray
     engine: object
     estimate_s: float = 0.01
+
+    @property
+    def estimate_held_s(self) -> float:
+        """The Python (GIL-held) part of ``estimate_s``: a start costs ~6 chunk calls of
+        ~40 us each besides its kernel time (measured, Fig. 4 at 1.15: 0.28 ms per start on
+        one thread, 0.05 ms of it in the kernel; 200 x 200 on 2 threads 18.8 s, on one
+        11.2 s), so ``workers=None`` keeps a basin on one thread."""
+        return HELD_SHARE * self.estimate_s
 
     @property
     def points(self) -> tuple:

@@ -68,8 +68,10 @@ def estimate_seconds(tasks) -> tuple[float, float]:
     Python, GIL held)."""
     free = held = 0.0
     for t in tasks:
-        if hasattr(t, "estimate_s"):  # a job that knows its own cost (all of it in kernels)
-            free += t.estimate_s
+        if hasattr(t, "estimate_s"):  # a job that knows its own cost: all of it in kernels,
+            part = min(getattr(t, "estimate_held_s", 0.0), t.estimate_s)  # or this in Python
+            free += t.estimate_s - part
+            held += part
             continue
         s = t.settings
         for system, _, _ in t.points:

@@ -147,3 +147,14 @@ def test_exact_refuses():
     with pytest.raises(ParameterError, match=r"Fourier mesh stiffness varies smoothly"):
         gd.simulate(s.replace(mesh_stiffness=MeshStiffness.fourier([0.1])), 1.0, periods=1,
                     method="exact")  # fmt: skip
+
+
+def test_the_scalar_a_study_varies_reads_and_sets_both_forms():
+    r = gd.MeshStiffness.rectangular(1.6, 0.2, phase=0.1)
+    f = gd.MeshStiffness.fourier([0.1, 0.05], [0.3, 0.0])
+    assert (r.scalar("amplitude"), r.scalar("phase"), r.scalar("contact_ratio")) == (0.2, 0.1, 1.6)
+    assert (f.scalar("amplitude"), f.scalar("phase")) == (0.1, 0.3)
+    assert r.with_scalar("contact_ratio", 1.4) == gd.MeshStiffness.rectangular(1.4, 0.2, 0.1)
+    assert f.with_scalar("amplitude", 0.2).amplitudes == (0.2, 0.05)
+    with pytest.raises(ParameterError, match="a fourier MeshStiffness has no `contact_ratio`"):
+        f.with_scalar("contact_ratio", 1.5)

@@ -62,13 +62,7 @@ def system_at(system, parameter: str, lam: float):
     if parameter == "omega":
         return system
     if parameter in STIFFNESS_PARAMETERS:
-        ks = system.mesh_stiffness
-        if parameter == "contact_ratio":
-            new = ks.with_(contact_ratio=float(lam))
-        elif ks.kind == "rectangular":
-            new = ks.with_(amplitude=float(lam))
-        else:
-            new = ks.with_(amplitudes=(float(lam),) + tuple(ks.amplitudes[1:]))
+        new = system.mesh_stiffness.with_scalar(parameter.removeprefix("stiffness_"), lam)
         return system.replace(mesh_stiffness=new)
     return system.replace(**{parameter: float(lam)})
 
@@ -78,10 +72,7 @@ def parameter_value(system, parameter: str, omega: float) -> float:
     if parameter == "omega":
         return float(omega)
     if parameter in STIFFNESS_PARAMETERS:
-        ks = system.mesh_stiffness
-        if parameter == "contact_ratio":
-            return float(ks.contact_ratio)
-        return float(ks.amplitude if ks.kind == "rectangular" else ks.amplitudes[0])
+        return system.mesh_stiffness.scalar(parameter.removeprefix("stiffness_"))
     return float(getattr(system, parameter))
 
 

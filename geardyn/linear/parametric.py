@@ -177,16 +177,12 @@ class ParametricStability:
 
 
 def _with(ks: MeshStiffness, parameter: str, value: float) -> MeshStiffness:
-    if parameter == "amplitude":
-        if ks.kind == "rectangular":
-            return ks.with_(amplitude=value)
-        return ks.with_(amplitudes=(value,) + tuple(ks.amplitudes[1:]))
-    if ks.kind != "rectangular":
+    if parameter == "contact_ratio" and ks.kind != "rectangular":
         raise ParameterError(
             "`parameter`='contact_ratio' needs a rectangular mesh stiffness (got the Fourier "
             "form); vary 'amplitude'."
         )
-    return ks.with_(contact_ratio=value)
+    return ks.with_scalar(parameter, value)
 
 
 def _matrices(system: GearRotorSystem):

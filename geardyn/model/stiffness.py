@@ -42,6 +42,13 @@ def _as_tuple(name: str, values, check) -> tuple:
     return tuple(check(f"{name}[{i}]", v) for i, v in enumerate(seq))
 
 
+#: the scalars of :meth:`MeshStiffness.scalar`, per form: its field (Fourier: the field whose
+#: first entry it is)
+_SCALAR = {"rectangular": {"amplitude": "amplitude", "phase": "phase",
+                           "contact_ratio": "contact_ratio"},
+           "fourier": {"amplitude": "amplitudes", "phase": "phases"}}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class MeshStiffness:
     """Periodic mesh stiffness over its mean, k(t) (mean 1), at the mesh frequency Omega_h.
@@ -259,6 +266,23 @@ class MeshStiffness:
                     "phases": list(self.phases)}  # fmt: skip
         return {"kind": self.kind, "contact_ratio": self.contact_ratio,
                 "amplitude": self.amplitude, "phase": self.phase}  # fmt: skip
+
+    def scalar(self, name: str) -> float:
+        """The scalar a study varies: ``"amplitude"`` (rectangular: the peak-to-peak
+        amplitude; Fourier: a_1), ``"phase"`` (rectangular: the phase; Fourier: phi_1) or
+        ``"contact_ratio"`` (rectangular only)."""
+        v = getattr(self, _SCALAR[self.kind][name])
+        return float(v if self.kind == "rectangular" else v[0])
+
+    def with_scalar(self, name: str, value: float) -> MeshStiffness:
+        """A copy with :meth:`scalar` ``name`` set to ``value`` (validated again)."""
+        field = _SCALAR[self.kind].get(name)
+        if field is None:
+            raise ParameterError(f"a {self.kind} MeshStiffness has no `{name}`; it has "
+                                 f"{', '.join(_SCALAR[self.kind])}.")  # fmt: skip
+        if self.kind == "rectangular":
+            return self.with_(**{field: float(value)})
+        return self.with_(**{field: (float(value),) + tuple(getattr(self, field)[1:])})
 
     def with_(self, **changes) -> MeshStiffness:
         """A copy with some of its constructor arguments changed (validated again):

@@ -93,16 +93,8 @@ def _stiffness(field: str):
                 "cannot vary `contact_ratio`: the system's mesh stiffness is the Fourier form; "
                 "only the rectangular form has a contact ratio."
             )
-        if ks.kind == "rectangular":
-            arg = {"stiffness_amplitude": "amplitude", "contact_ratio": "contact_ratio",
-                   "stiffness_phase": "phase"}[field]  # fmt: skip
-            new = {arg: value}
-        elif field == "stiffness_amplitude":
-            new = {"amplitudes": (value,) + tuple(ks.amplitudes[1:])}
-        else:
-            new = {"phases": (value,) + tuple(ks.phases[1:])}
         try:
-            return {"mesh_stiffness": ks.with_(**new)}
+            return {"mesh_stiffness": ks.with_scalar(field.removeprefix("stiffness_"), value)}
         except ParameterError as exc:
             raise ParameterError(f"`{field}` = {value:g}: {exc}") from None
 

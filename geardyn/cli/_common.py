@@ -30,6 +30,50 @@ def set_option(f):
     )(f)
 
 
+def workers_option(f):
+    """``--workers / -j``: worker threads of a study command (default: all cores where it
+    pays, :func:`geardyn.study.executors.worth_threads`)."""
+    return click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
+                        help="Worker threads (default: all cores where it pays).")(f)  # fmt: skip
+
+
+def output_options(what: str, figure: str):
+    """``--out`` (NetCDF of ``what``), ``--plot`` (the ``figure``), ``--overwrite`` and
+    ``--progress/--no-progress`` of a study command; :func:`check_outputs` checks them."""
+    options = (
+        click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+                     help=f"Write {what} as NetCDF-4 (.nc)."),
+        click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+                     help=f"Write {figure} (PNG, PDF, SVG by extension)."),
+        click.option("--overwrite", is_flag=True, help="Replace existing --out / --plot files."),
+        click.option("--progress/--no-progress", default=True, show_default=True,
+                     help="Progress bar with ETA on stderr."),
+    )  # fmt: skip
+
+    def decorate(f):
+        for option in reversed(options):
+            f = option(f)
+        return f
+
+    return decorate
+
+
+def check_outputs(out_path, plot_path, overwrite: bool) -> None:
+    """Refuse, before any work, ``--out`` / ``--plot`` of :func:`output_options` that have
+    the wrong suffix, cannot or must not be written (:func:`check_output_file`), or name the
+    same file."""
+    if out_path is not None and not out_path.endswith(".nc"):
+        raise click.BadParameter(f"must end in .nc (got {out_path!r}).", param_hint="--out")
+    if plot_path is not None and Path(plot_path).suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise click.BadParameter(f"must end in .png, .pdf or .svg (got {plot_path!r}).",
+                                 param_hint="--plot")  # fmt: skip
+    for path, field in ((out_path, "--out"), (plot_path, "--plot")):
+        if path is not None:
+            check_output_file(path, field, overwrite)
+    if out_path and plot_path and Path(out_path).resolve() == Path(plot_path).resolve():
+        raise click.UsageError("--out and --plot name the same file.")
+
+
 def parse_assignment(text: str) -> tuple[str, object]:
     """``"Fm=0.2"`` -> ``("Fm", 0.2)``; ``clamp`` takes comma-separated names."""
     name, sep, raw = text.partition("=")

@@ -10,12 +10,17 @@ refused, as for every study). Exit status 3 when some starts escaped or failed (
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from ..study.storage import replace_file
-from ._common import check_output_file, dump_json, set_option, system_from
+from ._common import (
+    check_outputs,
+    dump_json,
+    output_options,
+    set_option,
+    system_from,
+    workers_option,
+)
 
 __all__ = ["basins_cmd", "parse_axis"]
 
@@ -48,17 +53,10 @@ def parse_axis(text: str, field: str) -> tuple:
 @click.option("--method", type=click.Choice(["auto", "exact", "rk"]), default="auto",
               show_default=True, help="Solver.")
 @set_option
-@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
-              help="Worker threads (default: all cores where it pays).")
+@workers_option
 @click.option("--store", "store", type=click.Path(file_okay=False), default=None,
               help="Study store directory: finished rows are kept, a rerun resumes.")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the basins as NetCDF-4 (.nc).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the figure (PNG, PDF, SVG by extension).")
-@click.option("--overwrite", is_flag=True, help="Replace existing --out / --plot files.")
-@click.option("--progress/--no-progress", default=True, show_default=True,
-              help="Progress bar with ETA on stderr.")
+@output_options("the basins", "the figure")
 @click.option("--json", "as_json", is_flag=True, help="Print the attractors as JSON.")
 def basins_cmd(preset_name, omega, x_text, y_text, fixes, transient, max_periods, method,
                assignments, workers, store, out_path, plot_path, overwrite, progress,
@@ -80,16 +78,7 @@ def basins_cmd(preset_name, omega, x_text, y_text, fixes, transient, max_periods
         except ValueError:
             raise click.BadParameter(f"{f!r} is not NAME=VALUE (e.g. y_g2=0.5).",
                                      param_hint="--fix") from None  # fmt: skip
-    if out_path is not None and not out_path.endswith(".nc"):
-        raise click.BadParameter(f"must end in .nc (got {out_path!r}).", param_hint="--out")
-    if plot_path is not None and Path(plot_path).suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise click.BadParameter(f"must end in .png, .pdf or .svg (got {plot_path!r}).",
-                                 param_hint="--plot")  # fmt: skip
-    for path, field in ((out_path, "--out"), (plot_path, "--plot")):
-        if path is not None:
-            check_output_file(path, field, overwrite)
-    if out_path and plot_path and Path(out_path).resolve() == Path(plot_path).resolve():
-        raise click.UsageError("--out and --plot name the same file.")
+    check_outputs(out_path, plot_path, overwrite)
     system = system_from(preset_name, assignments)
     b = basins(system, omega, x=x, y=y, fixed=fixed or None, transient=transient,
                max_periods=max_periods, method=method, workers=workers, progress=progress,

@@ -9,14 +9,12 @@ response dashed). For a study that resumes after a kill, use a study file (``gea
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 import numpy as np
 
 from ..analysis import MEASURE_NAMES
 from ..study.storage import replace_file
-from ._common import check_output_file, set_option, system_from
+from ._common import check_outputs, output_options, set_option, system_from, workers_option
 
 __all__ = ["sweep_cmd", "parse_range"]
 
@@ -73,15 +71,8 @@ def parse_range(text: str, field: str = "--omega") -> np.ndarray:
 @click.option("--measure", type=click.Choice(MEASURE_NAMES), default="p_a", show_default=True,
               help="Amplitude plotted and searched for jumps.")
 @set_option
-@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
-              help="Worker threads (default: all cores where it pays).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the sweep as NetCDF-4 (.nc).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
-              help="Write the frequency-response figure (PNG, PDF, SVG by extension).")
-@click.option("--overwrite", is_flag=True, help="Replace existing --out / --plot files.")
-@click.option("--progress/--no-progress", default=True, show_default=True,
-              help="Progress bar with ETA on stderr.")
+@workers_option
+@output_options("the sweep", "the frequency-response figure")
 def sweep_cmd(preset_name, omega_text, direction, warm, transient, periods, method, measure,
               assignments, workers, out_path, plot_path, overwrite, progress) -> None:  # fmt: skip
     """Sweep Omega_h over PRESET up and/or down; print the classes and the jumps.
@@ -91,16 +82,7 @@ def sweep_cmd(preset_name, omega_text, direction, warm, transient, periods, meth
     from ..study import sweep
 
     omegas = parse_range(omega_text)
-    if out_path is not None and not out_path.endswith(".nc"):
-        raise click.BadParameter(f"must end in .nc (got {out_path!r}).", param_hint="--out")
-    if plot_path is not None and Path(plot_path).suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise click.BadParameter(f"must end in .png, .pdf or .svg (got {plot_path!r}).",
-                                 param_hint="--plot")  # fmt: skip
-    for path, field in ((out_path, "--out"), (plot_path, "--plot")):
-        if path is not None:
-            check_output_file(path, field, overwrite)
-    if out_path and plot_path and Path(out_path).resolve() == Path(plot_path).resolve():
-        raise click.UsageError("--out and --plot name the same file.")
+    check_outputs(out_path, plot_path, overwrite)
     system = system_from(preset_name, assignments)
     sw = sweep(system, omega=omegas, direction=direction, warm_start=warm, transient=transient,
                periods=periods, method=method, workers=workers, progress=progress)  # fmt: skip

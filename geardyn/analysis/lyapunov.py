@@ -311,6 +311,7 @@ def lyapunov(
 
     if "tangent" in simulate_kwargs:
         raise ParameterError("`tangent` is always True for lyapunov(); do not pass it.")
+    simulate_kwargs.setdefault("save", None)  # only the Jacobians are needed
     traj = simulate(
         system, omega, periods=periods, transient=transient, y0=y0, method=method,
         tangent=True, **simulate_kwargs,

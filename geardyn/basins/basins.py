@@ -237,7 +237,8 @@ class Basins:
             for k in pick:
                 tr = simulate(self.system, self.omega, periods=64,
                               transient=self.settings["max_periods"], method=method,
-                              y0=self.start(ix[k], iy[k]), throw=False)  # fmt: skip
+                              y0=self.start(ix[k], iy[k]), save=None, tangent=False,
+                              throw=False)  # fmt: skip
                 got.append(self.attractor_of(tr.poincare) if tr.ok else FAILED)
             out[a.index] = got
         return out

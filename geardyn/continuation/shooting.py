@@ -177,7 +177,7 @@ def shoot(
     elif y0 is None:
         transient = check_int("transient", transient, minimum=1, cap="transient")
         tr = simulate(system, omega, periods=1, transient=transient, method=method,
-                      save=_NOLOG, omega_T=omega_T, throw=False)  # fmt: skip
+                      save=_NOLOG, tangent=False, omega_T=omega_T, throw=False)  # fmt: skip
         if not tr.ok:
             return _failed(system, omega, period, tr.final_state, method, omega_T, throw,
                            f"the transient from rest did not finish: {tr.message}")  # fmt: skip
@@ -293,7 +293,7 @@ class ShootingProblem(_Cached):
     def measures(self, u, lam) -> dict:
         sys_, w = self.system(lam), self.omega(lam)
         tr = simulate(sys_, w, periods=self.period, y0=u, method=self.method, save=128,
-                      omega_T=self._omega_T(lam), throw=False)  # fmt: skip
+                      tangent=False, omega_T=self._omega_T(lam), throw=False)  # fmt: skip
         out = {}
         for name in sys_.dofs:
             x = tr.coordinate(name)

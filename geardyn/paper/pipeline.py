@@ -325,8 +325,7 @@ def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> R
     children0 = _children_cpu()
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "data").mkdir(parents=True, exist_ok=True)
-    builder = _Builder(default_workers() if workers is None else workers, cfg, out, formats,
-                       _owners(sel, cfg))  # fmt: skip
+    builder = _Builder(workers, cfg, out, formats, _owners(sel, cfg))
     try:
         run = _Run(sel, cfg, builder, t0)
         store = Store(out / "store")

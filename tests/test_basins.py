@@ -75,6 +75,20 @@ def _mirror(x):
     return np.stack([-y2, -y1, p, -v2, -v1, vp], axis=-1)
 
 
+def _fates(b, ix, iy, deltas):
+    """Attractors reached from the start of cell (iy, ix) shifted by +-delta in y_g1 or y_g2
+    (the grid's solver and run length, no early stop)."""
+    out = set()
+    for d in (0.0, *deltas, *(-v for v in deltas)):
+        for c in (0, 1):
+            y0 = b.start(ix, iy).copy()
+            y0[c] += d
+            tr = geardyn.simulate(b.system, b.omega, periods=64, y0=y0, save=None,
+                                  transient=b.settings["max_periods"], tangent=False)  # fmt: skip
+            out.add(b.attractor_of(tr.poincare))
+    return out
+
+
 def test_mirror_symmetry_maps_basins_onto_each_other():
     # the grid values are exact binary fractions, so cell (i, j) mirrors exactly to
     # (n-1-j, n-1-i); Figs 12/15's system at 0.85: mirror pairs of quasi-periodic
@@ -90,9 +104,16 @@ def test_mirror_symmetry_maps_basins_onto_each_other():
     assert all(v >= 0 for v in mirror.values()), mirror
     assert all(mirror[mirror[k]] == k for k in mirror)
     n = len(b.x)
-    for iy in range(n):
-        for ix in range(n):
-            assert b.labels[iy, ix] == mirror[b.labels[n - 1 - ix, n - 1 - iy]], (iy, ix)
+    odd = [(iy, ix) for iy in range(n) for ix in range(n)
+           if b.labels[iy, ix] != mirror[b.labels[n - 1 - ix, n - 1 - iy]]]  # fmt: skip
+    # the basins of the two tori interleave finely; a start on their boundary is decided by
+    # round-off (the mirror image of a start is not integrated bit for bit as its mirror),
+    # so a cell may differ from its mirror only when starts within 1e-9 of it end on
+    # different attractors (the other cells keep their attractor under such perturbations)
+    assert len(odd) <= 4, odd
+    for iy, ix in odd:
+        assert len(_fates(b, ix, iy, (1e-13, 1e-11, 1e-9))) > 1, (iy, ix)
+    assert _fates(b, 2, 2, (1e-13, 1e-11, 1e-9)) == {b.labels[2, 2]}  # (an interior cell)
     kinds = {a.kind for a in b.attractors}
     assert "quasi-periodic" in kinds
     # the symmetric orbit: on the invariant subspace, unstable across it

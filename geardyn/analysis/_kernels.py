@@ -18,7 +18,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["line_stats", "greedy_clusters", "first_period", "signal_stats", "regime_spans",
-           "column_ranges", "hann"]
+           "column_ranges", "hann", "twiddles", "scales", "hann_detrend", "line_pass",
+           "select_columns", "distortion_of", "regime_table", "measure_stats"]
 
 
 @njit(cache=True, nogil=True)
@@ -244,3 +245,163 @@ def hann(M: int) -> np.ndarray:
             _HANN.clear()
         _HANN[M] = w
     return w
+
+
+# --- fused passes of one point's analysis (classify, line_content, measures, regimes) ------
+# Each replaces a sequence of small NumPy operations, and its Python glue, by one compiled
+# call; the definitions stay those of the public functions that call them.
+
+
+@njit(cache=True, nogil=True)
+def scales(x, D, has_dense):
+    """Per-component size of the motion (see ``classify``): the range of the dense samples
+    (of the Poincare samples, floored at their largest magnitude, without dense samples),
+    floored at 1e-3 of the largest; all ones for a motion of size zero."""
+    s = column_ranges(D) if has_dense else column_ranges(x)
+    d = s.shape[0]
+    if not has_dense:
+        for c in range(d):
+            top = 0.0
+            bad = False
+            for k in range(x.shape[0]):
+                v = abs(x[k, c])
+                if v != v:
+                    bad = True
+                if v > top:
+                    top = v
+            s[c] = math.nan if bad or s[c] != s[c] else max(s[c], top)
+    top = -math.inf
+    for c in range(d):
+        if s[c] > top or s[c] != s[c]:
+            top = s[c]
+    if d == 0:
+        return s
+    if top == 0.0:
+        return np.ones(d)
+    for c in range(d):
+        s[c] = math.nan if top != top else max(s[c], 1e-3 * top)
+    return s
+
+
+@njit(cache=True, nogil=True)
+def hann_detrend(X, w):
+    """(X - column means) times the window ``w`` (one column per signal)."""
+    M, m = X.shape
+    out = np.empty((M, m))
+    for c in range(m):
+        s = 0.0
+        for j in range(M):
+            s += X[j, c]
+        mean = s / M
+        for j in range(M):
+            out[j, c] = (X[j, c] - mean) * w[j]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def line_pass(F, M, contrast, floor, halfwidth):
+    """(lines, broadband) of every column of the rfft ``F`` of a windowed, detrended signal
+    of M samples (:func:`line_stats` of its power spectrum with the mean bin dropped)."""
+    nf, m = F.shape
+    lines = np.zeros(m, np.int64)
+    bb = np.zeros(m)
+    P = np.empty(nf)
+    for c in range(m):
+        total = 0.0
+        for j in range(nf):
+            a = abs(F[j, c])
+            P[j] = a * a if j else 0.0
+            total += P[j]
+        if total == 0.0 or M < 8:
+            continue
+        lines[c], bb[c] = line_stats(P, contrast, floor, halfwidth)
+    return lines, bb
+
+
+@njit(cache=True, nogil=True)
+def select_columns(X, cols):
+    """X[:, cols] as a new C-contiguous array."""
+    out = np.empty((X.shape[0], cols.shape[0]))
+    for j in range(X.shape[0]):
+        for q in range(cols.shape[0]):
+            out[j, q] = X[j, cols[q]]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def distortion_of(D, cols, cs, sn):
+    """Largest harmonic distortion over the columns ``cols`` of D that move (range above
+    1e-3 of the largest), from one :func:`_signal_stats` pass (twiddles of bin K)."""
+    rng = column_ranges(D)
+    top = -math.inf
+    for q in range(cols.shape[0]):
+        top = max(top, rng[cols[q]])
+    if top == 0.0:
+        return 0.0
+    keep = np.zeros(cols.shape[0], np.int64)
+    m = 0
+    for q in range(cols.shape[0]):
+        if rng[cols[q]] > 1e-3 * top:
+            keep[m] = cols[q]
+            m += 1
+    st, c1 = _signal_stats(select_columns(D, keep[:m]), cs, sn)
+    worst = -math.inf
+    for q in range(m):
+        var = st[3, q] ** 2
+        if var > 0.0:
+            a = abs(c1[q])
+            dq = math.sqrt(max(0.0, 1.0 - 0.5 * a**2 / var))
+        else:
+            dq = 0.0
+        worst = max(worst, dq)
+    return worst
+
+
+@njit(cache=True, nogil=True)
+def regime_table(t, el, frm, to, n_el, t0, t1, zone0, drive):
+    """:func:`regime_spans` of every element from one time-ordered switch log.
+
+    Returns (spans (n_el, 3), visited (n_el, 3), impacts, back impacts, switches (n_el,)).
+    """
+    spans = np.zeros((n_el, 3))
+    visited = np.zeros((n_el, 3), np.bool_)
+    impacts = np.zeros(n_el, np.int64)
+    back = np.zeros(n_el, np.int64)
+    count = np.zeros(n_el, np.int64)
+    z = zone0.copy()
+    tt = np.full(n_el, t0)
+    for k in range(t.shape[0]):  # the first switch's from_zone is authoritative
+        i = el[k]
+        if count[i] == 0:
+            z[i] = frm[k]
+        count[i] += 1
+    for i in range(n_el):
+        visited[i, z[i] + 1] = True
+    for k in range(t.shape[0]):
+        i = el[k]
+        tk = min(max(t[k], t0), t1)
+        spans[i, z[i] + 1] += tk - tt[i]
+        tt[i] = tk
+        z[i] = to[k]
+        visited[i, z[i] + 1] = True
+        if z[i] != 0:
+            impacts[i] += 1
+            if z[i] == -drive[i]:
+                back[i] += 1
+    for i in range(n_el):
+        spans[i, z[i] + 1] += t1 - tt[i]
+    return spans, visited, impacts, back, count
+
+
+@njit(cache=True, nogil=True)
+def measure_stats(dense, idx, ste, cs, sn):
+    """:func:`_signal_stats` of the columns p, y_g1, y_g2 and p + e of the measures: state
+    columns ``idx`` of ``dense`` (-1: a clamped coordinate, zeros), ``ste`` the static
+    transmission error at the samples."""
+    M = dense.shape[0]
+    X = np.empty((M, 4))
+    for j in range(M):
+        for q in range(3):
+            X[j, q] = dense[j, idx[q]] if idx[q] >= 0 else 0.0
+        X[j, 3] = X[j, 0] + ste[j]
+    return _signal_stats(X, cs, sn)

@@ -37,9 +37,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import ParameterError, check_array, check_int, check_positive, check_range
-from ._kernels import column_ranges, first_period, greedy_clusters
+from ._kernels import (
+    column_ranges,
+    distortion_of,
+    first_period,
+    greedy_clusters,
+    scales,
+    select_columns,
+    twiddles,
+)
 from .lyapunov import lyapunov_from_jacobians
-from .spectrum import distortions, line_content_columns
+from .spectrum import _line_arrays
 
 __all__ = ["CLASSES", "SteadyState", "classify", "classify_samples", "poincare_period",
            "distinct_points"]  # fmt: skip
@@ -142,14 +150,13 @@ class SteadyState:
 
 
 def _scales(poincare, dense):
-    src = dense if dense is not None and len(dense) else poincare
-    s = column_ranges(np.ascontiguousarray(src, dtype=float))
-    if dense is None or not len(dense):
-        s = np.maximum(s, np.max(np.abs(poincare), axis=0))
-    top = float(s.max()) if s.size else 0.0
-    if top == 0.0:
-        return np.ones(poincare.shape[1])
-    return np.maximum(s, 1e-3 * top)
+    """Per-component size of the motion: the range of the dense samples (else of the
+    Poincare samples, floored at their largest magnitude), floored at 1e-3 of the largest
+    (compiled, :func:`~geardyn.analysis._kernels.scales`)."""
+    x = np.ascontiguousarray(poincare, dtype=float)
+    has = dense is not None and len(dense) > 0
+    D = np.ascontiguousarray(dense, dtype=float) if has else x
+    return scales(x, D, has)
 
 
 def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int | None = None):
@@ -310,18 +317,16 @@ def _exponent(jacobians, given):
 
 def _spectral(x, D, per_period, cols, s):
     """Line count and broadband fraction, from dense samples (else the Poincare sequence)."""
-    src, n = (D, per_period) if D is not None else (x, 1)
+    src = D if D is not None else x
     if src.shape[0] < 16:
         return {}
-    rng = column_ranges(np.ascontiguousarray(src))
+    src = np.ascontiguousarray(src, dtype=float)
+    rng = column_ranges(src)
     moving = [c for c in cols if rng[c] > 1e-3 * s[c]]
-    results = line_content_columns(src[:, moving], n) if moving else []
-    if not results:
+    if not moving:
         return {"spectral_lines": 0, "broadband": 0.0}
-    return {
-        "spectral_lines": max(r[0] for r in results),
-        "broadband": max(r[1] for r in results),
-    }
+    lines, bb = _line_arrays(select_columns(src, np.array(moving, dtype=np.int64)))
+    return {"spectral_lines": int(lines.max()), "broadband": float(bb.max())}
 
 
 def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
@@ -348,13 +353,11 @@ def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
 
 
 def _distortion(D, per_period, cols):
-    """Largest distortion over the tested components that move."""
-    amp = column_ranges(np.ascontiguousarray(D))[cols]
-    top = amp.max()
-    if top == 0.0:
-        return 0.0
-    moving = [c for c, a in zip(cols, amp) if a > 1e-3 * top]
-    return float(distortions(D[:, moving], D.shape[0] // per_period).max())
+    """Largest distortion over the tested components that move (one compiled pass,
+    :func:`~geardyn.analysis._kernels.distortion_of`)."""
+    D = np.ascontiguousarray(D, dtype=float)
+    cs, sn = twiddles(D.shape[0], D.shape[0] // per_period)
+    return float(distortion_of(D, np.asarray(list(cols), dtype=np.int64), cs, sn))
 
 
 def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):

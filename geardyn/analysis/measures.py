@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from .._validate import GeardynError
-from ._kernels import signal_stats
+from ._kernels import measure_stats, twiddles
 from .spectrum import _per_period
 
 __all__ = ["measures", "MEASURE_NAMES"]
@@ -40,10 +40,10 @@ MEASURE_NAMES = (
 )  # fmt: skip
 
 
-def _stats(X, K, t_first, omega, phi_h) -> dict:
-    """Half range, mean, RMS and first harmonic of the columns p, y_g1, y_g2, dte of ``X``
-    (one compiled pass, :func:`geardyn.analysis._kernels.signal_stats`)."""
-    st, c1 = signal_stats(X, K)
+def _stats(st, c1, t_first, omega, phi_h) -> dict:
+    """Half range, mean, RMS and first harmonic of the columns p, y_g1, y_g2, dte, from
+    their compiled statistics (rows max, min, mean, rms of ``st``; ``c1`` the complex first
+    harmonic, as :func:`geardyn.analysis._kernels.signal_stats` returns them)."""
     # phase in the convention of LinearResponse: x = mean + |X| sin(Omega t + phi_h + arg X)
     H = 1j * c1 * np.exp(-1j * (omega * t_first + phi_h))
     out = {}
@@ -96,16 +96,20 @@ def measures(trajectory) -> dict[str, float]:
         raise GeardynError(f"measures need >= 4 dense samples per period (got {n}).")
     s = tr.system
     t_first = float(tr.t[0])
-    p = tr.coordinate("p")
-    X = np.empty((p.size, 4))
-    X[:, 0] = p
-    X[:, 1] = tr.coordinate("y_g1")
-    X[:, 2] = tr.coordinate("y_g2")
-    X[:, 3] = p + tr.static_te
+    D = tr.dense
+    names = s.state_names
+    idx = np.array([-1 if c in s.clamp else names.index(c) for c in ("p", "y_g1", "y_g2")],
+                   dtype=np.int64)  # fmt: skip
+    M = D.shape[0]
+    st, c1 = measure_stats(np.ascontiguousarray(D, dtype=float), idx,
+                           np.ascontiguousarray(tr.static_te, dtype=float),
+                           *twiddles(M, M // n))  # fmt: skip
     # phases relative to the first harmonic of the transmission error (phi_h of a scalar Fah)
-    out = _stats(X, p.size // n, t_first, tr.omega, s.te_harmonics[0][2])
+    out = _stats(st, c1, t_first, tr.omega, s.te_harmonics[0][2])
     del out["dte_mean"]
-    f = tr.mesh_force
+    # the element force once, for the dimensionless and the physical mesh force
+    f_el, p_dot = tr._element_force("p"), tr.coordinate("p_dot")
+    f = f_el + 2.0 * s.zeta33 * p_dot
     out["mesh_force_peak"] = float(f.max())
     out["mesh_force_min"] = float(f.min())
     out["dynamic_factor"] = out["mesh_force_peak"] / s.Fm if s.Fm != 0 else math.nan
@@ -114,7 +118,7 @@ def measures(trajectory) -> dict[str, float]:
     for key in ("p_a", "y_g1a", "y_g2a", "dte_a"):
         out[f"{key}_um"] = out[key] * b_c * 1e6 if b_c else math.nan
     if sc is not None and None not in (sc.b_c, sc.k_h, sc.omega_n):
-        out["mesh_force_peak_N"] = float(np.max(tr.mesh_force_N()))
+        out["mesh_force_peak_N"] = float(np.max(sc.mesh_force(f_el, p_dot)))
     else:
         out["mesh_force_peak_N"] = math.nan
     return {k: out[k] for k in MEASURE_NAMES}

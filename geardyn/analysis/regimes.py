@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import ParameterError
-from ._kernels import regime_spans
+from ._kernels import regime_spans, regime_table
 
 __all__ = ["ContactRegime", "contact_regimes", "regimes_from_events", "zone_of"]
 
@@ -122,6 +122,12 @@ def _one(name, e, t0, t1, z, drive, periods):
             (("t", np.float64), ("to_zone", np.int64), ("from_zone", np.int64))]  # fmt: skip
     spans, visited, impacts, back = regime_spans(*cols, float(t0), float(t1), int(z),
                                                  int(drive))  # fmt: skip
+    return _regime(name, spans, visited, impacts, back, len(e), t1 - t0, drive, periods)
+
+
+def _regime(name, spans, visited, impacts, back, switches, T, drive, periods):
+    """The ContactRegime of one element from its zone spans (zones -1, 0, +1), the zones
+    visited, and its entries into contact."""
     span = {-1: spans[0], 0: spans[1], 1: spans[2]}
     if visited[drive + 1] and visited.sum() == 1:
         regime = "no impact"
@@ -131,13 +137,17 @@ def _one(name, e, t0, t1, z, drive, periods):
         regime = "single-sided impact"
     else:
         regime = "no contact"
-    T = t1 - t0
     return ContactRegime(
         element=name, regime=regime, drive_side=drive, drive=float(span[drive] / T),
         free=float(span[0] / T), back=float(span[-drive] / T),
-        impacts_per_period=impacts / periods, back_impacts_per_period=back / periods,
-        switches=len(e),
+        impacts_per_period=int(impacts) / periods, back_impacts_per_period=int(back) / periods,
+        switches=int(switches),
     )  # fmt: skip
+
+
+def _in_time_order(t) -> bool:
+    """Strictly increasing switch times: the log needs no sort (and has no ties to break)."""
+    return t.size < 2 or bool(np.all(t[1:] > t[:-1]))
 
 
 def drive_sides(system, poincare=None) -> list[int]:
@@ -182,10 +192,20 @@ def contact_regimes(trajectory) -> dict[str, ContactRegime]:
     t1 = t0 + trajectory.n_periods * trajectory.period
     pc = trajectory.poincare
     zone0 = [zone_of(pc[0, i], els[i].gap) if len(pc) else 0 for i in range(sys_.n_dof)]
-    regs = regimes_from_events(
-        trajectory.events, n_elements=sys_.n_dof, t0=t0, t1=t1, zone0=zone0,
-        drive=drive_sides(sys_, pc), periods=trajectory.n_periods, names=sys_.dofs,
-    )  # fmt: skip
+    drive = drive_sides(sys_, pc)
+    ev = trajectory.events
+    t = np.ascontiguousarray(ev["t"], dtype=np.float64)
+    if t1 > t0 and _in_time_order(t):  # (the solvers log in time order): one pass
+        spans, visited, impacts, back, count = regime_table(
+            t, *(np.ascontiguousarray(ev[f], dtype=np.int64) for f in
+                 ("element", "from_zone", "to_zone")), sys_.n_dof, float(t0), float(t1),
+            np.array(zone0, dtype=np.int64), np.array(drive, dtype=np.int64))  # fmt: skip
+        regs = [_regime(sys_.dofs[i], spans[i], visited[i], impacts[i], back[i], count[i],
+                        t1 - t0, drive[i], trajectory.n_periods) for i in range(sys_.n_dof)]
+    else:
+        regs = regimes_from_events(ev, n_elements=sys_.n_dof, t0=t0, t1=t1, zone0=zone0,
+                                   drive=drive, periods=trajectory.n_periods,
+                                   names=sys_.dofs)  # fmt: skip
     kept = trajectory.stats.get("events_kept", len(trajectory.events))
     complete = len(trajectory.events) >= kept
     out = {}

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import GeardynError, ParameterError, check_int
-from ._kernels import hann, line_stats, signal_stats
+from ._kernels import hann, hann_detrend, line_pass, signal_stats
 
 __all__ = [
     "Spectrum",
@@ -171,19 +171,16 @@ def line_content_columns(X, per_period: int = 1, *, contrast: float = 1e3,
         raise ParameterError(f"`X` must be two-dimensional (got shape {X.shape}).")
     for c in range(X.shape[1]):  # the checks of a one-column signal
         _as_signal(X[:, c], per_period)
+    lines, bb = _line_arrays(np.ascontiguousarray(X), contrast, floor, halfwidth)
+    return [(int(a), float(b)) for a, b in zip(lines, bb)]
+
+
+def _line_arrays(X, contrast: float = 1e3, floor: float = 1e-6, halfwidth: int = 16):
+    """(lines, broadband) arrays of the columns of a C-contiguous float ``X`` (unchecked):
+    one compiled detrend-and-window pass, one FFT, one compiled pass over the spectra."""
     M = X.shape[0]
-    Xc = X - X.mean(axis=0)
-    P = np.abs(np.fft.rfft(Xc * hann(M)[:, None], axis=0)) ** 2
-    P[0] = 0.0
-    out = []
-    for c in range(X.shape[1]):
-        Pc = np.ascontiguousarray(P[:, c])
-        if Pc.sum() == 0.0 or M < 8:
-            out.append((0, 0.0))
-            continue
-        lines, bb = line_stats(Pc, float(contrast), float(floor), int(halfwidth))
-        out.append((int(lines), float(bb)))
-    return out
+    F = np.fft.rfft(hann_detrend(X, hann(M)), axis=0)
+    return line_pass(F, M, float(contrast), float(floor), int(halfwidth))
 
 
 def spectrum(trajectory, observable: str = "p", *, window: str = "rect", periods=None) -> Spectrum:

@@ -77,6 +77,7 @@ from ._common import (
     Job,
     KernelOutput,
 )
+from ._tables import exp_table, forced_amplitudes, period_tables, phasor_table
 
 __all__ = ["run", "applicable", "regimes"]
 
@@ -216,7 +217,11 @@ def _eigen_tables(core: CoreArrays, key: tuple):
         cm[r, :m] = Wr[keep, :] @ cr
         zero[r, :m] = np.abs(lr[keep]) < _ZERO_MODE * max(1.0, float(np.max(np.abs(lr))))
     tables = dict(V=V, W=W, A=A, c=c, lam=lam, cm=cm, zero=zero, valid=valid, w_max=w_max,
-                  nm=nm)  # fmt: skip
+                  nm=nm,
+                  # the kernel's frequency-independent arrays (see _Tables)
+                  VW=np.concatenate([V, W], axis=1),
+                  Ac=np.concatenate([A, c[:, :, None]], axis=2),
+                  Vabs=np.abs(V[:, :n, :]))  # fmt: skip
     return _remember(_EIG_CACHE, key, (tables, problem))
 
 
@@ -244,20 +249,14 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
     gT[n:] = core.FTi
     tables = dict(eig, gh=gh, gT=gT)
     w_max = eig["w_max"]
-    scale = np.maximum(1.0, np.max(np.abs(lam), axis=1))  # (R,)
     for w, g, name in ((omega_h, gh, "h"), (omega_T, gT, "T")):
-        gm = W @ g  # (R, ns) modal amplitudes
-        den_p = 2j * (1j * w - lam)
-        den_m = 2j * (-1j * w - lam)
-        active = valid[:, None] & (gm != 0)
-        if not problem and np.any(active & (np.abs(1j * w - lam) < _RESONANCE * scale[:, None])):
+        bp, bm, resonant = forced_amplitudes(W, lam, valid, g, float(w), _RESONANCE)
+        if resonant and not problem:
             problem = (
                 f"excitation frequency {w} coincides with an undamped natural frequency of a "
                 "contact regime"
             )
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tables["bp" + name] = np.where(active, gm / den_p, 0)
-            tables["bm" + name] = np.where(active, -gm / den_m, 0)
+        tables["bp" + name], tables["bm" + name] = bp, bm
         if np.any(g != 0):
             w_max = max(w_max, w)
     # TE harmonics beyond the first (issue 15): the same sinusoidal particular solution at
@@ -271,16 +270,13 @@ def regimes(core: CoreArrays, omega_h: float, omega_T: float):
         w = ell * omega_h
         g = np.zeros(ns)
         g[n:] = fh * w**2
-        gm = W @ g
-        active = valid[:, None] & (gm != 0)
-        if not problem and np.any(active & (np.abs(1j * w - lam) < _RESONANCE * scale[:, None])):
+        bp, bm, resonant = forced_amplitudes(W, lam, valid, g, float(w), _RESONANCE)
+        if resonant and not problem:
             problem = (
                 f"excitation frequency {w} (TE harmonic {ell}) coincides with an undamped "
                 "natural frequency of a contact regime"
             )
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tables["bpx"][x] = np.where(active, gm / (2j * (1j * w - lam)), 0)
-            tables["bmx"][x] = np.where(active, -gm / (2j * (-1j * w - lam)), 0)
+        tables["bpx"][x], tables["bmx"][x] = bp, bm
         tables["gx"][x] = g
         if np.any(g != 0):
             w_max = max(w_max, w)
@@ -367,26 +363,11 @@ def _project_mirror(x):
     x[4] = -v
 
 
-def _phasor_table(omega_h, omega_T, t):
-    """exp(i Omega_h t_j) and exp(i Omega_T t_j), shape (2, len(t)) (one exponential per
-    sample when the two frequencies are equal, as they are unless a torque excitation
-    has its own frequency)."""
-    out = np.empty((2, len(t)), complex)
-    out[0] = np.exp(1j * omega_h * t)
-    out[1] = out[0] if omega_T == omega_h else np.exp(1j * omega_T * t)
-    return out
-
-
-def _exp_table(lam, valid, t):
-    """exp(lambda_k t_j) per regime, time and mode; only the regimes that exist (with one
-    switching element of three, 3 of the 27 regime slots) are computed, the others are 1."""
-    out = np.ones((lam.shape[0], len(t), lam.shape[1]), complex)
-    out[valid] = np.exp(lam[valid][:, None, :] * t[None, :, None])
-    return out
-
-
 def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
-    """Arrays the kernel reads, derived from the regime tables for this period (cached)."""
+    """Arrays the kernel reads, derived from the regime tables for this period (cached).
+
+    The per-frequency arithmetic runs compiled with the GIL released
+    (:mod:`geardyn.integrate._tables`)."""
     memo = tab.setdefault("_kernel", {})
     # (the regime tables are shared by systems that differ in the stiffness phase only)
     mkey = (job.T, job.n_dense, int(core.kt_kind), float(core.kt_cr), float(core.kt_a),
@@ -395,7 +376,6 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     if hit is not None:
         return hit
     n = core.n
-    ns = 2 * n
     h_max = 2.0 * math.pi / tab["w_max"] / _SUBDIVISION
     n_sub = max(8, math.ceil(job.T / h_max))
     lam, zero, valid = tab["lam"], tab["zero"], tab["valid"]
@@ -405,87 +385,37 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     tj = np.arange(n_sub + 1) * (job.T / n_sub)
     tj[-1] = job.T
     grid_ok = bool(np.max(np.abs(lam.real)) * job.T < _GRID_EXP_LIMIT)
-    Lg = _exp_table(lam, valid, tj) if grid_ok else np.ones((1, 1, 1), complex)
-    Pg = _phasor_table(job.omega_h, job.omega_T, tj)
-    # constant part of the particular solution, -c_k / lambda_k (the ramp rate c_k itself
-    # for a zero mode), so the kernel divides nothing
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pc = np.where(zero, tab["cm"], -tab["cm"] / np.where(zero | (lam == 0), 1.0, lam))
-    pc = np.where(valid[:, None], pc, 0)
-    V = tab["V"]
-    R = len(valid)
-    # physical rows of the particular solution for the switching coordinates u_i (row i) and
-    # their rates (row n + i): Re sum_k V_ik (b+_k E + b-_k conj(E)) = Re(P_i E) with
-    # P_i = sum_k (V_ik b+_k + conj(V_ik b-_k)); the grid step needs no modal arithmetic
-    rows = np.zeros((R, 6, ns), complex)
-    for q, (e, w) in enumerate((("h", job.omega_h), ("T", job.omega_T))):
-        P = np.einsum("rik,rk->ri", V, tab["bp" + e]) + np.conj(
-            np.einsum("rik,rk->ri", V, tab["bm" + e]))  # fmt: skip
-        rows[:, 3 * q, :n] = P[:, :n]  # u_i
-        rows[:, 3 * q + 1, :n] = P[:, n:]  # u_i'
-        rows[:, 3 * q + 2, :n] = 1j * w * P[:, n:]  # u_i''
-    wx = tab["wx"]
+    Lg = exp_table(lam, valid, tj) if grid_ok else np.ones((1, 1, 1), complex)
+    Pg = phasor_table(float(job.omega_h), float(job.omega_T), tj)
+    wx = np.ascontiguousarray(tab["wx"], dtype=float)
     Lx = len(wx)
-    xrows = np.zeros((R, 5 * Lx, ns), complex)  # rows _NMT + 5 x + _XBP .. _XPA
-    for x in range(Lx):
-        bp, bm = tab["bpx"][x], tab["bmx"][x]
-        P = np.einsum("rik,rk->ri", V, bp) + np.conj(np.einsum("rik,rk->ri", V, bm))
-        xrows[:, 5 * x + _XBP] = bp
-        xrows[:, 5 * x + _XBM] = bm
-        xrows[:, 5 * x + _XPU, :n] = P[:, :n]
-        xrows[:, 5 * x + _XPV, :n] = P[:, n:]
-        xrows[:, 5 * x + _XPA, :n] = 1j * wx[x] * P[:, n:]
-    Mt = np.concatenate([np.stack([lam, pc, tab["bph"], tab["bmh"], tab["bpT"], tab["bmT"],
-                                   zero.astype(complex)], axis=1), rows, xrows],
-                        axis=1)  # fmt: skip
-    VW = np.concatenate([V, tab["W"]], axis=1)
-    Ac = np.concatenate([tab["A"], tab["c"][:, :, None]], axis=2)
+    # the modal table (constants -c_k / lambda_k, sinusoid amplitudes, their physical rows
+    # u_i, u_i', u_i'') and the per-regime bounds of _no_crossing and the grid skip
+    Mt, Bt = period_tables(
+        lam, tab["V"], tab["cm"], zero, valid, tab["bph"], tab["bmh"], tab["bpT"],
+        tab["bmT"], tab["bpx"], tab["bmx"], wx, float(job.omega_h), float(job.omega_T), n,
+        _NMT + 5 * Lx, _B_VL + 2 * n, _B_RU, _B_CV, _B_RV, _B_VL,
+    )  # fmt: skip
     G = np.concatenate([np.stack([tab["gh"], tab["gT"]]), tab["gx"]])
-    # hom-free parts of the range bound of _no_crossing, per regime and element
-    amp = np.abs(tab["bph"]) + np.abs(tab["bmh"]) + np.abs(tab["bpT"]) + np.abs(tab["bmT"])
-    for x in range(Lx):
-        amp = amp + np.abs(tab["bpx"][x]) + np.abs(tab["bmx"][x])
-    Vabs = np.abs(V[:, :n, :])
-    decaying = valid & np.all(lam.real <= 0.0, axis=1)
-    Bt = np.zeros((R, _B_VL + ns, n))
-    Bt[:, 0] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, 0, pc)).real
-    Bt[:, 1] = np.einsum("rik,rk->ri", Vabs, amp)
-    Bt[:, 2] = (decaying & ~np.any(zero & (pc != 0), axis=1))[:, None]
-    # |u_i'''| <= sum_k |V_{n+i,k} lambda_k^2| |hom_k e^{lambda_k d}| + |forced part|, and
-    # |hom_k e^{lambda_k d}| only decreases along a segment when Re lambda <= 0
-    Bt[:, 3] = decaying[:, None]
-    Vv = V[:, n:, :]  # velocity rows
-    forced = [np.einsum("rik,rk->ri", Vv, tab["bp" + e]) + np.conj(
-        np.einsum("rik,rk->ri", Vv, tab["bm" + e])) for e in "hT"]  # fmt: skip
-    ramp = np.einsum("rik,rk->ri", Vv, np.where(zero, pc, 0)).real
-    Bt[:, 4] = job.omega_h**2 * np.abs(forced[0]) + job.omega_T**2 * np.abs(forced[1])
-    for x in range(Lx):
-        fx = np.einsum("rik,rk->ri", Vv, tab["bpx"][x]) + np.conj(
-            np.einsum("rik,rk->ri", Vv, tab["bmx"][x]))  # fmt: skip
-        Bt[:, 4] += wx[x] ** 2 * np.abs(fx)
-    Bt[:, _B_VL:] = np.transpose(np.abs(Vv * lam[:, None, :] ** 2), (0, 2, 1))
-    # constants and zero-mode ramps c_k t of the switching rows (u_i = ubar + ramp t + ...)
-    Bt[:, _B_RU] = np.einsum("rik,rk->ri", V[:, :n, :], np.where(zero, pc, 0)).real
-    Bt[:, _B_CV] = np.einsum("rik,rk->ri", Vv, np.where(zero, 0, pc)).real
-    Bt[:, _B_RV] = ramp
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
     wjet = max(float(np.max(np.abs(lam))), job.omega_h, job.omega_T, 1e-300)
     if Lx:
         wjet = max(wjet, float(np.max(wx)))
-    Lga = np.abs(Lg)
     # the same at the dense sample times j T / n_dense
     td = np.arange(job.n_dense) * (job.T / max(job.n_dense, 1))
-    Ld = _exp_table(lam, valid, td) if grid_ok and job.n_dense else np.ones((1, 1, 1), complex)
-    Pd = _phasor_table(job.omega_h, job.omega_T, td)
+    Ld = exp_table(lam, valid, td) if grid_ok and job.n_dense else np.ones((1, 1, 1), complex)
+    Pd = phasor_table(float(job.omega_h), float(job.omega_T), td)
+    xs = _extra_harmonics(core)
     out = _Tables(
-        Mt=Mt, VW=VW, nm=tab["nm"], Ac=Ac, G=G, Vabs=Vabs, Bt=Bt, Lg=Lg, Lga=Lga, Pg=Pg,
-        Ld=Ld, Pd=Pd, switching=(core.kind == DEADZONE).astype(np.int64),
+        Mt=Mt, VW=tab["VW"], nm=tab["nm"], Ac=tab["Ac"], G=G, Vabs=tab["Vabs"], Bt=Bt,
+        Lg=Lg, Lga=np.abs(Lg), Pg=Pg, Ld=Ld, Pd=Pd,
+        switching=(core.kind == DEADZONE).astype(np.int64),
         sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64), gap=core.gap, wjet=wjet,
         n_sub=int(n_sub), grid_ok=grid_ok, om_h=float(job.omega_h), om_T=float(job.omega_T),
         T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T), n_reg=3**n,
-        **_stiffness_schedule(core, job), wx=np.ascontiguousarray(wx, dtype=float),
-        tex=np.array([ell for ell, _, _ in _extra_harmonics(core)], dtype=float),
-        phx=np.array([ph for _, _, ph in _extra_harmonics(core)], dtype=float),
+        **_stiffness_schedule(core, job), wx=wx,
+        tex=np.array([ell for ell, _, _ in xs], dtype=float),
+        phx=np.array([ph for _, _, ph in xs], dtype=float),
     )  # fmt: skip
     return _remember(memo, mkey, out, 8)
 

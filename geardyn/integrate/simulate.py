@@ -23,6 +23,7 @@ from .._validate import (
 from ..model.core import core_arrays
 from ..model.system import GearRotorSystem
 from ._common import RUNAWAY, RUNAWAY_LIMIT, Job, KernelOutput
+from ._tables import chain, sample_times
 from .result import SaveAt, SimulationError, Status, Trajectory
 
 __all__ = ["simulate", "forcing_period"]
@@ -353,22 +354,14 @@ def _assemble(system, job, method, save, out, run_s, rtol, atol) -> Trajectory:
     events["from_zone"], events["to_zone"] = out.ev_from, out.ev_to
     n = job.n_dense
     t0 = job.n_transient * job.T
-    if n:
-        tk = t0 + job.T * (np.arange(k)[:, None] + np.arange(n)[None, :] / n)
-        t = tk.reshape(-1)
-    else:
-        t = np.empty(0)
+    t = sample_times(float(t0), float(job.T), int(k), int(n))
     c = out.counters
     stats = {
         "steps": int(c[0]), "rejected": int(c[1]), "events": int(c[2]),
         "grazings": int(c[3]), "events_kept": int(c[4]), "run_s": run_s,
     }  # fmt: skip
     jac = out.jac[:k] if job.tangent else None
-    mono = None
-    if job.tangent:
-        mono = np.eye(2 * system.n_dof)
-        for J in jac:
-            mono = J @ mono
+    mono = chain(np.ascontiguousarray(jac)) if job.tangent else None
     return Trajectory(
         system=system, omega=job.omega_h, omega_T=job.omega_T, period=job.T, t0=t0,
         poincare=out.poincare[:k], t=t, dense=out.dense[: k * n], final_state=out.final,

@@ -183,9 +183,10 @@ def linear_response(
         return f
 
     X = np.empty((omega.size, system.n_dof), dtype=complex)
-    if method == "direct":
-        for k, w in enumerate(omega):
-            X[k] = np.linalg.solve(K - w**2 * M + 1j * w * C, force(w))
+    if method == "direct":  # one batched solve (the same LAPACK solve per frequency)
+        Z = K[None] - omega[:, None, None] ** 2 * M[None] + 1j * omega[:, None, None] * C[None]
+        F = np.stack([force(w) for w in omega])
+        X[:] = np.linalg.solve(Z, F[..., None])[..., 0]
     elif method == "modal":
         A = state_matrix(system)
         lam, V = np.linalg.eig(A)

@@ -124,3 +124,22 @@ def test_scales_and_distortion_match_numpy():
         c1 = 2 * np.fft.rfft(D[:, c])[32] / D.shape[0]
         ref.append(np.sqrt(max(0.0, 1 - 0.5 * abs(c1) ** 2 / D[:, c].var())))
     assert d > 0.01 and d == pytest.approx(max(ref), rel=1e-9)
+
+
+def test_recurrence_residual_matches_its_numpy_definition():
+    from geardyn.analysis._kernels import recurrence_min
+
+    rng = np.random.default_rng(0)
+    for trial in range(60):
+        N, per = int(rng.integers(2, 80)), int(rng.integers(1, 8))
+        base = rng.standard_normal((per, 6))
+        noise = 10.0 ** rng.integers(-14, -2) * rng.standard_normal((N, 6))
+        x = np.array([base[k % per] for k in range(N)]) + noise
+        s = np.abs(rng.standard_normal(6)) + 0.1
+        nmax, enough = max(1, min(64, N // 3)), (0.0, 1e-7, 1e-3)[trial % 3]
+        best = np.inf
+        for n in range(1, nmax + 1):  # min over n of max_k |x_{k+n} - x_k| / s, early stop
+            best = min(best, float(np.max(np.abs(x[n:] - x[:-n]) / s)))
+            if best <= enough:
+                break
+        assert recurrence_min(x, s, nmax, enough) == best

@@ -405,3 +405,29 @@ def measure_stats(dense, idx, ste, cs, sn):
             X[j, q] = dense[j, idx[q]] if idx[q] >= 0 else 0.0
         X[j, 3] = X[j, 0] + ste[j]
     return _signal_stats(X, cs, sn)
+
+
+@njit(cache=True, nogil=True)
+def recurrence_min(x, s, nmax, enough):
+    """min over n = 1..nmax of max_{k, c} |x[k + n, c] - x[k, c]| / s[c], stopping at the
+    first n whose value is <= ``enough`` (a NaN value is passed over, as Python's ``min``)."""
+    N, d = x.shape
+    best = math.inf
+    for n in range(1, nmax + 1):
+        r = -math.inf
+        for k in range(N - n):
+            for c in range(d):
+                v = abs(x[k + n, c] - x[k, c]) / s[c]
+                if v > r or v != v:
+                    r = v
+                if r != r:
+                    break
+            if r != r:
+                break
+        if N - n <= 0:
+            continue
+        if r < best:
+            best = r
+        if best <= enough:
+            break
+    return best

@@ -31,7 +31,7 @@ from ..analysis import (
     lyapunov_from_jacobians,
     measures,
 )
-from ..analysis._kernels import column_ranges
+from ..analysis._kernels import column_ranges, recurrence_min
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
@@ -254,12 +254,8 @@ def recurrence_residual(tr, max_period: int = 64, enough: float = 0.0) -> float:
     if N < 2 or top == 0.0:
         return 0.0
     s = np.maximum(s, 1e-3 * top)
-    best = math.inf
-    for n in range(1, max(1, min(max_period, N // 3)) + 1):
-        best = min(best, float(np.max(np.abs(x[n:] - x[:-n]) / s)))
-        if best <= enough:
-            break
-    return best
+    nmax = max(1, min(max_period, N // 3))  # (compiled: one pass per n, no temporaries)
+    return float(recurrence_min(np.ascontiguousarray(x), s, nmax, float(enough)))
 
 
 def _chaotic(tr) -> bool:

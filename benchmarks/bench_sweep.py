@@ -19,8 +19,9 @@ Printed, in one run (issue 11's measures):
    fresh process each, wall time (targets 8 s and 30 s with a warm Numba cache).
 
 Every configuration is run once before it is timed, so compilation / cache loading is not
-in the numbers (it is printed apart). Results are checked to be identical for 1 and 2
-workers.
+in the numbers (it is printed apart). The worker comparisons are the best of 3 interleaved
+runs each (the slowest pair is printed too: a shared machine is noisy). Results are
+checked to be identical for 1 and 2 workers.
 
 Run:  python benchmarks/bench_sweep.py [--map-size 100] [--paper] [--scipy-points 3]
 """
@@ -48,15 +49,27 @@ def _sweep(system, omegas, workers, **kw):
     return time.perf_counter() - t0, sw
 
 
-def _ratio_row(label, system, omegas, **kw):
+def _ratio_row(label, system, omegas, repeat=3, **kw):
+    """1 vs 2 workers vs ``workers=None``, each the best of ``repeat`` interleaved runs (on a
+    shared machine a single run measures the neighbours too; the spread is printed)."""
     _sweep(system, omegas[:4], 2, **kw)  # warm-up of the configuration
-    t1, s1 = _sweep(system, omegas, 1, **kw)
-    t2, s2 = _sweep(system, omegas, 2, **kw)
-    tn, sn = _sweep(system, omegas, None, **kw)
+    times = {1: [], 2: [], None: []}
+    for _ in range(repeat):
+        for w in times:
+            dt, sw = _sweep(system, omegas, w, **kw)
+            times[w].append(dt)
+            if w == 1:
+                s1 = sw
+            elif w == 2:
+                s2 = sw
+            else:
+                sn = sw
+    t1, t2, tn = (min(times[w]) for w in (1, 2, None))
     same = s1.to_xarray().identical(s2.to_xarray()) and s1.to_xarray().identical(sn.to_xarray())
-    print(f"{label}: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s ({t1 / t2:.2f}x), "
-          f"default workers=None {tn:.2f} s ({t1 / tn:.2f}x, ran on {sn.stats['workers']}); "
-          f"identical: {same}")  # fmt: skip
+    spread = max(times[1]) / max(times[2])
+    print(f"{label}: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s ({t1 / t2:.2f}x; slowest runs "
+          f"{spread:.2f}x), default workers=None {tn:.2f} s ({t1 / tn:.2f}x, ran on "
+          f"{sn.stats['workers']}); best of {repeat}; identical: {same}")  # fmt: skip
 
 
 def _split(system, omegas):

@@ -253,11 +253,11 @@ def hann(M: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def scales(x, D, has_dense):
-    """Per-component size of the motion (see ``classify``): the range of the dense samples
-    (of the Poincare samples, floored at their largest magnitude, without dense samples),
-    floored at 1e-3 of the largest; all ones for a motion of size zero."""
-    s = column_ranges(D) if has_dense else column_ranges(x)
+def scales(x, rng, has_dense):
+    """Per-component size of the motion (see ``classify``): ``rng``, the range of the dense
+    samples (of the Poincare samples ``x``, floored at their largest magnitude, without
+    dense samples), floored at 1e-3 of the largest; all ones for a motion of size zero."""
+    s = rng.copy()
     d = s.shape[0]
     if not has_dense:
         for c in range(d):
@@ -329,10 +329,10 @@ def select_columns(X, cols):
 
 
 @njit(cache=True, nogil=True)
-def distortion_of(D, cols, cs, sn):
-    """Largest harmonic distortion over the columns ``cols`` of D that move (range above
-    1e-3 of the largest), from one :func:`_signal_stats` pass (twiddles of bin K)."""
-    rng = column_ranges(D)
+def distortion_of(D, rng, cols, cs, sn):
+    """Largest harmonic distortion over the columns ``cols`` of D that move (``rng``: the
+    column ranges of D; above 1e-3 of the largest), from one :func:`_signal_stats` pass
+    (twiddles of bin K)."""
     top = -math.inf
     for q in range(cols.shape[0]):
         top = max(top, rng[cols[q]])

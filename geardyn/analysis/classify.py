@@ -149,14 +149,16 @@ class SteadyState:
         return out
 
 
-def _scales(poincare, dense):
+def _scales(poincare, dense, rng=None):
     """Per-component size of the motion: the range of the dense samples (else of the
     Poincare samples, floored at their largest magnitude), floored at 1e-3 of the largest
-    (compiled, :func:`~geardyn.analysis._kernels.scales`)."""
+    (compiled, :func:`~geardyn.analysis._kernels.scales`); ``rng``: the column ranges of
+    the dense samples, if the caller has them."""
     x = np.ascontiguousarray(poincare, dtype=float)
     has = dense is not None and len(dense) > 0
-    D = np.ascontiguousarray(dense, dtype=float) if has else x
-    return scales(x, D, has)
+    if rng is None:
+        rng = column_ranges(np.ascontiguousarray(dense, dtype=float) if has else x)
+    return scales(x, rng, has)
 
 
 def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int | None = None):
@@ -257,10 +259,11 @@ def classify_samples(
                 f"(got {D.shape})."
             )
     cols = list(range(d)) if columns is None else list(columns)
-    s = _scales(x, D)
+    rng = column_ranges(np.ascontiguousarray(D)) if D is not None else None  # (used 3 times)
+    s = _scales(x, D, rng)
     ev = dict(n_periods=N, tol=tol, switches=switches, regimes=dict(regimes or {}))
     ev["poincare_points"] = distinct_points(x, tol=tol, scale=s)
-    ev.update(_spectral(x, D, per_period, cols, s))
+    ev.update(_spectral(x, D, per_period, cols, s, rng))
     lam, lam_err = _exponent(jacobians, lyapunov_exponent)
     ev.update(lyapunov=lam, lyapunov_stderr=lam_err)
     if N < 8:
@@ -268,7 +271,7 @@ def classify_samples(
     nmax = min(max_period, N // 3)
     n = poincare_period(x, tol=tol, scale=s, max_period=nmax)
     if n is not None:
-        res = _periodic(n, D, per_period, cols, switches, distortion_tol, ev)
+        res = _periodic(n, D, per_period, cols, switches, distortion_tol, ev, rng)
         return _with_stability(res, N, lam, lam_err, lyapunov_tol)
     half = x[N // 2 :]
     n_late = poincare_period(half, tol=tol, scale=s, max_period=min(nmax, len(half) // 3))
@@ -315,13 +318,15 @@ def _exponent(jacobians, given):
     return math.nan, math.nan
 
 
-def _spectral(x, D, per_period, cols, s):
-    """Line count and broadband fraction, from dense samples (else the Poincare sequence)."""
+def _spectral(x, D, per_period, cols, s, rng=None):
+    """Line count and broadband fraction, from dense samples (else the Poincare sequence);
+    ``rng``: the column ranges of D, if known."""
     src = D if D is not None else x
     if src.shape[0] < 16:
         return {}
     src = np.ascontiguousarray(src, dtype=float)
-    rng = column_ranges(src)
+    if rng is None or D is None:
+        rng = column_ranges(src)
     moving = [c for c in cols if rng[c] > 1e-3 * s[c]]
     if not moving:
         return {"spectral_lines": 0, "broadband": 0.0}
@@ -329,13 +334,13 @@ def _spectral(x, D, per_period, cols, s):
     return {"spectral_lines": int(lines.max()), "broadband": float(bb.max())}
 
 
-def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
+def _periodic(n, D, per_period, cols, switches, distortion_tol, ev, rng=None):
     if n > 1:
         return SteadyState("subharmonic", n, f"{n} distinct Poincare points recur (period {n})",
                            **ev)  # fmt: skip
     if switches == 0:
         reason = "period one with no contact switch: one linear regime, harmonic by construction"
-        dist = _distortion(D, per_period, cols) if D is not None else math.nan
+        dist = _distortion(D, per_period, cols, rng) if D is not None else math.nan
         return SteadyState("harmonic", 1, reason, **{**ev, "distortion": dist})
     if D is None:
         return SteadyState(
@@ -343,7 +348,7 @@ def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
             "period one with contact switches, but no dense samples to measure the distortion",
             **ev,
         )  # fmt: skip
-    dist = _distortion(D, per_period, cols)
+    dist = _distortion(D, per_period, cols, rng)
     if dist <= distortion_tol:
         kind, cmp = "harmonic", "<="
     else:
@@ -352,12 +357,13 @@ def _periodic(n, D, per_period, cols, switches, distortion_tol, ev):
     return SteadyState(kind, 1, reason, **{**ev, "distortion": dist})
 
 
-def _distortion(D, per_period, cols):
+def _distortion(D, per_period, cols, rng=None):
     """Largest distortion over the tested components that move (one compiled pass,
-    :func:`~geardyn.analysis._kernels.distortion_of`)."""
+    :func:`~geardyn.analysis._kernels.distortion_of`; ``rng``: the column ranges of D)."""
     D = np.ascontiguousarray(D, dtype=float)
     cs, sn = twiddles(D.shape[0], D.shape[0] // per_period)
-    return float(distortion_of(D, np.asarray(list(cols), dtype=np.int64), cs, sn))
+    rng = column_ranges(D) if rng is None else rng
+    return float(distortion_of(D, rng, np.asarray(list(cols), dtype=np.int64), cs, sn))
 
 
 def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):

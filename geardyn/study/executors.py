@@ -10,10 +10,10 @@ the numbers never depend on them.
 
 * :class:`SerialExecutor`: in this thread (``workers=1``, or a study too small to share).
 * :class:`ThreadExecutor` (the local default): a pool of threads in this process. The
-  integration kernels are compiled with ``nogil=True`` and release the GIL for the whole run
-  of a point, which is most of its cost; the Python analysis after it holds the GIL for
-  less than the integration, so two threads overlap one's integration with the other's
-  analysis. No process start-up, no pickling, and no ``if __name__ == "__main__":`` guard:
+  integration kernels, the per-frequency tables of the exact solver and the passes of the
+  analysis are compiled with ``nogil=True`` and release the GIL; the Python between them
+  (result objects, decisions) holds it for a fraction of the integration, so threads
+  overlap. No process start-up, no pickling, and no ``if __name__ == "__main__":`` guard:
   it works the same in a plain script, from standard input, in a notebook, in a server and
   in a test. Ctrl-C cancels the queued tasks and stops a running warm branch at its next
   point; killing the process by any signal ends every worker with it (they are threads).
@@ -48,9 +48,13 @@ EXECUTORS = ("serial", "threads", "processes")
 #: with ``workers=None``, studies estimated below this many seconds of work run serially
 SERIAL_BELOW_S = 0.05
 #: estimated cost of one forcing period in the kernels (exact solver, RK solver; GIL
-#: released) and of the Python part of one point (tables per frequency, result objects,
-#: the analysis around its compiled loops; GIL held), in seconds on one core (fig17 at the
-#: default settings, see benchmarks/bench_sweep.py)
+#: released), and the part of one point that two threads do not overlap, in seconds on one
+#: core. The second was the GIL-held Python part (about 2 ms before the per-frequency
+#: tables and the analysis passes were compiled); since then it is about 0.5 ms of Python
+#: plus about 0.5 ms of compiled analysis passes that stream the dense samples and gain
+#: little from a second thread on the 2-core test machine: fig17 at the default settings
+#: (300 + 64 periods) runs 1.0-1.1x faster on two threads, at 3000 + 64 periods 1.75-1.9x
+#: (see benchmarks/bench_sweep.py), so 2 ms still draws the line where threads pay
 _PERIOD_S = {"exact": 2.5e-6, "rk": 3e-5}
 _POINT_S = 2e-3
 

@@ -236,13 +236,35 @@ def test_paper_section_beyond_the_paper(tmp_path):
     assert len(res["datasets"]) == 5
 
 
-def test_workers_none_keeps_a_basin_on_one_thread():
-    """A start is mostly Python between short kernel chunks (Fig. 4 at 1.15: 0.23 of its
-    0.28 ms), so threads queue for the GIL (200 x 200: 18.8 s on 2 threads, 11.2 s on one):
-    the engine's estimate keeps workers=None serial."""
+def test_workers_none_runs_a_basin_on_threads():
+    """With the exact solver a start's chunk loop runs compiled with the GIL released (Fig. 4
+    at 1.15: 0.13 of its 0.165 ms in the kernel; 200 x 200: 4.2 s on 2 threads, 6.6 s on
+    one), so the engine's estimate lets workers=None share a basin between threads."""
     from geardyn.basins.basins import basin_plan
     from geardyn.study.executors import estimate_seconds, worth_threads
 
     plan = basin_plan(geardyn.preset("fig4"), 1.15, x=("p", -6, 6, 50), y=("p_dot", -6, 6, 50))
     free, held = estimate_seconds(plan.jobs)
-    assert held > free > 0 and not worth_threads(free, held)
+    assert free > held > 0 and worth_threads(free, held)
+
+
+def test_compiled_chunk_loop_equals_the_python_loop():
+    """The exact solver's chunk loop (compiled, _kernels.settle_chunks) and the Python loop
+    (used with RK) give the same labels and periods per cell, the mirror case included."""
+    import importlib
+
+    from geardyn.basins.basins import basin_plan
+
+    engine = importlib.import_module("geardyn.basins._engine")
+    for name, w, x, y in (("fig4", 1.15, ("p", -6, 6, 12), ("p_dot", -6, 6, 12)),
+                          ("fig12", 0.85, ("y_g1", -1.5, 1.5, 7), ("y_g2", -1.5, 1.5, 7))):
+        s = geardyn.preset(name)
+        starts = np.concatenate([j.starts for j in basin_plan(s, w, x=x, y=y).jobs])
+        got = []
+        for compiled in (True, False):
+            eng = engine.CellEngine(s, w, "exact", 500, 4000)
+            if not compiled:
+                eng._compiled = None
+            got.append([eng.settle(x0) for x0 in starts])
+        assert got[0] == got[1], name
+        assert len({label for label, _ in got[0]}) >= 2  # (more than one attractor met)

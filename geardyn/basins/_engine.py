@@ -58,6 +58,8 @@ NEW_TOL = 1e-6
 PERIODIC_LIKE = 1e-3
 #: periods integrated per chunk between two recurrence checks
 CHUNK = 32
+#: switch budget and chatter limit of a chunk
+MAX_EVENTS, CHATTER = 10_000_000, 10_000
 #: last Poincare points an aperiodic attractor must hold
 CLOUD_WINDOW = 16
 #: section points kept per aperiodic attractor (its invariant measure)
@@ -161,6 +163,34 @@ class Registry:
         self.tol = tol
         self.entries: list[Entry] = []
         self._lock = threading.Lock()
+        self._packed = (0, None)
+
+    def packed(self) -> tuple:
+        """The entries as the arrays of :func:`~geardyn.basins._kernels.settle_chunks`
+        (period, stable, point offsets, points, scale, lo, hi, radius), made once per
+        registry size (entries are only appended)."""
+        entries = list(self.entries)
+        n, hit = self._packed
+        if hit is not None and n == len(entries):
+            return hit
+        ns = entries[0].points.shape[1] if entries else 1
+        off = np.cumsum([0] + [len(e.points) for e in entries]).astype(np.int64)
+
+        def rows(f):
+            return np.array([getattr(e, f) for e in entries], dtype=float).reshape(-1, ns)
+
+        hit = (
+            np.array([e.period for e in entries], dtype=np.int64),
+            np.array([bool(e.stable) for e in entries], dtype=np.bool_),
+            off,
+            np.ascontiguousarray(np.concatenate([e.points for e in entries]) if entries
+                                 else np.zeros((0, ns))),
+            np.ascontiguousarray(rows("scale")), np.ascontiguousarray(rows("lo")),
+            np.ascontiguousarray(rows("hi")),
+            np.array([e.radius for e in entries], dtype=float),
+        )  # fmt: skip
+        self._packed = (len(entries), hit)
+        return hit
 
     def match(self, w: np.ndarray, saddles: bool = True) -> int | None:
         """Index of the attractor the window ``w`` ends on, or None (unstable periodic
@@ -232,6 +262,7 @@ class CellEngine:
         self.rtol, self.atol = rtol, atol
         self.ns = 2 * system.n_dof
         self.mirror = mirror_symmetric(self.core)
+        self._compiled = None
         if method == "exact":
             from ..integrate import exact
 
@@ -239,16 +270,22 @@ class CellEngine:
             if self._tables[1]:
                 raise ValueError(self._tables[1])
             self._run = lambda job: exact.run(self.core, job, self._tables)
+            # the chunk loop runs compiled (_kernels.settle_chunks) on the kernel's tables
+            self._compiled = exact.compiled_inputs(self.core, self._job(np.zeros(self.ns), 1),
+                                                   self._tables)  # fmt: skip
         else:
             from ..integrate import rk
 
             self._run = lambda job: rk.run(self.core, job)
 
+    def _job(self, x0, n: int, tangent: bool = False) -> Job:
+        return Job(self.omega, self.omega, self.T, np.ascontiguousarray(x0, dtype=float), 0, n,
+                   0, MAX_EVENTS, 0, CHATTER, tangent, self.rtol, self.atol, 0.0,
+                   max(10**6, 10_000 * n))  # fmt: skip
+
     def chunk(self, x0, n: int, tangent: bool = False):
         """(status, poincare (n, ns), final, jacobians) of n periods from x0 at t = 0."""
-        job = Job(self.omega, self.omega, self.T, np.ascontiguousarray(x0, dtype=float), 0, n,
-                  0, 10_000_000, 0, 10_000, tangent, self.rtol, self.atol, 0.0,
-                  max(10**6, 10_000 * n))  # fmt: skip
+        job = self._job(x0, n, tangent)
         try:
             with np.errstate(all="ignore"):
                 out = self._run(job)
@@ -260,54 +297,94 @@ class CellEngine:
     def settle(self, x0) -> tuple[int, int]:
         """(label, periods integrated) of the start state x0 (label -1: escape / failed).
 
-        An unstable periodic orbit counts as an attractor only for starts on the
-        mirror-invariant subspace of a symmetric system (:func:`on_mirror_subspace`), which
-        the solvers keep exactly; any other start near it is integrated on until it leaves
-        (round-off off the subspace grows there, as the flow's own perturbations would), or
-        labelled with it when it is still there after ``max_periods``.
+        Chunks of periods are integrated, and after each the last Poincare points (the
+        window) are matched with the attractors found so far, then tested for recurrence
+        (a new periodic attractor, confirmed by shooting); every ``transient`` periods a
+        window that matched nothing is classified as it stands. An unstable periodic orbit
+        counts as an attractor only for starts on the mirror-invariant subspace of a
+        symmetric system (:func:`on_mirror_subspace`), which the solvers keep exactly; any
+        other start near it is integrated on until it leaves (round-off off the subspace
+        grows there, as the flow's own perturbations would), or labelled with it when it is
+        still there after ``max_periods``.
         """
-        x = np.asarray(x0, dtype=float)
+        x = np.array(x0, dtype=float)
         sub = self.mirror and on_mirror_subspace(x)
-        window = np.empty((0, self.ns))
-        done, next_try = 0, self.transient
-        while done < self.max_periods:
+        wbuf = np.empty((4 * self.max_period + CLOUD_WINDOW, self.ns))
+        st = np.array([0, 0, self.transient], dtype=np.int64)  # window length, done, next try
+        while st[1] < self.max_periods:
+            code, value = self._chunks(x, wbuf, st, sub)
+            if code == _k.HIT:
+                return value, int(st[1])
+            if code == _k.FAILED_RUN:
+                return FAILED, int(st[1])
+            if code == _k.END:
+                break
+            if code == _k.PERIODIC:
+                label = self._new_periodic(wbuf[st[0] - value : st[0]].copy(), value, sub)
+                if label is not None:
+                    return label, int(st[1])
+                if st[1] < st[2]:
+                    continue
+            # (a motion still converging goes on from the classification run's end)
+            last = st[1] + self.transient >= self.max_periods
+            label, tr = self._new_from_classify(x, sub, last)
+            st[1] += tr.n_periods
+            if label is not None:
+                return label, int(st[1])
+            if not tr.ok:
+                return FAILED, int(st[1])
+            x[:] = tr.final_state
+            w = tr.poincare[-int(st[0]) :]
+            wbuf[: len(w)] = w
+            st[0], st[2] = len(w), st[1] + self.transient
+        # still on an unstable orbit after max_periods (a start within round-off of the
+        # mirror subspace, where the transverse growth starts from 1e-16): its label
+        hit = self.registry.match(np.ascontiguousarray(wbuf[: st[0]]))
+        return (FAILED if hit is None else hit), int(st[1])
+
+    def _chunks(self, x, wbuf, st, sub) -> tuple[int, int]:
+        """Chunks from ``x`` until the window is on an attractor, recurs, fails, is due for
+        classification (``st[2]`` periods) or ``max_periods`` are done (the codes of
+        :func:`~geardyn.basins._kernels.settle_chunks`, which runs this loop compiled for
+        the exact solver; ``x``, ``wbuf`` and ``st`` are updated in place)."""
+        if self._compiled is not None:
+            tabs, sym = self._compiled
+            try:
+                with np.errstate(all="ignore"):
+                    return _k.settle_chunks(
+                        tabs, sym, self.mirror, sub, x, wbuf, st, *self.registry.packed(),
+                        self.max_periods, CHUNK, self.max_period, self.tol, NEW_TOL,
+                        PERIODIC_LIKE, CLOUD_WINDOW, MAX_EVENTS, CHATTER,
+                    )  # fmt: skip
+            except (ZeroDivisionError, OverflowError, FloatingPointError):
+                return _k.FAILED_RUN, 0
+        while st[1] < self.max_periods:
+            done = int(st[1])
             n = min(CHUNK if done else 2 * CHUNK, self.max_periods - done)
             if self.mirror and not sub and on_mirror_subspace(x):
                 # a start off the subspace whose state rounds onto it at a chunk end: the
                 # exact solver would project the restart onto the subspace and keep it there
                 # (a single run from the start would not); one ulp off it is the round-off
                 # the single run carries on with
-                x = x.copy()
                 x[0] = np.nextafter(x[0], np.inf)
-            status, pts, x, _ = self.chunk(x, n)
-            done += len(pts)
+            status, pts, xn, _ = self.chunk(x, n)
+            st[1] = done + len(pts)
+            x[:] = xn
             if status != SUCCESS or not np.all(np.isfinite(x)):
-                return FAILED, done
-            window = np.ascontiguousarray(
-                np.concatenate([window, pts])[-4 * self.max_period - CLOUD_WINDOW:])
+                return _k.FAILED_RUN, 0
+            window = np.concatenate([wbuf[: st[0]], pts])[-len(wbuf) :]
+            wbuf[: len(window)] = window
+            st[0] = len(window)
+            window = np.ascontiguousarray(window)
             hit = self.registry.match(window, saddles=sub)
             if hit is not None:
-                return hit, done
+                return _k.HIT, hit
             n_rec, r = recurrence(window, self.max_period)
             if r <= NEW_TOL:
-                label = self._new_periodic(window[-n_rec:], n_rec, sub)
-                if label is not None:
-                    return label, done
-            if done >= next_try:  # (a motion still converging goes on from the run's end)
-                last = done + self.transient >= self.max_periods
-                label, tr = self._new_from_classify(x, sub, last)
-                done += tr.n_periods
-                if label is not None:
-                    return label, done
-                if not tr.ok:
-                    return FAILED, done
-                x = np.asarray(tr.final_state, dtype=float)
-                window = np.ascontiguousarray(tr.poincare[-len(window):])
-                next_try = done + self.transient
-        # still on an unstable orbit after max_periods (a start within round-off of the
-        # mirror subspace, where the transverse growth starts from 1e-16): its label
-        hit = self.registry.match(window)
-        return (FAILED if hit is None else hit), done
+                return _k.PERIODIC, n_rec
+            if st[1] >= st[2]:
+                return _k.CLASSIFY, 0
+        return _k.END, 0
 
     # -- new attractors ---------------------------------------------------------------------
     def _new_periodic(self, pts: np.ndarray, n: int, saddle_ok: bool) -> int | None:

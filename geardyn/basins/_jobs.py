@@ -22,7 +22,7 @@ from ._engine import FAILED, Entry, Registry
 __all__ = ["CellsJob", "entries_of", "merge"]
 
 #: share of a start's time spent in Python, GIL held (see :attr:`CellsJob.estimate_held_s`)
-HELD_SHARE = 0.8
+HELD_SHARE = 0.15
 
 
 def _sha(doc) -> str:
@@ -46,10 +46,13 @@ class CellsJob:
 
     @property
     def estimate_held_s(self) -> float:
-        """The Python (GIL-held) part of ``estimate_s``: a start costs ~6 chunk calls of
-        ~40 us each besides its kernel time (measured, Fig. 4 at 1.15: 0.28 ms per start on
-        one thread, 0.05 ms of it in the kernel; 200 x 200 on 2 threads 18.8 s, on one
-        11.2 s), so ``workers=None`` keeps a basin on one thread."""
+        """The Python (GIL-held) part of ``estimate_s``. With the exact solver a start's
+        chunk loop runs compiled with the GIL released (one call of
+        :func:`~geardyn.basins._kernels.settle_chunks`, plus Python only for a new
+        attractor); measured, Fig. 4 at 1.15: 0.165 ms per start on one thread, 0.13 ms of
+        it in the kernel; 200 x 200 on one thread 6.6 s, on two 4.2 s (it was 10.0 s and
+        16.0 s with the chunk loop in Python, which kept a basin on one thread). With RK
+        the loop is Python, but a chunk's RK integration is ~25 times its Python part."""
         return HELD_SHARE * self.estimate_s
 
     @property

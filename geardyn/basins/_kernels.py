@@ -3,15 +3,30 @@
 They run after every chunk of every cell: in NumPy the recurrence search alone (up to 32
 candidate periods, a few array temporaries each) cost ~0.15 ms per chunk, more than the
 chunk's integration, so they are plain loops here.
+
+:func:`settle_chunks` runs the chunk loop of :meth:`CellEngine.settle` itself (exact
+solver): integrate a chunk, keep the window, match it against the attractors found so far,
+test its recurrence, until a cell is on an attractor or needs Python (a new attractor to
+confirm by shooting or classify). In Python each chunk cost ~40 us of calls around ~25 us
+of integration (Fig. 4), with the GIL held; here a cell is one call, with the GIL released.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 
+import numpy as np
 from numba import njit
 
-__all__ = ["recurrence", "match_periodic", "match_cloud"]
+from ..integrate.exact import Control, Outputs, kernel
+
+__all__ = ["recurrence", "match_periodic", "match_cloud", "settle_chunks", "HIT", "FAILED_RUN",
+           "PERIODIC", "CLASSIFY", "END"]  # fmt: skip
+
+#: what :func:`settle_chunks` stopped on
+HIT, FAILED_RUN, PERIODIC, CLASSIFY, END = range(5)
 
 
 @njit(cache=True, nogil=True)
@@ -92,3 +107,134 @@ def match_cloud(points, scale, lo, hi, radius, w, L):
         if _nearest(points, scale, w[i])[1] > radius:
             return False
     return True
+
+
+@njit(cache=True, nogil=True)
+def _match(w, e_period, e_stable, e_off, e_pts, e_scale, e_lo, e_hi, e_radius, saddles, tol,
+           new_tol, periodic_like, cloud_window):  # fmt: skip
+    """``Registry.match``: the first attractor the window ends on, or -1 (unstable periodic
+    orbits only with ``saddles``; a converging window matches no cloud)."""
+    like = -1
+    for i in range(e_period.shape[0]):
+        pts = e_pts[e_off[i] : e_off[i + 1]]
+        if e_period[i]:
+            if not saddles and not e_stable[i]:
+                continue
+            if match_periodic(pts, e_scale[i], w, tol):
+                return i
+        else:
+            if like < 0:
+                tail = w[max(0, w.shape[0] - cloud_window) :]
+                like = 1 if recurrence(tail, 5, new_tol)[1] < periodic_like else 0
+            if like == 0 and match_cloud(pts, e_scale[i], e_lo[i], e_hi[i], e_radius[i], w,
+                                         cloud_window):  # fmt: skip
+                return i
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def settle_chunks(tabs, kernel_sym, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
+                  e_pts, e_scale, e_lo, e_hi, e_radius, max_periods, chunk, max_period, tol,
+                  new_tol, periodic_like, cloud_window, max_events, chatter):  # fmt: skip
+    """The chunk loop of ``CellEngine.settle`` (see there), from state ``x`` (updated in
+    place) with the window ``wbuf[:st[0]]``, ``st[1]`` periods done and the next
+    classification at ``st[2]`` periods (updated in place).
+
+    Returns (code, value): (HIT, label); (FAILED_RUN, 0) for a failed or non-finite chunk;
+    (PERIODIC, n) when the window recurs with period n (to refine by shooting);
+    (CLASSIFY, 0) when ``st[2]`` periods are done; (END, 0) at ``max_periods``.
+    """
+    ns = x.shape[0]
+    wmax = wbuf.shape[0]
+    P = np.zeros((2 * chunk, ns))
+    final = np.zeros(ns)
+    counters = np.zeros(5, np.int64)
+    dense = np.zeros((0, ns))
+    ev_t = np.empty(0)
+    ev_i = np.empty((0, 3), np.int64)
+    jac = np.zeros((0, ns, ns))
+    while st[1] < max_periods:
+        done = st[1]
+        n = min(chunk if done else 2 * chunk, max_periods - done)
+        on_sub = ns == 6 and x[0] == -x[1] and x[3] == -x[4]
+        if mirror and not sub and on_sub:
+            # (see CellEngine.settle: a restart that rounds onto the invariant subspace)
+            x[0] = np.nextafter(x[0], np.inf)
+            on_sub = x[0] == -x[1] and x[3] == -x[4]
+        ctl = Control(n_transient=0, n_periods=n, n_dense=0, max_events=max_events,
+                      chatter=chatter, tangent=False, mirror=kernel_sym and on_sub)  # fmt: skip
+        Pn = P[:n]
+        Pn[:, :] = 0.0
+        final[:] = 0.0
+        counters[:] = 0
+        out = Outputs(poincare=Pn, dense=dense, final=final, ev_t=ev_t, ev_i=ev_i,
+                      counters=counters, jac=jac)  # fmt: skip
+        status, k, _ = kernel(tabs, ctl, out, x)
+        st[1] = done + k
+        ok = status == 0
+        for j in range(ns):
+            x[j] = final[j]
+            if not math.isfinite(final[j]):
+                ok = False
+        if not ok:
+            return FAILED_RUN, 0
+        # window: the last wmax Poincare points
+        wl = st[0]
+        if k >= wmax:
+            wbuf[:, :] = Pn[k - wmax : k]
+            wl = wmax
+        else:
+            drop = max(0, wl + k - wmax)
+            if drop:
+                wbuf[: wl - drop] = wbuf[drop:wl].copy()
+                wl -= drop
+            wbuf[wl : wl + k] = Pn[:k]
+            wl += k
+        st[0] = wl
+        w = wbuf[:wl]
+        hit = _match(w, e_period, e_stable, e_off, e_pts, e_scale, e_lo, e_hi, e_radius, sub,
+                     tol, new_tol, periodic_like, cloud_window)  # fmt: skip
+        if hit >= 0:
+            return HIT, hit
+        n_rec, r = recurrence(w, max_period, new_tol)
+        if r <= new_tol:
+            return PERIODIC, n_rec
+        if st[1] >= st[2]:
+            return CLASSIFY, 0
+    return END, 0
+
+
+def _guard_cache(dispatcher, modules) -> None:
+    """Flush ``dispatcher``'s on-disk cache when the source of a module it calls into has
+    changed: Numba invalidates a cached function only when its own file changes, and
+    :func:`settle_chunks` compiles the exact kernel of another file into itself."""
+    try:
+        path = dispatcher._cache._cache_path
+    except AttributeError:  # (no cache, or another Numba layout): nothing to guard
+        return
+    digest = hashlib.sha256()
+    for m in modules:
+        with open(m.__file__, "rb") as f:
+            digest.update(f.read())
+    stamp = os.path.join(path, f"{dispatcher.__name__}.deps")
+    try:
+        with open(stamp) as f:
+            if f.read() == digest.hexdigest():
+                return
+    except OSError:
+        pass
+    try:
+        dispatcher._cache.flush()
+        with open(stamp, "w") as f:
+            f.write(digest.hexdigest())
+    except (OSError, AttributeError):
+        pass
+
+
+def _dependencies():
+    from ..integrate import exact
+
+    return (exact,)
+
+
+_guard_cache(settle_chunks, _dependencies())

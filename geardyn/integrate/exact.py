@@ -79,7 +79,7 @@ from ._common import (
 )
 from ._tables import exp_table, forced_amplitudes, period_tables, phasor_table
 
-__all__ = ["run", "applicable", "regimes"]
+__all__ = ["run", "applicable", "regimes", "compiled_inputs", "kernel", "Control", "Outputs"]
 
 _COND_LIMIT = 1e8  # eigenbasis condition number above which the closed form is refused
 _SUBDIVISION = 16  # sub-intervals per fastest period
@@ -435,6 +435,19 @@ def _stiffness_schedule(core: CoreArrays, job: Job) -> dict:
     return dict(kt_rect=True, kt_cr1=float(core.kt_cr) - 1.0,
                 kt_c=2.0 * math.pi / job.omega_h, kt_rho=float(rho),
                 kt_u0=u0 if u0 < 1.0 else 0.0)  # fmt: skip
+
+
+def compiled_inputs(core: CoreArrays, job: Job, tables) -> tuple:
+    """(per-period tables, mirror symmetric) for a caller that runs the compiled kernel from
+    its own compiled loop (the basin engine's early-stop driver) as
+    ``kernel(tables, Control(...), Outputs(...), x0) -> (status, periods done, events
+    logged)``, with the fields :func:`run` fills. ``Control.mirror`` is the second value and
+    a start on the invariant subspace y_g1 = -y_g2 (see :func:`_mirror_invariant`)."""
+    tab, problem = tables
+    if problem:
+        raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
+    sym = bool(core.n == 3 and _mirror_invariant(core, np.zeros(6)))
+    return _kernel_tables(core, job, tab), sym
 
 
 def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
@@ -1838,3 +1851,7 @@ def _root_rate(r, m, i, lo, hi, v0, t0, tau_s, Mt, VW, Z, om_h, psi_h, om_T, psi
             return tn
         t = tn
     return t
+
+
+#: the compiled kernel and its argument types, for compiled callers (see compiled_inputs)
+kernel, Control, Outputs = _kernel, _Control, _Out

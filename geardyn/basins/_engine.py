@@ -348,9 +348,11 @@ class CellEngine:
         :func:`~geardyn.basins._kernels.settle_chunks`, which runs this loop compiled for
         the exact solver; ``x``, ``wbuf`` and ``st`` are updated in place)."""
         if self._compiled is not None:
+            from ..integrate.simulate import compile_notice
+
             tabs, sym = self._compiled
             try:
-                with np.errstate(all="ignore"):
+                with np.errstate(all="ignore"), compile_notice("basin"):
                     return _k.settle_chunks(
                         tabs, sym, self.mirror, sub, x, wbuf, st, *self.registry.packed(),
                         self.max_periods, CHUNK, self.max_period, self.tol, NEW_TOL,

@@ -144,6 +144,16 @@ def test_valid_tiny_study_and_physical_system():
     assert phys.system.bh == 1.0 and phys.system.kappa11 == pytest.approx(1.25)
 
 
+def test_solver_settle_reaches_the_points_and_the_fingerprint():
+    """`[solver] settle` is the sweep option of that name: points still converging after the
+    transient run on, and the study fingerprint tells the two studies apart."""
+    fixed, settled = parse_study(_doc()), parse_study(_doc(solver__settle=400))
+    assert fixed.settings.settle == 0 and settled.settings.settle == 400
+    assert fixed.fingerprint() != settled.fingerprint()
+    with pytest.raises(StudyFileError, match=r"solver\.settle"):
+        parse_study(_doc(solver__settle=-1))
+
+
 def test_missing_and_broken_files(tmp_path):
     with pytest.raises(StudyFileError, match="does not exist"):
         load_study(tmp_path / "none.toml")

@@ -297,7 +297,10 @@ _TABLES = (
         Key("max_events", "integer", "most contact switches per point", Settings.max_events,
             allowed=_cap("max_events", 1)),
         Key("chatter", "integer", "most switches in one forcing period before CHATTER",
-            Settings.chatter, allowed=_cap("chatter", 1)))),
+            Settings.chatter, allowed=_cap("chatter", 1)),
+        Key("settle", "integer", "adaptive settling: up to this many periods more per point "
+            "while its window is still converging (0: the fixed transient)", Settings.settle,
+            allowed=_cap("settle", 0)))),
     Table("run", "Where the tasks run (geardyn run --workers/--scheduler override these).", (
         Key("workers", "integer", "worker threads; default: every core where a pool gains",
             None, allowed=">= 1"),

@@ -497,6 +497,10 @@ def test_page_and_static_files_are_served_offline(client):
     assert client.get("/static/style.css").status_code == 200
     api = client.get("/api").json()
     assert any("/api/sweep" in r for r in api["routes"])
+    # a description that wraps in the route table arrives whole, one line per route
+    (sim,) = [r for r in api["routes"] if r.startswith("POST /api/simulate")]
+    assert sim.endswith("spectrum, regime (?format=nc|csv: file)")
+    assert len(api["routes"]) == 13
 
 
 def test_no_file_system_path_reaches_outside_the_static_folder(client):

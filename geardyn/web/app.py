@@ -195,6 +195,20 @@ class _TokenGuard:
         return await self.app(scope, receive, send_cookie)
 
 
+def _routes() -> list[str]:
+    """The route table of this module's docstring, one line per route (a description that
+    wraps onto indented lines is joined to its route)."""
+    doc = (__doc__ or "").split("Routes")[1].split("Security")[0]
+    rows: list[str] = []
+    for ln in doc.splitlines():
+        text = " ".join(ln.replace("``", "").split())
+        if ln.startswith("``"):
+            rows.append(text)
+        elif rows and text and ln.startswith(" ") and not set(text) <= {"="}:
+            rows[-1] += " " + text
+    return rows
+
+
 def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: int = 2,
                max_jobs: int = 2, max_pending: int = 8, abandon_s: float = 60.0,
                warmup: bool = True) -> Starlette:
@@ -257,10 +271,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         return FileResponse(p, media_type="text/javascript")
 
     async def api_index(request):
-        doc = (__doc__ or "").split("Routes")[1].split("Security")[0]
-        rows = [" ".join(ln.replace("``", "").split()) for ln in doc.splitlines()
-                if ln.startswith("``")]
-        return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": rows,
+        return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": _routes(),
                              "caps": api.CAPS})  # fmt: skip
 
     async def presets(request):

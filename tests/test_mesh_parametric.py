@@ -103,8 +103,9 @@ def test_dataset_chart_and_validation(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    ax = r.plot()
-    assert ax.get_xlabel()
+    fig = r.plot()  # a Figure made without pyplot, as every plot of geardyn
+    assert type(fig).__name__ == "Figure" and fig.axes[0].get_xlabel() == r"$\Omega_h$"
+    assert r.plot(ax=fig.axes[0]) is fig
     cr = gd.parametric_stability(s, [2.0], [1.2, 1.5, 1.8], parameter="contact_ratio")
     assert cr.multipliers.shape == (1, 3, 2)
     with pytest.raises(ParameterError, match="needs a `mesh_stiffness`"):

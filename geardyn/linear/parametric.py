@@ -143,11 +143,13 @@ class ParametricStability:
     def plot(self, ax=None, resonances: int = 2):
         """Chart of the instability regions over (Omega_h, parameter), with the principal
         (2 omega_r / j) and combination ((omega_r + omega_s) / j) resonance frequencies
-        marked for j = 1..``resonances``. Returns the matplotlib Axes."""
-        import matplotlib.pyplot as plt
-
+        marked for j = 1..``resonances``. Returns the matplotlib Figure (a new one, made
+        without pyplot, unless ``ax`` is given: then that axes' figure), as every ``plot``
+        of geardyn."""
         if ax is None:
-            _, ax = plt.subplots(figsize=(6.4, 4.2))
+            from matplotlib.figure import Figure
+
+            ax = Figure(figsize=(6.4, 4.2), layout="constrained").add_subplot()
         z = np.log10(np.maximum(self.spectral_radius, 1.0 + 1e-16)).T
         mesh = ax.pcolormesh(self.omega, self.values, z, shading="auto", cmap="magma_r")
         ax.contour(self.omega, self.values, self.unstable.T.astype(float), levels=[0.5],
@@ -168,7 +170,7 @@ class ParametricStability:
         ax.set_ylabel(what, fontsize=8)
         ax.set_title("Parametric instability of the clearance-free system "
                      "(beyond the paper)", fontsize=9)  # fmt: skip
-        return ax
+        return ax.figure
 
     def __repr__(self):
         return (f"ParametricStability({self.system}, {self.settings['form']} {self.parameter}, "

@@ -99,6 +99,9 @@ def test_unknown_preset_is_a_one_line_error():
     (("bearing-curves", "-n", "0.5"), "`exponent` must be >= 1"),
     (("bearing-curves", "--out", "x/y/z/fig.png"), "does not exist"),
     (("bearing-curves", "--out", "fig.nosuchformat"), "not supported"),
+    # refused before the simulation (a --plot of an unknown format failed after it)
+    (("simulate", "fig17", "--omega", "1.4", "--plot", "f.txt"), "must end in .png, .pdf"),
+    (("simulate", "fig17", "--omega", "1.4", "--out", "f.png"), "--out: must end in .nc"),
 ])  # fmt: skip
 def test_user_mistakes_are_one_line_errors(args, fragment, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

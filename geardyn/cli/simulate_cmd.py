@@ -9,8 +9,6 @@ the attributes).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from .._io import write_netcdf
@@ -18,7 +16,7 @@ from ..analysis import classify, measures
 from ..integrate import simulate
 from ..study._dataset import trajectory_dataset
 from ..study.storage import replace_file
-from ._common import check_output_file, dump_json, set_option, system_from
+from ._common import check_outputs, dump_json, set_option, system_from
 
 __all__ = ["simulate_cmd", "trajectory_dataset"]
 
@@ -81,12 +79,7 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
     """
     if dense < 4:
         raise click.UsageError(f"--dense must be >= 4 samples per period (got {dense}).")
-    for path, field in ((plot_path, "--plot"), (out_path, "--out")):
-        if path is not None:
-            check_output_file(path, field, overwrite)
-    if plot_path is not None and out_path is not None and \
-            Path(plot_path).resolve() == Path(out_path).resolve():  # fmt: skip
-        raise click.UsageError("--plot and --out name the same file.")
+    check_outputs(out_path, plot_path, overwrite)  # (as every command: before any work)
     system = system_from(preset_name, assignments)
     traj = simulate(system, omega, periods=periods, transient=transient, method=method,
                     save=dense, tangent=tangent)  # fmt: skip

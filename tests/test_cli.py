@@ -99,6 +99,9 @@ def test_unknown_preset_is_a_one_line_error():
     (("bearing-curves", "-n", "0.5"), "`exponent` must be >= 1"),
     (("bearing-curves", "--out", "x/y/z/fig.png"), "does not exist"),
     (("bearing-curves", "--out", "fig.nosuchformat"), "not supported"),
+    (("modes", "fig17", "--set", "mesh_stiffness=rect:1"), "`mesh_stiffness` must be rectangul"),
+    (("modes", "fig17", "--set", "contact_ratio=1.5"), "the system has no `mesh_stiffness`"),
+    (("modes", "mesh-3dof-rectangular", "--set", "contact_ratio=2.5"), "must be in (1, 2)"),
     # refused before the simulation (a --plot of an unknown format failed after it)
     (("simulate", "fig17", "--omega", "1.4", "--plot", "f.txt"), "must end in .png, .pdf"),
     (("simulate", "fig17", "--omega", "1.4", "--out", "f.png"), "--out: must end in .nc"),
@@ -106,6 +109,22 @@ def test_unknown_preset_is_a_one_line_error():
 def test_user_mistakes_are_one_line_errors(args, fragment, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _assert_one_line_error(_run(*args), fragment)
+
+
+def test_set_takes_derived_names_and_a_mesh_stiffness():
+    from geardyn.cli._common import system_from
+
+    s = system_from("fig17", ["mesh_stiffness=rectangular:1.6:0.2:0.25", "k_hat=5"])
+    assert s.mesh_stiffness == geardyn.MeshStiffness.rectangular(1.6, 0.2, 0.25)
+    assert s.kappa11 == 5 * s.kappa13 and s.kappa22 == 5 * s.kappa23
+    s = system_from("mesh-3dof-rectangular", ["stiffness_amplitude=0.3", "contact_ratio=1.4"])
+    assert (s.mesh_stiffness.amplitude, s.mesh_stiffness.contact_ratio) == (0.3, 1.4)
+    assert system_from("mesh-3dof-rectangular", ["mesh_stiffness=none"]).mesh_stiffness is None
+    f = system_from("fig17", ["mesh_stiffness=fourier:0.1,0.02", "Fah2=0.01"])
+    assert list(f.mesh_stiffness.amplitudes) == [0.1, 0.02] and f.multi_harmonic
+    r = _run("simulate", "fig17", "--omega", "1.3", "--periods", "16", "--transient", "40",
+             "--set", "mesh_stiffness=rectangular:1.6:0.2")  # fmt: skip
+    assert r.exit_code == 0 and "exact solver" in r.stdout, r.output
 
 
 def test_help_of_every_command():

@@ -17,9 +17,13 @@ __all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment",
            "set_option", "system_from"]  # fmt: skip
 
 SET_HELP = (
-    "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. --set Fm=0.2 "
-    "--set bearing=roller --set clamp=y_g1. Names are those of GearRotorSystem "
-    "(kappa11 ... zeta33, Fm, Fah, FaT, Fb1, Fb2, bh, bb1, bb2, bearing, clamp, phi_h, phi_T)."
+    "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. "
+    "--set Fm=0.2 --set bearing=roller --set clamp=y_g1. Names are those of GearRotorSystem "
+    "(kappa11 ... zeta33, Fm, Fah, FaT, Fb1, Fb2, bh, bb1, bb2, bearing, clamp, phi_h, phi_T) "
+    "and the derived names of study files (k_hat, bb, Fah_ratio, Fah2, Fah3, "
+    "stiffness_amplitude, contact_ratio, stiffness_phase: applied after the others, in "
+    "order); a time-varying mesh stiffness is --set mesh_stiffness=rectangular:CR:A[:PHASE], "
+    "fourier:A1[,A2...] or none."
 )
 
 
@@ -84,16 +88,53 @@ def parse_assignment(text: str) -> tuple[str, object]:
         return name, tuple(c.strip() for c in raw.split(",") if c.strip())
     if name in ("bearing", "name", "description", "statement"):
         return name, raw
+    if name == "mesh_stiffness":
+        return name, _mesh_stiffness(raw)
     try:
         return name, float(raw)
     except ValueError:
         raise ParameterError(f"`{name}` must be a number (got {raw!r} in --set).") from None
 
 
+_STIFFNESS_FORMS = ("rectangular:CR:A[:PHASE]", "fourier:A1[,A2...]", "none")
+
+
+def _mesh_stiffness(raw: str):
+    """``--set mesh_stiffness=`` text -> a MeshStiffness (or None for ``none``)."""
+    from ..model.stiffness import MeshStiffness
+
+    kind, _, rest = raw.partition(":")
+    kind = kind.strip().lower()
+    if kind == "none" and not rest:
+        return None
+    try:
+        if kind == "rectangular":
+            args = [float(v) for v in rest.split(":")]
+            if len(args) in (2, 3):
+                return MeshStiffness.rectangular(*args)
+        elif kind == "fourier" and rest:
+            return MeshStiffness.fourier([float(v) for v in rest.split(",")])
+    except ValueError:
+        pass  # (a number that does not parse: the form message below)
+    raise ParameterError(f"`mesh_stiffness` must be {', '.join(_STIFFNESS_FORMS)} "
+                         f"(got {raw!r} in --set).")  # fmt: skip
+
+
 def system_from(name: str, assignments=()):
-    """The preset ``name`` with the ``--set`` changes applied (validated)."""
-    changes = dict(parse_assignment(a) for a in assignments)
-    return preset(name, **changes)
+    """The preset ``name`` with the ``--set`` changes applied in order (validated); a derived
+    name of the study files (``k_hat``, ``stiffness_amplitude``, ...) changes the fields it
+    stands for, from the system as it is at that point."""
+    from ..study.params import DERIVED
+
+    changes = [parse_assignment(a) for a in assignments]
+    plain = {k: v for k, v in changes if k not in DERIVED}
+    system = preset(name, **{k: v for k, v in plain.items() if k != "mesh_stiffness"})
+    for k, v in changes:
+        if k in DERIVED:
+            system = system.replace(**DERIVED[k][0](system, v))
+        elif k == "mesh_stiffness":
+            system = system.replace(mesh_stiffness=v)
+    return system
 
 
 def _clean(obj):

@@ -23,6 +23,16 @@ from numba import njit
 __all__ = ["forced_amplitudes", "exp_table", "phasor_table", "period_tables", "chain",
            "sample_times"]
 
+# rows of the modal table Mt[r, q, k] and the bounds Bt[r, q, i] the exact kernel reads (their
+# meaning is documented in .exact): per mode k, lambda, the constant of the particular
+# solution, the sinusoid amplitudes b+-h, b+-T and the zero-mode flag; per element i, the
+# physical amplitudes of the particular solution in u_i, u_i', u_i'' for Omega_h and Omega_T
+_LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
+_NMT = 13  # then 5 rows per TE harmonic x beyond the first, at _NMT + 5 x + offset:
+_XBP, _XBM, _XPU, _XPV, _XPA = range(5)  # modal b+-, physical u_i, u_i', u_i''
+_B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8  # Bt: zero-mode ramp of u_i, constant and ramp of u_i',
+#                                          then |V lambda^2| per mode
+
 
 @njit(cache=True, nogil=True)
 def forced_amplitudes(W, lam, valid, g, w, resonance):
@@ -95,16 +105,12 @@ def _row(V, r, i, b):
 
 @njit(cache=True, nogil=True)
 def period_tables(lam, V, cm, zero, valid, bph, bmh, bpT, bmT, bpx, bmx, wx, omega_h,
-                  omega_T, n, n_mt, n_bt, b_ru, b_cv, b_rv, b_vl):  # fmt: skip
-    """The per-frequency modal table Mt and bounds Bt of the exact kernel (see .exact).
-
-    ``n_mt`` rows of Mt (13 + 5 per extra TE harmonic), ``n_bt`` rows of Bt, and the row
-    numbers of Bt's ramp / constant / |hom| blocks, as the kernel names them.
-    """
+                  omega_T, n):  # fmt: skip
+    """The per-frequency modal table Mt and bounds Bt of the exact kernel (rows above)."""
     R, ns = lam.shape
     Lx = wx.shape[0]
-    Mt = np.zeros((R, n_mt, ns), np.complex128)
-    Bt = np.zeros((R, n_bt, n))
+    Mt = np.zeros((R, _NMT + 5 * Lx, ns), np.complex128)
+    Bt = np.zeros((R, _B_VL + ns, n))
     pc = np.zeros(ns, np.complex128)
     nz = np.zeros(ns, np.complex128)  # pc where not a zero mode
     zr = np.zeros(ns, np.complex128)  # pc where a zero mode
@@ -132,32 +138,32 @@ def period_tables(lam, V, cm, zero, valid, bph, bmh, bpT, bmT, bpx, bmx, wx, ome
             for x in range(Lx):
                 a = a + abs(bpx[x, r, k]) + abs(bmx[x, r, k])
             amp[k] = a
-            Mt[r, 0, k] = lk
-            Mt[r, 1, k] = pc[k]
-            Mt[r, 2, k] = bph[r, k]
-            Mt[r, 3, k] = bmh[r, k]
-            Mt[r, 4, k] = bpT[r, k]
-            Mt[r, 5, k] = bmT[r, k]
-            Mt[r, 6, k] = 1.0 if zero[r, k] else 0.0
+            Mt[r, _LAM, k] = lk
+            Mt[r, _CM, k] = pc[k]
+            Mt[r, _BPH, k] = bph[r, k]
+            Mt[r, _BMH, k] = bmh[r, k]
+            Mt[r, _BPT, k] = bpT[r, k]
+            Mt[r, _BMT, k] = bmT[r, k]
+            Mt[r, _ZERO, k] = 1.0 if zero[r, k] else 0.0
         for i in range(n):
             # physical rows of the particular solution: u_i (row i), u_i' (row n + i)
             ph = _row(V, r, i, bph[r]) + _row(V, r, i, bmh[r]).conjugate()
             vh = _row(V, r, n + i, bph[r]) + _row(V, r, n + i, bmh[r]).conjugate()
             pt = _row(V, r, i, bpT[r]) + _row(V, r, i, bmT[r]).conjugate()
             vt = _row(V, r, n + i, bpT[r]) + _row(V, r, n + i, bmT[r]).conjugate()
-            Mt[r, 7, i] = ph
-            Mt[r, 8, i] = vh
-            Mt[r, 9, i] = 1j * omega_h * vh
-            Mt[r, 10, i] = pt
-            Mt[r, 11, i] = vt
-            Mt[r, 12, i] = 1j * omega_T * vt
+            Mt[r, _PUH, i] = ph
+            Mt[r, _PVH, i] = vh
+            Mt[r, _PAH, i] = 1j * omega_h * vh
+            Mt[r, _PUT, i] = pt
+            Mt[r, _PVT, i] = vt
+            Mt[r, _PAT, i] = 1j * omega_T * vt
             forced = omega_h**2 * abs(vh) + omega_T**2 * abs(vt)
             for x in range(Lx):
                 px = _row(V, r, i, bpx[x, r]) + _row(V, r, i, bmx[x, r]).conjugate()
                 vx = _row(V, r, n + i, bpx[x, r]) + _row(V, r, n + i, bmx[x, r]).conjugate()
-                Mt[r, 13 + 5 * x + 2, i] = px
-                Mt[r, 13 + 5 * x + 3, i] = vx
-                Mt[r, 13 + 5 * x + 4, i] = 1j * wx[x] * vx
+                Mt[r, _NMT + 5 * x + _XPU, i] = px
+                Mt[r, _NMT + 5 * x + _XPV, i] = vx
+                Mt[r, _NMT + 5 * x + _XPA, i] = 1j * wx[x] * vx
                 forced += wx[x] ** 2 * abs(vx)
             b1 = 0.0
             for k in range(ns):
@@ -167,16 +173,16 @@ def period_tables(lam, V, cm, zero, valid, bph, bmh, bpT, bmT, bpx, bmx, wx, ome
             Bt[r, 2, i] = 1.0 if decaying and not stuck else 0.0
             Bt[r, 3, i] = 1.0 if decaying else 0.0
             Bt[r, 4, i] = forced
-            Bt[r, b_ru, i] = _row(V, r, i, zr).real
-            Bt[r, b_cv, i] = _row(V, r, n + i, nz).real
-            Bt[r, b_rv, i] = _row(V, r, n + i, zr).real
+            Bt[r, _B_RU, i] = _row(V, r, i, zr).real
+            Bt[r, _B_CV, i] = _row(V, r, n + i, nz).real
+            Bt[r, _B_RV, i] = _row(V, r, n + i, zr).real
             for k in range(ns):
                 lk = lam[r, k]
-                Bt[r, b_vl + k, i] = abs(V[r, n + i, k] * (lk * lk))
+                Bt[r, _B_VL + k, i] = abs(V[r, n + i, k] * (lk * lk))
         for x in range(Lx):
             for k in range(ns):
-                Mt[r, 13 + 5 * x, k] = bpx[x, r, k]
-                Mt[r, 13 + 5 * x + 1, k] = bmx[x, r, k]
+                Mt[r, _NMT + 5 * x + _XBP, k] = bpx[x, r, k]
+                Mt[r, _NMT + 5 * x + _XBM, k] = bmx[x, r, k]
     return Mt, Bt
 
 

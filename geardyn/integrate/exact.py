@@ -77,7 +77,35 @@ from ._common import (
     Job,
     KernelOutput,
 )
-from ._tables import exp_table, forced_amplitudes, period_tables, phasor_table
+from ._tables import (
+    _B_CV,
+    _B_RU,
+    _B_RV,
+    _B_VL,
+    _BMH,
+    _BMT,
+    _BPH,
+    _BPT,
+    _CM,
+    _LAM,
+    _NMT,
+    _PAH,
+    _PAT,
+    _PUH,
+    _PUT,
+    _PVH,
+    _PVT,
+    _XBM,
+    _XBP,
+    _XPA,
+    _XPU,
+    _XPV,
+    _ZERO,
+    exp_table,
+    forced_amplitudes,
+    period_tables,
+    phasor_table,
+)
 
 __all__ = ["run", "applicable", "regimes", "compiled_inputs", "kernel", "Control", "Outputs"]
 
@@ -394,7 +422,6 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
     Mt, Bt = period_tables(
         lam, tab["V"], tab["cm"], zero, valid, tab["bph"], tab["bmh"], tab["bpT"],
         tab["bmT"], tab["bpx"], tab["bmx"], wx, float(job.omega_h), float(job.omega_T), n,
-        _NMT + 5 * Lx, _B_VL + 2 * n, _B_RU, _B_CV, _B_RV, _B_VL,
     )  # fmt: skip
     G = np.concatenate([np.stack([tab["gh"], tab["gT"]]), tab["gx"]])
     # Taylor expansions of the closed form over |s| <= 1e-3 / wjet are exact to round-off
@@ -518,12 +545,9 @@ def run(core: CoreArrays, job: Job, tables=None) -> KernelOutput:
 #                grid skip applies), 4 the hom-free part of that bound, _B_RU the zero-mode
 #                ramp rate of u_i, _B_CV, _B_RV the constant and ramp rate of u_i', and
 #                _B_VL + k the factor of |hom_k| in the |u'''| bound.
-_LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)
-# rows of TE harmonic x (the (x + 2)-th, issue 15) at _NMT + 5 x + offset: modal b+-, and the
-# physical amplitudes in u_i, u_i', u_i''
-_NMT = 13
-_XBP, _XBM, _XPU, _XPV, _XPA = range(5)
-_B_RU, _B_CV, _B_RV, _B_VL = 5, 6, 7, 8
+# (the row numbers are defined with the compiled builders of these tables, ._tables: rows
+# of TE harmonic x, the (x + 2)-th, issue 15, at _NMT + 5 x + offset: modal b+-, and the
+# physical amplitudes in u_i, u_i', u_i'')
 _ETA, _HOM, _HOMG, _EROOT, _EHIT, _JET = range(6)
 _EPH = _JET + 5  # excitation phasors Eh, ET at the jet's time (entries 0, 1)
 _EXPK = _EPH + 1  # exp(lambda_k d) of the tangent propagator

@@ -19,7 +19,7 @@ from numba import njit
 
 __all__ = ["line_stats", "greedy_clusters", "first_period", "signal_stats", "regime_spans",
            "column_ranges", "hann", "twiddles", "scales", "hann_detrend", "line_pass",
-           "select_columns", "distortion_of", "regime_table", "measure_stats"]
+           "select_columns", "distortion_of", "regime_table", "measure_stats", "recurrence_min"]
 
 
 @njit(cache=True, nogil=True)

@@ -126,8 +126,9 @@ def _physical(data):
         kw[name] = data.draw(anything(st.floats(1e-6, 1e9)))
     s = expect(lambda: GearRotorSystem.from_physical(**kw), (*kw, "b_c", "k_b1",
                                                               *DIMENSIONLESS_PARAMETERS))
-    if s is not None:
-        assert all(math.isfinite(getattr(s, k)) for k in DIMENSIONLESS_PARAMETERS)
+    if s is not None:  # (a sequence e_amp gives a multi-harmonic Fah, issue 15)
+        assert all(math.isfinite(v) for k in DIMENSIONLESS_PARAMETERS
+                   for v in np.ravel(getattr(s, k)))  # fmt: skip
 
 
 test_constructors = tier(200)(_constructors)

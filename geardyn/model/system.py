@@ -386,6 +386,12 @@ class GearRotorSystem:
             b_c = check_positive("b_c", b_c)
             F_mean = 2.0 * check_finite("T_mean", T_mean) / d1  # eq. (1f)
             F_alt = m_c1 * d1 * check_nonneg("T_alt", T_alt) / (2.0 * I1)  # eq. (1g), see Notes
+            for force, what in ((F_mean, "`T_mean` over `d_g1` (2 T_mean / d_g1, the mean "
+                                 "mesh force)"), (F_alt, "`T_alt` with `d_g1` and `I_g1` "
+                                 "(m_c1 d_g1 T_alt / 2 I_g1, the torque excitation)")):
+                if not math.isfinite(force):
+                    raise ParameterError(f"{what} overflows a float (got {force}); check the "
+                                         "units and magnitudes of these SI quantities.")
             u = b_c * w_n**2
             scale = PhysicalScale(
                 b_c=b_c, k_h=k_h, omega_n=w_n, m_c1=m_c1, m_g1=m1, m_g2=m2, k_b1=k_b1, k_b2=k_b2,

@@ -14,7 +14,7 @@ from .._validate import ParameterError
 from ..model.presets import preset
 
 __all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment",
-           "set_option", "system_from"]  # fmt: skip
+           "set_option", "system_from", "write_dataset", "write_figure"]  # fmt: skip
 
 SET_HELP = (
     "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. "
@@ -180,3 +180,23 @@ def check_output_file(path, field: str, overwrite: bool = False) -> Path:
         raise OutputLocationError(f"`{field}` = {text!r} exists; pass --overwrite to replace "
                                   "it, or choose another name.")  # fmt: skip
     return p
+
+
+def write_dataset(path, make, label: str = "netcdf") -> None:
+    """Write the dataset ``make()`` to ``path`` (checked by :func:`check_outputs`) as NetCDF-4,
+    replacing it whole (never a partial file), and say so on stderr as ``label: path``."""
+    from .._io import write_netcdf
+    from ..study.storage import replace_file
+
+    ds = make()
+    replace_file(path, lambda tmp: write_netcdf(ds, tmp))
+    click.echo(f"{label}: {path}", err=True)
+
+
+def write_figure(path, make) -> None:
+    """Save the figure ``make()`` to ``path`` (format by extension, 120 dpi), whole."""
+    from ..study.storage import replace_file
+
+    fig = make()
+    replace_file(path, lambda tmp: fig.savefig(tmp, dpi=120))
+    click.echo(f"figure: {path}", err=True)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import click
 
-from ..study.storage import replace_file
 from ._common import (
     check_outputs,
     dump_json,
@@ -20,6 +19,8 @@ from ._common import (
     set_option,
     system_from,
     workers_option,
+    write_dataset,
+    write_figure,
 )
 
 __all__ = ["basins_cmd", "parse_axis"]
@@ -105,15 +106,9 @@ def basins_cmd(preset_name, omega, x_text, y_text, fixes, transient, max_periods
             click.echo(f"  escape / failed: {100 * failed:.1f} %")
         click.echo(f"basin entropy {sb:.4f}, boundary basin entropy {sbb:.4f}")
     if out_path:
-        from .._io import write_netcdf
-
-        ds = b.to_xarray()
-        replace_file(out_path, lambda tmp: write_netcdf(ds, tmp))
-        click.echo(f"netcdf: {out_path}", err=True)
+        write_dataset(out_path, b.to_xarray)
     if plot_path:
-        fig = b.plot()
-        replace_file(plot_path, lambda tmp: fig.savefig(tmp, dpi=120))
-        click.echo(f"figure: {plot_path}", err=True)
+        write_figure(plot_path, b.plot)
     failed = int((b.labels == -1).sum())
     if failed:  # as every study: done, but some starts did not reach an attractor
         click.echo(f"{failed} start(s) escaped or failed (label -1)", err=True)

@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import click
 
-from .._io import write_netcdf
 from ..analysis import classify, measures
 from ..integrate import simulate
 from ..study._dataset import trajectory_dataset
-from ..study.storage import replace_file
-from ._common import check_outputs, dump_json, set_option, system_from
+from ._common import (
+    check_outputs,
+    dump_json,
+    set_option,
+    system_from,
+    write_dataset,
+    write_figure,
+)
 
 __all__ = ["simulate_cmd", "trajectory_dataset"]
 
@@ -99,10 +104,6 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
     if plot_path:
         from ..plot.trajectory import plot_trajectory
 
-        fig = plot_trajectory(traj, steady)
-        replace_file(plot_path, lambda tmp: fig.savefig(tmp, dpi=120))
-        click.echo(f"figure: {plot_path}", err=True)
+        write_figure(plot_path, lambda: plot_trajectory(traj, steady))
     if out_path:
-        ds = trajectory_dataset(traj, steady, meas)
-        replace_file(out_path, lambda tmp: write_netcdf(ds, tmp))
-        click.echo(f"trajectory: {out_path}", err=True)
+        write_dataset(out_path, lambda: trajectory_dataset(traj, steady, meas), "trajectory")

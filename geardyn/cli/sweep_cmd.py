@@ -13,8 +13,15 @@ import click
 import numpy as np
 
 from ..analysis import MEASURE_NAMES
-from ..study.storage import replace_file
-from ._common import check_outputs, output_options, set_option, system_from, workers_option
+from ._common import (
+    check_outputs,
+    output_options,
+    set_option,
+    system_from,
+    workers_option,
+    write_dataset,
+    write_figure,
+)
 
 __all__ = ["sweep_cmd", "parse_range"]
 
@@ -97,17 +104,11 @@ def sweep_cmd(preset_name, omega_text, direction, warm, transient, periods, meth
     for j in jumps:
         click.echo(f"  {j}")
     if out_path:
-        from .._io import write_netcdf
-
-        ds = sw.to_xarray()
-        replace_file(out_path, lambda tmp: write_netcdf(ds, tmp))
-        click.echo(f"netcdf: {out_path}", err=True)
+        write_dataset(out_path, sw.to_xarray)
     if plot_path:
         from ..plot.response import plot_response
 
-        fig = plot_response(sw, measure)
-        replace_file(plot_path, lambda tmp: fig.savefig(tmp, dpi=120))
-        click.echo(f"figure: {plot_path}", err=True)
+        write_figure(plot_path, lambda: plot_response(sw, measure))
     failed = int((~sw.ok).sum())
     if failed:
         click.echo(f"{failed} point(s) failed; see the `reason` variable of the dataset",

@@ -71,16 +71,35 @@ def test_fused_contact_regimes_equal_the_per_element_path(name, omega):
     fused = contact_regimes(tr)
     s = tr.system
     pc = tr.poincare
-    ref = regimes_from_events(
+    t0, t1 = tr.t0, tr.t0 + tr.n_periods * tr.period
+    drive = drive_sides(s, pc)
+    shuffled = regimes_from_events(
         tr.events[::-1],  # any order: sorted inside
-        n_elements=s.n_dof, t0=tr.t0, t1=tr.t0 + tr.n_periods * tr.period,
+        n_elements=s.n_dof, t0=t0, t1=t1,
         zone0=[zone_of(pc[0, i], s.elements[i].gap) for i in range(s.n_dof)],
-        drive=drive_sides(s, pc), periods=tr.n_periods, names=s.dofs,
+        drive=drive, periods=tr.n_periods, names=s.dofs,
     )  # fmt: skip
     assert fused and len(tr.events)
-    for r in ref:
-        if r.element in fused:
-            assert fused[r.element] == r
+    for i, r in enumerate(shuffled):
+        if r.element not in fused:
+            continue
+        assert fused[r.element] == r
+        # the definition, element by element in plain Python: time in each zone between its
+        # switches (from its first switch's from_zone), entries into contact
+        e = [ev for ev in tr.events if ev["element"] == i]
+        z = int(e[0]["from_zone"]) if e else zone_of(pc[0, i], s.elements[i].gap)
+        spans, t, impacts, back = {-1: 0.0, 0: 0.0, 1: 0.0}, t0, 0, 0
+        for ev in e:
+            spans[z] += float(ev["t"]) - t
+            t, z = float(ev["t"]), int(ev["to_zone"])
+            impacts += z != 0
+            back += z == -drive[i]
+        spans[z] += t1 - t
+        assert r.switches == len(e)
+        assert r.impacts_per_period == impacts / tr.n_periods
+        assert r.back_impacts_per_period == back / tr.n_periods
+        assert r.drive == pytest.approx(spans[drive[i]] / (t1 - t0), rel=1e-12, abs=1e-15)
+        assert r.free == pytest.approx(spans[0] / (t1 - t0), rel=1e-12, abs=1e-15)
 
 
 def test_line_content_matches_its_numpy_definition():

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["line_stats", "greedy_clusters", "first_period", "signal_stats", "regime_spans",
+__all__ = ["line_stats", "greedy_clusters", "first_period", "signal_stats",
            "column_ranges", "hann", "twiddles", "scales", "hann_detrend", "line_pass",
            "select_columns", "distortion_of", "regime_table", "measure_stats", "recurrence_min"]
 
@@ -180,36 +180,6 @@ def _signal_stats(X, cs, sn):
 
 
 @njit(cache=True, nogil=True)
-def regime_spans(t, to_zone, from_zone, t0, t1, z, drive):
-    """Time in each zone and entries into contact of one element, from its switches.
-
-    ``t``, ``to_zone``, ``from_zone``: its switches in time order; ``z``: its zone at t0
-    (overridden by the first switch's ``from_zone``, the authoritative value). Returns
-    (spans[3] for zones -1, 0, +1; visited[3]; impacts; back impacts).
-    """
-    spans = np.zeros(3)
-    visited = np.zeros(3, np.bool_)
-    if t.shape[0]:
-        z = from_zone[0]
-    visited[z + 1] = True
-    tt = t0
-    impacts = 0
-    back = 0
-    for k in range(t.shape[0]):
-        tk = min(max(t[k], t0), t1)
-        spans[z + 1] += tk - tt
-        tt = tk
-        z = to_zone[k]
-        visited[z + 1] = True
-        if z != 0:
-            impacts += 1
-            if z == -drive:
-                back += 1
-    spans[z + 1] += t1 - tt
-    return spans, visited, impacts, back
-
-
-@njit(cache=True, nogil=True)
 def column_ranges(X):
     """Peak-to-peak range of each column of ``X`` (``np.ptp(X, axis=0)``, NaN propagating)."""
     M, m = X.shape
@@ -359,7 +329,9 @@ def distortion_of(D, rng, cols, cs, sn):
 
 @njit(cache=True, nogil=True)
 def regime_table(t, el, frm, to, n_el, t0, t1, zone0, drive):
-    """:func:`regime_spans` of every element from one time-ordered switch log.
+    """Time in each zone and entries into contact of every element, from one time-ordered
+    switch log (``t``, ``el``, ``frm``, ``to``); ``zone0``: each element's zone at t0,
+    overridden by its first switch's ``frm`` (the authoritative value).
 
     Returns (spans (n_el, 3), visited (n_el, 3), impacts, back impacts, switches (n_el,)).
     """

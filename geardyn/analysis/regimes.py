@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import ParameterError
-from ._kernels import regime_spans, regime_table
+from ._kernels import regime_table
 
 __all__ = ["ContactRegime", "contact_regimes", "regimes_from_events", "zone_of"]
 
@@ -107,22 +107,22 @@ def regimes_from_events(events, *, n_elements: int, t0: float, t1: float, zone0,
     if not t1 > t0:
         raise ParameterError(f"the window must have t1 > t0 (got t0={t0}, t1={t1}).")
     names = [str(i) for i in range(n_elements)] if names is None else list(names)
-    ev = np.sort(np.asarray(events), order="t") if len(events) else events
-    out = []
-    for i in range(n_elements):
-        e = ev[ev["element"] == i] if len(ev) else ev
-        out.append(_one(names[i], e, t0, t1, int(zone0[i]), int(drive[i]), periods))
-    return out
-
-
-def _one(name, e, t0, t1, z, drive, periods):
+    ev = np.asarray(events)
+    if len(ev):
+        ev = ev[(ev["element"] >= 0) & (ev["element"] < n_elements)]
+    t = np.ascontiguousarray(ev["t"] if len(ev) else (), dtype=np.float64)
+    if not _in_time_order(t):  # (the solvers log in time order: no sort needed then)
+        ev = np.sort(ev, order="t")
+        t = np.ascontiguousarray(ev["t"], dtype=np.float64)
     # the log is authoritative: a Poincare sample within round-off of a boundary may give
-    # the wrong initial zone (regime_spans starts from the first switch's from_zone)
-    cols = [np.ascontiguousarray(e[f] if len(e) else (), dtype=dt) for f, dt in
-            (("t", np.float64), ("to_zone", np.int64), ("from_zone", np.int64))]  # fmt: skip
-    spans, visited, impacts, back = regime_spans(*cols, float(t0), float(t1), int(z),
-                                                 int(drive))  # fmt: skip
-    return _regime(name, spans, visited, impacts, back, len(e), t1 - t0, drive, periods)
+    # the wrong initial zone (each element starts from its first switch's from_zone)
+    cols = [np.ascontiguousarray(ev[f] if len(ev) else (), dtype=np.int64)
+            for f in ("element", "from_zone", "to_zone")]  # fmt: skip
+    spans, visited, impacts, back, count = regime_table(
+        t, *cols, n_elements, float(t0), float(t1), np.array(zone0, dtype=np.int64)[:n_elements],
+        np.array(drive, dtype=np.int64)[:n_elements])  # fmt: skip
+    return [_regime(names[i], spans[i], visited[i], impacts[i], back[i], count[i], t1 - t0,
+                    int(drive[i]), periods) for i in range(n_elements)]  # fmt: skip
 
 
 def _regime(name, spans, visited, impacts, back, switches, T, drive, periods):
@@ -192,20 +192,10 @@ def contact_regimes(trajectory) -> dict[str, ContactRegime]:
     t1 = t0 + trajectory.n_periods * trajectory.period
     pc = trajectory.poincare
     zone0 = [zone_of(pc[0, i], els[i].gap) if len(pc) else 0 for i in range(sys_.n_dof)]
-    drive = drive_sides(sys_, pc)
-    ev = trajectory.events
-    t = np.ascontiguousarray(ev["t"], dtype=np.float64)
-    if t1 > t0 and _in_time_order(t):  # (the solvers log in time order): one pass
-        spans, visited, impacts, back, count = regime_table(
-            t, *(np.ascontiguousarray(ev[f], dtype=np.int64) for f in
-                 ("element", "from_zone", "to_zone")), sys_.n_dof, float(t0), float(t1),
-            np.array(zone0, dtype=np.int64), np.array(drive, dtype=np.int64))  # fmt: skip
-        regs = [_regime(sys_.dofs[i], spans[i], visited[i], impacts[i], back[i], count[i],
-                        t1 - t0, drive[i], trajectory.n_periods) for i in range(sys_.n_dof)]
-    else:
-        regs = regimes_from_events(ev, n_elements=sys_.n_dof, t0=t0, t1=t1, zone0=zone0,
-                                   drive=drive, periods=trajectory.n_periods,
-                                   names=sys_.dofs)  # fmt: skip
+    regs = regimes_from_events(
+        trajectory.events, n_elements=sys_.n_dof, t0=t0, t1=t1, zone0=zone0,
+        drive=drive_sides(sys_, pc), periods=trajectory.n_periods, names=sys_.dofs,
+    )  # fmt: skip
     kept = trajectory.stats.get("events_kept", len(trajectory.events))
     complete = len(trajectory.events) >= kept
     out = {}

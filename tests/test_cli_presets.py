@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from click.testing import CliRunner
 
 import geardyn
@@ -14,7 +16,13 @@ def _run(*args):
     return CliRunner().invoke(main, list(args), terminal_width=100)
 
 
-def test_one_line_per_preset():
+@pytest.mark.parametrize("columns", [None, "40", "120", "300"])
+def test_one_line_per_preset(monkeypatch, columns):
+    # the listing of a pipe or a file is the same whatever the terminal (COLUMNS) says
+    if columns is None:
+        monkeypatch.delenv("COLUMNS", raising=False)
+    else:
+        monkeypatch.setenv("COLUMNS", columns)
     r = _run("presets")
     assert r.exit_code == 0, r.output
     lines = r.output.splitlines()

@@ -9,7 +9,10 @@ diagram and a regime map. Screenshots of each view go to ``tests/artifacts/web/`
 (git-ignored). The two timings the issue asks for (first sweep point after the click,
 orbit after clicking a point) are printed, not asserted.
 
-Where no browser can be installed this test FAILS: ``.ci/run`` installs ``chromium``.
+Where no browser can be found (``GEARDYN_CHROMIUM``, else ``/usr/bin/chromium``, else a
+``chromium`` on the PATH) the test is SKIPPED with a one-line reason, unless the environment
+demands a browser (``GEARDYN_REQUIRE_BROWSER=1``: ``.ci/run`` sets it after installing Debian's
+``chromium``, so CI still fails without one).
 """
 
 from __future__ import annotations
@@ -21,9 +24,22 @@ import threading
 import time
 from pathlib import Path
 
+import shutil
+
 import pytest
 
-CHROMIUM = os.environ.get("GEARDYN_CHROMIUM", "/usr/bin/chromium")
+
+def _find_chromium() -> str:
+    if os.environ.get("GEARDYN_CHROMIUM"):
+        return os.environ["GEARDYN_CHROMIUM"]
+    if os.path.exists("/usr/bin/chromium"):
+        return "/usr/bin/chromium"
+    return shutil.which("chromium") or shutil.which("chromium-browser") or "/usr/bin/chromium"
+
+
+CHROMIUM = _find_chromium()
+#: the environment demands the browser test (``.ci/run`` sets it): missing is a failure
+REQUIRED = os.environ.get("GEARDYN_REQUIRE_BROWSER", "") not in ("", "0")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--disable-dev-shm-usage"]  # (containers often have a tiny /dev/shm)
@@ -52,14 +68,18 @@ WATCH_JS = """() => {
 }"""
 
 
+def _missing(reason: str):
+    """Skip with one line, or fail where the environment demands the browser test."""
+    (pytest.fail if REQUIRED else pytest.skip)(reason)
+
+
 def _browser_or_fail():
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        pytest.fail("playwright is not installed (it comes with pip install '.[test]')")
+        _missing("playwright is not installed (it comes with pip install '.[test]')")
     if not os.path.exists(CHROMIUM):
-        pytest.fail(f"no browser at {CHROMIUM}: install Debian's chromium "
-                    "(apt-get install -y chromium; .ci/run does it) or set GEARDYN_CHROMIUM")
+        _missing(f"no browser at {CHROMIUM}: apt-get install chromium, or set GEARDYN_CHROMIUM")
     return sync_playwright
 
 
@@ -92,8 +112,13 @@ def _shot(page, name):
     print(f"screenshot: {path}")
 
 
-def test_fig17_sweep_click_chaos_in_chromium(server):
-    sync_playwright = _browser_or_fail()
+@pytest.fixture
+def sync_playwright():
+    """Playwright's entry point, checked before the server starts (a skip costs no compile)."""
+    return _browser_or_fail()
+
+
+def test_fig17_sweep_click_chaos_in_chromium(sync_playwright, server):
     with tempfile.TemporaryDirectory(prefix="geardyn-chromium-") as profile, \
             sync_playwright() as p:  # fmt: skip
         ctx = p.chromium.launch_persistent_context(

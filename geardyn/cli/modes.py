@@ -41,15 +41,24 @@ def presets_command(name: str | None, as_json: bool) -> None:
     if as_json:
         dump_json([p.summary() for p in registry.values()])
         return
-    import shutil
-
-    width = max(60, shutil.get_terminal_size((100, 24)).columns)
+    width = _list_width()
     w = max(len(p.name) for p in registry.values())
     for p in registry.values():
         lo, hi = p.omega_range
         head = f"{p.name:<{w}}  {p.system.n_dof}-DOF  Omega {lo:g}-{hi:g}  "
         click.echo(_clip(head + p.description, width))
     click.echo(f"({len(registry)} presets; `geardyn presets NAME` for one in full)")
+
+
+def _list_width() -> int:
+    """Width of the one-line listing: the terminal's (at least 60) when writing to one, else
+    100, so that a file, a pipe or a test gets the same lines whatever ``COLUMNS`` says."""
+    import shutil
+    import sys
+
+    if not sys.stdout.isatty():
+        return 100
+    return max(60, shutil.get_terminal_size((100, 24)).columns)
 
 
 def _clip(text: str, width: int) -> str:

@@ -178,7 +178,7 @@ def best_of(fn, repeat=3):
 
 def first_call_s(method, system, omega):
     t0 = time.perf_counter()
-    simulate(system, omega, periods=1, method=method)
+    simulate(system, omega, periods=1, method=method, transient=0)
     return time.perf_counter() - t0
 
 

@@ -8,7 +8,9 @@ rotor-bearing system with multiple clearances", J. Sound Vib. 144(3) (1991) 469-
 # and IDEs see every public name of ``import geardyn as gd`` (``gd.simulate``).
 from . import hb as hb  # geardyn.hb.describing_function
 from ._validate import GeardynError as GeardynError
+from ._validate import GeardynWarning as GeardynWarning
 from ._validate import ParameterError as ParameterError
+from ._validate import UnsettledWarning as UnsettledWarning
 from ._validate import set_limits as set_limits
 from .analysis import CLASSES as CLASSES
 from .analysis import MEASURE_NAMES as MEASURE_NAMES
@@ -21,6 +23,7 @@ from .analysis import contact_regimes as contact_regimes
 from .analysis import lyapunov as lyapunov
 from .analysis import lyapunov_from_jacobians as lyapunov_from_jacobians
 from .analysis import measures as measures
+from .analysis import window_settled as window_settled
 from .analysis import spectrum as spectrum
 from .basins import Basins as Basins
 from .basins import attractors as attractors
@@ -84,3 +87,4 @@ __all__ = [
     "simulate", "solve_hb", "spectrum", "sweep",
 ]  # fmt: skip
 __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
+__all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]

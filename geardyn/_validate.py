@@ -36,6 +36,15 @@ class GeardynError(Exception):
     """Base class of every error geardyn raises on purpose."""
 
 
+class GeardynWarning(UserWarning):
+    """Base class of geardyn's warnings."""
+
+
+class UnsettledWarning(GeardynWarning):
+    """A result computed from a window whose transient has not decayed (increase
+    ``transient``)."""
+
+
 class ParameterError(GeardynError, ValueError):
     """A parameter is outside its physically meaningful range."""
 

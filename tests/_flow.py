@@ -15,7 +15,7 @@ def fd_flow_jacobian(system, omega, x0, periods, eps, **kw):
     for j in range(ns):
         e = np.zeros(ns)
         e[j] = eps
-        a = simulate(system, omega, periods=periods, y0=x0 + e, **kw).final_state
-        b = simulate(system, omega, periods=periods, y0=x0 - e, **kw).final_state
+        a = simulate(system, omega, periods=periods, y0=x0 + e, **kw, transient=0).final_state
+        b = simulate(system, omega, periods=periods, y0=x0 - e, **kw, transient=0).final_state
         J[:, j] = (a - b) / (2 * eps)
     return J

@@ -122,7 +122,7 @@ def test_measures_without_scale_are_nan_and_need_dense():
     assert math.isnan(m["p_a_um"]) and math.isnan(m["mesh_force_peak_N"])
     assert m["p_a"] > 0
     with pytest.raises(GeardynError, match=r"dense samples; simulate with save="):
-        measures(simulate(s, 1.0, periods=4, method="exact", save=None))
+        measures(simulate(s, 1.0, periods=4, method="exact", save=None, transient=0))
 
 
 def test_default_simulate_result_serves_measures_and_classify_like_the_cli():
@@ -138,7 +138,7 @@ def test_default_simulate_result_serves_measures_and_classify_like_the_cli():
     assert st.kind == "chaotic" and st.lyapunov > 0
     assert st.lyapunov == geardyn.classify(cli).lyapunov
     # beyond AUTO_PERIODS neither is kept, and measures names the argument to add
-    big = simulate(s, 1.4, periods=AUTO_PERIODS + 1, method="exact")
+    big = simulate(s, 1.4, periods=AUTO_PERIODS + 1, method="exact", transient=0)
     assert big.dense.shape[0] == 0 and (big.jacobians is None or len(big.jacobians) == 0)
     with pytest.raises(GeardynError, match=r"save=SaveAt\(per_period=N\)"):
         measures(big)
@@ -246,7 +246,8 @@ def test_measures_and_dte_sections_take_a_multi_harmonic_te():
     s1 = geardyn.preset("fig17").replace(Fah=0.05, phi_h=0.3)
     s2 = s1.replace(Fah=(0.05, 0.0), phi_h=(0.3, 0.9))
     kw = dict(periods=16, transient=300, method="rk", rtol=1e-11, atol=1e-13)
-    m1, m2 = measures(simulate(s1, 1.5, **kw)), measures(simulate(s2, 1.5, **kw))
+    m1 = measures(simulate(s1, 1.5, **kw, transient=0))
+    m2 = measures(simulate(s2, 1.5, **kw, transient=0))
     for k in ("p_a", "dte_a", "p_h1", "p_h1_phase", "dte_h1_phase", "dynamic_factor"):
         assert m2[k] == pytest.approx(m1[k], rel=1e-7, abs=1e-9), k
     w = np.array([1.45, 1.5])

@@ -74,14 +74,14 @@ def test_dead_zone_replica_on_the_mesh_matches_builtin_and_exact():
     s1 = s0.replace(bh=0.0, mesh=DZ)
     assert s1.elements[2].kind == CUSTOM and s1.elements[2].switches
     kw = dict(periods=50, transient=0)
-    a = simulate(s0, 1.48, **kw, **RK)
-    c = simulate(s1, 1.48, **kw, **RK)
-    e = simulate(s0, 1.48, **kw, method="exact")
+    a = simulate(s0, 1.48, **kw, **RK, transient=0)
+    c = simulate(s1, 1.48, **kw, **RK, transient=0)
+    e = simulate(s0, 1.48, **kw, method="exact", transient=0)
     assert c.method == "rk" and c.stats["events"] > 50
     assert np.abs(c.poincare - a.poincare).max() <= 1e-8
     assert np.abs(c.poincare - e.poincare).max() <= 1e-8
     # "auto" picks RK for a custom law (the exact solver refuses it)
-    assert simulate(s1, 1.48, periods=1).method == "rk"
+    assert simulate(s1, 1.48, periods=1, transient=0).method == "rk"
 
 
 def test_dead_zone_replica_on_the_bearings_matches_builtin_and_exact():
@@ -89,9 +89,9 @@ def test_dead_zone_replica_on_the_bearings_matches_builtin_and_exact():
     assert s0.clamp == ("y_g1",) and s0.bb2 == B and s0.bearing == "A"
     s1 = s0.replace(bb2=0.0, bearing=DZ)
     kw = dict(periods=50, transient=0, save=16)
-    a = simulate(s0, 0.6, **kw, **RK)
-    c = simulate(s1, 0.6, **kw, **RK)
-    e = simulate(s0, 0.6, periods=50, method="exact")
+    a = simulate(s0, 0.6, **kw, **RK, transient=0)
+    c = simulate(s1, 0.6, **kw, **RK, transient=0)
+    e = simulate(s0, 0.6, periods=50, method="exact", transient=0)
     assert c.stats["events"] >= 10
     assert np.abs(c.poincare - a.poincare).max() <= 1e-8
     assert np.abs(c.poincare - e.poincare).max() <= 1e-8
@@ -116,8 +116,8 @@ def test_three_custom_elements_and_their_tangent_match_the_builtin_model():
     s1 = s0.replace(bh=0.0, mesh=DZ, bearing=CompiledLaw(identity, one, name="linear"))
     assert all(e.kind == CUSTOM for e in s1.elements)
     kw = dict(periods=3, transient=10, tangent=True, **RK)
-    a = simulate(s0, 1.48, **kw)
-    c = simulate(s1, 1.48, **kw)
+    a = simulate(s0, 1.48, **kw, transient=0)
+    c = simulate(s1, 1.48, **kw, transient=0)
     assert np.abs(c.poincare - a.poincare).max() <= 1e-10
     assert np.abs(c.monodromy - a.monodromy).max() <= 1e-8 * np.abs(a.monodromy).max()
 
@@ -151,7 +151,7 @@ def test_tangent_with_a_kinked_custom_law_matches_finite_differences():
     w = 1.48
     kw = dict(method="rk", rtol=1e-13, atol=1e-15)
     x0 = simulate(s, w, periods=1, transient=20, method="rk").poincare[0]
-    tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw)
+    tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw, transient=0)
     assert tr.stats["events_kept"] > 0  # the Jacobian crosses the kinks
     Jfd = fd_flow_jacobian(s, w, x0, 2, 1e-6, **kw)
     assert np.abs(tr.monodromy - Jfd).max() < 5e-8 * np.abs(Jfd).max()
@@ -199,8 +199,8 @@ def test_law_values_equality_hash_pickle_and_labels():
 def test_law_without_stiffness_simulates_and_matches():
     nos = CompiledLaw(dead_zone, gap=B)
     s0 = preset("fig17")
-    a = simulate(s0, 1.48, periods=10, **RK)
-    c = simulate(s0.replace(bh=0.0, mesh=nos), 1.48, periods=10, **RK)
+    a = simulate(s0, 1.48, periods=10, **RK, transient=0)
+    c = simulate(s0.replace(bh=0.0, mesh=nos), 1.48, periods=10, **RK, transient=0)
     assert np.abs(c.poincare - a.poincare).max() <= 1e-8
 
 
@@ -263,16 +263,16 @@ def test_solver_rejections():
                                              r"elements, but the mesh law CompiledLaw\("
                                              r"'dead zone replica', gap=1\.0\) is a compiled "
                                              r"custom law; use method='rk'"):  # fmt: skip
-        simulate(s, 1.48, periods=1, method="exact")
+        simulate(s, 1.48, periods=1, method="exact", transient=0)
     roller = GearRotorSystem(bearing="roller", bb1=1.0, bb2=1.0)
     with pytest.raises(ParameterError, match=r"the bearing law 'roller' is the exact "
                                              r"rolling-element law; use method='rk'"):  # fmt: skip
-        simulate(roller, 1.0, periods=1, method="exact")
+        simulate(roller, 1.0, periods=1, method="exact", transient=0)
     nos = s.replace(mesh=CompiledLaw(dead_zone, gap=B, name="no slope"))
     with pytest.raises(ParameterError, match=r"`tangent`=True needs the slope df/du .* "
                                              r"CompiledLaw\('no slope', gap=1\.0\) has no "
                                              r"`stiffness`"):  # fmt: skip
-        simulate(nos, 1.48, periods=1, tangent=True, method="rk")
+        simulate(nos, 1.48, periods=1, tangent=True, method="rk", transient=0)
     with pytest.raises(ParameterError, match=r"harmonic balance needs the slope df/du"):
         solve_hb(nos, 1.48)
     with pytest.raises(ParameterError, match=r"`aft`='exact' needs piecewise-linear elements "

@@ -42,7 +42,7 @@ def test_linear_case_matches_matrix_exponential(clamp):
     )  # fmt: skip
     omega, omega_T = 1.3, 0.77  # independent frequencies
     x0 = np.linspace(0.1, -0.2, 2 * s.n_dof)
-    tr = g.simulate(s, omega, omega_T=omega_T, periods=40, y0=x0, method="exact")
+    tr = g.simulate(s, omega, omega_T=omega_T, periods=40, y0=x0, method="exact", transient=0)
     T = 2 * math.pi / omega
     for k in (1, 7, 39):
         ref = _augmented_flow(s, omega, omega_T, x0, k * T)
@@ -56,7 +56,7 @@ def test_free_flight_contact_time_closed_form():
     """Damped free flight across the backlash: p(t) = b - v (1 - exp(-2 z t)) / (2 z)."""
     z, v, b = 0.05, 1.0, 1.0
     s = g.GearRotorSystem(bh=b, zeta33=z, clamp=("y_g1", "y_g2"))
-    tr = g.simulate(s, 1.0, periods=1, y0=[b, -v], method="exact")
+    tr = g.simulate(s, 1.0, periods=1, y0=[b, -v], method="exact", transient=0)
     t_star = -math.log(1.0 - 4.0 * z / v) / (2.0 * z)
     ev = tr.events
     assert ev[0]["from_zone"] == 0 and ev[0]["to_zone"] == -1
@@ -75,7 +75,7 @@ def test_contact_time_under_mean_load_against_brentq():
     t_turn = brentq(lambda t: -v0 * math.exp(-a * t) + F / a * (1 - math.exp(-a * t)), 0, 50)
     assert p(t_turn) > -b  # turns back before the far flank: re-contact at +b
     t_hit = brentq(lambda t: p(t) - b, t_turn, 100, xtol=1e-15, rtol=1e-15)
-    tr = g.simulate(s, 0.2, periods=2, y0=[b, -v0], method="exact")
+    tr = g.simulate(s, 0.2, periods=2, y0=[b, -v0], method="exact", transient=0)
     first = tr.events[0]
     assert (first["from_zone"], first["to_zone"]) == (0, 1)
     assert abs(first["t"] - t_hit) < 1e-12 * t_hit
@@ -106,7 +106,7 @@ def _overshoot_case(eta):
 def test_double_crossing_inside_one_bracket_is_found():
     # overshoot 1e-6: out and back within ~6e-3 time units, far below the bracket step
     s, y0 = _overshoot_case(1e-6)
-    tr = g.simulate(s, 1.0, periods=1, y0=y0, method="exact")
+    tr = g.simulate(s, 1.0, periods=1, y0=y0, method="exact", transient=0)
     ev = tr.events
     assert len(ev) >= 2
     assert (ev[0]["from_zone"], ev[0]["to_zone"]) == (0, 1)
@@ -122,7 +122,7 @@ def test_grazing_near_miss_and_touch():
 
     def near_flank_events(eta):
         s, y0 = _overshoot_case(eta)
-        ev = g.simulate(s, 1.0, periods=1, y0=y0, method="exact").events
+        ev = g.simulate(s, 1.0, periods=1, y0=y0, method="exact", transient=0).events
         return ev[(ev["from_zone"] == 1) | (ev["to_zone"] == 1)]
 
     assert len(near_flank_events(-1e-9)) == 0
@@ -134,7 +134,7 @@ def test_tangent_flow_matches_finite_differences():
     s = g.preset("fig17")
     base = g.simulate(s, 1.48, periods=1, transient=200)
     x0 = base.final_state
-    tr = g.simulate(s, 1.48, periods=3, y0=x0, tangent=True)
+    tr = g.simulate(s, 1.48, periods=3, y0=x0, tangent=True, transient=0)
     fd = fd_flow_jacobian(s, 1.48, x0, 3, 1e-6)
     assert np.allclose(tr.monodromy, fd, rtol=1e-6, atol=1e-7)
     assert np.allclose(tr.monodromy, tr.jacobians[2] @ tr.jacobians[1] @ tr.jacobians[0])
@@ -143,7 +143,7 @@ def test_tangent_flow_matches_finite_differences():
 def test_linear_floquet_multipliers_are_exp_lambda_T():
     s = g.GearRotorSystem(Fm=0.1, Fah=0.05)
     T = 2 * math.pi / 0.9
-    tr = g.simulate(s, 0.9, periods=1, tangent=True)
+    tr = g.simulate(s, 0.9, periods=1, tangent=True, transient=0)
     mult = np.sort_complex(np.linalg.eigvals(tr.monodromy))
     ref = np.sort_complex(np.exp(np.linalg.eigvals(state_matrix(s)) * T))
     assert np.allclose(mult, ref, atol=1e-12)
@@ -168,34 +168,34 @@ def test_dense_samples_contain_the_poincare_samples():
 
 def test_event_budget_and_chatter_statuses():
     s = g.preset("fig17")
-    tr = g.simulate(s, 1.48, periods=50, max_events=5, throw=False)
+    tr = g.simulate(s, 1.48, periods=50, max_events=5, throw=False, transient=0)
     assert tr.status == Status.MAX_EVENTS and not tr.ok
     with pytest.raises(SimulationError, match="max_events"):
-        g.simulate(s, 1.48, periods=50, max_events=5)
-    tr = g.simulate(s, 1.48, periods=50, chatter=1, throw=False)
+        g.simulate(s, 1.48, periods=50, max_events=5, transient=0)
+    tr = g.simulate(s, 1.48, periods=50, chatter=1, throw=False, transient=0)
     assert tr.status == Status.CHATTER
 
 
 def test_undamped_free_flight_is_refused_by_exact_and_auto_falls_back():
     s = g.GearRotorSystem(bh=1.0, zeta33=0.0, clamp=("y_g1", "y_g2"), Fm=0.1, Fah=0.05)
     with pytest.raises(g.ParameterError, match="defective"):
-        g.simulate(s, 1.3, periods=1, method="exact")
-    assert g.simulate(s, 1.3, periods=1).method == "rk"
+        g.simulate(s, 1.3, periods=1, method="exact", transient=0)
+    assert g.simulate(s, 1.3, periods=1, transient=0).method == "rk"
 
 
 def test_bad_inputs_are_refused_before_any_kernel():
     s = g.preset("fig17")
     with pytest.raises(g.ParameterError, match=r"`omega` must be in \[0.0001, 10000\] \(got -1\)"):
-        g.simulate(s, -1.0, periods=1)
+        g.simulate(s, -1.0, periods=1, transient=0)
     with pytest.raises(g.ParameterError, match="`periods` must be an integer >= 1"):
-        g.simulate(s, 1.0, periods=0)
+        g.simulate(s, 1.0, periods=0, transient=0)
     with pytest.raises(g.ParameterError, match=r"`y0` must have shape \(6,\)"):
-        g.simulate(s, 1.0, periods=1, y0=[0, 0])
+        g.simulate(s, 1.0, periods=1, y0=[0, 0], transient=0)
     with pytest.raises(g.ParameterError, match="`method` must be one of"):
-        g.simulate(s, 1.0, periods=1, method="euler")
+        g.simulate(s, 1.0, periods=1, method="euler", transient=0)
     roller = g.GearRotorSystem(bb2=1.0, bearing="roller", clamp=("y_g1",))
     with pytest.raises(g.ParameterError, match="method='rk'"):
-        g.simulate(roller, 1.0, periods=1, method="exact")
+        g.simulate(roller, 1.0, periods=1, method="exact", transient=0)
 
 
 def test_mirror_subspace_is_kept_like_the_exact_flow():
@@ -205,8 +205,8 @@ def test_mirror_subspace_is_kept_like_the_exact_flow():
     subspace is not projected and leaves the unstable orbit."""
     s = g.preset("fig12")
     kw = dict(periods=64, transient=800, save=16, tangent=True)
-    ex = g.simulate(s, 0.85, method="exact", **kw)
-    rk = g.simulate(s, 0.85, method="rk", rtol=1e-11, atol=1e-14, **kw)
+    ex = g.simulate(s, 0.85, method="exact", **kw, transient=0)
+    rk = g.simulate(s, 0.85, method="rk", rtol=1e-11, atol=1e-14, **kw, transient=0)
     for tr in (ex, rk):
         assert np.array_equal(tr.poincare[:, 0], -tr.poincare[:, 1])
         assert np.abs(tr.poincare[2:] - tr.poincare[:-2]).max() < 1e-9  # period two
@@ -231,8 +231,8 @@ def test_heavily_damped_regimes_without_grid_tables_match_rk(changes, omega):
     s = g.preset("fig17").replace(**changes)
     tab, _ = exact.regimes(core_arrays(s), omega, omega)
     assert np.max(np.abs(tab["lam"].real)) * 2 * np.pi / omega > 600.0
-    a = g.simulate(s, omega, periods=20, method="exact", save=4)
-    b = g.simulate(s, omega, periods=20, method="rk", rtol=1e-12, atol=1e-14, save=4)
+    a = g.simulate(s, omega, periods=20, method="exact", save=4, transient=0)
+    b = g.simulate(s, omega, periods=20, method="rk", rtol=1e-12, atol=1e-14, save=4, transient=0)
     assert a.stats["events"] == b.stats["events"] > 40
     assert np.abs(a.poincare - b.poincare).max() < 1e-10
     assert np.abs(a.dense - b.dense).max() < 1e-10
@@ -243,8 +243,8 @@ def test_slow_crossing_bracket_verified_earliest_matches_rk():
     # provably monotone (a slow crossing): the root found there is checked to be the earliest
     # by the rigorous interval test; the switch sequence and the state must match RK
     s = g.preset("fig8a")
-    a = g.simulate(s, 1.094, periods=20, method="exact")
-    b = g.simulate(s, 1.094, periods=20, method="rk", rtol=1e-12, atol=1e-14)
+    a = g.simulate(s, 1.094, periods=20, method="exact", transient=0)
+    b = g.simulate(s, 1.094, periods=20, method="rk", rtol=1e-12, atol=1e-14, transient=0)
     assert a.stats["events"] == b.stats["events"] == 27
     assert np.abs(a.poincare - b.poincare).max() < 1e-8
     ea, eb = a.events, b.events

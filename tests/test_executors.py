@@ -51,7 +51,7 @@ def test_kernels_release_the_gil():
     """Two threads in the exact kernel run side by side: a Python thread counting while
     one long simulation runs gets most of a core (it would get none under the GIL)."""
     s = geardyn.preset("fig17")
-    geardyn.simulate(s, 1.48, periods=2)  # compiled / loaded
+    geardyn.simulate(s, 1.48, periods=2, transient=0)  # compiled / loaded
     count = [0]
     done = threading.Event()
 

@@ -176,7 +176,7 @@ def simulate_kwargs(draw):
 
 def _simulate(data):
     system, omega, method, kw = data.draw(simulate_kwargs())
-    tr = expect(lambda: gd.simulate(system, omega, method=method, throw=False, **kw),
+    tr = expect(lambda: gd.simulate(system, omega, method=method, throw=False, **kw, transient=0),
                 ("omega", "method", *kw, "per_period", "samples"))  # fmt: skip
     if tr is not None:
         check_trajectory(tr)

@@ -82,19 +82,19 @@ def test_replace_and_from_physical_refuse(fig17):
 def test_simulate_refuses(fig17, kw, match):
     kw = {"periods": 1, **kw}
     with pytest.raises(ParameterError, match=match):
-        gd.simulate(fig17, 1.4, **kw)
+        gd.simulate(fig17, 1.4, **kw, transient=0)
 
 
 @pytest.mark.parametrize("omega", [1e300, 1e-320, 1e-5, 2e4])
 def test_simulate_omega_bounds(fig17, omega):
     with pytest.raises(ParameterError, match=r"`omega` must be in \[0.0001, 10000\]"):
-        gd.simulate(fig17, omega, periods=1)
+        gd.simulate(fig17, omega, periods=1, transient=0)
 
 
 def test_simulate_omega_at_the_bounds_works(fig17):
     for w in (1e-4, 1e4):
         for method in ("exact", "rk"):
-            tr = gd.simulate(fig17, w, periods=1, method=method, throw=False)
+            tr = gd.simulate(fig17, w, periods=1, method=method, throw=False, transient=0)
             assert tr.ok or tr.status in Status
             assert np.all(np.isfinite(tr.final_state))
 
@@ -107,14 +107,15 @@ def test_numpy_integers_and_integral_floats_accepted(fig17):
 def test_limits_can_be_raised(fig17):
     with set_limits(periods=5):
         with pytest.raises(ParameterError, match=r"`periods` must be <= 5"):
-            gd.simulate(fig17, 1.4, periods=6)
+            gd.simulate(fig17, 1.4, periods=6, transient=0)
     assert LIMITS["periods"] == 10**6
 
 
 # -- simulate: numerical failures are statuses ------------------------------------------------
 def test_rk_tangent_tiny_error_estimate_is_not_a_zero_division():
     # was ZeroDivisionError from the RK kernel's error norm (at Omega 1e-5; 1e-4 now the bound)
-    tr = gd.simulate(G(Fm=0.5), 1e-4, periods=1, tangent=True, method="rk", throw=False)
+    tr = gd.simulate(G(Fm=0.5), 1e-4, periods=1, tangent=True, method="rk", throw=False,
+                     transient=0)
     assert tr.ok and np.all(np.isfinite(tr.monodromy))
 
 
@@ -122,14 +123,15 @@ def test_rk_tangent_tiny_error_estimate_is_not_a_zero_division():
 def test_runaway_initial_state_is_a_status(fig17, method):
     # the roller bearing with RK never returned (NaN step size); exact: RUNAWAY already
     s = fig17.replace(bearing="roller", bb1=0.5, bb2=0.5) if method == "rk" else fig17
-    tr = gd.simulate(s, 1.0, periods=1, method=method, y0=np.full(6, 1e300), throw=False)
+    tr = gd.simulate(s, 1.0, periods=1, method=method, y0=np.full(6, 1e300), throw=False,
+                     transient=0)
     assert tr.status == Status.RUNAWAY and tr.n_periods == 0
     with pytest.raises(gd.SimulationError, match="diverged"):
-        gd.simulate(s, 1.0, periods=1, method=method, y0=[1e300] * 6)
+        gd.simulate(s, 1.0, periods=1, method=method, y0=[1e300] * 6, transient=0)
 
 
 def test_max_steps_is_public_and_ends_as_a_status(fig17):
-    tr = gd.simulate(fig17, 1.4, periods=3, method="rk", max_steps=20, throw=False)
+    tr = gd.simulate(fig17, 1.4, periods=3, method="rk", max_steps=20, throw=False, transient=0)
     assert tr.status == Status.MAX_STEPS and "max_steps" in tr.message
     assert tr.settings["max_steps"] == 20
 
@@ -138,7 +140,7 @@ def test_max_steps_is_public_and_ends_as_a_status(fig17):
 def test_classify_refuses_non_trajectory_and_bad_options(fig17):
     with pytest.raises(ParameterError, match=r"`trajectory` must be a Trajectory"):
         gd.classify(None)
-    failed = gd.simulate(fig17, 1.4, periods=3, method="rk", max_steps=20, throw=False)
+    failed = gd.simulate(fig17, 1.4, periods=3, method="rk", max_steps=20, throw=False, transient=0)
     with pytest.raises(ParameterError, match=r"`tol` must be"):
         gd.classify(failed, tol=-1)  # was not validated when the trajectory failed
     with pytest.raises(ParameterError, match=r"`max_period` must be <="):
@@ -208,7 +210,7 @@ def test_statuses_print_as_their_names_and_compare_as_codes():
     from geardyn.continuation.branch import BranchStatus
     from geardyn.hb import HBStatus
 
-    tr = gd.simulate(gd.preset("fig17"), 1.5, periods=2, save=None, tangent=False)
+    tr = gd.simulate(gd.preset("fig17"), 1.5, periods=2, save=None, tangent=False, transient=0)
     assert str(tr.status) == "SUCCESS" and f"{tr.status}" == "SUCCESS" and tr.status == 0
     assert f"{tr.status:d}" == "0" and f"[{tr.status:>8}]" == "[ SUCCESS]"
     assert str(HBStatus(0)) == "SUCCESS" and str(BranchStatus(0)) == BranchStatus(0).name

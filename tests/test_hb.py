@@ -124,7 +124,8 @@ def test_describing_function_rejects_other_models():
 
 # -- multi-harmonic AFT -------------------------------------------------------------------------
 def _orbit_error(system, h, periods=1):
-    tr = simulate(system, h.omega, periods=periods, y0=h.state0, save=64, method="exact")
+    tr = simulate(system, h.omega, periods=periods, y0=h.state0, save=64, method="exact",
+                  transient=0)
     return np.abs(tr.dense - h.evaluate(tr.t - tr.t0)).max() / np.abs(tr.dense).max()
 
 
@@ -241,7 +242,8 @@ def test_exact_bearing_law_against_rk():
     s = FIG4.replace(bearing="roller")
     h = solve_hb(s, 0.44, harmonics=24)
     assert h.settings["aft"] == "sampled" and h.stable
-    tr = simulate(s, 0.44, periods=1, y0=h.state0, save=64, method="rk", rtol=1e-11, atol=1e-13)
+    tr = simulate(s, 0.44, periods=1, y0=h.state0, save=64, method="rk", rtol=1e-11, atol=1e-13,
+                  transient=0)
     err = np.abs(tr.dense - h.evaluate(tr.t - tr.t0)).max() / np.abs(tr.dense).max()
     assert err < 1e-5  # measured 3.5e-6 (truncation of the HB at H = 24)
 

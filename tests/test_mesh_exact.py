@@ -36,7 +36,7 @@ def _period_ends(tr):
 def test_exact_matches_solve_ivp_reference(case):
     s = _system(case)
     y0 = np.zeros(6)
-    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0)
+    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, transient=0)
     assert tr.method == "exact"  # "auto" picks it for the rectangular form
     ref = reference(s, OMEGA, PERIODS, y0)
     assert np.abs(_period_ends(tr) - ref).max() <= 1e-8
@@ -44,7 +44,7 @@ def test_exact_matches_solve_ivp_reference(case):
     assert all(crossed[i] > 0 for i in CROSSED[case])
     # the stiffness variation matters here: the constant stiffness is far from it
     const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, periods=PERIODS, y0=y0,
-                        method="exact")  # fmt: skip
+                        method="exact", transient=0)  # fmt: skip
     assert np.abs(const.final_state - ref[-1]).max() > 1e-3
 
 
@@ -56,18 +56,18 @@ THREE = dict(Fah=(0.1, 0.03, 0.01), phi_h=(0.0, 0.4, 1.1))  # a three-harmonic T
 def test_three_harmonic_te_matches_solve_ivp_reference(case, stiffness):
     s = _system(case, stiffness, **THREE)
     y0 = np.zeros(6)
-    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, save=8)
+    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, save=8, transient=0)
     assert tr.method == "exact"
     ref = reference(s, OMEGA, PERIODS, y0)
     assert np.abs(_period_ends(tr) - ref).max() <= 1e-8
     crossed = np.bincount(tr.events["element"], minlength=3)
     assert all(crossed[i] > 0 for i in CROSSED[case])
     # the higher harmonics matter here: the first harmonic alone is far from it
-    first = gd.simulate(s.replace(Fah=0.1, phi_h=0.0), OMEGA, periods=PERIODS, y0=y0)
+    first = gd.simulate(s.replace(Fah=0.1, phi_h=0.0), OMEGA, periods=PERIODS, y0=y0, transient=0)
     assert np.abs(first.final_state - ref[-1]).max() > 1e-3
     # dense output (the particular solution of every harmonic at the samples) vs RK
     rk = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, save=8, method="rk", rtol=1e-12,
-                     atol=1e-14)  # fmt: skip
+                     atol=1e-14, transient=0)  # fmt: skip
     assert np.abs(tr.dense - rk.dense).max() <= 1e-8
 
 
@@ -77,7 +77,7 @@ def test_switch_at_the_period_start_and_late_phases(phase):
     is then set at the period start and the carried segment restarted."""
     s = _system("combined", MeshStiffness.rectangular(1.35, 0.5, phase=phase))
     y0 = np.zeros(6)
-    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, method="exact")
+    tr = gd.simulate(s, OMEGA, periods=PERIODS, y0=y0, method="exact", transient=0)
     assert np.abs(_period_ends(tr) - reference(s, OMEGA, PERIODS, y0)).max() <= 1e-8
 
 
@@ -85,8 +85,8 @@ def test_switch_at_the_period_start_and_late_phases(phase):
 def test_exact_matches_rk_on_the_rectangular_form(case):
     s = _system(case)
     kw = dict(periods=PERIODS, save=8)
-    ex = gd.simulate(s, OMEGA, method="exact", **kw)
-    rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw)
+    ex = gd.simulate(s, OMEGA, method="exact", **kw, transient=0)
+    rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw, transient=0)
     assert len(ex.events) == len(rk.events) > 0
     assert np.array_equal(ex.events["element"], rk.events["element"])
     assert np.abs(ex.poincare - rk.poincare).max() <= 1e-9
@@ -99,12 +99,12 @@ def test_stiffness_not_commensurate_with_the_forcing_period_matches_rk():
     switches (at the mesh frequency Omega_h) fall at other times in every period."""
     s = _system("combined", Fah=0.0, FaT=0.2)
     kw = dict(periods=15, save=8, omega_T=0.55)
-    ex = gd.simulate(s, OMEGA, method="exact", **kw)
-    rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw)
+    ex = gd.simulate(s, OMEGA, method="exact", **kw, transient=0)
+    rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw, transient=0)
     assert ex.period == pytest.approx(2 * np.pi / 0.55)
     assert ex.stats["events"] == rk.stats["events"] > 0
     assert np.abs(ex.dense - rk.dense).max() <= 1e-8
-    const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, method="exact", **kw)
+    const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, method="exact", **kw, transient=0)
     assert np.abs(const.dense - ex.dense).max() > 1e-2
 
 
@@ -114,8 +114,8 @@ def test_no_impact_motion_with_the_stiffness_matches_rk():
     s = gd.GearRotorSystem.from_dimensionless(Fm=1.0, Fah=0.01, bh=0.1,
                                               mesh_stiffness=RECT)  # fmt: skip
     kw = dict(periods=10, transient=200, save=16, y0=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    ex = gd.simulate(s, 0.5, method="exact", **kw)
-    rk = gd.simulate(s, 0.5, method="rk", rtol=1e-12, atol=1e-14, **kw)
+    ex = gd.simulate(s, 0.5, method="exact", **kw, transient=0)
+    rk = gd.simulate(s, 0.5, method="rk", rtol=1e-12, atol=1e-14, **kw, transient=0)
     assert ex.stats["events"] == 0 and rk.stats["events"] == 0
     assert np.abs(ex.dense - rk.dense).max() <= 1e-9
     assert ex.stats["steps"] <= 3 * (200 + 10)  # (a period: two stiffness intervals)
@@ -124,20 +124,20 @@ def test_no_impact_motion_with_the_stiffness_matches_rk():
 def test_tangent_across_stiffness_switches_matches_finite_differences():
     s = _system("combined")
     x0 = gd.simulate(s, OMEGA, periods=1, transient=3, method="exact").final_state
-    tr = gd.simulate(s, OMEGA, periods=2, y0=x0, method="exact", tangent=True)
+    tr = gd.simulate(s, OMEGA, periods=2, y0=x0, method="exact", tangent=True, transient=0)
     assert tr.stats["events"] > 0
     eps = 1e-6
     fd = np.empty((6, 6))
     for j in range(6):
         d = np.zeros(6)
         d[j] = eps
-        plus = gd.simulate(s, OMEGA, periods=2, y0=x0 + d, method="exact").final_state
-        minus = gd.simulate(s, OMEGA, periods=2, y0=x0 - d, method="exact").final_state
+        plus = gd.simulate(s, OMEGA, periods=2, y0=x0 + d, method="exact", transient=0).final_state
+        minus = gd.simulate(s, OMEGA, periods=2, y0=x0 - d, method="exact", transient=0).final_state
         fd[:, j] = (plus - minus) / (2 * eps)
     assert np.abs(tr.monodromy - fd).max() <= 1e-6 * max(1.0, np.abs(fd).max())
     # the same flow on RK (an independent tangent integration)
     rk = gd.simulate(s, OMEGA, periods=2, y0=x0, method="rk", tangent=True, rtol=1e-12,
-                     atol=1e-14)  # fmt: skip
+                     atol=1e-14, transient=0)  # fmt: skip
     assert np.abs(tr.monodromy - rk.monodromy).max() <= 1e-7 * max(1.0, np.abs(fd).max())
 
 
@@ -147,8 +147,8 @@ def test_tangent_across_stiffness_switches_matches_finite_differences():
 def test_zero_amplitude_is_todays_exact_solver_bit_for_bit(stiffness):
     base = gd.preset("fig17")
     kw = dict(periods=8, transient=20, save=16, tangent=True, method="exact")
-    today = gd.simulate(base, 1.48, **kw)
-    tr = gd.simulate(base.replace(mesh_stiffness=stiffness), 1.48, **kw)
+    today = gd.simulate(base, 1.48, **kw, transient=0)
+    tr = gd.simulate(base.replace(mesh_stiffness=stiffness), 1.48, **kw, transient=0)
     for a, b in ((tr.dense, today.dense), (tr.poincare, today.poincare),
                  (tr.final_state, today.final_state), (tr.monodromy, today.monodromy)):  # fmt: skip
         assert np.array_equal(a, b)
@@ -159,8 +159,8 @@ def test_zero_amplitude_is_todays_exact_solver_bit_for_bit(stiffness):
 def test_fourier_form_is_refused_by_exact_and_runs_on_rk():
     s = _system("backlash", MeshStiffness.fourier([0.2]))
     with pytest.raises(ParameterError, match=r"`method`='exact' .*Fourier mesh stiffness"):
-        gd.simulate(s, OMEGA, periods=1, method="exact")
-    assert gd.simulate(s, OMEGA, periods=1).method == "rk"
+        gd.simulate(s, OMEGA, periods=1, method="exact", transient=0)
+    assert gd.simulate(s, OMEGA, periods=1, transient=0).method == "rk"
     from geardyn.integrate import exact
     from geardyn.model.core import core_arrays
 

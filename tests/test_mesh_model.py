@@ -143,10 +143,10 @@ def test_exact_refuses():
         # (a multi-harmonic Fah is taken by the exact kernel: EXACTK)
     ):
         with pytest.raises(ParameterError, match=r"`method`='exact' "):
-            gd.simulate(changed, 1.0, periods=1, method="exact")
+            gd.simulate(changed, 1.0, periods=1, method="exact", transient=0)
     with pytest.raises(ParameterError, match=r"Fourier mesh stiffness varies smoothly"):
         gd.simulate(s.replace(mesh_stiffness=MeshStiffness.fourier([0.1])), 1.0, periods=1,
-                    method="exact")  # fmt: skip
+                    method="exact", transient=0)  # fmt: skip
 
 
 def test_the_scalar_a_study_varies_reads_and_sets_both_forms():

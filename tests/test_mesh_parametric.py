@@ -67,7 +67,8 @@ def test_multipliers_match_rk_tangent_dynamics(ks):
     (independent: adaptive DOP853 with the stiffness switches as breakpoints)."""
     s = gd.preset("fig17").replace(bh=0.0, mesh_stiffness=ks)
     for w in (0.7, 1.52, 2.3):
-        tr = gd.simulate(s, w, periods=1, tangent=True, method="rk", rtol=1e-12, atol=1e-14)
+        tr = gd.simulate(s, w, periods=1, tangent=True, method="rk", rtol=1e-12, atol=1e-14,
+                         transient=0)
         phi = monodromy(s, ks, [w])[0]
         assert np.abs(phi - tr.monodromy).max() <= 1e-8 * max(1.0, np.abs(phi).max())
 

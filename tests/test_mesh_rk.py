@@ -36,7 +36,7 @@ def _system(case, form, te):
 def test_rk_matches_solve_ivp_reference(case, form, te):
     s = _system(case, form, te)
     y0 = np.zeros(6)
-    tr = gd.simulate(s, OMEGA, periods=20, y0=y0, method="rk", rtol=1e-12, atol=1e-14)
+    tr = gd.simulate(s, OMEGA, periods=20, y0=y0, method="rk", rtol=1e-12, atol=1e-14, transient=0)
     assert tr.method == "rk"
     ref = reference(s, OMEGA, 20, y0)
     err = max(np.abs(tr.poincare[1:] - ref[:-1]).max(), np.abs(tr.final_state - ref[-1]).max())
@@ -45,7 +45,7 @@ def test_rk_matches_solve_ivp_reference(case, form, te):
     assert all(crossed[i] > 0 for i in CROSSED[case])
     # the stiffness variation matters here: the constant stiffness is far from it
     const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, periods=20, y0=y0,
-                        method="rk", rtol=1e-12, atol=1e-14)  # fmt: skip
+                        method="rk", rtol=1e-12, atol=1e-14, transient=0)  # fmt: skip
     assert np.abs(const.final_state - ref[-1]).max() > 1e-3
 
 
@@ -66,16 +66,17 @@ def test_zero_amplitude_is_todays_model_bit_for_bit(method):
 
 def test_auto_picks_rk_for_a_varying_stiffness():
     s = gd.GearRotorSystem.from_dimensionless(**CASES["backlash"], Fah=0.1)
-    assert gd.simulate(s, OMEGA, periods=1).method == "exact"
+    assert gd.simulate(s, OMEGA, periods=1, transient=0).method == "exact"
     for k in STIFFNESS.values():
         # (the exact kernel takes the rectangular form: EXACTK)
         expected = "exact" if k.piecewise_constant else "rk"
-        assert gd.simulate(s.replace(mesh_stiffness=k), OMEGA, periods=1).method == expected
+        tr = gd.simulate(s.replace(mesh_stiffness=k), OMEGA, periods=1, transient=0)
+        assert tr.method == expected
 
 
 def _flow(s, x0, periods=1):
     return gd.simulate(s, OMEGA, periods=periods, y0=x0, method="rk", rtol=1e-12,
-                       atol=1e-14).final_state  # fmt: skip
+                       atol=1e-14, transient=0).final_state  # fmt: skip
 
 
 @pytest.mark.parametrize("form", list(STIFFNESS))
@@ -83,7 +84,7 @@ def test_tangent_monodromy_matches_finite_differences(form):
     s = _system("combined", form, "three-harmonic")
     x0 = gd.simulate(s, OMEGA, periods=1, transient=2, method="rk").final_state
     tr = gd.simulate(s, OMEGA, periods=2, y0=x0, method="rk", tangent=True, rtol=1e-12,
-                     atol=1e-14)  # fmt: skip
+                     atol=1e-14, transient=0)  # fmt: skip
     assert tr.stats["events"] > 0
     eps = 1e-6
     fd = np.empty((6, 6))

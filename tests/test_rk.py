@@ -43,7 +43,7 @@ Y0 = np.array([0.01, -0.02, 0.3, 0.0, 0.05, -0.1])
 @pytest.mark.parametrize("rtol", [1e-8, 1e-11])
 def test_linear_matches_expm(rtol):
     tr = simulate(LINEAR, 0.8, omega_T=1.3, periods=6, y0=Y0, save=8, method="rk",
-                  rtol=rtol, atol=1e-3 * rtol)  # fmt: skip
+                  rtol=rtol, atol=1e-3 * rtol, transient=0)  # fmt: skip
     assert tr.ok and tr.stats["events"] == 0
     ref = closed_form(LINEAR, 0.8, 1.3, Y0, tr.t)
     scale = np.abs(ref).max()
@@ -59,7 +59,7 @@ def test_error_proportional_to_tolerance_and_order_8():
     tols = [1e-6, 1e-8, 1e-10, 1e-12]
     for rtol in tols:
         tr = simulate(LINEAR, 0.8, omega_T=1.3, periods=4, y0=Y0, method="rk", rtol=rtol,
-                      atol=1e-3 * rtol)  # fmt: skip
+                      atol=1e-3 * rtol, transient=0)  # fmt: skip
         end = closed_form(LINEAR, 0.8, 1.3, Y0, 4 * tr.period)[0]
         errs.append(np.abs(tr.final_state - end).max())
         steps.append(tr.stats["steps"])
@@ -95,7 +95,7 @@ def test_backlash_free_flight_switch_times():
     unit-frequency contact, and so on; switch times are 2b/v, 2b/v + pi, 4b/v + pi, ..."""
     b, v = 1.0, 0.3
     s = GearRotorSystem(zeta33=0.0, bh=b, **SDOF)
-    tr = simulate(s, 0.5, periods=3, y0=[b, -v], method="rk", rtol=1e-12, atol=1e-15)
+    tr = simulate(s, 0.5, periods=3, y0=[b, -v], method="rk", rtol=1e-12, atol=1e-15, transient=0)
     tf = 2 * b / v
     ref = [tf, tf + math.pi, 2 * tf + math.pi, 2 * tf + 2 * math.pi, 3 * tf + 2 * math.pi]
     ev = tr.events
@@ -118,7 +118,7 @@ def test_crossing_and_return_inside_one_step_is_found(depth, rtol, t_tol):
     s = GearRotorSystem(zeta33=0.0, bh=b, Fm=Fm, **SDOF)
     # state-only step control (tangent=False): the tangent part would choose other steps
     tr = simulate(s, 0.5, periods=1, y0=[b + Fm + A, 0.0], method="rk", rtol=rtol,
-                  atol=1e-3 * rtol, tangent=False)  # fmt: skip
+                  atol=1e-3 * rtol, tangent=False, transient=0)  # fmt: skip
     t1 = math.acos(-Fm / A)
     t2 = t1 + 2 * A * math.sin(t1) / Fm  # constant acceleration Fm in the free zone
     ev = tr.events
@@ -134,7 +134,7 @@ def test_crossing_and_return_inside_one_step_is_found(depth, rtol, t_tol):
 def test_exact_roller_bearing_runs_and_logs_events():
     s = GearRotorSystem(bearing="roller", bb2=1.0, clamp=("y_g1",), Fm=1.0, Fah=0.5,
                         kappa22=0.25, kappa23=0.25)  # fmt: skip
-    tr = simulate(s, 0.6, periods=3, save=64, method="rk")
+    tr = simulate(s, 0.6, periods=3, save=64, method="rk", transient=0)
     assert tr.ok and tr.method == "rk"
     ev = tr.events
     assert len(ev) >= 1 and tr.stats["events_kept"] == len(ev)
@@ -147,7 +147,7 @@ def test_exact_roller_bearing_runs_and_logs_events():
     first = ev[ev["element"] == 0][0]
     assert first["from_zone"] == 0 and first["to_zone"] in (-1, 1)
     # self-convergence: tighter tolerance changes the result by about the tolerance
-    tr2 = simulate(s, 0.6, periods=3, save=64, method="rk", rtol=1e-12, atol=1e-15)
+    tr2 = simulate(s, 0.6, periods=3, save=64, method="rk", rtol=1e-12, atol=1e-15, transient=0)
     assert np.abs(tr.dense - tr2.dense).max() < 1e-6
     assert np.abs(ev["t"] - tr2.events["t"]).max() < 1e-6
 
@@ -157,13 +157,13 @@ def test_tangent_matches_finite_differences():
     w = 1.44
     x0 = simulate(s, w, periods=1, transient=30, method="rk").poincare[0]
     kw = dict(method="rk", rtol=1e-13, atol=1e-15)  # FD noise ~ rtol / eps
-    tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw)
+    tr = simulate(s, w, periods=2, y0=x0, tangent=True, **kw, transient=0)
     assert tr.stats["events_kept"] > 0  # the Jacobian crosses contact switches
     assert tr.jacobians.shape == (2, 6, 6)
     Jfd = fd_flow_jacobian(s, w, x0, 2, 1e-6, **kw)
     assert np.abs(tr.monodromy - Jfd).max() < 5e-8 * np.abs(Jfd).max()
     # the per-period Jacobians compose: second period maps the first period's end
-    tr1 = simulate(s, w, periods=1, y0=tr.poincare[1], tangent=True, **kw)
+    tr1 = simulate(s, w, periods=1, y0=tr.poincare[1], tangent=True, **kw, transient=0)
     assert np.abs(tr1.jacobians[0] - tr.jacobians[1]).max() < 1e-9
 
 
@@ -181,11 +181,11 @@ def test_tangent_of_linear_system_is_expm():
 
 def test_max_events_stops_with_partial_trajectory():
     s = preset("fig17")
-    tr = simulate(s, 1.5, periods=20, max_events=5, method="rk", save=4, throw=False)
+    tr = simulate(s, 1.5, periods=20, max_events=5, method="rk", save=4, throw=False, transient=0)
     assert tr.status == Status.MAX_EVENTS and not tr.ok
     assert tr.stats["events"] == 5  # the run stops at the switch that uses up the budget
     # ... at the same point as the exact solver: the 5th switch, p on the boundary
-    ex = simulate(s, 1.5, periods=20, max_events=5, method="exact", throw=False)
+    ex = simulate(s, 1.5, periods=20, max_events=5, method="exact", throw=False, transient=0)
     assert ex.status == Status.MAX_EVENTS and ex.n_periods == tr.n_periods
     assert np.abs(tr.final_state - ex.final_state).max() < 1e-7
     assert abs(abs(tr.final_state[2]) - s.bh) < 1e-12
@@ -236,9 +236,9 @@ CROSS = {
 @pytest.mark.parametrize("case", list(CROSS))
 def test_rk_agrees_with_exact_solver(case):
     system, omega, kw = CROSS[case]
-    ex = simulate(system, omega, periods=200, save=8, method="exact", **kw)
+    ex = simulate(system, omega, periods=200, save=8, method="exact", **kw, transient=0)
     rk = simulate(system, omega, periods=200, save=8, method="rk", rtol=1e-11, atol=1e-14,
-                  **kw)  # fmt: skip
+                  **kw, transient=0)  # fmt: skip
     assert ex.ok and rk.ok
     # every clearance element switches in the kept window, so switching is what is tested
     switching = [i for i, e in enumerate(system.elements) if e.switches]
@@ -255,8 +255,8 @@ def test_bearing_clearance_case_is_periodic_in_both_solvers():
     """Fig. 4/5 system at Omega = 0.6: after the impacting start-up (13 switches of the
     bearing element) the response settles to period one in permanent bearing contact."""
     kw = dict(periods=50, transient=450, save=32)
-    ex = simulate(_FIG4, 0.6, method="exact", **kw)
-    rk = simulate(_FIG4, 0.6, method="rk", rtol=1e-11, atol=1e-14, **kw)
+    ex = simulate(_FIG4, 0.6, method="exact", **kw, transient=0)
+    rk = simulate(_FIG4, 0.6, method="rk", rtol=1e-11, atol=1e-14, **kw, transient=0)
     for tr in (ex, rk):
         assert tr.stats["events"] > 0 and tr.stats["events_kept"] == 0
         assert np.abs(tr.poincare - tr.poincare[-1]).max() < 1e-10
@@ -269,7 +269,7 @@ def test_symmetric_bearings_keep_y_g1_equal_minus_y_g2(method):
     """Identical bearings, no preload: y_g2 = -y_g1 is an invariant subspace of eq. (3a)
     (the element laws are odd), so both bearing elements switch at the same instants."""
     s = _FIG17.replace(bb1=1.0, bb2=1.0, Fm=1.0, Fah=0.5)
-    tr = simulate(s, 0.8, periods=10, method=method, rtol=1e-11, atol=1e-14)
+    tr = simulate(s, 0.8, periods=10, method=method, rtol=1e-11, atol=1e-14, transient=0)
     assert tr.stats["events"] > 10
     x = tr.poincare
     assert np.abs(x[:, 0] + x[:, 1]).max() < 1e-8 and np.abs(x[:, 3] + x[:, 4]).max() < 1e-8
@@ -282,6 +282,6 @@ def test_tangent_with_exact_roller_law_matches_finite_differences():
                         kappa22=0.25, kappa23=0.25)  # fmt: skip
     x0 = simulate(s, 0.6, periods=1, transient=50, method="rk").poincare[0]
     kw = dict(method="rk", rtol=1e-13, atol=1e-15)
-    J = simulate(s, 0.6, periods=1, y0=x0, tangent=True, **kw).monodromy
+    J = simulate(s, 0.6, periods=1, y0=x0, tangent=True, **kw, transient=0).monodromy
     Jfd = fd_flow_jacobian(s, 0.6, x0, 1, 1e-5, **kw)
     assert np.abs(J - Jfd).max() < 1e-8 * np.abs(Jfd).max()

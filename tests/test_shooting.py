@@ -35,7 +35,7 @@ def test_orbit_equals_simulated_steady_state(system, omega, n):
     if n > 1:
         assert np.sort(dist)[1] > 1e-3
     # the multipliers are those of the simulated monodromy
-    tr = simulate(system, omega, periods=n, y0=orb.state, tangent=True)
+    tr = simulate(system, omega, periods=n, y0=orb.state, tangent=True, transient=0)
     mu = np.linalg.eigvals(tr.monodromy)
     assert np.abs(np.sort_complex(mu) - np.sort_complex(orb.multipliers)).max() < 1e-10
 

@@ -18,13 +18,12 @@ demands a browser (``GEARDYN_REQUIRE_BROWSER=1``: ``.ci/run`` sets it after inst
 from __future__ import annotations
 
 import os
+import shutil
 import socket
 import tempfile
 import threading
 import time
 from pathlib import Path
-
-import shutil
 
 import pytest
 

@@ -6,11 +6,12 @@ from .classify import (
     SteadyState,
     classify,
     classify_samples,
+    deciding_window,
     distinct_points,
     poincare_period,
 )
 from .lyapunov import LyapunovResult, lyapunov, lyapunov_from_jacobians
-from .measures import MEASURE_NAMES, measures
+from .measures import MEASURE_NAMES, Measures, measures, window_settled
 from .regimes import REGIMES, ContactRegime, contact_regimes, regimes_from_events
 from .spectrum import (
     Spectrum,
@@ -33,13 +34,16 @@ __all__ = [
     "classify",
     "classify_samples",
     "contact_regimes",
+    "deciding_window",
     "distinct_points",
     "harmonic_coefficients",
     "harmonic_distortion",
     "line_content",
     "lyapunov",
     "lyapunov_from_jacobians",
+    "Measures",
     "measures",
+    "window_settled",
     "poincare_period",
     "regimes_from_events",
     "spectrum",

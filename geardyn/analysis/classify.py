@@ -20,13 +20,24 @@ arrays, and :func:`classify` applies it to a :class:`~geardyn.integrate.Trajecto
    the usual limit of total harmonic distortion for a signal still called sinusoidal (e.g.
    IEEE 519 for supply voltages).
 3. **Not periodic**: the largest Lyapunov exponent lambda per forcing period decides.
-   Chaotic when lambda > z, quasi-periodic when |lambda| <= z, with the zero band
-   z = max(lyapunov_tol, 2 ln(N) / N, 3 stderr): on a torus a tangent vector grows at most
-   polynomially (linearly for a twist), so a finite-window estimate of a zero exponent is of
-   order ln(N) / N. A clearly negative exponent without recurrence means the window holds an
-   undecayed transient or a period above ``max_period``: ``"undetermined"``. The spectrum
-   backs the decision (discrete lines vs broadband energy, :func:`line_content`) and decides
-   alone when no Jacobians are given.
+   With the zero band z = max(lyapunov_tol, 2 ln(N) / N, 3 stderr) (on a torus a tangent
+   vector grows at most polynomially, linearly for a twist, so a finite-window estimate of a
+   zero exponent is of order ln(N) / N), the exponent and the spectrum (discrete lines vs
+   broadband energy, :func:`line_content`) must agree: **chaotic** when lambda > z and the
+   spectrum is not discrete; **quasi-periodic** when |lambda| <= z and the spectrum is
+   discrete. Otherwise ``"undetermined"``, never a label against its own evidence: a
+   positive exponent inside the zero band with a broadband spectrum (the reason gives the
+   window, :func:`deciding_window`, after which it would be significant), a zero exponent
+   with a broadband spectrum, a positive exponent with a discrete spectrum, or a clearly
+   negative exponent without recurrence (an undecayed transient or a period above
+   ``max_period``). The spectrum decides alone when no Jacobians are given.
+
+   **How a label depends on the window**: the zero band narrows as the window N grows
+   (2 ln(N) / N and 3 stderr, the stderr falling as 1/sqrt(N)), so a weakly chaotic motion
+   is ``"undetermined"`` over a short window and chaotic over a longer one; it is never
+   called quasi-periodic. Fig. 17 at Omega_h = 1.40 (lambda about 0.13 per period) is
+   undetermined over 128 kept periods after 300 transient ones, and chaotic over 256 and
+   more.
 """
 
 from __future__ import annotations
@@ -50,7 +61,7 @@ from .lyapunov import lyapunov_from_jacobians
 from .spectrum import _line_arrays
 
 __all__ = ["CLASSES", "SteadyState", "classify", "classify_samples", "poincare_period",
-           "distinct_points"]  # fmt: skip
+           "distinct_points", "deciding_window"]  # fmt: skip
 
 #: the paper's classes (i)-(v), plus "undetermined"
 CLASSES = (
@@ -100,6 +111,10 @@ class SteadyState:
         False when the largest exponent is clearly positive (chaos, or a periodic orbit that
         is unstable but held by an invariant subspace), True when clearly negative, None when
         unknown or about zero.
+    settled : bool or None
+        False when the kept window has not settled (:func:`geardyn.window_settled`: its
+        first and last quarters differ; the reason then says so and names ``transient``),
+        None when not tested (:func:`classify_samples`).
     """
 
     kind: str
@@ -116,6 +131,7 @@ class SteadyState:
     n_periods: int = 0
     tol: float = math.nan
     stable: bool | None = None
+    settled: bool | None = None
 
     @property
     def label(self) -> str:
@@ -366,37 +382,85 @@ def _distortion(D, per_period, cols, rng=None):
     return float(distortion_of(D, rng, np.asarray(list(cols), dtype=np.int64), cs, sn))
 
 
+def _spectrum_kind(bb: float) -> str:
+    """``"broadband"``, ``"discrete"``, ``"mixed"`` (between the two thresholds) or ``""``."""
+    if math.isnan(bb):
+        return ""
+    return "broadband" if bb > BROADBAND_CHAOTIC else "discrete" if bb < BROADBAND_DISCRETE \
+        else "mixed"  # fmt: skip
+
+
+def deciding_window(lam: float, lam_err: float, N: int, lyapunov_tol: float = 0.01) -> int | None:
+    """Kept periods after which an exponent ``lam`` (standard error ``lam_err`` over ``N``
+    periods) would leave the zero band :func:`_zero_band`, with a margin of 1.5 on the
+    standard error's ``1/sqrt(N)`` decay; ``None`` when no window can (``|lam|`` at or below
+    ``lyapunov_tol``). Rounded up to a multiple of 64 periods."""
+    a = abs(lam)
+    if not a > lyapunov_tol or math.isnan(a):
+        return None
+    need = 8.0
+    if lam_err == lam_err and lam_err > 0:
+        need = max(need, 1.5 * N * (3.0 * lam_err / a) ** 2)
+    while 2.0 * math.log(need) / need >= a:  # 2 ln(N) / N decreases for N >= 3
+        need *= 1.25
+    return int(64 * math.ceil(max(need, N + 1) / 64))
+
+
 def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):
+    """Not periodic within the window: the exponent and the spectrum must agree.
+
+    chaotic: exponent significantly positive and spectrum not discrete; quasi-periodic:
+    exponent indistinguishable from 0 and spectrum discrete; anything else (a positive
+    exponent inside the zero band with a broadband spectrum, a discrete spectrum with a
+    positive exponent, a contracting exponent) is ``"undetermined"`` with the reason, and,
+    where a longer window would decide, its length."""
     bb = ev.get("broadband", math.nan)
-    spec = ""
-    if not math.isnan(bb):
-        kind = "broadband" if bb > BROADBAND_CHAOTIC else "discrete" if bb < BROADBAND_DISCRETE \
-            else "mixed"  # fmt: skip
-        spec = f"; spectrum {kind} (broadband fraction {bb:.2g}, {ev['spectral_lines']} lines)"
+    kind = _spectrum_kind(bb)
+    spec = f"; spectrum {kind} (broadband fraction {bb:.2g}, {ev['spectral_lines']} lines)" \
+        if kind else ""  # fmt: skip
     head = f"no period <= {nmax} recurs"
     if not math.isnan(lam):
         z = _zero_band(N, lam_err, lyapunov_tol)
-        if lam > z:
+        if lam > z and kind != "discrete":
             return SteadyState("chaotic", None,
                                f"{head}; largest Lyapunov exponent {lam:.4g} > {z:.3g}{spec}",
                                **ev)  # fmt: skip
+        if lam > z:
+            return SteadyState(
+                "undetermined", None,
+                f"{head}; the largest Lyapunov exponent {lam:.4g} > {z:.3g} is positive but the"
+                f" spectrum is discrete{spec}: a transient or a long period (increase "
+                "`transient` or `periods`)", **ev,
+            )  # fmt: skip
         if lam >= -z:
-            return SteadyState("quasi-periodic", None,
-                               f"{head}; largest Lyapunov exponent {lam:.3g} within +-{z:.3g}"
-                               f" of 0{spec}", **ev)  # fmt: skip
+            if kind == "discrete":
+                return SteadyState("quasi-periodic", None,
+                                   f"{head}; largest Lyapunov exponent {lam:.3g} within "
+                                   f"+-{z:.3g} of 0{spec}", **ev)  # fmt: skip
+            n = deciding_window(lam, lam_err, N, lyapunov_tol) if lam > 0 else None
+            more = (f": about {n} kept periods (`periods={n}`) would decide" if n is not None
+                    else "")  # fmt: skip
+            why = ("no spectrum to confirm a discrete one" if not kind else
+                   f"a {kind} spectrum (broadband fraction {bb:.2g}, {ev['spectral_lines']} "
+                   "lines), not a discrete one")  # fmt: skip
+            return SteadyState(
+                "undetermined", None,
+                f"{head}; the largest Lyapunov exponent {lam:.3g} is within +-{z:.3g} of 0 over "
+                f"{N} periods, with {why}{more}", **ev,
+            )  # fmt: skip
         return SteadyState(
             "undetermined", None,
             f"{head}, but the exponent {lam:.3g} < -{z:.3g} is contracting: an undecayed "
             "transient or a longer period (increase `transient`, `periods` or `max_period`)"
             f"{spec}", **ev,
         )  # fmt: skip
-    if math.isnan(bb):
+    if not kind:
         return SteadyState("undetermined", None,
                            f"{head}; no Jacobians and no spectrum to tell quasi-periodic from "
                            "chaotic", **ev)  # fmt: skip
-    if bb > BROADBAND_CHAOTIC:
+    if kind == "broadband":
         return SteadyState("chaotic", None, f"{head}{spec} (no Jacobians)", **ev)
-    if bb < BROADBAND_DISCRETE:
+    if kind == "discrete":
         return SteadyState("quasi-periodic", None, f"{head}{spec} (no Jacobians)", **ev)
     return SteadyState("undetermined", None,
                        f"{head}{spec}: neither discrete nor broadband, and no Jacobians "
@@ -446,6 +510,7 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
               max_period=max_period, regimes=regimes, switches=switches,
               columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
     res = classify_samples(tr.poincare, dense=dense if n else None, per_period=n, **kw)
+    res = _with_settled(res, tr)
     if res.kind == "undetermined" and res.period == 1 and not n and _restartable(tr):
         d = _distortion(_one_period(tr), 256, list(range(tr.system.n_dof)))
         kind = "harmonic" if d <= distortion_tol else "period-one-nonharmonic"
@@ -454,6 +519,17 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
                   "(one period re-simulated for dense samples)")  # fmt: skip
         return SteadyState(**{**res.__dict__, "kind": kind, "reason": reason, "distortion": d})
     return res
+
+
+def _with_settled(res: SteadyState, tr) -> SteadyState:
+    """The result with ``settled`` and, for an unsettled window, the reason naming
+    ``transient`` (a periodic class stands: its recurrence was tested over the whole
+    window)."""
+    from .measures import window_settled
+
+    ok, note = window_settled(tr)
+    reason = res.reason if ok or note in res.reason else f"{res.reason}; {note}"
+    return SteadyState(**{**res.__dict__, "settled": ok, "reason": reason})
 
 
 def _check_options(tol, distortion_tol, lyapunov_tol, max_period):

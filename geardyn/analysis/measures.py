@@ -22,11 +22,72 @@ import math
 
 import numpy as np
 
-from .._validate import GeardynError
+import warnings
+
+from .._validate import GeardynError, UnsettledWarning
 from ._kernels import measure_stats, twiddles
 from .spectrum import _per_period
 
-__all__ = ["measures", "MEASURE_NAMES"]
+__all__ = ["measures", "MEASURE_NAMES", "Measures", "window_settled", "SETTLED_TOL"]
+
+#: largest relative difference of the ranges of the first and last quarter of a window
+#: (per coordinate, relative to the larger) for the window to count as settled. Measured on
+#: the paper's presets: steady motions stay <= 0.1 (chaos of Fig. 16 at 1.44: 0.05-0.09;
+#: quasi-periodic Fig. 14: 0.003; periodic: 0), windows kept from rest 0.3-0.9, Fig. 18 at
+#: 1.3 after 300 periods (a slow transient) 0.2.
+SETTLED_TOL = 0.15
+
+
+def window_settled(trajectory, tol: float = SETTLED_TOL) -> tuple[bool, str]:
+    """Whether the kept window of a trajectory looks stationary: the ranges of every moving
+    coordinate over the window's first and last quarter agree to ``tol`` (relative to the
+    larger), and so do their means (relative to the range). A decaying or growing
+    transient fails it. Returns ``(settled, detail)``; windows of fewer than 8 periods or
+    without dense samples count as settled (nothing to compare).
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> s = gd.preset("fig17")
+    >>> gd.window_settled(gd.simulate(s, 1.3, periods=64, transient=0))[0]
+    False
+    >>> gd.window_settled(gd.simulate(s, 1.3, periods=64, transient=300))[0]
+    True
+
+    See Also
+    --------
+    measures : warns with :class:`~geardyn.UnsettledWarning` when this is False.
+    """
+    tr = trajectory
+    D = tr.dense
+    if D is None or tr.n_periods < 8 or D.shape[0] < 32:
+        return True, ""
+    D = np.asarray(D, dtype=float)[:, : tr.system.n_dof]
+    q = D.shape[0] // 4
+    a, b = D[:q], D[-q:]
+    ra, rb = a.max(0) - a.min(0), b.max(0) - b.min(0)
+    top = np.maximum(ra, rb)
+    moving = top > 1e-9 * max(float(top.max()), 1e-300)
+    if not moving.any():
+        return True, ""
+    rel = np.where(moving, np.abs(ra - rb) / np.where(moving, top, 1.0), 0.0)
+    shift = np.where(moving, np.abs(a.mean(0) - b.mean(0)) / np.where(moving, top, 1.0), 0.0)
+    worst = float(max(rel.max(), shift.max()))
+    if worst <= tol:
+        return True, ""
+    c = int(np.argmax(np.maximum(rel, shift)))
+    name = tr.system.state_names[c]
+    transient = tr.settings.get("transient", round(tr.t0 / tr.period) if tr.period else 0)
+    return False, (f"the window has not settled: the range of {name} over its first and last "
+                   f"quarters differs by {worst:.0%} (> {tol:.0%}) after `transient` = "
+                   f"{transient} periods; increase `transient`")
+
+
+class Measures(dict):
+    """The dict of :func:`measures`, with ``settled`` (bool) and ``note`` (why not)."""
+
+    settled: bool = True
+    note: str = ""
 
 #: keys of :func:`measures`, in order
 MEASURE_NAMES = (
@@ -59,13 +120,19 @@ def _stats(st, c1, t_first, omega, phi_h) -> dict:
 _SIGNALS = (("p", "p_a"), ("y_g1", "y_g1a"), ("y_g2", "y_g2a"), ("dte", "dte_a"))
 
 
-def measures(trajectory) -> dict[str, float]:
+def measures(trajectory, *, check_settled: bool = True) -> Measures:
     """Amplitude measures of a trajectory's kept window, as plain floats.
 
     Parameters
     ----------
     trajectory : Trajectory
         With dense samples over the kept window (``save=SaveAt(per_period=n)``, n >= 4).
+    check_settled : bool
+        Test the window with :func:`window_settled` and warn
+        (:class:`~geardyn.UnsettledWarning`, naming ``transient``) when it has not settled,
+        so that a transient-polluted number is never silent; the verdict is on the result
+        (``.settled``, ``.note``) either way. Sweeps, which settle their points themselves
+        (``settle=``), pass False.
 
     Returns
     -------
@@ -89,6 +156,18 @@ def measures(trajectory) -> dict[str, float]:
     ------
     GeardynError
         No dense samples.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> m = gd.measures(gd.simulate(gd.preset("fig17"), 1.58))
+    >>> round(m["p_a"], 4), m.settled
+    (0.5174, True)
+
+    See Also
+    --------
+    classify : the class of the same window.
+    window_settled : the stationarity test behind ``settled``.
     """
     tr = trajectory
     n = _per_period(tr)
@@ -121,4 +200,9 @@ def measures(trajectory) -> dict[str, float]:
         out["mesh_force_peak_N"] = float(np.max(sc.mesh_force(f_el, p_dot)))
     else:
         out["mesh_force_peak_N"] = math.nan
-    return {k: out[k] for k in MEASURE_NAMES}
+    res = Measures((k, out[k]) for k in MEASURE_NAMES)
+    if check_settled:
+        res.settled, res.note = window_settled(tr)
+        if not res.settled:
+            warnings.warn(res.note, UnsettledWarning, stacklevel=2)
+    return res

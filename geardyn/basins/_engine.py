@@ -424,7 +424,7 @@ class CellEngine:
 
         periods = max(64, 8 * n)
         tr = simulate(self.system, self.omega, periods=periods, y0=x, method=self.method,
-                      save=32, tangent=True, throw=False)  # fmt: skip
+                      save=32, tangent=True, throw=False, transient=0)  # fmt: skip
         if not tr.ok:
             return "undetermined", math.nan, None, None
         st = classify(tr, max_period=self.max_period)
@@ -443,7 +443,7 @@ class CellEngine:
 
         periods = 256
         tr = simulate(self.system, self.omega, periods=periods, y0=x, method=self.method,
-                      save=32, tangent=True, throw=False)  # fmt: skip
+                      save=32, tangent=True, throw=False, transient=0)  # fmt: skip
         if not tr.ok:
             return FAILED, tr
         st = classify(tr, max_period=self.max_period)

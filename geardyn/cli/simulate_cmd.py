@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import click
 
+from .._defaults import POINT_PERIODS, STEADY_TRANSIENT
 from ..analysis import classify, measures
 from ..integrate import simulate
 from ..study._dataset import trajectory_dataset
@@ -32,16 +33,17 @@ __all__ = ["simulate_cmd", "trajectory_dataset"]
 @click.option(
     "--periods",
     type=int,
-    default=200,
+    default=POINT_PERIODS,
     show_default=True,
-    help="Forcing periods kept (analysed, plotted, saved).",
+    help="Forcing periods kept (analysed, plotted, saved); as geardyn.simulate.",
 )
 @click.option(
     "--transient",
     type=int,
-    default=1000,
+    default=STEADY_TRANSIENT,
     show_default=True,
-    help="Forcing periods integrated and discarded first.",
+    help="Forcing periods integrated and discarded first; the steady-state default of "
+    "geardyn.simulate, sweeps and the explorer.",
 )
 @click.option(
     "--method",
@@ -89,7 +91,7 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
     traj = simulate(system, omega, periods=periods, transient=transient, method=method,
                     save=dense, tangent=tangent)  # fmt: skip
     steady = classify(traj)
-    meas = measures(traj)
+    meas = measures(traj, check_settled=False)  # (the class says whether it settled)
     if as_json:
         dump_json({"preset": preset_name, "omega": omega, "class": steady.to_dict(),
                    "measures": meas})  # fmt: skip
@@ -98,6 +100,9 @@ def simulate_cmd(preset_name, omega, periods, transient, method, dense, tangent,
                    f"{transient} + {periods} periods)")  # fmt: skip
         click.echo(f"class: {steady.label}")
         click.echo(f"reason: {steady.reason}")
+        if steady.settled is False:
+            click.echo(f"warning: the window has not settled; increase --transient (now "
+                       f"{transient})", err=True)  # fmt: skip
         click.echo(f"evidence: {steady.evidence()}")
         keys = ("p_a", "y_g1a", "y_g2a", "dte_a", "p_rms", "p_h1", "dynamic_factor")
         click.echo("measures: " + ", ".join(f"{k} = {meas[k]:.5g}" for k in keys))

@@ -83,7 +83,7 @@ class PeriodicOrbit:
         """One orbit (n forcing periods) simulated from ``state``, dense samples."""
         return simulate(
             self.system, self.omega, periods=self.period, y0=self.state, method=self.method,
-            save=per_period, omega_T=self.omega_T,
+            save=per_period, omega_T=self.omega_T, transient=0
         )  # fmt: skip
 
     def amplitude(self, name: str = "p", measure: str = "half-pp", per_period: int = 256):
@@ -106,7 +106,7 @@ class PeriodicOrbit:
 def _flow(system, omega, n, x, method, omega_T):
     tr = simulate(
         system, omega, periods=n, y0=x, tangent=True, method=method, save=_NOLOG,
-        omega_T=omega_T, throw=False,
+        omega_T=omega_T, throw=False, transient=0
     )  # fmt: skip
     if not tr.ok:
         return None, None
@@ -293,7 +293,8 @@ class ShootingProblem(_Cached):
     def measures(self, u, lam) -> dict:
         sys_, w = self.system(lam), self.omega(lam)
         tr = simulate(sys_, w, periods=self.period, y0=u, method=self.method, save=128,
-                      tangent=False, omega_T=self._omega_T(lam), throw=False)  # fmt: skip
+                      tangent=False, omega_T=self._omega_T(lam), throw=False,
+                      transient=0)  # fmt: skip
         out = {}
         for name in sys_.dofs:
             x = tr.coordinate(name)

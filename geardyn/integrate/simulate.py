@@ -10,6 +10,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from .._defaults import POINT_PERIODS, STEADY_TRANSIENT
 from .._validate import (
     ParameterError,
     check_array,
@@ -54,8 +55,8 @@ def simulate(
     system: GearRotorSystem,
     omega: float,
     *,
-    periods: int,
-    transient: int = 0,
+    periods: int = POINT_PERIODS,
+    transient: int = STEADY_TRANSIENT,
     y0=None,
     omega_T: float | None = None,
     method: str = "auto",
@@ -76,9 +77,13 @@ def simulate(
     omega : float
         Internal excitation frequency Omega_h, in ``OMEGA_RANGE`` = [1e-4, 1e4].
     periods : int
-        Forcing periods kept, 1 to ``LIMITS["periods"]`` = 10**6.
+        Forcing periods kept, 1 to ``LIMITS["periods"]`` = 10**6; default
+        ``POINT_PERIODS`` = 256, the window of every one-point run (CLI, explorer).
     transient : int
-        Forcing periods integrated and discarded first, 0 to ``LIMITS["transient"]`` = 10**8.
+        Forcing periods integrated and discarded first, 0 to ``LIMITS["transient"]`` = 10**8;
+        default ``STEADY_TRANSIENT`` = 300, the steady-state default shared by the CLI,
+        sweeps, maps and the explorer. Pass ``transient=0`` for the motion from ``y0``
+        itself (an initial-value problem).
     y0 : array_like, shape (n_state,), optional
         Initial state (displacements then velocities, ``system.state_names``); zeros, as
         in the paper, by default. A state beyond the runaway limit (1e12) ends at once

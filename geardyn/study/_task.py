@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
 from .._validate import ParameterError, check_choice, check_int, check_positive
 from ..analysis import (
     CLASSES,
@@ -72,8 +73,8 @@ class Settings:
         (:func:`settle_simulate`); 0 (default) keeps the fixed ``transient``.
     """
 
-    transient: int = 300
-    periods: int = 64
+    transient: int = STEADY_TRANSIENT
+    periods: int = SWEEP_PERIODS
     per_period: int = 64
     n_keep: int | None = None
     method: str = "auto"
@@ -338,7 +339,7 @@ def _record(a: dict, i: int, tr, s: Settings) -> str:
     a["final_state"][i] = _full_state(sys_, np.asarray(tr.final_state))
     if not tr.ok:
         return f"simulation did not finish: {tr.message}"
-    m = measures(tr)
+    m = measures(tr, check_settled=False)  # (settle= judges the window of a sweep point)
     a["measures"][i] = [m[n] for n in MEASURE_NAMES]
     st = classify(tr) if s.classify else None
     # classify() carries the contact regimes it computed: not computed twice

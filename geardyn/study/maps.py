@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
 from .._validate import ParameterError
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES, GearRotorSystem
@@ -139,8 +140,8 @@ def map_tasks(system, x, y, fixed, settings, warm_start, y0=None):
     return base, fixed, tasks
 
 
-def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int = 300,
-               periods: int = 64, per_period: int = 64, n_keep: int | None = 8,
+def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int = STEADY_TRANSIENT,
+               periods: int = SWEEP_PERIODS, per_period: int = 64, n_keep: int | None = 8,
                method: str = "auto", tangent: bool = True, classify: bool = True, y0=None,
                settings: Settings | None = None, workers: int | None = None, scheduler=None,
                executor=None, store=None, progress: bool = True, on_point=None,

@@ -126,7 +126,8 @@ def _trajectory_dataset(tr, steady, settings):
     """A simulate study's dataset: the trajectory schema (:meth:`Trajectory.to_xarray`)
     with the class, the measures and the study's settings."""
     extra = attrs_for(tr.system, settings, {"study_kind": "simulate"})
-    return trajectory_dataset(tr, steady, measures(tr) if tr.ok else None, extra)
+    meas = measures(tr, check_settled=False) if tr.ok else None  # (steady says if it settled)
+    return trajectory_dataset(tr, steady, meas, extra)
 
 
 def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress: bool = True,

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
 from .._validate import ParameterError, check_choice
 from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
@@ -324,7 +325,7 @@ def _point_hook(on_point, n, dirs, warm_start):
 
 
 def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
-          warm_start: bool = True, transient: int = 300, periods: int = 64,
+          warm_start: bool = True, transient: int = STEADY_TRANSIENT, periods: int = SWEEP_PERIODS,
           per_period: int = 64, n_keep: int | None = None, method: str = "auto",
           tangent: bool = True, classify: bool = True, settle: int = 0, y0=None,
           settings: Settings | None = None,

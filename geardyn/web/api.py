@@ -19,6 +19,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from .._defaults import POINT_PERIODS, STEADY_TRANSIENT, SWEEP_PERIODS
 from .._validate import ParameterError, check_bool, check_choice, check_finite, check_int
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES, classify, measures, spectrum
 from ..integrate import SaveAt, simulate
@@ -261,9 +262,9 @@ def preset_info(name: str) -> dict:
 
 
 # -- one point -------------------------------------------------------------------------------
-def _settings(body: dict, periods: int = 128) -> dict:
+def _settings(body: dict, periods: int = POINT_PERIODS) -> dict:
     return {
-        "transient": _capped_int(body, "transient", 300),
+        "transient": _capped_int(body, "transient", STEADY_TRANSIENT),
         "periods": _capped_int(body, "periods", periods, 1),
         "per_period": _capped_int(body, "per_period", 64, 4),
         "method": check_choice("method", body.get("method", "auto"), ("auto", "exact", "rk")),
@@ -343,7 +344,7 @@ def simulate_point(body: dict) -> dict:
     if tr.ok:
         c = classify(tr)
         sp = spectrum(tr, obs)
-        m = measures(tr)
+        m = measures(tr, check_settled=False)  # (the class carries `settled`)
         n_th, n_ph = (min(tr.n_periods, k) * st["per_period"] for k in _DENSE_PERIODS)
         step = max(1, st["per_period"] // 64)  # at most 64 plotted samples per period
         dense = {name: _plot_array(tr.coordinate(name)[::-1][:n_ph:step][::-1])
@@ -459,7 +460,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     parameter = _parameter(body.get("parameter", "omega"), "parameter")
     direction = check_choice("direction", body.get("direction", "both"), ("up", "down", "both"))
     warm = check_bool("warm", body.get("warm", True))
-    st = _settings(body, periods=64)
+    st = _settings(body, periods=SWEEP_PERIODS)
     observable = body.get("observable")
     if observable is not None:
         check_choice("observable", observable, OBSERVABLES)
@@ -536,7 +537,7 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
         raise ParameterError(f"`x.num` x `y.num` must be <= {CAPS['cells']:,} cells, the "
                              f"explorer's cap (got {nx} x {ny} = {nx * ny:,}).")  # fmt: skip
     warm = check_bool("warm", body.get("warm", False))
-    st = _settings(body, periods=64)
+    st = _settings(body, periods=SWEEP_PERIODS)
     settings = settings_from(n_keep=8, **st)
     fixed = {}
     if "omega" not in (axes[0][0], axes[1][0]):

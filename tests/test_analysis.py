@@ -246,8 +246,8 @@ def test_measures_and_dte_sections_take_a_multi_harmonic_te():
     s1 = geardyn.preset("fig17").replace(Fah=0.05, phi_h=0.3)
     s2 = s1.replace(Fah=(0.05, 0.0), phi_h=(0.3, 0.9))
     kw = dict(periods=16, transient=300, method="rk", rtol=1e-11, atol=1e-13)
-    m1 = measures(simulate(s1, 1.5, **kw, transient=0))
-    m2 = measures(simulate(s2, 1.5, **kw, transient=0))
+    m1 = measures(simulate(s1, 1.5, **kw))
+    m2 = measures(simulate(s2, 1.5, **kw))
     for k in ("p_a", "dte_a", "p_h1", "p_h1_phase", "dte_h1_phase", "dynamic_factor"):
         assert m2[k] == pytest.approx(m1[k], rel=1e-7, abs=1e-9), k
     w = np.array([1.45, 1.5])

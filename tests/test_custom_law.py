@@ -74,9 +74,9 @@ def test_dead_zone_replica_on_the_mesh_matches_builtin_and_exact():
     s1 = s0.replace(bh=0.0, mesh=DZ)
     assert s1.elements[2].kind == CUSTOM and s1.elements[2].switches
     kw = dict(periods=50, transient=0)
-    a = simulate(s0, 1.48, **kw, **RK, transient=0)
-    c = simulate(s1, 1.48, **kw, **RK, transient=0)
-    e = simulate(s0, 1.48, **kw, method="exact", transient=0)
+    a = simulate(s0, 1.48, **kw, **RK)
+    c = simulate(s1, 1.48, **kw, **RK)
+    e = simulate(s0, 1.48, **kw, method="exact")
     assert c.method == "rk" and c.stats["events"] > 50
     assert np.abs(c.poincare - a.poincare).max() <= 1e-8
     assert np.abs(c.poincare - e.poincare).max() <= 1e-8
@@ -89,8 +89,8 @@ def test_dead_zone_replica_on_the_bearings_matches_builtin_and_exact():
     assert s0.clamp == ("y_g1",) and s0.bb2 == B and s0.bearing == "A"
     s1 = s0.replace(bb2=0.0, bearing=DZ)
     kw = dict(periods=50, transient=0, save=16)
-    a = simulate(s0, 0.6, **kw, **RK, transient=0)
-    c = simulate(s1, 0.6, **kw, **RK, transient=0)
+    a = simulate(s0, 0.6, **kw, **RK)
+    c = simulate(s1, 0.6, **kw, **RK)
     e = simulate(s0, 0.6, periods=50, method="exact", transient=0)
     assert c.stats["events"] >= 10
     assert np.abs(c.poincare - a.poincare).max() <= 1e-8
@@ -116,8 +116,8 @@ def test_three_custom_elements_and_their_tangent_match_the_builtin_model():
     s1 = s0.replace(bh=0.0, mesh=DZ, bearing=CompiledLaw(identity, one, name="linear"))
     assert all(e.kind == CUSTOM for e in s1.elements)
     kw = dict(periods=3, transient=10, tangent=True, **RK)
-    a = simulate(s0, 1.48, **kw, transient=0)
-    c = simulate(s1, 1.48, **kw, transient=0)
+    a = simulate(s0, 1.48, **kw)
+    c = simulate(s1, 1.48, **kw)
     assert np.abs(c.poincare - a.poincare).max() <= 1e-10
     assert np.abs(c.monodromy - a.monodromy).max() <= 1e-8 * np.abs(a.monodromy).max()
 

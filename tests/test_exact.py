@@ -205,8 +205,8 @@ def test_mirror_subspace_is_kept_like_the_exact_flow():
     subspace is not projected and leaves the unstable orbit."""
     s = g.preset("fig12")
     kw = dict(periods=64, transient=800, save=16, tangent=True)
-    ex = g.simulate(s, 0.85, method="exact", **kw, transient=0)
-    rk = g.simulate(s, 0.85, method="rk", rtol=1e-11, atol=1e-14, **kw, transient=0)
+    ex = g.simulate(s, 0.85, method="exact", **kw)
+    rk = g.simulate(s, 0.85, method="rk", rtol=1e-11, atol=1e-14, **kw)
     for tr in (ex, rk):
         assert np.array_equal(tr.poincare[:, 0], -tr.poincare[:, 1])
         assert np.abs(tr.poincare[2:] - tr.poincare[:-2]).max() < 1e-9  # period two

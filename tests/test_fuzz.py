@@ -155,7 +155,7 @@ def simulate_kwargs(draw):
     ns = 2 * system.n_dof
     method = draw(st.sampled_from(["auto", "exact", "rk"]))
     long = method != "rk" or base != "roller"
-    kw = {"periods": draw(st.integers(1, 8 if long else 2))}
+    kw = {"periods": draw(st.integers(1, 8 if long else 2)), "transient": 0}
     pool = {
         "transient": st.integers(0, 20 if long else 4),
         "y0": st.one_of(st.lists(typical(-3, 3), min_size=ns, max_size=ns),
@@ -176,7 +176,7 @@ def simulate_kwargs(draw):
 
 def _simulate(data):
     system, omega, method, kw = data.draw(simulate_kwargs())
-    tr = expect(lambda: gd.simulate(system, omega, method=method, throw=False, **kw, transient=0),
+    tr = expect(lambda: gd.simulate(system, omega, method=method, throw=False, **kw),
                 ("omega", "method", *kw, "per_period", "samples"))  # fmt: skip
     if tr is not None:
         check_trajectory(tr)

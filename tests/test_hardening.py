@@ -80,9 +80,9 @@ def test_replace_and_from_physical_refuse(fig17):
     ],
 )
 def test_simulate_refuses(fig17, kw, match):
-    kw = {"periods": 1, **kw}
+    kw = {"periods": 1, "transient": 0, **kw}
     with pytest.raises(ParameterError, match=match):
-        gd.simulate(fig17, 1.4, **kw, transient=0)
+        gd.simulate(fig17, 1.4, **kw)
 
 
 @pytest.mark.parametrize("omega", [1e300, 1e-320, 1e-5, 2e4])

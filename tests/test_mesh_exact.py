@@ -114,8 +114,8 @@ def test_no_impact_motion_with_the_stiffness_matches_rk():
     s = gd.GearRotorSystem.from_dimensionless(Fm=1.0, Fah=0.01, bh=0.1,
                                               mesh_stiffness=RECT)  # fmt: skip
     kw = dict(periods=10, transient=200, save=16, y0=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    ex = gd.simulate(s, 0.5, method="exact", **kw, transient=0)
-    rk = gd.simulate(s, 0.5, method="rk", rtol=1e-12, atol=1e-14, **kw, transient=0)
+    ex = gd.simulate(s, 0.5, method="exact", **kw)
+    rk = gd.simulate(s, 0.5, method="rk", rtol=1e-12, atol=1e-14, **kw)
     assert ex.stats["events"] == 0 and rk.stats["events"] == 0
     assert np.abs(ex.dense - rk.dense).max() <= 1e-9
     assert ex.stats["steps"] <= 3 * (200 + 10)  # (a period: two stiffness intervals)
@@ -147,8 +147,8 @@ def test_tangent_across_stiffness_switches_matches_finite_differences():
 def test_zero_amplitude_is_todays_exact_solver_bit_for_bit(stiffness):
     base = gd.preset("fig17")
     kw = dict(periods=8, transient=20, save=16, tangent=True, method="exact")
-    today = gd.simulate(base, 1.48, **kw, transient=0)
-    tr = gd.simulate(base.replace(mesh_stiffness=stiffness), 1.48, **kw, transient=0)
+    today = gd.simulate(base, 1.48, **kw)
+    tr = gd.simulate(base.replace(mesh_stiffness=stiffness), 1.48, **kw)
     for a, b in ((tr.dense, today.dense), (tr.poincare, today.poincare),
                  (tr.final_state, today.final_state), (tr.monodromy, today.monodromy)):  # fmt: skip
         assert np.array_equal(a, b)

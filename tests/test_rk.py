@@ -255,8 +255,8 @@ def test_bearing_clearance_case_is_periodic_in_both_solvers():
     """Fig. 4/5 system at Omega = 0.6: after the impacting start-up (13 switches of the
     bearing element) the response settles to period one in permanent bearing contact."""
     kw = dict(periods=50, transient=450, save=32)
-    ex = simulate(_FIG4, 0.6, method="exact", **kw, transient=0)
-    rk = simulate(_FIG4, 0.6, method="rk", rtol=1e-11, atol=1e-14, **kw, transient=0)
+    ex = simulate(_FIG4, 0.6, method="exact", **kw)
+    rk = simulate(_FIG4, 0.6, method="rk", rtol=1e-11, atol=1e-14, **kw)
     for tr in (ex, rk):
         assert tr.stats["events"] > 0 and tr.stats["events_kept"] == 0
         assert np.abs(tr.poincare - tr.poincare[-1]).max() < 1e-10

@@ -183,10 +183,13 @@ def test_si_system_is_from_physical(client):
 
 # -- one point -------------------------------------------------------------------------------
 def test_simulate_chaotic_point_is_the_public_api_result(client):
-    r = client.post("/api/simulate", json={"preset": "fig17", "omega": 1.40, **FAST})
+    # 512 kept periods: the zero band (0.04) is far below the exponent (0.13), so the point
+    # is chaotic on any machine (over 128 it is undetermined or chaotic, as round-off goes)
+    r = client.post("/api/simulate", json={"preset": "fig17", "omega": 1.40, **FAST,
+                                           "periods": 512})  # fmt: skip
     assert r.status_code == 200, r.text
     d = r.json()
-    tr = geardyn.simulate(geardyn.preset("fig17"), 1.40, periods=128, transient=300,
+    tr = geardyn.simulate(geardyn.preset("fig17"), 1.40, periods=512, transient=300,
                           save=geardyn.SaveAt(per_period=64), tangent=True)  # fmt: skip
     st = geardyn.classify(tr)
     assert d["class"]["kind"] == st.kind == "chaotic"
@@ -195,7 +198,7 @@ def test_simulate_chaotic_point_is_the_public_api_result(client):
     # independent estimate of the largest exponent (Benettin, renormalised every period)
     ly = geardyn.lyapunov(geardyn.preset("fig17"), 1.40, periods=400, transient=300)
     assert ly.exponent > 0
-    assert len(d["poincare"]["p"]) == 128
+    assert len(d["poincare"]["p"]) == 512
     np.testing.assert_allclose(d["poincare"]["p"], tr.poincare[:, 2], rtol=1e-6, atol=1e-9)
     assert d["regimes"]["p"]["regime"] == st.regimes["p"].regime
     assert d["final_state"] == pytest.approx(list(tr.final_state))

@@ -20,6 +20,21 @@ class MissingScaleError(GeardynError, ValueError):
     """A physical conversion needs a quantity the system was not given."""
 
 
+def _nonneg_frequency(name: str, value, unit: str):
+    """A finite, non-negative frequency (scalar or array), else ParameterError naming it."""
+    import numpy as np
+
+    from .._validate import ParameterError
+
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"`{name}` must be a number in {unit} (got {value!r:.60}).") from None
+    if not np.all(np.isfinite(a)) or np.any(a < 0):
+        raise ParameterError(f"`{name}` must be finite and >= 0 {unit} (got {value!r:.60}).")
+    return float(a) if a.ndim == 0 else a
+
+
 @dataclass(frozen=True)
 class PhysicalScale:
     """SI quantities behind a dimensionless system (``None`` = unknown).
@@ -88,6 +103,41 @@ class PhysicalScale:
     def rpm(self, omega):
         """Dimensionless mesh frequency Omega_h -> speed of gear 1 in rpm (needs ``teeth``)."""
         return 60.0 * self.frequency_hz(omega) / self.need("teeth")
+
+    def omega_from_hz(self, f):
+        """Mesh (excitation) frequency in Hz -> dimensionless Omega (2 pi f / omega_n); the
+        inverse of :meth:`frequency_hz`. Arrays work element-wise.
+
+        Examples
+        --------
+        >>> from geardyn import PhysicalScale
+        >>> sc = PhysicalScale(omega_n=2000.0, teeth=25)
+        >>> round(sc.omega_from_hz(sc.frequency_hz(1.4)), 12)
+        1.4
+
+        See Also
+        --------
+        omega_from_rpm : the same from the speed of gear 1.
+        """
+        return _nonneg_frequency("f", f, "Hz") * (2.0 * math.pi) / self.need("omega_n")
+
+    def omega_from_rpm(self, rpm):
+        """Speed of gear 1 in rpm -> dimensionless mesh frequency Omega_h (needs ``teeth``:
+        the mesh frequency is ``teeth * rpm / 60`` Hz); the inverse of :meth:`rpm`.
+
+        Examples
+        --------
+        >>> from geardyn import PhysicalScale
+        >>> sc = PhysicalScale(omega_n=2000.0, teeth=25)
+        >>> round(sc.omega_from_rpm(1200.0), 6)  # 25 teeth x 20 rev/s = 500 Hz
+        1.570796
+
+        See Also
+        --------
+        rpm : the inverse; omega_from_hz : from the mesh frequency.
+        """
+        rpm = _nonneg_frequency("rpm", rpm, "rpm")
+        return self.omega_from_hz(rpm * self.need("teeth") / 60.0)
 
     def time_s(self, t):
         """Dimensionless time -> seconds."""

@@ -35,7 +35,7 @@ import numpy as np
 
 from .._validate import ParameterError, check_finite, check_nonneg, check_positive
 from .elements import CompiledLaw, RollingBearing, bearing_element, custom_element, mesh_element
-from .scale import PhysicalScale
+from .scale import MissingScaleError, PhysicalScale
 from .stiffness import MeshStiffness
 
 __all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
@@ -440,6 +440,59 @@ class GearRotorSystem:
                     f"unknown parameter `{key}`; accepted: {', '.join(sorted(allowed))}."
                 )
         return dataclasses.replace(self, **changes)
+
+    # -- SI frequencies both ways (need a physical scale) -----------------------------------
+    def _need_scale(self) -> PhysicalScale:
+        if self.scale is None:
+            raise MissingScaleError(
+                "this conversion needs a physical scale, which the system does not have; build "
+                "it with GearRotorSystem.from_physical(...) or pass scale=PhysicalScale(...)."
+            )
+        return self.scale
+
+    def omega_from_rpm(self, rpm):
+        """Speed of gear 1 in rpm -> dimensionless Omega_h (:meth:`PhysicalScale.omega_from_rpm`).
+
+        Examples
+        --------
+        >>> import geardyn as gd
+        >>> s = gd.preset("fig17").replace(scale=gd.PhysicalScale(omega_n=2000.0, teeth=25))
+        >>> w = s.omega_from_rpm(1200.0)  # 25 x 20 rev/s = 500 Hz mesh frequency
+        >>> round(w, 6), round(s.rpm(w), 9), round(s.frequency_hz(w), 9)
+        (1.570796, 1200.0, 500.0)
+
+        See Also
+        --------
+        rpm, omega_from_hz, frequency_hz
+        """
+        return self._need_scale().omega_from_rpm(rpm)
+
+    def omega_from_hz(self, f):
+        """Mesh frequency in Hz -> dimensionless Omega_h (:meth:`PhysicalScale.omega_from_hz`).
+
+        See Also
+        --------
+        frequency_hz : the inverse.
+        """
+        return self._need_scale().omega_from_hz(f)
+
+    def rpm(self, omega):
+        """Dimensionless Omega_h -> speed of gear 1 in rpm (:meth:`PhysicalScale.rpm`).
+
+        See Also
+        --------
+        omega_from_rpm : the inverse.
+        """
+        return self._need_scale().rpm(omega)
+
+    def frequency_hz(self, omega):
+        """Dimensionless Omega_h -> mesh frequency in Hz (:meth:`PhysicalScale.frequency_hz`).
+
+        See Also
+        --------
+        omega_from_hz : the inverse.
+        """
+        return self._need_scale().frequency_hz(omega)
 
     # -- derived views -----------------------------------------------------------------------
     @functools.cached_property

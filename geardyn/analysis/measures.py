@@ -19,10 +19,9 @@ motion; 7.5e-5 for n = 256).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
-
-import warnings
 
 from .._validate import GeardynError, UnsettledWarning
 from ._kernels import measure_stats, twiddles

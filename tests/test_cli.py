@@ -101,7 +101,7 @@ def test_unknown_preset_is_a_one_line_error():
     (("bearing-curves", "--out", "fig.nosuchformat"), "not supported"),
     (("modes", "fig17", "--set", "mesh_stiffness=rect:1"), "`mesh_stiffness` must be rectangul"),
     (("modes", "fig17", "--set", "contact_ratio=1.5"), "the system has no `mesh_stiffness`"),
-    (("modes", "mesh-3dof-rectangular", "--set", "contact_ratio=2.5"), "must be in (1, 2)"),
+    (("modes", "mesh-3dof-rectangular", "--set", "contact_ratio=2.5"), "must be in [1.001, 1.999]"),
     # refused before the simulation (a --plot of an unknown format failed after it)
     (("simulate", "fig17", "--omega", "1.4", "--plot", "f.txt"), "must end in .png, .pdf"),
     (("simulate", "fig17", "--omega", "1.4", "--out", "f.png"), "--out: must end in .nc"),

@@ -111,7 +111,7 @@ def test_dataset_chart_and_validation(tmp_path):
     assert cr.multipliers.shape == (1, 3, 2)
     with pytest.raises(ParameterError, match="needs a `mesh_stiffness`"):
         gd.parametric_stability(s.replace(mesh_stiffness=None), [1.0], [0.1])
-    with pytest.raises(ParameterError, match=r"`contact_ratio` must be in \(1, 2\)"):
+    with pytest.raises(ParameterError, match=r"`contact_ratio` must be in \[1.001, 1.999\]"):
         gd.parametric_stability(s, [1.0], [2.5], parameter="contact_ratio")
     with pytest.raises(ParameterError, match=r"`omega` must be > 0"):
         gd.parametric_stability(s, [-1.0], [0.1])

@@ -216,8 +216,18 @@ def scan_plan(system, *, omega, samples=60, box=None, seed=0, transient=500, max
         raise ParameterError(
             f"`omega` must be a non-empty 1-D list of frequencies (got {omega!r})."
         )
-    w = np.array([check_omega("omega", v) for v in w], dtype=float)
+    from ..study.params import MAX_CELLS, MAX_VALUES
+
+    if w.size > MAX_VALUES:  # (the study layer's caps, checked before any work)
+        raise ParameterError(f"`omega` must hold at most {MAX_VALUES:,} values (got "
+                             f"{w.size:,}); split the scan into several.")  # fmt: skip
     samples = check_int("samples", samples, minimum=1, maximum=100_000)
+    if w.size * samples > MAX_CELLS:
+        raise ParameterError(
+            f"`omega` x `samples` = {w.size:,} x {samples:,} starts exceed {MAX_CELLS:,}; use "
+            "fewer frequencies or samples, or split the scan into several."
+        )
+    w = np.array([check_omega("omega", v) for v in w], dtype=float)
     seed = check_int("seed", seed, minimum=0)
     names = system.state_names
     box = _check_box(box, names)

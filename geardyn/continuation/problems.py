@@ -64,7 +64,9 @@ def system_at(system, parameter: str, lam: float):
     if parameter in STIFFNESS_PARAMETERS:
         new = system.mesh_stiffness.with_scalar(parameter.removeprefix("stiffness_"), lam)
         return system.replace(mesh_stiffness=new)
-    return system.replace(**{parameter: float(lam)})
+    from ..study.params import field_change
+
+    return system.replace(**field_change(system, parameter, lam))
 
 
 def parameter_value(system, parameter: str, omega: float) -> float:
@@ -73,7 +75,9 @@ def parameter_value(system, parameter: str, omega: float) -> float:
         return float(omega)
     if parameter in STIFFNESS_PARAMETERS:
         return system.mesh_stiffness.scalar(parameter.removeprefix("stiffness_"))
-    return float(getattr(system, parameter))
+    from ..study.params import scalar_value
+
+    return scalar_value(system, parameter)
 
 
 class _Cached:

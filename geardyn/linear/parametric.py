@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import ParameterError, check_choice, check_int
+from .._validate import OMEGA_RANGE, ParameterError, check_choice, check_int
 from ..model.stiffness import MeshStiffness
 from ..model.system import GearRotorSystem
 
@@ -251,6 +251,11 @@ def monodromy(system: GearRotorSystem, ks: MeshStiffness, omega, steps: int = 12
     return Phi
 
 
+#: most monodromy sub-steps of one parametric_stability call (grid cells x Magnus steps for
+#: the Fourier form, grid cells for the rectangular one): about a minute on one core
+PARAMETRIC_WORK_MAX = 200_000_000
+
+
 def parametric_stability(
     system: GearRotorSystem,
     omega,
@@ -310,9 +315,19 @@ def parametric_stability(
     parameter = check_choice("parameter", parameter, PARAMETERS)
     steps = check_int("steps", steps, minimum=8, maximum=100_000)
     w = _grid("omega", omega, 100_000)
-    if np.any(w <= 0):
-        raise ParameterError(f"`omega` must be > 0 (got min {w.min():g}).")
+    lo, hi = OMEGA_RANGE
+    if np.any(w < lo) or np.any(w > hi):
+        bad = w[(w < lo) | (w > hi)][0]
+        raise ParameterError(f"`omega` must be in [{lo:g}, {hi:g}], as in every solver (got "
+                             f"{bad:g}).")  # fmt: skip
     vals = _grid("values", values, 10_000)
+    work = w.size * vals.size * (steps if ks.kind == "fourier" else 1)
+    if work > PARAMETRIC_WORK_MAX:
+        raise ParameterError(
+            f"`omega` x `values`{' x `steps`' if ks.kind == 'fourier' else ''} = {work:,} "
+            f"monodromy steps exceed {PARAMETRIC_WORK_MAX:,}; use a coarser grid or fewer "
+            "`steps` (or split the map into several)."
+        )
     forms = [_with(ks, parameter, float(v)) for v in vals]
     mu = np.empty((w.size, vals.size, 2 * system.n_dof), dtype=complex)
     for j, kj in enumerate(forms):

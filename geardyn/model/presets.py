@@ -545,7 +545,12 @@ def presets() -> dict[str, Preset]:
     return dict(_REGISTRY)
 
 
-def preset(name: str, **overrides) -> GearRotorSystem:
+#: fields of a system that label it rather than set its dynamics: not overrides of a preset
+#: (``preset("fig17", name=...)``, ``--set name=...``, the explorer's ``set``)
+LABEL_FIELDS = ("name", "description", "statement")
+
+
+def preset(name: str, /, **overrides) -> GearRotorSystem:
     """The system of a named paper parameter set (see :func:`presets` for the list).
 
     Parameters
@@ -554,12 +559,25 @@ def preset(name: str, **overrides) -> GearRotorSystem:
         Preset name, e.g. ``"fig17"``, ``"fig6b"``, ``"table1-k5"``, ``"munro-0.5"``
         (case-insensitive).
     **overrides
-        Parameters to change, validated as in :meth:`GearRotorSystem.replace`.
+        Parameters to change, validated as in :meth:`GearRotorSystem.replace`; the labels
+        ``name``, ``description`` and ``statement`` are not parameters and are refused.
 
     Raises
     ------
     ParameterError
         Unknown name (the message lists the available ones) or a bad override.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> s = gd.preset("FIG17", bh=0.8)
+    >>> s.name, s.bh
+    ('fig17', 0.8)
+
+    See Also
+    --------
+    presets : every preset with its figure and statement.
+    GearRotorSystem.replace : the same changes on any system.
     """
     key = str(name).strip().lower()
     lookup = {k.lower(): k for k in _REGISTRY}
@@ -571,7 +589,29 @@ def preset(name: str, **overrides) -> GearRotorSystem:
             f"(e.g. {', '.join(list(_REGISTRY)[:3])}, fig17, munro-1)."
         )
     system = _REGISTRY[lookup[key]].system
+    labels = [k for k in overrides if k in LABEL_FIELDS]
+    if labels:
+        raise ParameterError(
+            f"`{labels[0]}` is the preset's label, not a parameter, and cannot be overridden "
+            f"(got {labels[0]}={overrides[labels[0]]!r:.40}); to relabel a system use "
+            "GearRotorSystem.replace(name=...) on it."
+        )
+    if overrides:
+        allowed = _parameters_of(system)
+        bad = [k for k in overrides if k not in allowed]
+        if bad:
+            close = difflib.get_close_matches(bad[0], allowed, n=3, cutoff=0.6)
+            hint = f"did you mean {', '.join(close)}? " if close else ""
+            raise ParameterError(f"unknown parameter `{bad[0]}`; {hint}accepted: "
+                                 f"{', '.join(sorted(allowed))}.")  # fmt: skip
     return system.replace(**overrides) if overrides else system
+
+
+def _parameters_of(system) -> list[str]:
+    """The fields an override may set: every field of the system but its labels."""
+    import dataclasses
+
+    return [f.name for f in dataclasses.fields(system) if f.name not in LABEL_FIELDS]
 
 
 def preset_record(name: str) -> Preset:

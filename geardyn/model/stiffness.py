@@ -49,6 +49,13 @@ _SCALAR = {"rectangular": {"amplitude": "amplitude", "phase": "phase",
            "fourier": {"amplitude": "amplitudes", "phase": "phases"}}  # fmt: skip
 
 
+#: the rectangular form's contact ratio stays this far from 1 and 2 (each contact interval
+#: at least a thousandth of a mesh cycle: closer, the switch times crowd and the work of a
+#: period grows without bound)
+CONTACT_RATIO_MARGIN = 1e-3
+#: largest peak-to-peak amplitude of the rectangular form, in units of the mean stiffness
+AMPLITUDE_MAX = 10.0
+
 @dataclass(frozen=True)
 class MeshStiffness:
     """Periodic mesh stiffness over its mean, k(t) (mean 1), at the mesh frequency Omega_h.
@@ -62,7 +69,7 @@ class MeshStiffness:
     amplitudes, phases : tuple of float
         Fourier form: a_l and phi_l of harmonic l = 1, 2, ... (empty for the rectangular form).
     contact_ratio, amplitude, phase : float
-        Rectangular form: cr in (1, 2), peak-to-peak amplitude a, phase in mesh cycles
+        Rectangular form: cr in [1.001, 1.999], peak-to-peak amplitude a, phase in mesh cycles
         (0 for the Fourier form).
 
     Notes
@@ -109,14 +116,22 @@ class MeshStiffness:
                 "stiffness must stay positive (keep the sum of the amplitudes below 1)."
             )
 
-    def _check_rectangular(self):
+    def _check_rectangular(self):  # (bounds: CONTACT_RATIO_MARGIN, AMPLITUDE_MAX)
         cr = check_finite("contact_ratio", self.contact_ratio)
-        if not 1.0 < cr < 2.0:
+        lo, hi = 1.0 + CONTACT_RATIO_MARGIN, 2.0 - CONTACT_RATIO_MARGIN
+        if not lo <= cr <= hi:
             raise ParameterError(
-                f"`contact_ratio` must be in (1, 2) (got {cr}); it is the mean number of tooth "
-                "pairs in contact."
+                f"`contact_ratio` must be in [{lo:g}, {hi:g}] (got {cr!r}); it is the mean "
+                "number of tooth pairs in contact, and within "
+                f"{CONTACT_RATIO_MARGIN:g} of 1 or 2 one contact interval lasts under a "
+                "thousandth of a mesh cycle (drop the stiffness variation instead)."
             )
         a = check_nonneg("amplitude", self.amplitude)
+        if a > AMPLITUDE_MAX:
+            raise ParameterError(
+                f"`amplitude` must be <= {AMPLITUDE_MAX:g} (got {a:g}): the peak-to-peak "
+                "variation in units of the mean mesh stiffness (real spur gears: 0.2-0.8)."
+            )
         ph = check_finite("phase", self.phase)
         if not 1.0 - a * (cr - 1.0) > 0.0:
             raise ParameterError(
@@ -146,8 +161,10 @@ class MeshStiffness:
         ------
         ParameterError
             For a negative or non-finite amplitude, a phase count that differs from the
-            amplitude count, or amplitudes whose sum reaches 1 (k(t) must stay > 0 for every
-            phase: the minimum of k is checked on a fine grid as well).
+            amplitude count, or amplitudes that make k(t) reach 0 or below somewhere in the
+            mesh cycle (the minimum of k is checked on a fine grid; the sum of the amplitudes
+            may exceed 1 where the harmonics do not peak together: ``fourier([0.5, 0.5])``
+            keeps k >= 0.44 and is accepted).
         """
         amps = _as_tuple("amplitudes", amplitudes, check_nonneg)
         if phases is None:
@@ -169,7 +186,7 @@ class MeshStiffness:
         Parameters
         ----------
         contact_ratio : float
-            Profile contact ratio cr, 1 < cr < 2.
+            Profile contact ratio cr, 1.001 <= cr <= 1.999 (``CONTACT_RATIO_MARGIN``).
         amplitude : float
             Peak-to-peak amplitude a >= 0 (the two-pair level minus the one-pair level),
             with 1 - a (cr - 1) > 0.

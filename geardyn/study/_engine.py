@@ -3,6 +3,7 @@ as it arrives, and show progress. Shared by sweeps, bifurcation diagrams and map
 
 from __future__ import annotations
 
+import os
 import time
 from contextlib import contextmanager, nullcontext
 
@@ -123,6 +124,11 @@ def _open_store(store, tasks, manifest):
     fps = [t.fingerprint() for t in tasks]
     if store is None or isinstance(store, Store):
         return store, fps
+    if not isinstance(store, (str, os.PathLike)):
+        raise ParameterError(
+            f"`store` must be a directory path (str or os.PathLike) or None "
+            f"(got {type(store).__name__} {store!r:.60})."
+        )
     kind = (manifest or {}).get("kind", "study")
     return Store(store, tasks_fingerprint(kind, tasks, fps), field="store"), fps
 

@@ -25,7 +25,7 @@ transmission error:
     The amplitude of the system's :class:`~geardyn.MeshStiffness`: peak-to-peak of the
     rectangular form, a_1 of the Fourier form (its other harmonics kept).
 ``contact_ratio``
-    The contact ratio of the rectangular form, in (1, 2).
+    The contact ratio of the rectangular form, in [1.001, 1.999].
 ``stiffness_phase``
     The phase of the rectangular form (mesh cycles) or phi_1 of the Fourier form (rad).
 ``Fah2``, ``Fah3``
@@ -138,20 +138,53 @@ def allowed_parameters() -> tuple[str, ...]:
     return SOLVER_PARAMETERS + DIMENSIONLESS_PARAMETERS + tuple(DERIVED)
 
 
-def check_parameter(name) -> str:
-    """Return ``name`` if a study can vary it, else raise with the list of allowed names."""
+def check_parameter(name, settings=()) -> str:
+    """Return ``name`` if a study can vary it, else raise with the list of allowed names
+    and, for a near miss of a parameter or of one of the caller's ``settings`` keywords
+    (``transiet`` for ``transient``), a "did you mean"."""
     if not isinstance(name, str) or name not in allowed_parameters():
+        import difflib
+
+        hint = ""
+        if isinstance(name, str):
+            close = difflib.get_close_matches(name, [*allowed_parameters(), *settings], n=1,
+                                              cutoff=0.75)  # fmt: skip
+            if close:
+                what = "the setting" if close[0] in settings else "the parameter"
+                hint = f"did you mean {what} `{close[0]}`? "
         raise ParameterError(
-            f"cannot vary parameter {name!r}; allowed: {', '.join(allowed_parameters())} "
+            f"cannot vary parameter {name!r}; {hint}allowed: {', '.join(allowed_parameters())} "
             f"(derived: {'; '.join(f'{k} = {d}' for k, (_, d) in DERIVED.items())})."
         )
     return name
+
+
+#: fields that hold one value per transmission-error harmonic when ``Fah`` is a sequence
+HARMONIC_FIELDS = ("Fah", "phi_h")
+
+
+def field_change(system: GearRotorSystem, name: str, value: float) -> dict:
+    """The field changes that set the plain field ``name`` to ``value``: of a multi-harmonic
+    transmission error, ``Fah`` and ``phi_h`` are those of harmonic 1 (the others kept, as
+    ``Fah2`` and ``Fah3`` set theirs)."""
+    old = getattr(system, name, None)
+    if name in HARMONIC_FIELDS and isinstance(old, tuple):
+        return {name: (float(value),) + tuple(old[1:])}
+    return {name: float(value)}
+
+
+def scalar_value(system: GearRotorSystem, name: str) -> float:
+    """The value of the plain field ``name`` that :func:`field_change` sets (harmonic 1 of a
+    multi-harmonic ``Fah`` / ``phi_h``)."""
+    old = getattr(system, name)
+    return float(old[0]) if isinstance(old, tuple) else float(old)
 
 
 def apply(system: GearRotorSystem, omega, omega_T, name: str, value: float):
     """``(system, omega, omega_T)`` with parameter ``name`` set to ``value`` (validated).
 
     ``omega_T = None`` means "equal to omega" (Fig. 10) and stays tied when omega varies.
+    ``Fah`` / ``phi_h`` of a multi-harmonic transmission error are those of harmonic 1.
     """
     value = float(value)
     if name == "omega":
@@ -160,7 +193,7 @@ def apply(system: GearRotorSystem, omega, omega_T, name: str, value: float):
         return system, omega, value
     if name in DERIVED:
         return system.replace(**DERIVED[name][0](system, value)), omega, omega_T
-    return system.replace(**{name: value}), omega, omega_T
+    return system.replace(**field_change(system, name, value)), omega, omega_T
 
 
 def parse_values(name: str, values) -> np.ndarray:

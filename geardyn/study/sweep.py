@@ -232,13 +232,18 @@ class Sweep:
 
 
 # -- building the tasks ----------------------------------------------------------------------
+#: keyword arguments of sweep() beyond the parameters (for "did you mean" of a typo)
+_KEYWORDS = (*_SETTING_KEYS, "direction", "warm_start", "workers", "scheduler", "executor",
+             "store", "progress", "y0", "settings", "observable", "overwrite")
+
+
 def _split_parameters(omega, params: dict):
     """(name, values, fixed) from ``omega=...`` and ``**params``; exactly one array-valued."""
     given = dict(params)
     if omega is not None:
         given = {"omega": omega, **given}
-    for name in given:
-        P.check_parameter(name)
+    for name in given:  # (a near miss of a keyword of sweep(): "did you mean the setting")
+        P.check_parameter(name, _KEYWORDS)
     arrays = [k for k, v in given.items() if P.is_array(v)]
     if len(arrays) != 1:
         raise ParameterError(
@@ -270,11 +275,14 @@ def _points(system, name, values, fixed):
 def _check_y0(system, y0):
     if y0 is None:
         return None
-    x = np.asarray(y0, dtype=float).reshape(-1)
+    try:
+        x = np.asarray(y0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        x = np.full(0, np.nan)  # (a string, a ragged list: refused below, naming `y0`)
     if x.shape != (2 * system.n_dof,) or not np.all(np.isfinite(x)):
         raise ParameterError(
             f"`y0` must be {2 * system.n_dof} finite numbers ({', '.join(system.state_names)}) "
-            f"(got {y0!r})."
+            f"(got {y0!r:.80})."
         )
     return tuple(float(v) for v in x)
 

@@ -58,7 +58,8 @@ def test_fourier_definition():
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda: MeshStiffness.rectangular(2.0, 0.1), r"`contact_ratio` must be in \[1.001, 1.999\]"),
+        (lambda: MeshStiffness.rectangular(2.0, 0.1),
+         r"`contact_ratio` must be in \[1.001, 1.999\]"),
         (lambda: MeshStiffness.rectangular(1.5, -0.1), r"`amplitude` must be >= 0"),
         (lambda: MeshStiffness.rectangular(1.5, 2.0), r"`amplitude` must be < 1 / "),
         (lambda: MeshStiffness.fourier([0.6, 0.5], [0, math.pi]), r"k\(t\) reach .* <= 0"),

@@ -43,9 +43,17 @@ __all__ = ["paper_cmd"]
     is_flag=True,
     help="Write into a non-empty folder not made by geardyn paper (its other files are kept).",
 )
+@click.option(
+    "--formats",
+    default="png",
+    show_default=True,
+    metavar="LIST",
+    help="Figure formats, comma-separated, of png, svg, pdf (e.g. png,svg).",
+)
 @click.option("--list", "list_items", is_flag=True, help="List the items and exit.")
-def paper_cmd(out, only, quick, workers, no_progress, overwrite, list_items) -> None:
-    """Reproduce the paper: tables, figures (PNG, SVG), data (NetCDF) and checks.
+def paper_cmd(out, only, quick, workers, no_progress, overwrite, formats, list_items) -> None:
+    """Reproduce the paper: tables, figures (PNG; SVG or PDF with --formats), data (NetCDF)
+    and checks.
 
     Each statement of the paper about a table or figure is checked against geardyn's own
     computation and gets a verdict (agrees / differs / inconclusive) with the measured
@@ -72,8 +80,11 @@ def paper_cmd(out, only, quick, workers, no_progress, overwrite, list_items) -> 
         for e in entries():
             click.echo(f"{e.key:10s} {e.title}")
         return
+    from ..paper.pipeline import check_formats
+
+    formats = check_formats(formats)  # (a bad name: one line, exit 2, before any work)
     rep = reproduce(out, only=only, quick=quick, workers=workers, progress=not no_progress,
-                    overwrite=overwrite)  # fmt: skip
+                    overwrite=overwrite, formats=formats)  # fmt: skip
     c, t = rep.counts(), rep.timings
     con.print(f"checks: [green]{c.get('agrees', 0)} agree[/], [red]{c.get('differs', 0)} "
               f"differ[/], [yellow]{c.get('inconclusive', 0)} inconclusive[/]; "

@@ -236,8 +236,28 @@ def _fixed_layout(fig) -> bool:
     return True
 
 
+#: figure formats ``geardyn paper`` writes (matplotlib's writers; PNG the default)
+FIGURE_FORMATS = ("png", "svg", "pdf")
+
+
+def check_formats(formats) -> tuple[str, ...]:
+    """``formats`` (a sequence, or a comma-separated string as ``--formats`` takes it) as a
+    tuple of distinct lower-case names of ``FIGURE_FORMATS``; else ParameterError."""
+    from .._validate import ParameterError
+
+    items = formats.split(",") if isinstance(formats, str) else formats
+    try:
+        names = [str(f).strip().lower().lstrip(".") for f in items]
+    except TypeError:
+        names = None
+    if not names or any(n not in FIGURE_FORMATS for n in names):
+        raise ParameterError(f"`formats` must be one or more of {', '.join(FIGURE_FORMATS)} "
+                             f"(got {formats!r:.60}).")  # fmt: skip
+    return tuple(dict.fromkeys(names))
+
+
 def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int | None = None,
-              progress: bool = True, formats=("png", "svg"), report: bool = True,
+              progress: bool = True, formats=("png",), report: bool = True,
               cfg: RunConfig | None = None, overwrite: bool = False) -> Reproduction:  # fmt: skip
     """Rebuild the selected tables and figures of Kahraman & Singh (1991) and check them.
 
@@ -256,7 +276,9 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     progress : bool
         Progress bars on stderr (the jobs, then the figures left to draw).
     formats : tuple of str
-        Figure formats (``--quick`` writes PNG only unless other formats are asked for).
+        Figure formats, of ``FIGURE_FORMATS`` (png, svg, pdf); PNG only by default (SVG
+        doubles the plotting time and most of the output's size: ``formats=("png", "svg")``,
+        ``geardyn paper --formats png,svg``).
     cfg : RunConfig, optional
         Explicit settings (overrides ``quick``).
     overwrite : bool
@@ -285,8 +307,7 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     """
     t0, cpu0 = time.perf_counter(), time.process_time()
     cfg = cfg or (RunConfig.fast() if quick else RunConfig.full())
-    if cfg.quick and tuple(formats) == ("png", "svg"):
-        formats = ("png",)  # a smoke run: SVG doubles the plotting time
+    formats = check_formats(formats)
     sel = select(only)
     # all cores by default, as `geardyn paper --help` says: the engine's estimate for
     # small studies (worth_threads) picked one thread for the full run, 80 s against 62 s

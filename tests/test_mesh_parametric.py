@@ -113,7 +113,7 @@ def test_dataset_chart_and_validation(tmp_path):
         gd.parametric_stability(s.replace(mesh_stiffness=None), [1.0], [0.1])
     with pytest.raises(ParameterError, match=r"`contact_ratio` must be in \[1.001, 1.999\]"):
         gd.parametric_stability(s, [1.0], [2.5], parameter="contact_ratio")
-    with pytest.raises(ParameterError, match=r"`omega` must be > 0"):
+    with pytest.raises(ParameterError, match=r"`omega` must be in \[0.0001, 10000\]"):
         gd.parametric_stability(s, [-1.0], [0.1])
     with pytest.raises(ParameterError, match=r"'contact_ratio' needs a rectangular"):
         gd.parametric_stability(s.replace(mesh_stiffness=MeshStiffness.fourier([0.1])), [1.0],

@@ -41,7 +41,7 @@ def test_te_harmonic_parameters_apply():
                                                r"has no `mesh_stiffness`"),
         ("mesh-3dof-fourier", "contact_ratio", 1.5, r"cannot vary `contact_ratio`: .*Fourier"),
         ("mesh-3dof-rectangular", "contact_ratio", 2.5, r"`contact_ratio` = 2.5: `contact_ratio` "
-                                                        r"must be in \(1, 2\)"),
+                                                        r"must be in \[1.001, 1.999\]"),
         ("mesh-3dof-rectangular", "stiffness_amplitude", -0.1,
          r"`stiffness_amplitude` = -0.1: `amplitude` must be >= 0"),
         ("mesh-3dof-fourier", "stiffness_amplitude", 1.5, r"`stiffness_amplitude` = 1.5: "),

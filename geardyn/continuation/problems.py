@@ -14,7 +14,7 @@ import numpy as np
 from .._validate import ParameterError
 from ..hb.aft import HBModel, HBSolution, HBStatus
 from ..hb.floquet import hb_monodromy
-from ..model.system import DIMENSIONLESS_PARAMETERS
+from ..model.system import DIMENSIONLESS_PARAMETERS, field_change, scalar_value
 from .branch import with_sweep_names
 
 __all__ = ["HBProblem", "STIFFNESS_PARAMETERS", "check_parameter", "parameter_value",
@@ -64,8 +64,6 @@ def system_at(system, parameter: str, lam: float):
     if parameter in STIFFNESS_PARAMETERS:
         new = system.mesh_stiffness.with_scalar(parameter.removeprefix("stiffness_"), lam)
         return system.replace(mesh_stiffness=new)
-    from ..study.params import field_change
-
     return system.replace(**field_change(system, parameter, lam))
 
 
@@ -75,8 +73,6 @@ def parameter_value(system, parameter: str, omega: float) -> float:
         return float(omega)
     if parameter in STIFFNESS_PARAMETERS:
         return system.mesh_stiffness.scalar(parameter.removeprefix("stiffness_"))
-    from ..study.params import scalar_value
-
     return scalar_value(system, parameter)
 
 

@@ -665,3 +665,24 @@ def _damping(cname, c, zname, zeta, factor):
     if zeta is not None:
         return check_nonneg(zname, zeta) * factor
     return 0.0
+
+
+#: fields that hold one value per transmission-error harmonic when ``Fah`` is a sequence
+HARMONIC_FIELDS = ("Fah", "phi_h")
+
+
+def field_change(system: GearRotorSystem, name: str, value: float) -> dict:
+    """The field changes that set the plain field ``name`` to ``value``: of a multi-harmonic
+    transmission error, ``Fah`` and ``phi_h`` are those of harmonic 1 (the others kept, as
+    ``Fah2`` and ``Fah3`` set theirs)."""
+    old = getattr(system, name, None)
+    if name in HARMONIC_FIELDS and isinstance(old, tuple):
+        return {name: (float(value),) + tuple(old[1:])}
+    return {name: float(value)}
+
+
+def scalar_value(system: GearRotorSystem, name: str) -> float:
+    """The value of the plain field ``name`` that :func:`field_change` sets (harmonic 1 of a
+    multi-harmonic ``Fah`` / ``phi_h``)."""
+    old = getattr(system, name)
+    return float(old[0]) if isinstance(old, tuple) else float(old)

@@ -51,7 +51,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import LIMITS, OMEGA_RANGE, ParameterError, _brief, check_finite, check_omega
-from ..model.system import DIMENSIONLESS_PARAMETERS, GearRotorSystem
+from ..model.system import (
+    DIMENSIONLESS_PARAMETERS,
+    GearRotorSystem,
+    field_change,
+)
 
 __all__ = ["CAPS", "DERIVED", "MAX_CELLS", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
            "SOLVER_PARAMETERS", "allowed_parameters", "apply", "check_cells", "check_frequency",
@@ -157,27 +161,6 @@ def check_parameter(name, settings=()) -> str:
             f"(derived: {'; '.join(f'{k} = {d}' for k, (_, d) in DERIVED.items())})."
         )
     return name
-
-
-#: fields that hold one value per transmission-error harmonic when ``Fah`` is a sequence
-HARMONIC_FIELDS = ("Fah", "phi_h")
-
-
-def field_change(system: GearRotorSystem, name: str, value: float) -> dict:
-    """The field changes that set the plain field ``name`` to ``value``: of a multi-harmonic
-    transmission error, ``Fah`` and ``phi_h`` are those of harmonic 1 (the others kept, as
-    ``Fah2`` and ``Fah3`` set theirs)."""
-    old = getattr(system, name, None)
-    if name in HARMONIC_FIELDS and isinstance(old, tuple):
-        return {name: (float(value),) + tuple(old[1:])}
-    return {name: float(value)}
-
-
-def scalar_value(system: GearRotorSystem, name: str) -> float:
-    """The value of the plain field ``name`` that :func:`field_change` sets (harmonic 1 of a
-    multi-harmonic ``Fah`` / ``phi_h``)."""
-    old = getattr(system, name)
-    return float(old[0]) if isinstance(old, tuple) else float(old)
 
 
 def apply(system: GearRotorSystem, omega, omega_T, name: str, value: float):

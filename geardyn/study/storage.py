@@ -53,6 +53,7 @@ import re
 import secrets
 import shutil
 import socket
+import stat
 import sys
 import tempfile
 from contextlib import contextmanager
@@ -82,6 +83,8 @@ LOCK = ".geardyn-lock"
 #: the store's folder inside a results directory
 STORE_DIR = "store"
 _TMP = ".tmp-"
+#: open flags that refuse a symbolic link as the last component (0 where the OS has none)
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _RESERVED = (MARKER, LOCK)
 _KEY = re.compile(r"[A-Za-z0-9_.-]+")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
@@ -286,12 +289,57 @@ def _mkdir(path: Path, field: str) -> None:
                                   f"{e.strerror or e}.") from None  # fmt: skip
 
 
+def _refuse_link(path: Path, field: str, *, single: bool = False) -> None:
+    """Refuse one of geardyn's own files (the lock, a marker, a manifest) that is a symbolic
+    link or not a regular file; with ``single``, also one with other hard links (the lock is
+    written in place, so a hard link would carry the write to another name). Absent: fine.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the path; the link and whatever it leads to are left as they are.
+    """
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise OutputLocationError(f"`{field}`: {str(path)!r} cannot be examined: "
+                                  f"{e.strerror or e}.") from None  # fmt: skip
+    if stat.S_ISLNK(st.st_mode):
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} is a symbolic link (to {os.readlink(path)!r}); geardyn "
+            "never opens its own files through a link and leaves the link and its target as "
+            "they are: remove the link, or choose another directory."
+        )
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputLocationError(f"`{field}`: {str(path)!r} is not a regular file; geardyn "
+                                  "leaves it as it is: remove it, or choose another "
+                                  "directory.")  # fmt: skip
+    if single and st.st_nlink > 1:
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} has {st.st_nlink - 1} other hard link(s); geardyn "
+            "writes this file in place and leaves it as it is: remove it, or choose another "
+            "directory."
+        )
+
+
+def _check_own_files(path: Path, field: str, *names: str) -> None:
+    """:func:`_refuse_link` for the lock and the marker of ``path`` (and ``names``)."""
+    _refuse_link(path / LOCK, field, single=True)
+    for name in (MARKER, *names):
+        _refuse_link(path / name, field)
+
+
 # -- markers ----------------------------------------------------------------------------------
 def read_marker(path) -> dict | None:
-    """The marker of directory ``path`` (a dict), or None when it has none (or no JSON)."""
-    f = Path(path) / MARKER
+    """The marker of directory ``path`` (a dict), or None when it has none (or no JSON, or a
+    symbolic link in its place: never read through)."""
     try:
-        doc = json.loads(f.read_text())
+        # O_NONBLOCK: a FIFO in its place cannot hang the open
+        fd = os.open(Path(path) / MARKER, os.O_RDONLY | _NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            doc = json.loads(fh.read(1 << 20).decode())
     except (OSError, ValueError, UnicodeDecodeError):
         return None
     return doc if isinstance(doc, dict) and "role" in doc else None
@@ -355,7 +403,7 @@ class DirLock:
         if self._depth:
             self._depth += 1
             return self
-        fd = os.open(self.path / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = self._open()
         if fcntl is not None:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -372,6 +420,27 @@ class DirLock:
         os.pwrite(fd, json.dumps(info).encode(), 0)
         self._fd, self._depth = fd, 1
         return self
+
+    def _open(self) -> int:
+        """The lock file, opened without following a link (O_NOFOLLOW; O_NONBLOCK so that a
+        FIFO in its place cannot hang the open) and checked to be a regular file with no
+        other hard link before anything is written into it."""
+        f = self.path / LOCK
+        _refuse_link(f, "lock", single=True)
+        try:
+            fd = os.open(f, os.O_RDWR | os.O_CREAT | _NOFOLLOW | getattr(os, "O_NONBLOCK", 0),
+                         0o644)  # fmt: skip
+        except OSError as e:  # ELOOP: a link put there since the check
+            raise OutputLocationError(f"`lock`: {str(f)!r} cannot be opened as geardyn's lock "
+                                      f"file: {e.strerror or e}; it is left as it "
+                                      "is.") from None  # fmt: skip
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+            os.close(fd)
+            _refuse_link(f, "lock", single=True)  # the message
+            raise OutputLocationError(f"`lock`: {str(f)!r} is not geardyn's lock file; it is "
+                                      "left as it is.")  # fmt: skip
+        return fd
 
     def release(self) -> None:
         if not self._depth:
@@ -515,6 +584,7 @@ def _check_claim(path: Path, fingerprint: str, overwrite: bool, field: str):
     check_location(path, field)
     if not path.exists():
         return None
+    _check_own_files(path, field)
     marker = read_marker(path)
     if marker is None:
         if _entries(path) and not overwrite:
@@ -688,6 +758,7 @@ class Store:
         check_location(path, field)
         if not path.exists():
             return None
+        _check_own_files(path, field, "manifest.json")
         marker = read_marker(path)
         if marker is None:
             if _entries(path) and not _legacy_store(path):
@@ -824,8 +895,8 @@ def _temp_name(target: Path, suffix: str = "") -> Path:
 
 
 def _create(tmp: Path) -> int:
-    return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0),
-                   _FILE_MODE)  # fmt: skip
+    return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW |
+                   getattr(os, "O_BINARY", 0), _FILE_MODE)  # fmt: skip
 
 
 def _atomic(target: Path, data: bytes) -> None:

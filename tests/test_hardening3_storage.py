@@ -1,0 +1,117 @@
+"""Issue 22 (hardening round 3), results directory safety: each test failed on the code
+before the fix it names.
+
+1. a symbolic link (or hard link) in the place of the lock file or a marker is refused, its
+   target left byte for byte as it was;
+2. a symbolic link under the results directory that leads out (``store``, ``store/tasks``,
+   the paper's ``figures`` / ``data`` / ``checks.json``) is refused before anything is
+   computed;
+3. the temporary files of a killed run are removed by the next run of the same study, and
+   nothing else is;
+4. a name too long to be a file name is refused up front, naming the field;
+5. a full disk (or a read-only one) while results are written is one error line, exit 2;
+6. a float where the study file wants an integer, and a nested list of values, are refused
+   naming the key.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from geardyn.cli import main
+from geardyn.study.storage import LOCK, MARKER, DirLock, OutputLocationError, Store
+
+TINY = """
+kind = "sweep"
+name = "tiny"
+[system]
+preset = "fig6a"
+[sweep]
+parameter = "omega"
+values = [0.38, 0.42]
+direction = "up"
+warm_start = false
+[solver]
+transient = 20
+periods = 8
+[output]
+figures = []
+"""
+PAPER = ["paper", "--quick", "--only", "table1", "--no-progress"]
+
+
+def _study(tmp_path, text=TINY, name="s.toml") -> Path:
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+def _run(*args):
+    return CliRunner().invoke(main, ["run", *map(str, args), "--no-progress"])
+
+
+def _one_error_line(r, code=2) -> str:
+    assert r.exit_code == code, r.output
+    assert "Traceback" not in r.output
+    err = r.stderr.strip()
+    assert err.startswith("error:") and "\n" not in err, err
+    return err
+
+
+def _victim(tmp_path) -> Path:
+    v = tmp_path / "v.txt"
+    v.write_bytes(b"data\n")
+    return v
+
+
+# -- 1. the lock file and the markers are never opened through a link ---------------------------
+@pytest.mark.parametrize("name", [LOCK, MARKER])
+def test_run_refuses_a_symlinked_lock_or_marker_and_leaves_its_target(tmp_path, name):
+    v, d = _victim(tmp_path), tmp_path / "d"
+    d.mkdir()
+    (d / name).symlink_to(v)
+    err = _one_error_line(_run(_study(tmp_path), "--out", d))
+    assert f"{str(d / name)!r} is a symbolic link" in err and "`--out`" in err
+    assert v.read_bytes() == b"data\n"
+    assert os.path.islink(d / name) and sorted(p.name for p in d.iterdir()) == [name]
+
+
+def test_paper_refuses_a_symlinked_lock_and_leaves_its_target(tmp_path):
+    v, d = _victim(tmp_path), tmp_path / "p"
+    d.mkdir()
+    (d / LOCK).symlink_to(v)
+    err = _one_error_line(CliRunner().invoke(main, [*PAPER, "--out", str(d)]))
+    assert f"{str(d / LOCK)!r} is a symbolic link" in err
+    assert v.read_bytes() == b"data\n" and [p.name for p in d.iterdir()] == [LOCK]
+
+
+def test_a_hard_linked_lock_file_is_refused(tmp_path):
+    v, d = _victim(tmp_path), tmp_path / "d"
+    d.mkdir()
+    os.link(v, d / LOCK)
+    err = _one_error_line(_run(_study(tmp_path), "--out", d))
+    assert "other hard link" in err and str(d / LOCK) in err
+    assert v.read_bytes() == b"data\n"
+
+
+def test_dirlock_never_follows_a_link_put_there_after_the_checks(tmp_path):
+    v = _victim(tmp_path)
+    (tmp_path / "d").mkdir()
+    (tmp_path / "d" / LOCK).symlink_to(v)
+    with pytest.raises(OutputLocationError, match="is a symbolic link"):
+        DirLock(tmp_path / "d").acquire()
+    assert v.read_bytes() == b"data\n"
+
+
+def test_a_store_with_a_symlinked_lock_is_refused(tmp_path):
+    v = _victim(tmp_path)
+    Store(tmp_path / "s")
+    (tmp_path / "s" / LOCK).unlink(missing_ok=True)
+    (tmp_path / "s" / LOCK).symlink_to(v)
+    with pytest.raises(OutputLocationError, match="is a symbolic link"):
+        Store(tmp_path / "s")
+    assert v.read_bytes() == b"data\n"

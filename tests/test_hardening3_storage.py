@@ -115,3 +115,75 @@ def test_a_store_with_a_symlinked_lock_is_refused(tmp_path):
     with pytest.raises(OutputLocationError, match="is a symbolic link"):
         Store(tmp_path / "s")
     assert v.read_bytes() == b"data\n"
+
+
+# -- 2. no link under the results directory leads out -------------------------------------------
+def _listing(d: Path) -> list:
+    return sorted((p.relative_to(d).as_posix(), p.read_bytes() if p.is_file() else None)
+                  for p in d.rglob("*"))  # fmt: skip
+
+
+def test_a_store_link_that_leads_out_is_refused_before_any_task(tmp_path):
+    d, elsewhere = tmp_path / "d", tmp_path / "elsewhere"
+    f = _study(tmp_path)
+    assert _run(f, "--out", d).exit_code == 0
+    (d / "store").rename(elsewhere)
+    for p in (elsewhere / "tasks").glob("*.npz"):  # the finished dir lost a task
+        p.unlink()
+        break
+    (elsewhere / LOCK).unlink()
+    (d / "store").symlink_to(elsewhere)
+    before = _listing(elsewhere)
+    for extra in ((), ("--overwrite",)):
+        err = _one_error_line(_run(f, "--out", d, *extra))
+        assert f"{str(d / 'store')!r} leads out of the results directory" in err
+    assert _listing(elsewhere) == before and not (elsewhere / LOCK).exists()
+
+
+def test_a_tasks_link_that_leads_out_of_a_store_is_refused(tmp_path):
+    import geardyn
+    from geardyn.study import sweep
+
+    st, elsewhere = tmp_path / "st", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    Store(st)
+    (st / "tasks").rmdir()
+    (st / "tasks").symlink_to(elsewhere)
+    with pytest.raises(OutputLocationError, match="tasks' leads out of the results directory"):
+        sweep(geardyn.preset("fig6a"), omega=[0.4], transient=20, periods=8, progress=False,
+              workers=1, store=st)  # fmt: skip
+    assert not list(elsewhere.iterdir())
+
+
+@pytest.mark.parametrize("rel", ["data", "figures", "store", "checks.json", "report.html"])
+def test_paper_refuses_links_that_lead_out(tmp_path, rel):
+    out, elsewhere = tmp_path / "p", tmp_path / "elsewhere"
+    args = [*PAPER, "--out", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    v = _victim(tmp_path)
+    target = out / rel
+    if target.is_dir():
+        target.rename(elsewhere)
+        target.symlink_to(elsewhere)
+    else:
+        target.unlink()
+        target.symlink_to(v)
+    before = _listing(elsewhere) if elsewhere.exists() else None
+    err = _one_error_line(CliRunner().invoke(main, args))
+    assert f"{str(target)!r} leads out of the results directory" in err
+    assert v.read_bytes() == b"data\n" and target.is_symlink()
+    if before is not None:
+        assert _listing(elsewhere) == before
+
+
+def test_paper_refuses_a_data_file_link_that_leads_out(tmp_path):
+    out = tmp_path / "p"
+    args = ["paper", "--quick", "--only", "fig17", "--no-progress", "-j", "1", "--out", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    v = _victim(tmp_path)
+    data = sorted((out / "data").glob("*.nc"))[0]
+    data.unlink()
+    data.symlink_to(v)
+    err = _one_error_line(CliRunner().invoke(main, args))
+    assert f"{str(data)!r} leads out of the results directory" in err
+    assert v.read_bytes() == b"data\n"

@@ -29,6 +29,7 @@ import os
 import time
 import traceback
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 from matplotlib.ticker import NullLocator
@@ -39,7 +40,14 @@ from ..plot._style import clear_legends
 from ..study._engine import execute, progress_bar
 from ..study.executors import _worker_init, default_workers
 from ..study.jobs import JobFailed, failed
-from ..study.storage import Store, StoreMismatchError, claim_results_dir, read_marker
+from ..study.storage import (
+    Store,
+    StoreMismatchError,
+    check_inside,
+    claim_results_dir,
+    read_marker,
+    replace_file,
+)
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
 from .captions import caption_title, wrap
 from .registry import EntryData, entries, entry
@@ -139,7 +147,7 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
                 _finish_figure(fig, name)
                 for fmt in formats:
                     path = out / "figures" / f"{name}.{fmt}"
-                    fig.savefig(path, dpi=100 if cfg.quick else 130)
+                    _save(out, path, partial(fig.savefig, dpi=100 if cfg.quick else 130))
                     res["figures"].append(str(path.relative_to(out)))
         except Exception:  # noqa: BLE001
             res["errors"].append(traceback.format_exc())
@@ -153,7 +161,7 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
             for name, ds in sets.items():
                 path = out / "data" / f"{key}-{_safe(name)}.nc"
                 ds.attrs.update(paper_item=key, panel=str(name), quick=int(cfg.quick))
-                write_netcdf(ds, path)
+                _save(out, path, partial(write_netcdf, ds))
                 res["datasets"].append(str(path.relative_to(out)))
         except Exception:  # noqa: BLE001
             res["errors"].append(traceback.format_exc())
@@ -168,6 +176,29 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
     res["seconds"] = time.perf_counter() - t
     res["cpu_seconds"] = time.thread_time() - cpu
     return key, res
+
+
+def _save(out: Path, path: Path, write) -> None:
+    """``write(tmp)``, renamed onto ``path`` (whole or not at all), unless ``path`` leads
+    out of ``out`` through a link (refused: the link and its target are left alone)."""
+    replace_file(check_inside(out, path, "--out"), write)
+
+
+#: what a reproduction writes into its folder (checked for links that lead out)
+_PATHS = ("store", "store/tasks", "figures", "data", "checks.json", "report.html")
+
+
+def _check_paths(out: Path) -> None:
+    """Refuse, before anything is written, a symbolic link that leads out of ``out`` where
+    the reproduction writes: its folders and files, and every entry of ``figures`` and
+    ``data``."""
+    for rel in _PATHS:
+        check_inside(out, out / rel, "--out")
+    for sub in ("figures", "data"):
+        d = out / sub
+        if d.is_dir() and not d.is_symlink():
+            for f in d.iterdir():
+                check_inside(out, f, "--out")
 
 
 def _finish_figure(fig, name: str) -> None:
@@ -307,6 +338,8 @@ _LEGACY = {"figures", "data", "report.html", "checks.json", "store"}
 
 def _claim(out: Path, overwrite: bool):
     """Check, create, lock and mark the output folder (before anything is written)."""
+    if out.is_dir():
+        _check_paths(out)
     legacy = out.is_dir() and read_marker(out) is None and \
         {p.name for p in out.iterdir()} <= _LEGACY  # fmt: skip
     return claim_results_dir(out, PAPER_FINGERPRINT, overwrite=overwrite or legacy,
@@ -323,12 +356,13 @@ def _children_cpu() -> float:
 
 def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> Reproduction:
     children0 = _children_cpu()
+    _check_paths(out)  # again under the lock
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "data").mkdir(parents=True, exist_ok=True)
     builder = _Builder(workers, cfg, out, formats, _owners(sel, cfg))
     try:
         run = _Run(sel, cfg, builder, t0)
-        store = Store(out / "store")
+        store = Store(out / "store", root=out, field="--out/store")
         _drop_stale(store, run.tasks)
         _, stats = execute(run.tasks, store=store, workers=workers, progress=progress,
                            label=f"paper jobs ({len(run.plans)})", manifest={"kind": "paper"},
@@ -363,7 +397,7 @@ def _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0) -> R
     if report:
         from .report import write_report
 
-        write_report(rep, out / "report.html")
+        _save(out, out / "report.html", lambda tmp: write_report(rep, tmp))
     rep.timings["report_s"] = time.perf_counter() - t_report
     rep.timings["total_s"] = time.perf_counter() - t0
     return rep
@@ -525,4 +559,5 @@ def _write_json(rep: Reproduction, path: Path):
         k: {"checks": [{"key": ck, "statement": st, **r.__dict__} for ck, st, r in v["checks"]],
             "figures": v["figures"], "datasets": v["datasets"], "errors": v["errors"]}
         for k, v in rep.results.items()}}  # fmt: skip
-    path.write_text(json.dumps(doc, indent=1, default=str))
+    text = json.dumps(doc, indent=1, default=str)
+    _save(rep.out, path, lambda tmp: Path(tmp).write_text(text))

@@ -170,7 +170,8 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
     check_results_dir(out_dir, fp, overwrite=overwrite, outputs=outputs, field=field)
     store_path = out_dir / STORE_DIR
     if study.kind != "simulate":
-        Store.check(store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")
+        Store.check(store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}",
+                    root=out_dir)  # fmt: skip
     if any(f == "output.zarr" for _, f, _ in outputs):
         _need_zarr()
     own = None
@@ -185,7 +186,8 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
                                field=field, command=command, study=study.name,
                                kind=study.kind) as rd:  # fmt: skip
             store = None if study.kind == "simulate" else Store(
-                store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}")  # fmt: skip
+                store_path, fp, overwrite=overwrite, field=f"{field}/{STORE_DIR}",
+                root=out_dir)  # fmt: skip
             res = _run(study, workers, scheduler, executor, store, progress)
             _write(res, rd, figures)
     finally:

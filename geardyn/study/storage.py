@@ -71,7 +71,8 @@ except ImportError:  # pragma: no cover - Windows
 
 __all__ = [
     "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
-    "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_location",
+    "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_inside",
+    "check_location",
     "check_results_dir", "claim_results_dir", "read_marker", "replace_file", "safe_dir_name",
     "safe_output_path", "study_fingerprint", "tasks_fingerprint", "write_marker",
 ]  # fmt: skip
@@ -250,6 +251,29 @@ def safe_output_path(root, name, field: str, *, check_links: bool = True) -> Pat
     return target
 
 
+def check_inside(root, path, field: str) -> Path:
+    """``path`` (a folder or file under ``root``), refused when it, or what exists of it,
+    leads out of ``root`` through a symbolic link (a dangling link included).
+
+    Every path geardyn writes under a results directory (the store, its tasks, the paper's
+    folders) is checked with this before it is used; ``root`` itself is the caller's
+    trusted location and may be a link.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the path, the directory and where the link leads.
+    """
+    real_root, real = Path(root).resolve(), Path(path).resolve()
+    if real != real_root and real_root not in real.parents:
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} leads out of the results directory {str(root)!r} "
+            f"(through a symbolic link, to {str(real)!r}); geardyn writes nothing there: "
+            "remove the link, or choose another directory."
+        )
+    return Path(path)
+
+
 def check_location(path, field: str = "--out") -> None:
     """Refuse a directory that cannot be created or written, before anything is written.
 
@@ -365,6 +389,14 @@ def _entries(path: Path) -> list[Path]:
         return [e for e in path.iterdir() if e.name != LOCK and not e.name.startswith(_TMP)]
     except FileNotFoundError:
         return []
+
+
+def _regular(path: Path) -> bool:
+    """A regular file (not a link to one)."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
 
 
 def _short(fp) -> str:
@@ -512,7 +544,7 @@ class ResultsDir:
     def write_file(self, target, write) -> Path:
         """Call ``write(tmp_path)`` (a name in the same folder with ``target``'s suffix),
         then rename it onto ``target`` atomically and record it in the marker."""
-        target = Path(target)
+        target = check_inside(self.path, target, "output")
         _mkdir(target.parent, "output")
         replace_file(target, write)
         self._record(target)
@@ -522,7 +554,7 @@ class ResultsDir:
         """Like :meth:`write_file` for a folder (Zarr): ``write(tmp_dir)`` into a fresh
         folder, marked; the old folder (checked to carry geardyn's marker) is removed only
         once the new one is complete."""
-        target = Path(target)
+        target = check_inside(self.path, target, "output")
         _mkdir(target.parent, "output")
         tmp = Path(tempfile.mkdtemp(prefix=_TMP, dir=target.parent))
         try:
@@ -715,11 +747,16 @@ class Store:
         files and manifest (geardyn's own files only) and start afresh.
     field : str
         How the caller names the location, for messages.
+    root : str or Path, optional
+        The results directory the store lies in (``<out>/store``): a store that leads out
+        of it through a symbolic link is refused. Its ``tasks`` folder must always stay
+        inside the store.
 
     Raises
     ------
     OutputLocationError
-        The location cannot be created or written (checked before any byte is written).
+        The location cannot be created or written, or leads out of ``root`` or the store
+        through a link (checked before any byte is written).
     ForeignDirectoryError
         A non-empty directory that is not a geardyn store (never written into).
     StoreMismatchError
@@ -727,12 +764,13 @@ class Store:
     """
 
     def __init__(self, path, fingerprint: str | None = None, *, overwrite: bool = False,
-                 field: str = "store"):  # fmt: skip
+                 field: str = "store", root=None):  # fmt: skip
         self.path = Path(path)
         self.tasks_dir = self.path / "tasks"
         self.fingerprint = fingerprint
         self.field = field
-        marker = self.check(self.path, fingerprint, overwrite=overwrite, field=field)
+        marker = self.check(self.path, fingerprint, overwrite=overwrite, field=field,
+                            root=root)  # fmt: skip
         _mkdir(self.tasks_dir, field)
         self._lock = DirLock(self.path)
         if marker is None or (fingerprint is not None and marker.get("fingerprint") not in
@@ -752,9 +790,12 @@ class Store:
 
     @staticmethod
     def check(path, fingerprint: str | None = None, *, overwrite: bool = False,
-              field: str = "store") -> dict | None:  # fmt: skip
+              field: str = "store", root=None) -> dict | None:  # fmt: skip
         """Refuse what :class:`Store` would refuse, writing nothing; returns the marker."""
         path = Path(path)
+        if root is not None:
+            check_inside(root, path, field)
+        check_inside(path, path / "tasks", field)
         check_location(path, field)
         if not path.exists():
             return None
@@ -781,10 +822,11 @@ class Store:
         return marker
 
     def _clear(self) -> None:
-        """Delete geardyn's own files of a store of another study (task files, manifest)."""
-        for f in self.tasks_dir.glob("*.npz"):
-            f.unlink(missing_ok=True)
-        (self.path / "manifest.json").unlink(missing_ok=True)
+        """Delete geardyn's own files of a store of another study (task files, manifest):
+        regular files only, never a link or a folder of that name."""
+        for f in [*self.tasks_dir.glob("*.npz"), self.path / "manifest.json"]:
+            if _regular(f):
+                f.unlink(missing_ok=True)
 
     def _probe(self) -> None:
         try:

@@ -187,3 +187,64 @@ def test_paper_refuses_a_data_file_link_that_leads_out(tmp_path):
     err = _one_error_line(CliRunner().invoke(main, args))
     assert f"{str(data)!r} leads out of the results directory" in err
     assert v.read_bytes() == b"data\n"
+
+
+# -- 3. a killed run's temporary files go at the next run of the same study ------------------------
+OURS = (".tmp-0123456789ab.nc", ".tmp-abcdefabcdef", "store/.tmp-ffffffffffff",
+        "store/tasks/.tmp-00112233aabb")  # fmt: skip
+NOT_OURS = (".tmp-notmine.nc", ".tmp-0123456789ab.nc.bak", ".tmp-0123456789AB.nc",
+            "store/tasks/.tmp-abc", "keep.txt")  # fmt: skip
+
+
+def _plant(d: Path, names) -> None:
+    for n in names:
+        (d / n).write_bytes(b"half a file")
+
+
+def test_temporary_files_of_a_killed_run_are_removed_by_the_next_run(tmp_path):
+    d, f = tmp_path / "d", _study(tmp_path)
+    assert _run(f, "--out", d).exit_code == 0
+    v = _victim(tmp_path)
+    _plant(d, OURS + NOT_OURS)
+    (d / ".tmp-aaaaaaaaaaaa.nc").symlink_to(v)  # the right name, but a link: not ours
+    (d / ".tmp-bbbbbbbbbbbb").mkdir()  # a folder: not removed either
+    (d / ".tmp-bbbbbbbbbbbb" / "x").write_bytes(b"x")
+    r = _run(f, "--out", d)
+    assert r.exit_code == 0 and "0 computed, 2 loaded" in r.stdout, r.output
+    assert not [n for n in OURS if (d / n).exists()]
+    assert all((d / n).read_bytes() == b"half a file" for n in NOT_OURS)
+    assert (d / ".tmp-aaaaaaaaaaaa.nc").is_symlink() and v.read_bytes() == b"data\n"
+    assert (d / ".tmp-bbbbbbbbbbbb" / "x").read_bytes() == b"x"
+
+
+def test_temporary_files_are_kept_in_a_directory_the_study_does_not_own(tmp_path):
+    d = tmp_path / "d"
+    d.mkdir()
+    _plant(d, [".tmp-0123456789ab.nc", "notes.txt"])  # someone else's directory
+    r = _run(_study(tmp_path), "--out", d, "--overwrite")
+    assert r.exit_code == 0, r.output
+    assert (d / ".tmp-0123456789ab.nc").read_bytes() == b"half a file"
+
+
+def test_a_store_removes_temporary_files_only_under_its_lock(tmp_path):
+    Store(tmp_path)
+    stray = tmp_path / "tasks" / ".tmp-0123456789ab"
+    stray.write_bytes(b"being written by the run that holds the lock")
+    with DirLock(tmp_path, command="a run writing its tasks"):
+        Store(tmp_path)
+        assert stray.exists()
+    Store(tmp_path)
+    assert not stray.exists()
+
+
+def test_paper_removes_temporary_files_of_a_killed_reproduction(tmp_path):
+    out = tmp_path / "p"
+    args = [*PAPER, "--out", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    names = (".tmp-0123456789ab", "figures/.tmp-0123456789ab.png", "data/.tmp-0123456789ab.nc",
+             "store/tasks/.tmp-0123456789ab")  # fmt: skip
+    (out / "data").mkdir(exist_ok=True)
+    _plant(out, names + ("figures/.tmp-x.png",))
+    assert CliRunner().invoke(main, args).exit_code == 0
+    assert not [n for n in names if (out / n).exists()]
+    assert (out / "figures/.tmp-x.png").exists()

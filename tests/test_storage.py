@@ -52,10 +52,13 @@ def test_store_refuses_results_of_another_study(tmp_path):
 
 def test_stray_temporary_files_of_a_killed_run_are_removed(tmp_path):
     Store(tmp_path)
-    stray = tmp_path / "tasks" / ".tmp-abc"
+    stray = tmp_path / "tasks" / ".tmp-0123456789ab"  # the exact form of geardyn's own
     stray.write_bytes(b"half a file")
+    other = tmp_path / "tasks" / ".tmp-abc"  # not a name geardyn makes: not provably ours
+    other.write_bytes(b"someone's")
     st = Store(tmp_path)
     assert not stray.exists() and st.keys() == set()
+    assert other.read_bytes() == b"someone's"
 
 
 def test_rerun_computes_only_missing_tasks(tmp_path, serial_cold):

@@ -342,8 +342,10 @@ def _claim(out: Path, overwrite: bool):
         _check_paths(out)
     legacy = out.is_dir() and read_marker(out) is None and \
         {p.name for p in out.iterdir()} <= _LEGACY  # fmt: skip
-    return claim_results_dir(out, PAPER_FINGERPRINT, overwrite=overwrite or legacy,
-                             command="geardyn paper", study="geardyn paper", kind="paper")
+    rd = claim_results_dir(out, PAPER_FINGERPRINT, overwrite=overwrite or legacy,
+                           command="geardyn paper", study="geardyn paper", kind="paper")
+    rd.remove_temps(out / "figures", out / "data")  # of a killed reproduction, under the lock
+    return rd
 
 
 def _children_cpu() -> float:

@@ -41,6 +41,14 @@ Safety rules (shared by ``geardyn run``, :func:`~geardyn.study.run.run_study`,
   the holder's pid, host, command and start time written in the file; a second run gets
   :class:`DirectoryBusyError` naming the holder. The kernel releases the lock of a killed
   process, so a stale lock file never blocks.
+* **Links.** geardyn's own files (the lock, markers, the manifest, temporary files) are
+  opened without following a link (``O_NOFOLLOW``, ``O_CREAT | O_EXCL``); a link, or a
+  hard-linked lock, in their place is refused and left as it is. Every folder and file under
+  a results directory that geardyn uses (the store, its tasks, the outputs) is checked not to
+  lead out of it (:func:`check_inside`).
+* **Temporary files.** A killed run may leave ``.tmp-<12 hex digits>[.suffix]`` files; the
+  next run of the same study removes them (:func:`remove_temps`): regular files of exactly
+  that name only, in a directory this study owns, under its lock.
 """
 
 from __future__ import annotations
@@ -72,9 +80,9 @@ except ImportError:  # pragma: no cover - Windows
 __all__ = [
     "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
     "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_inside",
-    "check_location",
-    "check_results_dir", "claim_results_dir", "read_marker", "replace_file", "safe_dir_name",
-    "safe_output_path", "study_fingerprint", "tasks_fingerprint", "write_marker",
+    "check_location", "check_results_dir", "claim_results_dir", "read_marker",
+    "remove_temps", "replace_file", "safe_dir_name", "safe_output_path", "study_fingerprint",
+    "tasks_fingerprint", "write_marker",
 ]  # fmt: skip
 
 #: marker file of every directory geardyn creates (JSON: role, fingerprint, version, files)
@@ -525,6 +533,8 @@ class ResultsDir:
         self.path, self.fingerprint, self.previous = path, fingerprint, previous
         self.lock, self._info = lock, info
         same = previous is not None and previous.get("fingerprint") == fingerprint
+        #: the directory was this study's before the claim (its marker says so)
+        self.owned = same
         self.files = set(previous.get("files", [])) if same else set()
 
     def __repr__(self):
@@ -535,6 +545,19 @@ class ResultsDir:
 
     def __exit__(self, *exc):
         self.lock.release()
+
+    def remove_temps(self, *folders) -> list[str]:
+        """Remove the temporary files a killed run of this study left in the directory and
+        in ``folders`` under it (:func:`remove_temps`): only in a directory that was this
+        study's before the claim, and only under its lock. Returns the names removed."""
+        if not (self.owned and self.lock.held):
+            return []
+        removed = []
+        for d in dict.fromkeys([self.path, *map(Path, folders)]):
+            d = check_inside(self.path, d, "output")
+            if d.is_dir() and not d.is_symlink():
+                removed += remove_temps(d)
+        return removed
 
     def _record(self, target: Path) -> None:
         self.files.add(target.relative_to(self.path).as_posix())
@@ -706,6 +729,7 @@ def claim_results_dir(path, fingerprint: str, *, overwrite: bool = False, output
         marker = check_results_dir(path, fingerprint, overwrite=overwrite, outputs=outputs,
                                    field=field)  # fmt: skip
         rd = ResultsDir(path, fingerprint, marker, lock, info)
+        rd.remove_temps(*{path.joinpath(rel).parent for rel, _, _ in outputs})
         try:
             write_marker(path, "results", fingerprint, files=sorted(rd.files), **info)
         except OSError as e:
@@ -783,10 +807,12 @@ class Store:
                 raise OutputLocationError(f"`{field}` = {str(self.path)!r} cannot be "
                                           f"written: {e.strerror or e}.") from None  # fmt: skip
         self._probe()
-        for d in (self.path, self.tasks_dir):
-            for stray in d.glob(_TMP + "*"):  # left by a killed run
-                if stray.is_file():
-                    stray.unlink(missing_ok=True)
+        try:  # only while holding the lock: another run's temporary files are alive
+            with self._lock:
+                for d in (self.path, self.tasks_dir):
+                    remove_temps(d)
+        except DirectoryBusyError:
+            pass
 
     @staticmethod
     def check(path, fingerprint: str | None = None, *, overwrite: bool = False,
@@ -829,9 +855,9 @@ class Store:
                 f.unlink(missing_ok=True)
 
     def _probe(self) -> None:
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=_TMP + "probe-", dir=self.tasks_dir)
-            os.close(fd)
+        try:  # a temporary name of geardyn's (_temp_name), so a kill here leaves nothing new
+            tmp = _temp_name(self.tasks_dir / "probe")
+            os.close(_create(tmp))
             os.unlink(tmp)
         except OSError as e:
             raise OutputLocationError(f"`{self.field}` = {str(self.tasks_dir)!r} is not "
@@ -934,6 +960,34 @@ def _temp_name(target: Path, suffix: str = "") -> Path:
     may land at any bytecode, can never leave a stray file. ``suffix`` for writers that
     choose the format by extension; task files get none, so ``*.npz`` never lists one."""
     return target.parent / f"{_TMP}{secrets.token_hex(6)}{suffix}"
+
+
+#: exactly the names of :func:`_temp_name` ("." + "tmp-" + 12 hex digits + an optional suffix)
+_TMP_FILE = re.compile(r"\.tmp-[0-9a-f]{12}(\.[A-Za-z0-9]{1,16})?")
+
+
+def remove_temps(folder) -> list[str]:
+    """Remove the temporary files a killed run left in ``folder``; returns their names.
+
+    Only what is provably geardyn's own: names of exactly the form of :func:`_temp_name`
+    (``.tmp-`` and 12 hex digits, an optional suffix such as ``.nc``), regular files (never
+    a link, a folder or anything else). The caller holds the lock of the results directory
+    or store that owns ``folder`` (and has checked that ``folder`` does not lead out of it).
+    """
+    removed = []
+    try:
+        with os.scandir(folder) as it:
+            found = [e for e in it if _TMP_FILE.fullmatch(e.name)]
+    except OSError:
+        return removed
+    for e in found:
+        try:
+            if e.is_file(follow_symlinks=False):
+                os.unlink(e.path)
+                removed.append(e.name)
+        except OSError:  # gone meanwhile, or not ours to remove: left as it is
+            pass
+    return removed
 
 
 def _create(tmp: Path) -> int:

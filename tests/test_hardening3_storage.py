@@ -248,3 +248,46 @@ def test_paper_removes_temporary_files_of_a_killed_reproduction(tmp_path):
     assert CliRunner().invoke(main, args).exit_code == 0
     assert not [n for n in names if (out / n).exists()]
     assert (out / "figures/.tmp-x.png").exists()
+
+
+# -- 4. names too long to be file names, refused up front --------------------------------------
+def test_a_study_name_too_long_for_a_file_name_is_refused_up_front(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the default results directory is the name
+    f = _study(tmp_path, TINY.replace('name = "tiny"', f'name = "{"a" * 300}"'))
+    err = _one_error_line(_run(f))
+    assert "`name` = 'aaaa" in err and "is 300 characters long" in err
+    assert "at most 252 characters" in err and "a" * 100 not in err  # the value shortened
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_the_longest_study_name_that_fits_runs(tmp_path):
+    from geardyn.study import parse_study
+    from geardyn.study.studyfile import StudyFileError
+
+    doc = {"kind": "sweep", "system": {"preset": "fig6a"},
+           "sweep": {"parameter": "omega", "values": [0.4]}}  # fmt: skip
+    assert parse_study({**doc, "name": "a" * 252}).name == "a" * 252
+    with pytest.raises(StudyFileError, match="`name` = .* is 253 characters long"):
+        parse_study({**doc, "name": "a" * 253})
+
+
+@pytest.mark.parametrize("line, field, size", [
+    (f'netcdf = "{"b" * 300}.nc"', "output.netcdf", 303),
+    (f'zarr = "{"z" * 250}"', "output.zarr", 250),
+    (f'figures = ["sub/{"f" * 260}.png"]', "output.figures", 264),
+    (f'dir = "{"d" * 256}"', "output.dir", 256),
+])  # fmt: skip
+def test_output_names_too_long_are_refused_naming_the_field(tmp_path, line, field, size):
+    text = TINY.replace("figures = []\n", "") if "figures" in line else TINY
+    f = _study(tmp_path, text.replace("[output]\n", f"[output]\n{line}\n"))
+    err = _one_error_line(_run(f, "--out", tmp_path / "d"))
+    assert f"`{field}` = " in err and f"is {size} bytes long" in err and "at most 2" in err
+    assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("cmd", ["run", "paper"])
+def test_an_out_too_long_is_one_error_line(tmp_path, cmd):
+    out = str(tmp_path / ("o" * 300))
+    args = ["run", str(_study(tmp_path)), "--no-progress"] if cmd == "run" else PAPER
+    err = _one_error_line(CliRunner().invoke(main, [*args, "--out", out]))
+    assert "`--out` = " in err and "is 300 bytes long" in err and "at most 255 bytes" in err

@@ -44,6 +44,7 @@ from ..study.storage import (
     Store,
     StoreMismatchError,
     check_inside,
+    check_location,
     claim_results_dir,
     read_marker,
     replace_file,
@@ -338,6 +339,7 @@ _LEGACY = {"figures", "data", "report.html", "checks.json", "store"}
 
 def _claim(out: Path, overwrite: bool):
     """Check, create, lock and mark the output folder (before anything is written)."""
+    check_location(out, "--out")  # first: a name too long would fail is_dir below
     if out.is_dir():
         _check_paths(out)
     legacy = out.is_dir() and read_marker(out) is None and \

@@ -79,7 +79,8 @@ except ImportError:  # pragma: no cover - Windows
 
 __all__ = [
     "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
-    "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_inside",
+    "NAME_MAX", "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError",
+    "check_inside", "check_name_length",
     "check_location", "check_results_dir", "claim_results_dir", "read_marker",
     "remove_temps", "replace_file", "safe_dir_name", "safe_output_path", "study_fingerprint",
     "tasks_fingerprint", "write_marker",
@@ -92,6 +93,9 @@ LOCK = ".geardyn-lock"
 #: the store's folder inside a results directory
 STORE_DIR = "store"
 _TMP = ".tmp-"
+#: the longest file or folder name (one path component) in bytes, NAME_MAX of POSIX
+#: file systems
+NAME_MAX = 255
 #: open flags that refuse a symbolic link as the last component (0 where the OS has none)
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _RESERVED = (MARKER, LOCK)
@@ -187,7 +191,32 @@ def _check_text(name, field: str, what: str) -> str:
             f"`{field}` must not contain control characters such as a newline or tab "
             f"(got {name!r})."
         )
+    check_name_length(name, field)
     return name
+
+
+def brief(text: str, n: int = 40) -> str:
+    """``text`` cut to about ``n`` characters for a message (``'aaaa...aaaa'``)."""
+    return text if len(text) <= n else f"{text[: n - 12]}...{text[-9:]}"
+
+
+def check_name_length(name: str, field: str, limit: int = NAME_MAX) -> None:
+    """Refuse a path with a component longer than ``limit`` bytes (UTF-8): the file system
+    would refuse it too (ENAMETOOLONG), but only once the work is done.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the field, the (shortened) value and the limit.
+    """
+    for part in Path(name).parts:
+        size = len(os.fsencode(part))
+        if size > limit:
+            where = "" if part == name else f" has a component {brief(part)!r} that"
+            raise OutputLocationError(
+                f"`{field}` = {brief(name)!r}{where} is {size:,} bytes long; a file or folder "
+                f"name may be at most {limit} bytes."
+            )
 
 
 def safe_dir_name(name, field: str) -> Path:

@@ -47,7 +47,7 @@ import numpy as np
 from .._validate import ParameterError
 from . import params as P
 from ._task import Settings
-from .storage import safe_dir_name, safe_output_path
+from .storage import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
 
 #: largest study file read (bytes): a study is a page of TOML
@@ -328,6 +328,10 @@ _RUN = SCHEMA["run"].names
 _OUTPUT = SCHEMA["output"].names
 _SECTION = {k: SCHEMA[k].names for k in KINDS}
 _REQUIRED = {k: SCHEMA[k].required for k in KINDS}
+
+
+#: the longest study name: <name>.nc must be a file name (storage.NAME_MAX bytes)
+_NAME_MAX = NAME_MAX - len(".nc")
 
 
 class StudyFileError(ParameterError):
@@ -628,6 +632,8 @@ def _output(tab: dict) -> dict:
                 safe_output_path(".", tab[k], f"output.{k}", check_links=False)
         for f in figs:
             safe_output_path(".", f, "output.figures", check_links=False)
+        if "zarr" in tab:  # replaced by way of .tmp-old-<name>, which must fit too
+            check_name_length(Path(tab["zarr"]).name, "output.zarr", NAME_MAX - len(".tmp-old-"))
     except ParameterError as e:
         _fail(str(e))
     names = [tab.get("netcdf"), tab.get("zarr"), *figs]
@@ -652,6 +658,10 @@ def parse_study(doc: dict, source: str = "") -> Study:
                  "a string")  # fmt: skip
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.strip(".") == "":
         _fail(f"`name` must be letters, digits, '_', '-', '.' (got {name!r}).")
+    if len(name) > _NAME_MAX:  # the default results directory and <name>.nc are file names
+        _fail(f"`name` = {brief(name)!r} is {len(name):,} characters long; it names the "
+              f"results directory and <name>.nc, so at most {_NAME_MAX} characters "
+              f"({NAME_MAX} bytes with .nc).")  # fmt: skip
     if "system" not in doc:
         _fail("table [system] is required (preset, dimensionless or physical).")
     system = _system(doc["system"])

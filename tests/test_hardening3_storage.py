@@ -291,3 +291,75 @@ def test_an_out_too_long_is_one_error_line(tmp_path, cmd):
     args = ["run", str(_study(tmp_path)), "--no-progress"] if cmd == "run" else PAPER
     err = _one_error_line(CliRunner().invoke(main, [*args, "--out", out]))
     assert "`--out` = " in err and "is 300 bytes long" in err and "at most 255 bytes" in err
+
+
+# -- 5. a full disk while writing results: one error line, exit 2, the store kept -------------
+def _enospc(*a, **k):
+    import errno
+
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_full_disk_while_writing_the_netcdf_is_one_error_line(tmp_path, monkeypatch):
+    import geardyn.study.run as run
+
+    d, f = tmp_path / "d", _study(tmp_path)
+    monkeypatch.setattr(run, "write_netcdf", _enospc)
+    err = _one_error_line(_run(f, "--out", d))
+    assert f"cannot write {str(d / 'tiny.nc')!r}: No space left on device (ENOSPC)" in err
+    assert "run the same command again" in err
+    assert len(list((d / "store" / "tasks").glob("*.npz"))) == 2  # the store is kept
+    assert not list(d.glob(".tmp-*")) and not (d / "tiny.nc").exists()
+    monkeypatch.undo()
+    r = _run(f, "--out", d)
+    assert r.exit_code == 0 and "0 computed, 2 loaded" in r.stdout, r.output
+
+
+def test_a_full_disk_while_saving_a_task_keeps_the_tasks_saved_before(tmp_path, monkeypatch):
+    import geardyn.study.storage as storage
+
+    d, f = tmp_path / "d", _study(tmp_path)
+    real, saved = storage._atomic, []
+
+    def atomic(target, data):
+        if target.parent.name == "tasks" and saved:
+            _enospc()
+        real(target, data)
+        if target.parent.name == "tasks":
+            saved.append(target)
+
+    monkeypatch.setattr(storage, "_atomic", atomic)
+    err = _one_error_line(_run(f, "--out", d, "-j", "1"))
+    assert "No space left on device (ENOSPC)" in err and str(d / "store" / "tasks") in err
+    assert [p.name for p in (d / "store" / "tasks").glob("*.npz")] == [saved[0].name]
+    monkeypatch.undo()
+    r = _run(f, "--out", d)
+    assert r.exit_code == 0 and "1 computed, 1 loaded" in r.stdout, r.output
+
+
+@pytest.mark.parametrize("code", ["EDQUOT", "EROFS", "EACCES"])
+def test_an_environment_oserror_reaching_the_cli_is_exit_2(tmp_path, monkeypatch, code):
+    import errno
+
+    import geardyn.study.run as run
+
+    def fail(*a, **k):
+        raise OSError(getattr(errno, code), os.strerror(getattr(errno, code)), "d/x.nc")
+
+    monkeypatch.setattr(run, "_write", fail)
+    err = _one_error_line(_run(_study(tmp_path), "--out", tmp_path / "d"))
+    assert f"cannot write 'd/x.nc': {os.strerror(getattr(errno, code))} ({code})" in err
+
+
+def test_any_other_oserror_is_still_an_internal_error(tmp_path, monkeypatch):
+    import errno
+
+    import geardyn.study.run as run
+
+    def fail(*a, **k):
+        raise OSError(errno.EBADF, "Bad file descriptor")
+
+    monkeypatch.setattr(run, "_write", fail)
+    monkeypatch.delenv("GEARDYN_DEBUG", raising=False)
+    r = _run(_study(tmp_path), "--out", tmp_path / "d")
+    assert r.exit_code == 1 and r.stderr.startswith("internal error: OSError")

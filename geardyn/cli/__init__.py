@@ -7,7 +7,9 @@ its options, calls the public API, prints or saves, and returns ``None``.
 Errors: a user mistake (unknown preset, bad value, bad option) is reported as one line
 ``error: ...`` on stderr with exit status 2, never a traceback. That holds for every
 :class:`geardyn.GeardynError` (including :class:`geardyn.ParameterError`) raised inside a
-command and for every click usage error, at any depth of subcommands. Anything else is a
+command, for every click usage error, at any depth of subcommands, and for an error of the
+environment while writing (a full disk or quota, a read-only file system, no permission:
+``OSError`` with an errno of :data:`geardyn.study.storage.ENV_ERRNOS`). Anything else is a
 bug: one line ``internal error: ...; please report`` with exit status 1 (set the
 environment variable ``GEARDYN_DEBUG=1`` to see the traceback). Ctrl-C outside a command's
 own handling exits with status 130.
@@ -100,10 +102,26 @@ class GeardynGroup(click.Group):
             except OSError:
                 pass
             raise SystemExit(0) from None
+        except OSError as e:  # a full disk, a read-only file system: the user's matter
+            err = _environment_error(e)
+            if err is None:
+                if _debug():
+                    raise
+                raise InternalError(f"{type(e).__name__}: {e}") from e
+            raise CliError(str(err)) from e
         except Exception as e:  # noqa: BLE001 -- a bug: one line, not a traceback
             if _debug():
                 raise
             raise InternalError(f"{type(e).__name__}: {e}") from e
+
+
+def _environment_error(e: OSError):
+    """A full disk, a quota, a read-only file system, no permission (the errors of
+    :data:`geardyn.study.storage.ENV_ERRNOS`) reached the command line unconverted: a user's
+    matter, one ``error:`` line with exit status 2; None for any other OSError (a bug)."""
+    from ..study.storage import write_error
+
+    return write_error(e)
 
 
 def _version() -> str:

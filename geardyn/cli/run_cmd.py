@@ -10,8 +10,8 @@ Safety and exit status: every output name stays inside the results directory, wh
 checked (geardyn's marker and the study fingerprint, the lock, writability) with every
 output before anything runs (:mod:`geardyn.study.storage`); ``--overwrite`` takes over a
 foreign or other-study directory, replacing only geardyn's outputs. Exit status 0 done,
-1 internal error, 2 user error (one ``error:`` line), 3 points that did not reach SUCCESS
-(a ``points:`` line; all kept), 130 interrupted.
+1 internal error, 2 user error or a full or read-only disk (one ``error:`` line), 3 points
+that did not reach SUCCESS (a ``points:`` line; all kept), 130 interrupted.
 
 Figures (``output.figures``): a sweep draws its frequency response of ``output.measure``
 (default ``p_a``) with the linear response dashed; a bifurcation study its diagram; a map
@@ -60,7 +60,8 @@ Exit status:
   0    done, every point SUCCESS
   1    internal error (a bug: one line; GEARDYN_DEBUG=1 shows the traceback)
   2    user error: one 'error:' line naming the field (study file, option, output
-       directory refused: foreign, another study, locked, read-only)
+       directory refused: foreign, another study, locked, read-only), or a full
+       disk or quota while writing (the finished tasks are kept; rerun to resume)
   3    done, but some points did not reach SUCCESS (all points are kept; see the
        'points:' line and the status variable of the NetCDF)
   130  interrupted (Ctrl-C); finished tasks are kept, rerun to resume

@@ -54,6 +54,7 @@ Safety rules (shared by ``geardyn run``, :func:`~geardyn.study.run.run_study`,
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import hashlib
 import json
 import os
@@ -78,12 +79,12 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = [
-    "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
-    "NAME_MAX", "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError",
-    "check_inside", "check_name_length",
-    "check_location", "check_results_dir", "claim_results_dir", "read_marker",
-    "remove_temps", "replace_file", "safe_dir_name", "safe_output_path", "study_fingerprint",
-    "tasks_fingerprint", "write_marker",
+    "ENV_ERRNOS", "LOCK", "MARKER", "NAME_MAX", "DirLock", "DirectoryBusyError",
+    "ForeignDirectoryError", "OutputLocationError", "OutputWriteError", "ResultsDir", "Store",
+    "StoreMismatchError", "check_inside", "check_location", "check_name_length",
+    "check_results_dir", "claim_results_dir", "read_marker", "remove_temps", "replace_file",
+    "safe_dir_name", "safe_output_path", "study_fingerprint", "tasks_fingerprint",
+    "write_error", "write_marker", "writing",
 ]  # fmt: skip
 
 #: marker file of every directory geardyn creates (JSON: role, fingerprint, version, files)
@@ -117,6 +118,44 @@ class DirectoryBusyError(GeardynError):
 
 class OutputLocationError(ParameterError):
     """An output path escapes its results directory, or its location cannot be written."""
+
+
+class OutputWriteError(GeardynError):
+    """Results could not be written for a reason of the environment (a full disk, a quota,
+    a read-only file system, no permission); what was finished before is kept."""
+
+
+#: errors of the environment, not of geardyn, while writing: one line, exit status 2
+ENV_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES",
+                                                    "EPERM", "EFBIG", "EIO", "ENAMETOOLONG")
+                       if hasattr(errno, n))  # fmt: skip
+
+
+def write_error(e: OSError, target=None) -> OutputWriteError | None:
+    """The one-line :class:`OutputWriteError` for ``e`` raised while writing ``target``,
+    or None when ``e`` is not an error of the environment (:data:`ENV_ERRNOS`)."""
+    if not isinstance(e, OSError) or e.errno not in ENV_ERRNOS:
+        return None
+    where = target if target is not None else e.filename
+    what = f"cannot write {str(where)!r}" if where is not None else "cannot write the results"
+    return OutputWriteError(
+        f"{what}: {e.strerror or e} ({errno.errorcode.get(e.errno, e.errno)}); what was "
+        "finished before is kept: free some space (or fix the location) and run the same "
+        "command again to resume."
+    )
+
+
+@contextmanager
+def writing(target):
+    """Turn an :data:`ENV_ERRNOS` error while writing ``target`` into an
+    :class:`OutputWriteError` (a user-facing message, not an internal error)."""
+    try:
+        yield
+    except OSError as e:
+        err = write_error(e, target)
+        if err is None:
+            raise
+        raise err from e
 
 
 # -- fingerprints -----------------------------------------------------------------------------
@@ -412,7 +451,9 @@ def write_marker(path, role: str, fingerprint: str | None, **info) -> dict:
 
     doc = {"role": role, "fingerprint": fingerprint, "geardyn_version": __version__,
            "updated": _now(), **info}  # fmt: skip
-    _atomic(Path(path) / MARKER, json.dumps(doc, indent=1, sort_keys=True, default=str).encode())
+    with writing(Path(path) / MARKER):
+        _atomic(Path(path) / MARKER,
+                json.dumps(doc, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
     return doc
 
 
@@ -608,6 +649,12 @@ class ResultsDir:
         once the new one is complete."""
         target = check_inside(self.path, target, "output")
         _mkdir(target.parent, "output")
+        with writing(target):
+            self._write_tree(target, write)
+        self._record(target)
+        return target
+
+    def _write_tree(self, target: Path, write) -> None:
         tmp = Path(tempfile.mkdtemp(prefix=_TMP, dir=target.parent))
         try:
             shutil.rmtree(tmp)  # writers like to create their folder themselves (umask)
@@ -627,8 +674,6 @@ class ResultsDir:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        self._record(target)
-        return target
 
 
 def _check_output(root: Path, rel: str, field: str, folder: bool, fingerprint: str,
@@ -906,8 +951,9 @@ class Store:
     # -- manifest ---------------------------------------------------------------------------
     def write_manifest(self, info: dict) -> None:
         """Write ``manifest.json`` (atomically); the description of the study."""
-        _atomic(self.path / "manifest.json",
-                json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
+        with writing(self.path / "manifest.json"):
+            _atomic(self.path / "manifest.json",
+                    json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
 
     def manifest(self) -> dict:
         f = self.path / "manifest.json"
@@ -931,7 +977,8 @@ class Store:
         arrays = {f"a_{k}": v for k, v in result.arrays.items()}
         np.savez(buf, fingerprint=np.array(result.fingerprint), key=np.array(result.key),
                  reason=np.array(result.reason, dtype=str), **arrays)  # fmt: skip
-        _atomic(self._file(result.key), buf.getvalue())
+        with writing(self._file(result.key)):
+            _atomic(self._file(result.key), buf.getvalue())
 
     def load(self, key: str, fingerprint: str) -> TaskResult | None:
         """The stored result of task ``key``, or None when it is not finished.
@@ -973,14 +1020,24 @@ def replace_file(target, write) -> Path:
     no half file and the old ``target``, if any, as it was."""
     target = Path(target)
     tmp = _temp_name(target, target.suffix)
-    try:
-        os.close(_create(tmp))
-        write(tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with writing(target):
+        try:
+            os.close(_create(tmp))
+            write(tmp)
+            os.replace(tmp, target)
+        except BaseException:
+            _unlink_quietly(tmp)
+            raise
     return target
+
+
+def _unlink_quietly(tmp: Path) -> None:
+    """Remove a temporary file after a failed write; a second error (a read-only disk)
+    must not hide the first (the next run removes the file)."""
+    try:
+        tmp.unlink(missing_ok=True)
+    except OSError:
+        pass
 
 
 def _temp_name(target: Path, suffix: str = "") -> Path:
@@ -1033,5 +1090,5 @@ def _atomic(target: Path, data: bytes) -> None:
             os.fsync(fh.fileno())
         os.replace(tmp, target)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        _unlink_quietly(tmp)
         raise

@@ -363,3 +363,33 @@ def test_any_other_oserror_is_still_an_internal_error(tmp_path, monkeypatch):
     monkeypatch.delenv("GEARDYN_DEBUG", raising=False)
     r = _run(_study(tmp_path), "--out", tmp_path / "d")
     assert r.exit_code == 1 and r.stderr.startswith("internal error: OSError")
+
+
+# -- 6. a float for an integer key, nested lists of values: refused naming the key ---------------
+@pytest.mark.parametrize("old, new, words", [
+    ("periods = 8", "periods = 16.0", "`solver.periods` must be an integer (got 16.0); write 16"),
+    ("periods = 8", "periods = 16.5", "`solver.periods` must be an integer (got 16.5)"),
+    ("transient = 20", "transient = 20.0", "`solver.transient` must be an integer (got 20.0)"),
+    ("periods = 8", "periods = 8\nn_keep = 4.0", "`solver.n_keep` must be an integer (got 4.0)"),
+    ("values = [0.38, 0.42]", "values = [[0.38, 0.42]]",
+     "`sweep.values` must be a flat list of numbers, not nested lists"),
+    ("values = [0.38, 0.42]", "values = [0.38, [0.42]]", "`sweep.values` must be a flat list"),
+])  # fmt: skip
+def test_study_file_integers_and_flat_lists(tmp_path, old, new, words):
+    f = _study(tmp_path, TINY.replace(old, new))
+    err = _one_error_line(_run(f, "--out", tmp_path / "d"))
+    assert words in err
+    assert not (tmp_path / "d").exists()
+    r = CliRunner().invoke(main, ["run", str(f), "--check"])
+    assert r.exit_code == 2 and words in r.stderr
+
+
+def test_a_map_axis_with_nested_values_is_refused():
+    from geardyn.study import parse_study
+    from geardyn.study.studyfile import StudyFileError
+
+    doc = {"kind": "map", "system": {"preset": "fig6a"},
+           "map": {"x": {"parameter": "omega", "values": [[0.4, 0.5]]},
+                   "y": {"parameter": "Fm", "values": [0.1]}}}  # fmt: skip
+    with pytest.raises(StudyFileError, match=r"`map\.x\.values` must be a flat list"):
+        parse_study(doc)

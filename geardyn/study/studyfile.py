@@ -324,6 +324,7 @@ SCHEMA = {t.name: t for t in _TABLES}
 _TOP = SCHEMA[""].names
 _SYSTEM = SCHEMA["system"].names
 _SOLVER = SCHEMA["solver"].names
+_SOLVER_INTS = tuple(k.name for k in SCHEMA["solver"].keys if k.type == "integer")
 _RUN = SCHEMA["run"].names
 _OUTPUT = SCHEMA["output"].names
 _SECTION = {k: SCHEMA[k].names for k in KINDS}
@@ -436,6 +437,10 @@ def _system(tab: dict):
 def _values(v, where: str, name: str) -> np.ndarray:
     if not isinstance(v, list | dict):
         _fail(f"`{where}` must be a list of numbers or {{start, stop, num}} (got {v!r}).")
+    if isinstance(v, list) and any(isinstance(x, list | dict) for x in v):
+        # numpy would flatten [[0.4, 0.5]] without a word
+        _fail(f"`{where}` must be a flat list of numbers, not nested lists or tables (got "
+              f"{brief(repr(v), 60)}).")  # fmt: skip
     try:
         return P.parse_values(name, v)
     except ParameterError as e:
@@ -598,6 +603,11 @@ def _basin_plan(kind: str, tab: dict) -> dict:
 
 def _settings(tab: dict) -> Settings:
     _keys(tab, _SOLVER, "solver")
+    for k in _SOLVER_INTS:  # TOML tells 16 from 16.0; the settings would keep the float
+        v = tab.get(k)
+        if isinstance(v, float):
+            hint = f"; write {int(v)}" if v.is_integer() and abs(v) < 1e15 else ""
+            _fail(f"`solver.{k}` must be an integer (got {v!r}){hint}.")
     try:
         P.check_settings_caps(tab, "solver.")
     except ParameterError as e:

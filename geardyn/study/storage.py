@@ -41,11 +41,20 @@ Safety rules (shared by ``geardyn run``, :func:`~geardyn.study.run.run_study`,
   the holder's pid, host, command and start time written in the file; a second run gets
   :class:`DirectoryBusyError` naming the holder. The kernel releases the lock of a killed
   process, so a stale lock file never blocks.
+* **Links.** geardyn's own files (the lock, markers, the manifest, temporary files) are
+  opened without following a link (``O_NOFOLLOW``, ``O_CREAT | O_EXCL``); a link, or a
+  hard-linked lock, in their place is refused and left as it is. Every folder and file under
+  a results directory that geardyn uses (the store, its tasks, the outputs) is checked not to
+  lead out of it (:func:`check_inside`).
+* **Temporary files.** A killed run may leave ``.tmp-<12 hex digits>[.suffix]`` files; the
+  next run of the same study removes them (:func:`remove_temps`): regular files of exactly
+  that name only, in a directory this study owns, under its lock.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import hashlib
 import json
 import os
@@ -53,6 +62,7 @@ import re
 import secrets
 import shutil
 import socket
+import stat
 import sys
 import tempfile
 from contextlib import contextmanager
@@ -69,10 +79,12 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = [
-    "LOCK", "MARKER", "DirLock", "DirectoryBusyError", "ForeignDirectoryError",
-    "OutputLocationError", "ResultsDir", "Store", "StoreMismatchError", "check_location",
-    "check_results_dir", "claim_results_dir", "read_marker", "replace_file", "safe_dir_name",
-    "safe_output_path", "study_fingerprint", "tasks_fingerprint", "write_marker",
+    "ENV_ERRNOS", "LOCK", "MARKER", "NAME_MAX", "DirLock", "DirectoryBusyError",
+    "ForeignDirectoryError", "OutputLocationError", "OutputWriteError", "ResultsDir", "Store",
+    "StoreMismatchError", "check_inside", "check_location", "check_name_length",
+    "check_results_dir", "claim_results_dir", "read_marker", "remove_temps", "replace_file",
+    "safe_dir_name", "safe_output_path", "study_fingerprint", "tasks_fingerprint",
+    "write_error", "write_marker", "writing",
 ]  # fmt: skip
 
 #: marker file of every directory geardyn creates (JSON: role, fingerprint, version, files)
@@ -82,6 +94,11 @@ LOCK = ".geardyn-lock"
 #: the store's folder inside a results directory
 STORE_DIR = "store"
 _TMP = ".tmp-"
+#: the longest file or folder name (one path component) in bytes, NAME_MAX of POSIX
+#: file systems
+NAME_MAX = 255
+#: open flags that refuse a symbolic link as the last component (0 where the OS has none)
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _RESERVED = (MARKER, LOCK)
 _KEY = re.compile(r"[A-Za-z0-9_.-]+")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
@@ -101,6 +118,44 @@ class DirectoryBusyError(GeardynError):
 
 class OutputLocationError(ParameterError):
     """An output path escapes its results directory, or its location cannot be written."""
+
+
+class OutputWriteError(GeardynError):
+    """Results could not be written for a reason of the environment (a full disk, a quota,
+    a read-only file system, no permission); what was finished before is kept."""
+
+
+#: errors of the environment, not of geardyn, while writing: one line, exit status 2
+ENV_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES",
+                                                    "EPERM", "EFBIG", "EIO", "ENAMETOOLONG")
+                       if hasattr(errno, n))  # fmt: skip
+
+
+def write_error(e: OSError, target=None) -> OutputWriteError | None:
+    """The one-line :class:`OutputWriteError` for ``e`` raised while writing ``target``,
+    or None when ``e`` is not an error of the environment (:data:`ENV_ERRNOS`)."""
+    if not isinstance(e, OSError) or e.errno not in ENV_ERRNOS:
+        return None
+    where = target if target is not None else e.filename
+    what = f"cannot write {str(where)!r}" if where is not None else "cannot write the results"
+    return OutputWriteError(
+        f"{what}: {e.strerror or e} ({errno.errorcode.get(e.errno, e.errno)}); what was "
+        "finished before is kept: free some space (or fix the location) and run the same "
+        "command again to resume."
+    )
+
+
+@contextmanager
+def writing(target):
+    """Turn an :data:`ENV_ERRNOS` error while writing ``target`` into an
+    :class:`OutputWriteError` (a user-facing message, not an internal error)."""
+    try:
+        yield
+    except OSError as e:
+        err = write_error(e, target)
+        if err is None:
+            raise
+        raise err from e
 
 
 # -- fingerprints -----------------------------------------------------------------------------
@@ -175,7 +230,32 @@ def _check_text(name, field: str, what: str) -> str:
             f"`{field}` must not contain control characters such as a newline or tab "
             f"(got {name!r})."
         )
+    check_name_length(name, field)
     return name
+
+
+def brief(text: str, n: int = 40) -> str:
+    """``text`` cut to about ``n`` characters for a message (``'aaaa...aaaa'``)."""
+    return text if len(text) <= n else f"{text[: n - 12]}...{text[-9:]}"
+
+
+def check_name_length(name: str, field: str, limit: int = NAME_MAX) -> None:
+    """Refuse a path with a component longer than ``limit`` bytes (UTF-8): the file system
+    would refuse it too (ENAMETOOLONG), but only once the work is done.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the field, the (shortened) value and the limit.
+    """
+    for part in Path(name).parts:
+        size = len(os.fsencode(part))
+        if size > limit:
+            where = "" if part == name else f" has a component {brief(part)!r} that"
+            raise OutputLocationError(
+                f"`{field}` = {brief(name)!r}{where} is {size:,} bytes long; a file or folder "
+                f"name may be at most {limit} bytes."
+            )
 
 
 def safe_dir_name(name, field: str) -> Path:
@@ -247,6 +327,29 @@ def safe_output_path(root, name, field: str, *, check_links: bool = True) -> Pat
     return target
 
 
+def check_inside(root, path, field: str) -> Path:
+    """``path`` (a folder or file under ``root``), refused when it, or what exists of it,
+    leads out of ``root`` through a symbolic link (a dangling link included).
+
+    Every path geardyn writes under a results directory (the store, its tasks, the paper's
+    folders) is checked with this before it is used; ``root`` itself is the caller's
+    trusted location and may be a link.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the path, the directory and where the link leads.
+    """
+    real_root, real = Path(root).resolve(), Path(path).resolve()
+    if real != real_root and real_root not in real.parents:
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} leads out of the results directory {str(root)!r} "
+            f"(through a symbolic link, to {str(real)!r}); geardyn writes nothing there: "
+            "remove the link, or choose another directory."
+        )
+    return Path(path)
+
+
 def check_location(path, field: str = "--out") -> None:
     """Refuse a directory that cannot be created or written, before anything is written.
 
@@ -286,12 +389,57 @@ def _mkdir(path: Path, field: str) -> None:
                                   f"{e.strerror or e}.") from None  # fmt: skip
 
 
+def _refuse_link(path: Path, field: str, *, single: bool = False) -> None:
+    """Refuse one of geardyn's own files (the lock, a marker, a manifest) that is a symbolic
+    link or not a regular file; with ``single``, also one with other hard links (the lock is
+    written in place, so a hard link would carry the write to another name). Absent: fine.
+
+    Raises
+    ------
+    OutputLocationError
+        Naming the path; the link and whatever it leads to are left as they are.
+    """
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise OutputLocationError(f"`{field}`: {str(path)!r} cannot be examined: "
+                                  f"{e.strerror or e}.") from None  # fmt: skip
+    if stat.S_ISLNK(st.st_mode):
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} is a symbolic link (to {os.readlink(path)!r}); geardyn "
+            "never opens its own files through a link and leaves the link and its target as "
+            "they are: remove the link, or choose another directory."
+        )
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputLocationError(f"`{field}`: {str(path)!r} is not a regular file; geardyn "
+                                  "leaves it as it is: remove it, or choose another "
+                                  "directory.")  # fmt: skip
+    if single and st.st_nlink > 1:
+        raise OutputLocationError(
+            f"`{field}`: {str(path)!r} has {st.st_nlink - 1} other hard link(s); geardyn "
+            "writes this file in place and leaves it as it is: remove it, or choose another "
+            "directory."
+        )
+
+
+def _check_own_files(path: Path, field: str, *names: str) -> None:
+    """:func:`_refuse_link` for the lock and the marker of ``path`` (and ``names``)."""
+    _refuse_link(path / LOCK, field, single=True)
+    for name in (MARKER, *names):
+        _refuse_link(path / name, field)
+
+
 # -- markers ----------------------------------------------------------------------------------
 def read_marker(path) -> dict | None:
-    """The marker of directory ``path`` (a dict), or None when it has none (or no JSON)."""
-    f = Path(path) / MARKER
+    """The marker of directory ``path`` (a dict), or None when it has none (or no JSON, or a
+    symbolic link in its place: never read through)."""
     try:
-        doc = json.loads(f.read_text())
+        # O_NONBLOCK: a FIFO in its place cannot hang the open
+        fd = os.open(Path(path) / MARKER, os.O_RDONLY | _NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            doc = json.loads(fh.read(1 << 20).decode())
     except (OSError, ValueError, UnicodeDecodeError):
         return None
     return doc if isinstance(doc, dict) and "role" in doc else None
@@ -303,7 +451,9 @@ def write_marker(path, role: str, fingerprint: str | None, **info) -> dict:
 
     doc = {"role": role, "fingerprint": fingerprint, "geardyn_version": __version__,
            "updated": _now(), **info}  # fmt: skip
-    _atomic(Path(path) / MARKER, json.dumps(doc, indent=1, sort_keys=True, default=str).encode())
+    with writing(Path(path) / MARKER):
+        _atomic(Path(path) / MARKER,
+                json.dumps(doc, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
     return doc
 
 
@@ -317,6 +467,14 @@ def _entries(path: Path) -> list[Path]:
         return [e for e in path.iterdir() if e.name != LOCK and not e.name.startswith(_TMP)]
     except FileNotFoundError:
         return []
+
+
+def _regular(path: Path) -> bool:
+    """A regular file (not a link to one)."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
 
 
 def _short(fp) -> str:
@@ -355,7 +513,7 @@ class DirLock:
         if self._depth:
             self._depth += 1
             return self
-        fd = os.open(self.path / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = self._open()
         if fcntl is not None:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -372,6 +530,27 @@ class DirLock:
         os.pwrite(fd, json.dumps(info).encode(), 0)
         self._fd, self._depth = fd, 1
         return self
+
+    def _open(self) -> int:
+        """The lock file, opened without following a link (O_NOFOLLOW; O_NONBLOCK so that a
+        FIFO in its place cannot hang the open) and checked to be a regular file with no
+        other hard link before anything is written into it."""
+        f = self.path / LOCK
+        _refuse_link(f, "lock", single=True)
+        try:
+            fd = os.open(f, os.O_RDWR | os.O_CREAT | _NOFOLLOW | getattr(os, "O_NONBLOCK", 0),
+                         0o644)  # fmt: skip
+        except OSError as e:  # ELOOP: a link put there since the check
+            raise OutputLocationError(f"`lock`: {str(f)!r} cannot be opened as geardyn's lock "
+                                      f"file: {e.strerror or e}; it is left as it "
+                                      "is.") from None  # fmt: skip
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+            os.close(fd)
+            _refuse_link(f, "lock", single=True)  # the message
+            raise OutputLocationError(f"`lock`: {str(f)!r} is not geardyn's lock file; it is "
+                                      "left as it is.")  # fmt: skip
+        return fd
 
     def release(self) -> None:
         if not self._depth:
@@ -424,6 +603,8 @@ class ResultsDir:
         self.path, self.fingerprint, self.previous = path, fingerprint, previous
         self.lock, self._info = lock, info
         same = previous is not None and previous.get("fingerprint") == fingerprint
+        #: the directory was this study's before the claim (its marker says so)
+        self.owned = same
         self.files = set(previous.get("files", [])) if same else set()
 
     def __repr__(self):
@@ -435,6 +616,19 @@ class ResultsDir:
     def __exit__(self, *exc):
         self.lock.release()
 
+    def remove_temps(self, *folders) -> list[str]:
+        """Remove the temporary files a killed run of this study left in the directory and
+        in ``folders`` under it (:func:`remove_temps`): only in a directory that was this
+        study's before the claim, and only under its lock. Returns the names removed."""
+        if not (self.owned and self.lock.held):
+            return []
+        removed = []
+        for d in dict.fromkeys([self.path, *map(Path, folders)]):
+            d = check_inside(self.path, d, "output")
+            if d.is_dir() and not d.is_symlink():
+                removed += remove_temps(d)
+        return removed
+
     def _record(self, target: Path) -> None:
         self.files.add(target.relative_to(self.path).as_posix())
         write_marker(self.path, "results", self.fingerprint, files=sorted(self.files),
@@ -443,7 +637,7 @@ class ResultsDir:
     def write_file(self, target, write) -> Path:
         """Call ``write(tmp_path)`` (a name in the same folder with ``target``'s suffix),
         then rename it onto ``target`` atomically and record it in the marker."""
-        target = Path(target)
+        target = check_inside(self.path, target, "output")
         _mkdir(target.parent, "output")
         replace_file(target, write)
         self._record(target)
@@ -453,8 +647,14 @@ class ResultsDir:
         """Like :meth:`write_file` for a folder (Zarr): ``write(tmp_dir)`` into a fresh
         folder, marked; the old folder (checked to carry geardyn's marker) is removed only
         once the new one is complete."""
-        target = Path(target)
+        target = check_inside(self.path, target, "output")
         _mkdir(target.parent, "output")
+        with writing(target):
+            self._write_tree(target, write)
+        self._record(target)
+        return target
+
+    def _write_tree(self, target: Path, write) -> None:
         tmp = Path(tempfile.mkdtemp(prefix=_TMP, dir=target.parent))
         try:
             shutil.rmtree(tmp)  # writers like to create their folder themselves (umask)
@@ -474,8 +674,6 @@ class ResultsDir:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        self._record(target)
-        return target
 
 
 def _check_output(root: Path, rel: str, field: str, folder: bool, fingerprint: str,
@@ -515,6 +713,7 @@ def _check_claim(path: Path, fingerprint: str, overwrite: bool, field: str):
     check_location(path, field)
     if not path.exists():
         return None
+    _check_own_files(path, field)
     marker = read_marker(path)
     if marker is None:
         if _entries(path) and not overwrite:
@@ -604,6 +803,7 @@ def claim_results_dir(path, fingerprint: str, *, overwrite: bool = False, output
         marker = check_results_dir(path, fingerprint, overwrite=overwrite, outputs=outputs,
                                    field=field)  # fmt: skip
         rd = ResultsDir(path, fingerprint, marker, lock, info)
+        rd.remove_temps(*{path.joinpath(rel).parent for rel, _, _ in outputs})
         try:
             write_marker(path, "results", fingerprint, files=sorted(rd.files), **info)
         except OSError as e:
@@ -645,11 +845,16 @@ class Store:
         files and manifest (geardyn's own files only) and start afresh.
     field : str
         How the caller names the location, for messages.
+    root : str or Path, optional
+        The results directory the store lies in (``<out>/store``): a store that leads out
+        of it through a symbolic link is refused. Its ``tasks`` folder must always stay
+        inside the store.
 
     Raises
     ------
     OutputLocationError
-        The location cannot be created or written (checked before any byte is written).
+        The location cannot be created or written, or leads out of ``root`` or the store
+        through a link (checked before any byte is written).
     ForeignDirectoryError
         A non-empty directory that is not a geardyn store (never written into).
     StoreMismatchError
@@ -657,12 +862,13 @@ class Store:
     """
 
     def __init__(self, path, fingerprint: str | None = None, *, overwrite: bool = False,
-                 field: str = "store"):  # fmt: skip
+                 field: str = "store", root=None):  # fmt: skip
         self.path = Path(path)
         self.tasks_dir = self.path / "tasks"
         self.fingerprint = fingerprint
         self.field = field
-        marker = self.check(self.path, fingerprint, overwrite=overwrite, field=field)
+        marker = self.check(self.path, fingerprint, overwrite=overwrite, field=field,
+                            root=root)  # fmt: skip
         _mkdir(self.tasks_dir, field)
         self._lock = DirLock(self.path)
         if marker is None or (fingerprint is not None and marker.get("fingerprint") not in
@@ -675,19 +881,25 @@ class Store:
                 raise OutputLocationError(f"`{field}` = {str(self.path)!r} cannot be "
                                           f"written: {e.strerror or e}.") from None  # fmt: skip
         self._probe()
-        for d in (self.path, self.tasks_dir):
-            for stray in d.glob(_TMP + "*"):  # left by a killed run
-                if stray.is_file():
-                    stray.unlink(missing_ok=True)
+        try:  # only while holding the lock: another run's temporary files are alive
+            with self._lock:
+                for d in (self.path, self.tasks_dir):
+                    remove_temps(d)
+        except DirectoryBusyError:
+            pass
 
     @staticmethod
     def check(path, fingerprint: str | None = None, *, overwrite: bool = False,
-              field: str = "store") -> dict | None:  # fmt: skip
+              field: str = "store", root=None) -> dict | None:  # fmt: skip
         """Refuse what :class:`Store` would refuse, writing nothing; returns the marker."""
         path = Path(path)
+        if root is not None:
+            check_inside(root, path, field)
+        check_inside(path, path / "tasks", field)
         check_location(path, field)
         if not path.exists():
             return None
+        _check_own_files(path, field, "manifest.json")
         marker = read_marker(path)
         if marker is None:
             if _entries(path) and not _legacy_store(path):
@@ -710,15 +922,16 @@ class Store:
         return marker
 
     def _clear(self) -> None:
-        """Delete geardyn's own files of a store of another study (task files, manifest)."""
-        for f in self.tasks_dir.glob("*.npz"):
-            f.unlink(missing_ok=True)
-        (self.path / "manifest.json").unlink(missing_ok=True)
+        """Delete geardyn's own files of a store of another study (task files, manifest):
+        regular files only, never a link or a folder of that name."""
+        for f in [*self.tasks_dir.glob("*.npz"), self.path / "manifest.json"]:
+            if _regular(f):
+                f.unlink(missing_ok=True)
 
     def _probe(self) -> None:
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=_TMP + "probe-", dir=self.tasks_dir)
-            os.close(fd)
+        try:  # a temporary name of geardyn's (_temp_name), so a kill here leaves nothing new
+            tmp = _temp_name(self.tasks_dir / "probe")
+            os.close(_create(tmp))
             os.unlink(tmp)
         except OSError as e:
             raise OutputLocationError(f"`{self.field}` = {str(self.tasks_dir)!r} is not "
@@ -738,8 +951,9 @@ class Store:
     # -- manifest ---------------------------------------------------------------------------
     def write_manifest(self, info: dict) -> None:
         """Write ``manifest.json`` (atomically); the description of the study."""
-        _atomic(self.path / "manifest.json",
-                json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
+        with writing(self.path / "manifest.json"):
+            _atomic(self.path / "manifest.json",
+                    json.dumps(info, indent=1, sort_keys=True, default=str).encode())  # fmt: skip
 
     def manifest(self) -> dict:
         f = self.path / "manifest.json"
@@ -763,7 +977,8 @@ class Store:
         arrays = {f"a_{k}": v for k, v in result.arrays.items()}
         np.savez(buf, fingerprint=np.array(result.fingerprint), key=np.array(result.key),
                  reason=np.array(result.reason, dtype=str), **arrays)  # fmt: skip
-        _atomic(self._file(result.key), buf.getvalue())
+        with writing(self._file(result.key)):
+            _atomic(self._file(result.key), buf.getvalue())
 
     def load(self, key: str, fingerprint: str) -> TaskResult | None:
         """The stored result of task ``key``, or None when it is not finished.
@@ -805,14 +1020,24 @@ def replace_file(target, write) -> Path:
     no half file and the old ``target``, if any, as it was."""
     target = Path(target)
     tmp = _temp_name(target, target.suffix)
-    try:
-        os.close(_create(tmp))
-        write(tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with writing(target):
+        try:
+            os.close(_create(tmp))
+            write(tmp)
+            os.replace(tmp, target)
+        except BaseException:
+            _unlink_quietly(tmp)
+            raise
     return target
+
+
+def _unlink_quietly(tmp: Path) -> None:
+    """Remove a temporary file after a failed write; a second error (a read-only disk)
+    must not hide the first (the next run removes the file)."""
+    try:
+        tmp.unlink(missing_ok=True)
+    except OSError:
+        pass
 
 
 def _temp_name(target: Path, suffix: str = "") -> Path:
@@ -823,9 +1048,37 @@ def _temp_name(target: Path, suffix: str = "") -> Path:
     return target.parent / f"{_TMP}{secrets.token_hex(6)}{suffix}"
 
 
+#: exactly the names of :func:`_temp_name` ("." + "tmp-" + 12 hex digits + an optional suffix)
+_TMP_FILE = re.compile(r"\.tmp-[0-9a-f]{12}(\.[A-Za-z0-9]{1,16})?")
+
+
+def remove_temps(folder) -> list[str]:
+    """Remove the temporary files a killed run left in ``folder``; returns their names.
+
+    Only what is provably geardyn's own: names of exactly the form of :func:`_temp_name`
+    (``.tmp-`` and 12 hex digits, an optional suffix such as ``.nc``), regular files (never
+    a link, a folder or anything else). The caller holds the lock of the results directory
+    or store that owns ``folder`` (and has checked that ``folder`` does not lead out of it).
+    """
+    removed = []
+    try:
+        with os.scandir(folder) as it:
+            found = [e for e in it if _TMP_FILE.fullmatch(e.name)]
+    except OSError:
+        return removed
+    for e in found:
+        try:
+            if e.is_file(follow_symlinks=False):
+                os.unlink(e.path)
+                removed.append(e.name)
+        except OSError:  # gone meanwhile, or not ours to remove: left as it is
+            pass
+    return removed
+
+
 def _create(tmp: Path) -> int:
-    return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0),
-                   _FILE_MODE)  # fmt: skip
+    return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW |
+                   getattr(os, "O_BINARY", 0), _FILE_MODE)  # fmt: skip
 
 
 def _atomic(target: Path, data: bytes) -> None:
@@ -837,5 +1090,5 @@ def _atomic(target: Path, data: bytes) -> None:
             os.fsync(fh.fileno())
         os.replace(tmp, target)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        _unlink_quietly(tmp)
         raise

@@ -47,7 +47,7 @@ import numpy as np
 from .._validate import ParameterError
 from . import params as P
 from ._task import Settings
-from .storage import safe_dir_name, safe_output_path
+from .storage import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
 
 #: largest study file read (bytes): a study is a page of TOML
@@ -324,10 +324,15 @@ SCHEMA = {t.name: t for t in _TABLES}
 _TOP = SCHEMA[""].names
 _SYSTEM = SCHEMA["system"].names
 _SOLVER = SCHEMA["solver"].names
+_SOLVER_INTS = tuple(k.name for k in SCHEMA["solver"].keys if k.type == "integer")
 _RUN = SCHEMA["run"].names
 _OUTPUT = SCHEMA["output"].names
 _SECTION = {k: SCHEMA[k].names for k in KINDS}
 _REQUIRED = {k: SCHEMA[k].required for k in KINDS}
+
+
+#: the longest study name: <name>.nc must be a file name (storage.NAME_MAX bytes)
+_NAME_MAX = NAME_MAX - len(".nc")
 
 
 class StudyFileError(ParameterError):
@@ -432,6 +437,10 @@ def _system(tab: dict):
 def _values(v, where: str, name: str) -> np.ndarray:
     if not isinstance(v, list | dict):
         _fail(f"`{where}` must be a list of numbers or {{start, stop, num}} (got {v!r}).")
+    if isinstance(v, list) and any(isinstance(x, list | dict) for x in v):
+        # numpy would flatten [[0.4, 0.5]] without a word
+        _fail(f"`{where}` must be a flat list of numbers, not nested lists or tables (got "
+              f"{brief(repr(v), 60)}).")  # fmt: skip
     try:
         return P.parse_values(name, v)
     except ParameterError as e:
@@ -594,6 +603,11 @@ def _basin_plan(kind: str, tab: dict) -> dict:
 
 def _settings(tab: dict) -> Settings:
     _keys(tab, _SOLVER, "solver")
+    for k in _SOLVER_INTS:  # TOML tells 16 from 16.0; the settings would keep the float
+        v = tab.get(k)
+        if isinstance(v, float):
+            hint = f"; write {int(v)}" if v.is_integer() and abs(v) < 1e15 else ""
+            _fail(f"`solver.{k}` must be an integer (got {v!r}){hint}.")
     try:
         P.check_settings_caps(tab, "solver.")
     except ParameterError as e:
@@ -628,6 +642,8 @@ def _output(tab: dict) -> dict:
                 safe_output_path(".", tab[k], f"output.{k}", check_links=False)
         for f in figs:
             safe_output_path(".", f, "output.figures", check_links=False)
+        if "zarr" in tab:  # replaced by way of .tmp-old-<name>, which must fit too
+            check_name_length(Path(tab["zarr"]).name, "output.zarr", NAME_MAX - len(".tmp-old-"))
     except ParameterError as e:
         _fail(str(e))
     names = [tab.get("netcdf"), tab.get("zarr"), *figs]
@@ -652,6 +668,10 @@ def parse_study(doc: dict, source: str = "") -> Study:
                  "a string")  # fmt: skip
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.strip(".") == "":
         _fail(f"`name` must be letters, digits, '_', '-', '.' (got {name!r}).")
+    if len(name) > _NAME_MAX:  # the default results directory and <name>.nc are file names
+        _fail(f"`name` = {brief(name)!r} is {len(name):,} characters long; it names the "
+              f"results directory and <name>.nc, so at most {_NAME_MAX} characters "
+              f"({NAME_MAX} bytes with .nc).")  # fmt: skip
     if "system" not in doc:
         _fail("table [system] is required (preset, dimensionless or physical).")
     system = _system(doc["system"])

@@ -413,7 +413,12 @@ def _point_json(values, parameter, observable=None, static_te=None):
     return make
 
 
-def _linear(system, omegas) -> dict:
+def _linear(system, omegas) -> dict | None:
+    """The linear model's amplitudes over the sweep's range (the page's dashed overlay);
+    None where the linear model has no single-harmonic response (a multi-harmonic ``Fah``,
+    a time-varying mesh stiffness: :func:`geardyn.linear_response` refuses both)."""
+    if system.multi_harmonic or system.time_varying_stiffness:
+        return None
     w = np.linspace(float(omegas.min()), float(omegas.max()), 300)
     w = w[w > 0]
     r = linear_response(system, w)
@@ -425,6 +430,14 @@ def _linear(system, omegas) -> dict:
     if system.scale is not None:
         out["dte_a_um"] = out["dte_a"] * system.scale.b_c * 1e6
     return out
+
+
+def _static_te_at_sample(system) -> float:
+    """e(t) at a Poincare sample (t = k T): F_ah sin(phi_h), or the sum over the harmonics
+    of a multi-harmonic ``Fah`` (as :meth:`Sweep.poincare` ("dte") has it)."""
+    if system.multi_harmonic:
+        return float(system.static_te(0.0, 1.0))
+    return system.Fah * math.sin(system.phi_h)
 
 
 def start_sweep(reg: JobRegistry, body: dict) -> Job:
@@ -476,7 +489,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     name, vals, fixed = _split_parameters(given.pop("omega"), given)
     # every point validated before the job starts; e: the static TE at a Poincare sample
     _, pts, _, _ = sweep_tasks(system, name, vals, fixed, settings, direction, warm)
-    e = [p[0].Fah * math.sin(p[0].phi_h) for p in pts]
+    e = [_static_te_at_sample(p[0]) for p in pts]
     dirs = ("up", "down") if direction == "both" else (direction,)
     meta = {"parameter": parameter, "values": vals, "directions": list(dirs), "warm": warm,
             "settings": {**st, "n_keep": n_keep}, "observable": observable,

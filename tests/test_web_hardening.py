@@ -1,0 +1,76 @@
+"""Hardening of the explorer's JSON API (issue 22): inputs that answered HTTP 500 or plain
+text, each now a JSON answer (the result, or a 4xx ``{"error", "field"}`` naming the field);
+the job registry keeps a finished job long enough for its clients to read it."""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+import geardyn
+
+pytest.importorskip("starlette")
+pytest.importorskip("httpx")
+with warnings.catch_warnings():  # starlette >= 1.x would rather have httpx2; httpx works
+    warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
+    from starlette.testclient import TestClient  # noqa: E402
+
+from geardyn.web import create_app  # noqa: E402
+
+BASE = "http://127.0.0.1:8765"
+TINY = {"transient": 2, "periods": 4, "per_period": 16}
+
+
+@pytest.fixture
+def client():
+    app = create_app(warmup=False)
+    with TestClient(app, base_url=BASE, raise_server_exceptions=False) as c:
+        yield c
+
+
+def _wait(client, job, timeout=300.0):
+    """Poll a job until it ends; return (final snapshot, every point in order of arrival)."""
+    since, points, t0 = 0, [], time.monotonic()
+    while True:
+        r = client.get(f"/api/jobs/{job}", params={"since": since})
+        assert r.status_code == 200, r.text
+        snap = r.json()
+        points += snap["points"]
+        since += len(snap["points"])
+        if snap["status"] != "running":
+            return snap, points
+        assert time.monotonic() - t0 < timeout, "job did not finish"
+        time.sleep(0.02)
+
+
+def _refused(r, status, field):
+    """A JSON error of the API's schema naming ``field``."""
+    assert r.status_code == status, (r.status_code, r.text)
+    assert r.headers["content-type"].startswith("application/json"), r.text
+    body = r.json()
+    assert set(body) == {"error", "field"} and body["error"], body
+    assert body["field"] == field, body
+    return body["error"]
+
+
+# -- 1. a multi-harmonic transmission error in a sweep ---------------------------------------
+def test_sweep_of_a_multi_harmonic_transmission_error(client):
+    system = {"Fah": [0.1, 0.05], "phi_h": [0.0, 1.0], "Fm": 0.1, "bh": 1.0}
+    w = {"start": 1.3, "stop": 1.4, "num": 2}
+    r = client.post("/api/sweep", json={"system": system, "omega": w, "observable": "dte",
+                                        "direction": "up", **TINY})  # fmt: skip
+    assert r.status_code == 202, r.text
+    snap, points = _wait(client, r.json()["job"])
+    assert snap["status"] == "done", snap
+    sw = geardyn.sweep(geardyn.GearRotorSystem(**system), omega=np.linspace(1.3, 1.4, 2),
+                       direction="up", progress=False, n_keep=4, **TINY)  # fmt: skip
+    expected = sw.poincare("dte")
+    for p in points:  # (the static TE of both harmonics added, as Sweep.poincare has it)
+        np.testing.assert_allclose(p["poincare"], expected[p["index"]], rtol=1e-12)
+    # a mismatched phase count is the API's own 422, naming the field
+    bad = {**system, "phi_h": [0.0, 1.0, 2.0]}
+    r = client.post("/api/sweep", json={"system": bad, "omega": w, **TINY})
+    assert r.status_code == 422 and r.json()["field"] == "phi_h", r.text

@@ -74,3 +74,18 @@ def test_sweep_of_a_multi_harmonic_transmission_error(client):
     bad = {**system, "phi_h": [0.0, 1.0, 2.0]}
     r = client.post("/api/sweep", json={"system": bad, "omega": w, **TINY})
     assert r.status_code == 422 and r.json()["field"] == "phi_h", r.text
+
+
+# -- 2. a preset name as geardyn.preset() reads it -------------------------------------------
+@pytest.mark.parametrize("name", ["FIG17", "Fig17", "fig17%0a", "%20fig17", "TABLE1-K5"])
+def test_preset_names_are_case_insensitive_as_in_preset(client, name):
+    r = client.get(f"/api/presets/{name}")
+    assert r.status_code == 200, r.text
+    want = geardyn.preset(name.replace("%0a", "\n").replace("%20", " "))
+    assert r.json()["name"] == want.name
+    assert r.json()["parameters"]["kappa11"] == want.kappa11
+
+
+def test_unknown_preset_is_a_json_error_naming_preset(client):
+    for name in ("nope", "fig17x", "%00", "fig17%0afig6a"):
+        _refused(client.get(f"/api/presets/{name}"), 422, "preset")

@@ -243,9 +243,10 @@ def preset_list() -> list:
 
 
 def preset_info(name: str) -> dict:
+    """GET /api/presets/{name}: a preset's record, its name looked up as :func:`geardyn.preset`
+    does (case-insensitive, surrounding blanks ignored; an unknown one: its message)."""
     recs = presets()
-    if name not in recs:
-        preset(name)  # the API's own message for an unknown name
+    name = preset(name).name  # (the registered name; the API's own message if unknown)
     r = recs[name]
     s = r.system
     extra = {k: (list(v) if isinstance(v, tuple) else v) for k, v in (r.extra or {}).items()}

@@ -89,3 +89,40 @@ def test_preset_names_are_case_insensitive_as_in_preset(client, name):
 def test_unknown_preset_is_a_json_error_naming_preset(client):
     for name in ("nope", "fig17x", "%00", "fig17%0afig6a"):
         _refused(client.get(f"/api/presets/{name}"), 422, "preset")
+
+
+# -- 3. bodies nested deep -------------------------------------------------------------------
+POSTS = ["/api/system", "/api/simulate", "/api/simulate?format=csv", "/api/sweep", "/api/map",
+         "/api/branch"]  # fmt: skip
+
+
+def _post_raw(client, path, text):
+    return client.post(path, content=text.encode(), headers={"content-type": "application/json"})
+
+
+@pytest.mark.parametrize("path", POSTS)
+def test_deeply_nested_bodies_are_400_on_every_post(client, path):
+    deep = "[" * 5000 + "]" * 5000  # 10 KB: deeper than the JSON decoder's stack
+    _refused(_post_raw(client, path, deep), 400, "body")
+    _refused(_post_raw(client, path, '{"preset": "fig17", "set": {"Fm": ' + deep + "}}"),
+             400, "body")  # (the decoder fails before any field is known)
+    mid = "[" * 600 + "]" * 600  # decoded, but deeper than the cap: the field it is under
+    _refused(_post_raw(client, path, '{"preset": "fig17", "set": {"Fm": ' + mid + "}}"),
+             400, "set")
+    _refused(_post_raw(client, path, '{"preset": "fig17", "at": ' + mid + "}"), 400, "at")
+    assert not client.app.state.jobs.running()
+
+
+def test_the_depth_cap_is_exact():
+    from geardyn.web.api import CAPS, BodyTooDeep, check_depth
+
+    n = CAPS["body_depth"]
+    ok = {"y0": [[[]]]}
+    for _ in range(n - 4):
+        ok = {"y0": ok}
+    check_depth(ok)  # n levels
+    with pytest.raises(BodyTooDeep, match=f"`y0` nests deeper than {n} levels"):
+        check_depth({"y0": ok})
+    check_depth([1, {"a": 2}, "x"])
+    with pytest.raises(BodyTooDeep, match="`body` nests"):
+        check_depth({"not a name": ok})

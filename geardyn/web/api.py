@@ -29,9 +29,9 @@ from ..study._task import STATE_NAMES, STATUS_NAMES
 from ..study.sweep import OBSERVABLES
 from .jobs import Job, JobRegistry
 
-__all__ = ["CAPS", "PLOT_MEASURES", "field_of", "system_from", "preset_list", "preset_info",
-           "system_info", "simulate_point", "start_sweep", "start_map", "start_branch",
-           "job_file", "clean"]  # fmt: skip
+__all__ = ["CAPS", "PLOT_MEASURES", "BodyTooDeep", "check_depth", "field_of", "system_from",
+           "preset_list", "preset_info", "system_info", "simulate_point", "start_sweep",
+           "start_map", "start_branch", "job_file", "clean"]  # fmt: skip
 
 #: the explorer's caps on one request's work (far below the API's own :data:`LIMITS`, so one
 #: click cannot occupy the machine for long); a value above one is refused with a 422
@@ -46,6 +46,7 @@ CAPS = {
     "branch_points": 400,  # points of a continued branch
     "shoot_period": 16,  # forcing periods of a shooting orbit
     "body_bytes": 65_536,  # request body
+    "body_depth": 16,  # nesting of a request body (objects and lists; a body itself is 1)
 }
 #: the amplitude measures the page plots (and that every sweep point carries)
 PLOT_MEASURES = ("p_a", "y_g1a", "y_g2a", "dte_a", "dte_a_um", "dynamic_factor", "p_mean")
@@ -131,6 +132,32 @@ def _parameter(name, field: str) -> str:
         return P.check_parameter(name)
     except ParameterError as e:
         raise ParameterError(f"`{field}`: {e}") from None
+
+
+class BodyTooDeep(ParameterError):
+    """A request body nested beyond :data:`CAPS` ``["body_depth"]`` (HTTP 400)."""
+
+
+def check_depth(body, limit: int | None = None) -> None:
+    """Refuse a decoded body nested deeper than ``limit`` (:data:`CAPS` ``["body_depth"]``)
+    levels of objects and lists (the body itself is level 1), naming the top-level field it
+    is under; checked without recursion, so that a body nested thousands deep exhausts no
+    stack, here or in any check after this one."""
+    limit = CAPS["body_depth"] if limit is None else limit
+
+    def field(k):  # (a key that is no plain name cannot be a field: the body is named)
+        return k if isinstance(k, str) and k.isidentifier() else "body"
+
+    tops = body.items() if isinstance(body, dict) else [("body", body)]
+    stack = [(v, 2 if isinstance(body, (dict, list)) else 1, field(k)) for k, v in tops]
+    while stack:
+        v, depth, top = stack.pop()
+        if not isinstance(v, (dict, list)):
+            continue
+        if depth > limit:
+            raise BodyTooDeep(f"`{top}` nests deeper than {limit} levels of objects and "
+                              "lists, the explorer's cap.")  # fmt: skip
+        stack.extend((x, depth + 1, top) for x in (v.values() if isinstance(v, dict) else v))
 
 
 def check_body(body) -> dict:

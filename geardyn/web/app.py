@@ -26,8 +26,9 @@ not carry it (``?token=``, ``Authorization: Bearer``, or the cookie the page get
 first ``?token=`` load); :func:`geardyn.web.serve` makes one for any host but loopback.
 Bound to loopback, only ``localhost`` / ``127.0.0.1`` / ``[::1]`` Host headers are served
 (no DNS rebinding). Bodies above :data:`~geardyn.web.api.CAPS` ``["body_bytes"]`` get 413,
-a job beyond the concurrent cap 429, a body that is not ``application/json`` 415 (so no
-page of another site can start work here), and no request names a file-system path.
+bodies nested deeper than ``["body_depth"]`` levels 400, a job beyond the concurrent cap
+429, a body that is not ``application/json`` 415 (so no page of another site can start
+work here), and no request names a file-system path.
 """
 
 from __future__ import annotations
@@ -86,7 +87,8 @@ class Busy(GeardynError):
 
 def _status_of(e: GeardynError) -> int:
     """The HTTP status of a refused request: 413, 415, 429, or 422 (a user mistake)."""
-    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429)):
+    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429),
+                        (api.BodyTooDeep, 400)):
         if isinstance(e, cls):
             return status
     return 422
@@ -117,9 +119,14 @@ async def _body(request: Request):
     if not raw.strip():
         return {}
     try:
-        return json.loads(raw)
+        body = json.loads(raw)
+    except RecursionError:  # (the decoder's own stack: nested thousands deep)
+        raise api.BodyTooDeep(f"`body` nests deeper than {api.CAPS['body_depth']} levels of "
+                              "objects and lists, the explorer's cap.") from None
     except (ValueError, UnicodeDecodeError) as e:
         raise api.ParameterError(f"`body` is not valid JSON ({e}).") from None
+    api.check_depth(body)
+    return body
 
 
 def _host_name(header: str) -> str:

@@ -126,3 +126,25 @@ def test_the_depth_cap_is_exact():
     check_depth([1, {"a": 2}, "x"])
     with pytest.raises(BodyTooDeep, match="`body` nests"):
         check_depth({"not a name": ok})
+
+
+# -- 4. "set" takes the parameters of a system, not the preset's name ------------------------
+def test_set_refuses_name_the_presets_own_argument(client):
+    for value in ("x", 1, None, [1], {}, "fig6a"):
+        body = {"preset": "fig17", "set": {"name": value, "Fm": 0.1}}
+        msg = _refused(client.post("/api/system", json=body), 422, "name")
+        assert msg.startswith("`name` is not a parameter")
+    r = client.post("/api/sweep", json={"preset": "fig17", "set": {"name": "x"},
+                                        "omega": {"start": 1.3, "stop": 1.4, "num": 2}})
+    _refused(r, 422, "name")
+    assert not client.app.state.jobs.running()
+
+
+def test_set_still_takes_every_parameter(client):
+    r = client.post("/api/system", json={"preset": "fig17", "set": {
+        "kappa11": 0.3, "bearing": "roller", "clamp": "y_g1", "Fah": [0.1, 0.02]}})
+    assert r.status_code == 200, r.text
+    p = r.json()["parameters"]
+    assert p["kappa11"] == 0.3 and p["bearing"] == "roller" and p["Fah"] == [0.1, 0.02]
+    _refused(client.post("/api/system", json={"preset": "fig17", "set": {"bogus": 1}}),
+             422, "bogus")

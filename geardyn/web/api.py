@@ -222,6 +222,10 @@ def system_from(body: dict) -> GearRotorSystem:
         changes = body.get("set") or {}
         if not isinstance(changes, dict):
             raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
+        if "name" in changes:  # (preset()'s own first argument: not a change to pass on)
+            raise ParameterError("`name` is not a parameter: the preset is named by "
+                                 "\"preset\"; \"set\" changes its parameters (kappa11, Fm, "
+                                 "...).")  # fmt: skip
         # the preset's own checks (unknown names and bad values: the API's messages)
         return preset(name, **{k: (_clamp(v) if k == "clamp" else v)
                                for k, v in changes.items()})  # fmt: skip

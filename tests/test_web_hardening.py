@@ -148,3 +148,31 @@ def test_set_still_takes_every_parameter(client):
     assert p["kappa11"] == 0.3 and p["bearing"] == "roller" and p["Fah"] == [0.1, 0.02]
     _refused(client.post("/api/system", json={"preset": "fig17", "set": {"bogus": 1}}),
              422, "bogus")
+
+
+# -- 5. a path or method that is no route: JSON under /api -----------------------------------
+@pytest.mark.parametrize("method, path, status, field", [
+    ("GET", "/api/nope", 404, "path"),
+    ("POST", "/api/nope/deeper?x=1", 404, "path"),
+    ("GET", "/api/jobs", 404, "path"),
+    ("GET", "/api/system", 405, "method"),
+    ("POST", "/api/presets", 405, "method"),
+    ("PUT", "/api/sweep", 405, "method"),
+    ("DELETE", "/api", 405, "method"),
+    ("POST", "/api/jobs/abc", 405, "method"),
+    ("PATCH", "/api/jobs/abc/result.csv", 405, "method"),
+])  # fmt: skip
+def test_no_route_under_api_is_a_json_error(client, method, path, status, field):
+    r = client.request(method, path)
+    msg = _refused(r, status, field)
+    assert method in msg if status == 405 else "GET /api lists" in msg
+    if status == 405:
+        assert "allow" in r.headers
+
+
+def test_the_page_and_its_files_keep_their_plain_errors(client):
+    for path in ("/nope", "/static/nope.js"):
+        r = client.get(path)
+        assert r.status_code == 404 and not r.headers["content-type"].startswith(
+            "application/json")  # fmt: skip
+    assert client.get("/").status_code == 200

@@ -1,7 +1,8 @@
 """The explorer's web application (Starlette): the page, its static files and the JSON API.
 
 Routes (every ``/api`` answer is JSON; a user mistake is HTTP 422 ``{"error": "<the API's
-one-line message>", "field": "<the field it names>"}``):
+one-line message>", "field": "<the field it names>"}``, a path that is no route 404 and a
+method a route does not take 405, both of that form, naming ``path`` / ``method``):
 
 ========================================  ==================================================
 ``GET /``                                 the page (``static/index.html``)
@@ -44,9 +45,10 @@ from pathlib import Path
 from urllib.parse import parse_qs
 
 from starlette.applications import Starlette
+from starlette.exceptions import HTTPException
 from starlette.middleware import Middleware
 from starlette.requests import Request
-from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
@@ -381,10 +383,28 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             jobs.shutdown()
             pool.shutdown(wait=True, cancel_futures=True)
 
+    async def http_error(request, exc: HTTPException):
+        # an /api answer is JSON, its errors too: a path or method that is no route
+        if not request.url.path.startswith("/api"):
+            return PlainTextResponse(exc.detail, status_code=exc.status_code,
+                                     headers=exc.headers)  # fmt: skip
+        if exc.status_code == 404:
+            body = {"error": f"`path` {request.url.path!r} is not a route of the explorer's "
+                    "API; GET /api lists them", "field": "path"}  # fmt: skip
+        elif exc.status_code == 405:
+            allowed = (exc.headers or {}).get("allow", "")
+            body = {"error": f"`method` {request.method} is not allowed on "
+                    f"{request.url.path!r} (allowed: {allowed or 'none'}); GET /api lists "
+                    "the routes", "field": "method"}  # fmt: skip
+        else:
+            body = {"error": " ".join(str(exc.detail).split()), "field": None}
+        return JSONResponse(body, status_code=exc.status_code, headers=exc.headers)
+
     middleware = [Middleware(_LoopbackHosts)] if host in LOOPBACK else []
     if token is not None:
         middleware.append(Middleware(_TokenGuard, token=token))
-    app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan)
+    app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan,
+                    exception_handlers={HTTPException: http_error})  # fmt: skip
     app.state.jobs = jobs
     app.state.token = token
     return app

@@ -176,3 +176,68 @@ def test_the_page_and_its_files_keep_their_plain_errors(client):
         assert r.status_code == 404 and not r.headers["content-type"].startswith(
             "application/json")  # fmt: skip
     assert client.get("/").status_code == 200
+
+
+# -- 6. finished jobs stay readable ----------------------------------------------------------
+def _quick(reg, n_points=1):
+    from geardyn.web.jobs import Job
+
+    job = reg.start(Job("sweep", n_points), lambda job: [job.add({"i": i})
+                                                         for i in range(n_points)])
+    assert reg.wait(job.id, 10)
+    return job
+
+
+def test_a_just_finished_job_is_never_dropped_because_others_started():
+    from geardyn.web.jobs import JobRegistry
+
+    reg = JobRegistry(max_running=4)
+    jobs = [_quick(reg) for _ in range(600)]  # far beyond any count cap
+    assert all(reg.get(j.id) is j and j.status == "done" for j in jobs)
+
+
+def test_finished_jobs_beyond_the_caps_go_oldest_first_after_the_grace_time():
+    from geardyn.web.jobs import JobRegistry
+
+    reg = JobRegistry(max_running=4, max_kept=10, grace_s=0.5, max_points=10**6)
+    old = [_quick(reg) for _ in range(30)]
+    assert all(reg.get(j.id) is j for j in old)  # (all within the grace time)
+    time.sleep(0.55)
+    new = [_quick(reg) for _ in range(5)]
+    kept = [j for j in old if reg.get(j.id) is not None]
+    assert kept == old[-5:]  # 10 kept in all: the 5 newest old ones and the new ones
+    assert all(reg.get(j.id) is j for j in new)
+    # the points' cap, the same way
+    reg = JobRegistry(max_running=4, max_kept=1000, grace_s=0.2, max_points=100)
+    big = [_quick(reg, 40) for _ in range(4)]
+    time.sleep(0.25)
+    reg.get("x")
+    assert [reg.get(j.id) is not None for j in big] == [False, False, True, True]
+
+
+def test_finished_jobs_expire_after_keep_s_and_running_ones_never():
+    from geardyn.web.jobs import Job, JobRegistry
+
+    reg = JobRegistry(max_running=4, keep_s=0.2, grace_s=0.0)
+    done = _quick(reg)
+    release = __import__("threading").Event()
+    running = reg.start(Job("sweep", 1), lambda job: release.wait(10))
+    assert reg.get(done.id) is done
+    time.sleep(0.25)
+    assert reg.get(done.id) is None
+    assert reg.get(running.id) is running
+    release.set()
+    assert reg.wait(running.id, 10)
+
+
+def test_polls_of_many_http_jobs_find_every_one(client):
+    ids = []
+    for _ in range(24):  # (more than the 16 the registry used to keep)
+        r = client.post("/api/sweep", json={"preset": "fig17", "direction": "up",
+                                            "omega": {"start": 1.4, "stop": 1.4, "num": 1},
+                                            "transient": 0, "periods": 1})  # fmt: skip
+        assert r.status_code == 202, r.text
+        ids.append(r.json()["job"])
+        _wait(client, ids[-1])
+    for i in ids:
+        assert client.get(f"/api/jobs/{i}").status_code == 200

@@ -9,7 +9,10 @@ and reports each finished point through ``on_point``; the job appends it to
 :class:`~geardyn.study._task.Cancelled` inside the engine, which drops the queued points,
 lets the running ones end (one point each) and closes its pool: the workers are free.
 A job whose client has not asked about it for :attr:`JobRegistry.abandon_s` seconds is
-cancelled the same way (a closed browser tab frees its workers).
+cancelled the same way (a closed browser tab frees its workers). A finished job stays
+readable for :attr:`JobRegistry.keep_s` seconds, fewer only when the registry's caps on kept
+jobs and points are reached, and never fewer than :attr:`JobRegistry.grace_s` (however many
+other jobs start meanwhile).
 """
 
 from __future__ import annotations
@@ -106,14 +109,29 @@ class JobRegistry:
     max_running : int
         Jobs running at once; one more is refused with :class:`TooManyJobs`.
     max_kept : int
-        Finished jobs kept for reading and download (the oldest are dropped).
+        Finished jobs kept for reading and download beyond ``grace_s`` (the oldest finished
+        are dropped first).
+    keep_s : float
+        A finished job is dropped this long after it finished, whatever the count.
+    grace_s : float
+        A job that finished less than this long ago is never dropped for the caps (however
+        many others start and finish: its client polls it within a second or two); the
+        caps then hold again once it is older. Memory stays bounded by how many jobs can
+        finish in ``grace_s`` (``max_running`` at once, each within the explorer's caps).
+    max_points : int
+        Points held by the finished jobs beyond ``grace_s`` together (a bound on their
+        memory: a map's cells, a sweep's points); the oldest finished are dropped first.
     abandon_s : float
         A running job nobody asked about for this long is cancelled.
     """
 
-    def __init__(self, max_running: int = 2, max_kept: int = 16, abandon_s: float = 60.0):
+    def __init__(self, max_running: int = 2, max_kept: int = 256, abandon_s: float = 60.0, *,
+                 keep_s: float = 900.0, grace_s: float = 60.0, max_points: int = 200_000):
         self.max_running = max_running
         self.max_kept = max_kept
+        self.keep_s = keep_s
+        self.grace_s = grace_s
+        self.max_points = max_points
         self.abandon_s = abandon_s
         self._jobs: OrderedDict[str, Job] = OrderedDict()
         self._threads: dict[str, threading.Thread] = {}
@@ -143,27 +161,46 @@ class JobRegistry:
         return job
 
     def _run(self, job: Job, work) -> None:
+        status, error, result = "failed", None, None
         try:
-            job.result = work(job)
-            job.status = "done"
+            result = work(job)
+            status = "done"
         except Cancelled:
-            job.status = "cancelled"
+            status = "cancelled"
         except GeardynError as e:
-            job.status, job.error = "failed", " ".join(str(e).split())
+            error = " ".join(str(e).split())
         except Exception as e:  # noqa: BLE001 -- reported to the client, not raised in a thread
-            job.status, job.error = "failed", f"internal error: {type(e).__name__}: {e}"
+            error = f"internal error: {type(e).__name__}: {e}"
         finally:
+            # (finish time and result first: a job that reads as ended has both)
             job.finished = time.monotonic()
+            job.result = result
+            if error is not None:
+                job.error = error
+            job.status = status
             with self._lock:
                 self._threads.pop(job.id, None)
+                self._drop_old()
 
     def _drop_old(self) -> None:
-        done = [k for k, j in self._jobs.items() if j.status != "running"]
-        while len(done) > self.max_kept:
-            self._jobs.pop(done.pop(0), None)
+        """Drop finished jobs past ``keep_s``, then the oldest finished beyond the caps
+        (``max_kept``, ``max_points``) that finished more than ``grace_s`` ago (the lock
+        held)."""
+        now = time.monotonic()
+        ended = sorted((j for j in self._jobs.values() if j.finished is not None),
+                       key=lambda j: j.finished)  # fmt: skip
+        n, points = len(ended), sum(j.done for j in ended)
+        for j in ended:  # (oldest first: once one stays, every younger one stays too)
+            age = now - j.finished
+            over = n > self.max_kept or points > self.max_points
+            if not (age > self.keep_s or (over and age >= self.grace_s)):
+                break
+            self._jobs.pop(j.id, None)
+            n, points = n - 1, points - j.done
 
     def get(self, job_id: str) -> Job | None:
         with self._lock:
+            self._drop_old()
             return self._jobs.get(job_id)
 
     def cancel(self, job_id: str) -> Job | None:

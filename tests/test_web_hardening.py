@@ -241,3 +241,79 @@ def test_polls_of_many_http_jobs_find_every_one(client):
         _wait(client, ids[-1])
     for i in ids:
         assert client.get(f"/api/jobs/{i}").status_code == 200
+
+
+# -- 7. a time-varying mesh stiffness through the API ----------------------------------------
+RECT = geardyn.MeshStiffness.rectangular(1.6, 0.2, 0.1)
+FOUR = geardyn.MeshStiffness.fourier([0.1, 0.02], [0.0, 1.0])
+
+
+@pytest.mark.parametrize("value, want", [
+    ("rectangular:1.6:0.2:0.1", RECT),
+    ("Rectangular: 1.6 : 0.2 : 0.1", RECT),
+    ({"kind": "rectangular", "contact_ratio": 1.6, "amplitude": 0.2, "phase": 0.1}, RECT),
+    ("rectangular:1.6:0.2", geardyn.MeshStiffness.rectangular(1.6, 0.2)),
+    ("fourier:0.1,0.02", geardyn.MeshStiffness.fourier([0.1, 0.02])),
+    ({"kind": "fourier", "amplitudes": [0.1, 0.02], "phases": [0, 1]}, FOUR),
+    ({"kind": "fourier", "amplitudes": 0.1}, geardyn.MeshStiffness.fourier(0.1)),
+    ("none", None),
+    (None, None),
+])  # fmt: skip
+def test_mesh_stiffness_in_every_system_input(client, value, want):
+    from geardyn.web.api import mesh_stiffness_from, system_from
+
+    assert mesh_stiffness_from(value) == want
+    phys = {"m_g1": 1.0, "m_g2": 1.0, "I_g1": 8e-4, "I_g2": 8e-4, "d_g1": 0.08, "d_g2": 0.08,
+            "k_h": 2e8, "k_hat": 5.0, "backlash": 2e-4}  # fmt: skip
+    for body in ({"preset": "fig17", "set": {"mesh_stiffness": value}},
+                 {"system": {"mesh_stiffness": value, "bh": 1.0}},
+                 {"physical": {**phys, "mesh_stiffness": value}}):  # fmt: skip
+        assert system_from(body).mesh_stiffness == want
+        r = client.post("/api/system", json=body)
+        assert r.status_code == 200, r.text
+        assert r.json()["mesh_stiffness"] == (None if want is None else want.to_dict())
+    assert mesh_stiffness_from(want.to_dict() if want else None) == want  # (round trip)
+
+
+def test_a_point_with_a_rectangular_mesh_stiffness_is_the_public_api_result(client):
+    body = {"preset": "fig17", "set": {"mesh_stiffness": "rectangular:1.6:0.2"}, "omega": 1.4,
+            **TINY}  # fmt: skip
+    r = client.post("/api/simulate", json=body)
+    assert r.status_code == 200, r.text
+    tr = geardyn.simulate(geardyn.preset("fig17", mesh_stiffness=geardyn.MeshStiffness
+                                         .rectangular(1.6, 0.2)), 1.4, tangent=True,
+                          save=geardyn.SaveAt(per_period=16), transient=2, periods=4)
+    np.testing.assert_allclose(r.json()["final_state"], tr.final_state, rtol=1e-12)
+    r = client.post("/api/sweep", json={**body, "omega": {"start": 1.3, "stop": 1.4, "num": 2},
+                                        "direction": "up"})  # fmt: skip
+    assert r.status_code == 202, r.text
+    snap, points = _wait(client, r.json()["job"])
+    assert snap["status"] == "done" and len(points) == 2
+    assert snap["meta"]["linear"] is None  # (no linear response of a time-varying stiffness)
+
+
+@pytest.mark.parametrize("value, words", [
+    ("rectangular:2.5:0.2", "`mesh_stiffness`: `contact_ratio` must be in (1, 2)"),
+    ("rectangular:1.6", "`mesh_stiffness` must be"),
+    ("rectangular:1.6:x", "`mesh_stiffness` must be"),
+    ("fourier:", "`mesh_stiffness` must be"),
+    ("fourier:1.2", "`mesh_stiffness`: `amplitudes`"),
+    ("triangle:1", "`mesh_stiffness` must be"),
+    ("none:1", "`mesh_stiffness` must be"),
+    (1.5, "`mesh_stiffness` must be"),
+    ([0.1], "`mesh_stiffness` must be"),
+    (True, "`mesh_stiffness` must be"),
+    ({"kind": "square"}, "`mesh_stiffness` must be"),
+    ({"kind": "rectangular", "contact_ratio": 1.6}, "needs contact_ratio and amplitude"),
+    ({"kind": "rectangular", "contact_ratio": 1.6, "amplitude": 0.1, "x": 1}, "`x` is not"),
+    ({"kind": "rectangular", "contact_ratio": "1.6", "amplitude": 0.1}, "`contact_ratio`"),
+    ({"kind": "rectangular", "contact_ratio": 1.6, "amplitude": None}, "`amplitude`"),
+    ({"kind": "fourier", "amplitudes": [0.1, "a"]}, "`amplitudes[1]`"),
+    ({"kind": "fourier", "amplitudes": [0.1], "phases": [0, 1]}, "`phases`"),
+    ({"kind": "fourier", "amplitudes": {"a": 1}}, "`amplitudes"),
+])  # fmt: skip
+def test_bad_mesh_stiffness_is_422_naming_the_field(client, value, words):
+    for body in ({"preset": "fig17", "set": {"mesh_stiffness": value}},
+                 {"system": {"mesh_stiffness": value}}):
+        msg = _refused(client.post("/api/system", json=body), 422, "mesh_stiffness")
+        assert words in msg, msg

@@ -31,7 +31,8 @@ from .jobs import Job, JobRegistry
 
 __all__ = ["CAPS", "PLOT_MEASURES", "BodyTooDeep", "check_depth", "field_of", "system_from",
            "preset_list", "preset_info", "system_info", "simulate_point", "start_sweep",
-           "start_map", "start_branch", "job_file", "clean"]  # fmt: skip
+           "start_map", "start_branch", "job_file", "clean", "mesh_stiffness_from",
+           "STIFFNESS_FORMS"]  # fmt: skip
 
 #: the explorer's caps on one request's work (far below the API's own :data:`LIMITS`, so one
 #: click cannot occupy the machine for long); a value above one is refused with a 422
@@ -175,6 +176,75 @@ def _clamp(v):
     return v
 
 
+#: the JSON forms of a ``mesh_stiffness`` (the text ones are the CLI's ``--set`` grammar)
+STIFFNESS_FORMS = ('"rectangular:CR:A[:PHASE]"', '"fourier:A1[,A2...]"', '"none"', "null",
+                   '{"kind": "rectangular", "contact_ratio", "amplitude", "phase"}',
+                   '{"kind": "fourier", "amplitudes", "phases"}')  # fmt: skip
+_STIFFNESS_KEYS = {"rectangular": ("contact_ratio", "amplitude", "phase"),
+                   "fourier": ("amplitudes", "phases")}  # fmt: skip
+
+
+def _stiffness_form(v) -> ParameterError:
+    return ParameterError(f"`mesh_stiffness` must be {', '.join(STIFFNESS_FORMS)} "
+                          f"(got {_short(v)}).")  # fmt: skip
+
+
+def mesh_stiffness_from(v):
+    """A request's ``mesh_stiffness`` -> :class:`geardyn.MeshStiffness` or None.
+
+    Parameters
+    ----------
+    v : str, dict or None
+        The text of the CLI's ``--set mesh_stiffness=`` (``"rectangular:CR:A[:PHASE]"``,
+        ``"fourier:A1[,A2...]"``, ``"none"``), an object as
+        :meth:`MeshStiffness.to_dict` writes it (``{"kind": "rectangular",
+        "contact_ratio", "amplitude", "phase"}``, ``{"kind": "fourier", "amplitudes",
+        "phases"}``; the phase(s) optional), or null (a constant mesh stiffness).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``mesh_stiffness`` first (then MeshStiffness's own message: the value out of
+        range, e.g. ``contact_ratio`` outside (1, 2)).
+    """
+    from ..model.stiffness import MeshStiffness
+
+    if v is None:
+        return None
+    if isinstance(v, str):
+        kind, _, rest = v.partition(":")
+        kind = kind.strip().lower()
+        if kind == "none" and not rest.strip():
+            return None
+        try:
+            nums = [float(x) for x in rest.split("," if kind == "fourier" else ":")]
+        except ValueError:
+            raise _stiffness_form(v) from None
+        if kind == "rectangular" and len(nums) in (2, 3):
+            v = dict(zip(_STIFFNESS_KEYS[kind], nums), kind=kind)
+        elif kind == "fourier":
+            v = {"kind": kind, "amplitudes": nums}
+        else:
+            raise _stiffness_form(v)
+    if not isinstance(v, dict) or v.get("kind") not in _STIFFNESS_KEYS:
+        raise _stiffness_form(v)
+    keys = _STIFFNESS_KEYS[v["kind"]]
+    for k in v:
+        if k != "kind" and k not in keys:
+            raise ParameterError(f"`mesh_stiffness`: `{k}` is not a key of the "
+                                 f"{v['kind']} form; it takes {', '.join(keys)}.")  # fmt: skip
+    if keys[0] not in v or (v["kind"] == "rectangular" and "amplitude" not in v):
+        raise ParameterError(f"`mesh_stiffness`: the {v['kind']} form needs "
+                             f"{' and '.join(keys[:2 if v['kind'] == 'rectangular' else 1])}.")
+    args = {k: v[k] for k in keys if k in v}
+    try:
+        if v["kind"] == "rectangular":
+            return MeshStiffness.rectangular(**args)
+        return MeshStiffness.fourier(**args)
+    except ParameterError as e:
+        raise ParameterError(f"`mesh_stiffness`: {e}") from None
+
+
 def _system_dict(d: dict, where: str) -> dict:
     out = {}
     for k, v in d.items():
@@ -185,6 +255,8 @@ def _system_dict(d: dict, where: str) -> dict:
             raise ParameterError(f"`bearing` must be one of 'A', 'B', 'roller', 'ball' "
                                  f"(got {_short(v)}).")  # fmt: skip
         out[k] = _clamp(v) if k == "clamp" else v
+    if "mesh_stiffness" in out:
+        out["mesh_stiffness"] = mesh_stiffness_from(out["mesh_stiffness"])
     return out
 
 
@@ -198,7 +270,12 @@ def system_from(body: dict) -> GearRotorSystem:
         name, checked by :func:`geardyn.preset`), ``"system"`` (dimensionless parameters of
         :class:`GearRotorSystem` by name) or ``"physical"`` (the SI arguments of
         :meth:`GearRotorSystem.from_physical`, plus ``bearing``, ``clamp``, ``phi_h``,
-        ``phi_T``).
+        ``phi_T``, ``mesh_stiffness``). In each, ``mesh_stiffness`` (a time-varying mesh
+        stiffness) is one of :data:`STIFFNESS_FORMS` (:func:`mesh_stiffness_from`): the
+        CLI's text ``"rectangular:1.6:0.2"`` or ``{"kind": "rectangular",
+        "contact_ratio": 1.6, "amplitude": 0.2, "phase": 0}``, ``"fourier:0.1,0.02"`` or
+        ``{"kind": "fourier", "amplitudes": [0.1, 0.02], "phases": [0, 0]}``, and
+        ``"none"`` / null for the paper's constant stiffness.
 
     Returns
     -------
@@ -226,9 +303,11 @@ def system_from(body: dict) -> GearRotorSystem:
             raise ParameterError("`name` is not a parameter: the preset is named by "
                                  "\"preset\"; \"set\" changes its parameters (kappa11, Fm, "
                                  "...).")  # fmt: skip
+        changes = {k: (_clamp(v) if k == "clamp" else v) for k, v in changes.items()}
+        if "mesh_stiffness" in changes:
+            changes["mesh_stiffness"] = mesh_stiffness_from(changes["mesh_stiffness"])
         # the preset's own checks (unknown names and bad values: the API's messages)
-        return preset(name, **{k: (_clamp(v) if k == "clamp" else v)
-                               for k, v in changes.items()})  # fmt: skip
+        return preset(name, **changes)
     if kind == "system":
         return GearRotorSystem(**_system_dict(_obj(body, "system"), "system"))
     phys = dict(_obj(body, "physical"))
@@ -236,9 +315,11 @@ def system_from(body: dict) -> GearRotorSystem:
 
     sig = inspect.signature(GearRotorSystem.from_physical).parameters
     known = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY]
-    known += ["bearing", "clamp", "phi_h", "phi_T"]  # (passed on to the constructor)
+    known += ["bearing", "clamp", "phi_h", "phi_T", "mesh_stiffness"]  # (to the constructor)
     if "clamp" in phys:
         phys["clamp"] = _clamp(phys["clamp"])
+    if "mesh_stiffness" in phys:
+        phys["mesh_stiffness"] = mesh_stiffness_from(phys["mesh_stiffness"])
     for k in phys:
         if k not in known:
             raise ParameterError(f"`{k}` is not an argument of from_physical; accepted: "
@@ -249,7 +330,7 @@ def system_from(body: dict) -> GearRotorSystem:
         raise ParameterError(f"`{missing[0]}` is required for SI data (missing: "
                              f"{', '.join(missing)}).")  # fmt: skip
     for k, v in phys.items():
-        if k not in ("teeth", "bearing", "clamp") and v is not None:
+        if k not in ("teeth", "bearing", "clamp", "mesh_stiffness") and v is not None:
             check_finite(k, v)
     return GearRotorSystem.from_physical(**phys)
 
@@ -264,7 +345,9 @@ def system_info(body: dict) -> dict:
     p = s.parameters()
     return clean({"parameters": p, "frequencies": _frequencies(s),
                   "n_dof": s.n_dof, "state_names": list(s.state_names),
-                  "has_scale": s.scale is not None})  # fmt: skip
+                  "has_scale": s.scale is not None,
+                  "mesh_stiffness": None if s.mesh_stiffness is None
+                  else s.mesh_stiffness.to_dict()})  # fmt: skip
 
 
 def preset_list() -> list:

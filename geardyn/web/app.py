@@ -12,6 +12,11 @@ method a route does not take 405, both of that form, naming ``path`` / ``method`
 ``GET /api/presets``                      every preset: name, figure, description, range
 ``GET /api/presets/{name}``               parameters, statement, linear frequencies
 ``POST /api/system``                      validate a system; parameters and frequencies
+                                          (every system input takes a ``mesh_stiffness``:
+                                          "rectangular:CR:A[:PHASE]", "fourier:A1[,A2...]",
+                                          "none", or {"kind": "rectangular",
+                                          "contact_ratio", "amplitude", "phase"} /
+                                          {"kind": "fourier", "amplitudes", "phases"})
 ``POST /api/simulate``                    one steady state: trajectory, class, Poincare
                                           points, spectrum, regime (``?format=nc|csv``: file)
 ``POST /api/sweep``                       start a sweep / bifurcation job -> ``{"job": id}``

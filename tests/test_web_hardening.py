@@ -317,3 +317,17 @@ def test_bad_mesh_stiffness_is_422_naming_the_field(client, value, words):
                  {"system": {"mesh_stiffness": value}}):
         msg = _refused(client.post("/api/system", json=body), 422, "mesh_stiffness")
         assert words in msg, msg
+
+
+# -- found by the fuzz tier (tests/test_fuzz_web.py) -----------------------------------------
+@pytest.mark.parametrize("name", ["table1-k5", "fig11", "fig17"])
+def test_sweep_of_a_preset_whose_scale_has_no_backlash(client, name):
+    """Table 1's presets have a physical scale without b_c: the linear overlay has no
+    micrometres then (it was a TypeError, HTTP 500, for every omega sweep of them)."""
+    r = client.post("/api/sweep", json={"preset": name, "omega": {"start": 0.9, "stop": 1.0,
+                                        "num": 1}, "direction": "up", **TINY})  # fmt: skip
+    assert r.status_code == 202, r.text
+    snap, _ = _wait(client, r.json()["job"])
+    assert snap["status"] == "done"
+    has_um = geardyn.preset(name).scale.b_c is not None
+    assert ("dte_a_um" in snap["meta"]["linear"]) == has_um

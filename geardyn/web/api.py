@@ -542,8 +542,9 @@ def _linear(system, omegas) -> dict | None:
         out["y_g1a"] = r.of("y_g1")
     if "y_g2" in r.dofs:
         out["y_g2a"] = r.of("y_g2")
-    if system.scale is not None:
-        out["dte_a_um"] = out["dte_a"] * system.scale.b_c * 1e6
+    b_c = getattr(system.scale, "b_c", None)  # (a scale without a backlash: Table 1's)
+    if b_c:  # (as measures() has it: no micrometres without b_c)
+        out["dte_a_um"] = out["dte_a"] * b_c * 1e6
     return out
 
 

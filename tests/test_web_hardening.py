@@ -331,3 +331,18 @@ def test_sweep_of_a_preset_whose_scale_has_no_backlash(client, name):
     assert snap["status"] == "done"
     has_um = geardyn.preset(name).scale.b_c is not None
     assert ("dte_a_um" in snap["meta"]["linear"]) == has_um
+
+
+def test_a_map_of_fewer_than_eight_periods_is_not_refused_for_n_keep(client):
+    """A map kept 8 Poincare samples whatever ``periods`` was: ``"periods": 3`` (valid) was
+    refused naming `n_keep`, a field the request does not have."""
+    body = {"preset": "fig17", "x": {"name": "omega", "start": 1.3, "stop": 1.4, "num": 2},
+            "y": {"name": "Fm", "start": 0.1, "stop": 0.2, "num": 1}, **TINY, "periods": 3}
+    r = client.post("/api/map", json=body)
+    assert r.status_code == 202, r.text
+    snap, points = _wait(client, r.json()["job"])
+    assert snap["status"] == "done" and len(points) == 2
+    m = geardyn.regime_map(geardyn.preset("fig17"), ("omega", [1.3, 1.4]), ("Fm", [0.1]),
+                           progress=False, n_keep=3, **{**TINY, "periods": 3})  # fmt: skip
+    for p in points:
+        assert p["kind"] == m.kinds[p["iy"], p["ix"]]

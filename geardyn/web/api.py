@@ -666,7 +666,7 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
                              f"explorer's cap (got {nx} x {ny} = {nx * ny:,}).")  # fmt: skip
     warm = check_bool("warm", body.get("warm", False))
     st = _settings(body, periods=64)
-    settings = settings_from(n_keep=8, **st)
+    settings = settings_from(n_keep=min(8, st["periods"]), **st)  # (as a sweep: <= periods)
     fixed = {}
     if "omega" not in (axes[0][0], axes[1][0]):
         fixed["omega"] = check_finite("omega", body.get("omega"))

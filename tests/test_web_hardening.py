@@ -346,3 +346,15 @@ def test_a_map_of_fewer_than_eight_periods_is_not_refused_for_n_keep(client):
                            progress=False, n_keep=3, **{**TINY, "periods": 3})  # fmt: skip
     for p in points:
         assert p["kind"] == m.kinds[p["iy"], p["ix"]]
+
+
+def test_plot_arrays_of_subnormal_size_are_returned_unrounded():
+    """Rounding a time history of size 5e-324 to 7 significant digits asked numpy for 330
+    decimals (an overflow warning; an error, HTTP 500, where warnings are errors)."""
+    from geardyn.web.api import _plot_array
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a = np.array([0.0, 5e-324, -1e-300])
+        np.testing.assert_array_equal(_plot_array(a), a)
+        np.testing.assert_array_equal(_plot_array([0.0, 1.23456789]), [0.0, 1.234568])

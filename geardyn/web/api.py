@@ -103,7 +103,7 @@ def _plot_array(a, digits: int = 7) -> np.ndarray:
     (short JSON; far below what a plot resolves)."""
     a = np.asarray(a, dtype=float)
     top = np.nanmax(np.abs(a)) if a.size and np.isfinite(a).any() else 0.0
-    if not top > 0:
+    if not top > 1e-290:  # (rounding to 300+ decimals overflows 10**decimals: keep as is)
         return a
     return np.round(a, max(0, digits - 1 - int(math.floor(math.log10(top)))))
 

@@ -30,9 +30,10 @@ from ..study._task import STATE_NAMES, STATUS_NAMES
 from ..study.sweep import OBSERVABLES
 from .jobs import Job, JobRegistry
 
-__all__ = ["CAPS", "PLOT_MEASURES", "field_of", "system_from", "preset_list", "preset_info",
-           "system_info", "simulate_point", "start_sweep", "start_map", "start_branch",
-           "job_file", "clean"]  # fmt: skip
+__all__ = ["CAPS", "PLOT_MEASURES", "BodyTooDeep", "check_depth", "field_of", "system_from",
+           "preset_list", "preset_info", "system_info", "simulate_point", "start_sweep",
+           "start_map", "start_branch", "job_file", "clean", "mesh_stiffness_from",
+           "STIFFNESS_FORMS"]  # fmt: skip
 
 #: the explorer's caps on one request's work (far below the API's own :data:`LIMITS`, so one
 #: click cannot occupy the machine for long); a value above one is refused with a 422
@@ -47,6 +48,7 @@ CAPS = {
     "branch_points": 400,  # points of a continued branch
     "shoot_period": 16,  # forcing periods of a shooting orbit
     "body_bytes": 65_536,  # request body
+    "body_depth": 16,  # nesting of a request body (objects and lists; a body itself is 1)
 }
 #: the amplitude measures the page plots (and that every sweep point carries)
 PLOT_MEASURES = ("p_a", "y_g1a", "y_g2a", "dte_a", "dte_a_um", "dynamic_factor", "p_mean")
@@ -102,7 +104,7 @@ def _plot_array(a, digits: int = 7) -> np.ndarray:
     (short JSON; far below what a plot resolves)."""
     a = np.asarray(a, dtype=float)
     top = np.nanmax(np.abs(a)) if a.size and np.isfinite(a).any() else 0.0
-    if not top > 0:
+    if not top > 1e-290:  # (rounding to 300+ decimals overflows 10**decimals: keep as is)
         return a
     return np.round(a, max(0, digits - 1 - int(math.floor(math.log10(top)))))
 
@@ -134,6 +136,32 @@ def _parameter(name, field: str) -> str:
         raise ParameterError(f"`{field}`: {e}") from None
 
 
+class BodyTooDeep(ParameterError):
+    """A request body nested beyond :data:`CAPS` ``["body_depth"]`` (HTTP 400)."""
+
+
+def check_depth(body, limit: int | None = None) -> None:
+    """Refuse a decoded body nested deeper than ``limit`` (:data:`CAPS` ``["body_depth"]``)
+    levels of objects and lists (the body itself is level 1), naming the top-level field it
+    is under; checked without recursion, so that a body nested thousands deep exhausts no
+    stack, here or in any check after this one."""
+    limit = CAPS["body_depth"] if limit is None else limit
+
+    def field(k):  # (a key that is no plain name cannot be a field: the body is named)
+        return k if isinstance(k, str) and k.isidentifier() else "body"
+
+    tops = body.items() if isinstance(body, dict) else [("body", body)]
+    stack = [(v, 2 if isinstance(body, (dict, list)) else 1, field(k)) for k, v in tops]
+    while stack:
+        v, depth, top = stack.pop()
+        if not isinstance(v, (dict, list)):
+            continue
+        if depth > limit:
+            raise BodyTooDeep(f"`{top}` nests deeper than {limit} levels of objects and "
+                              "lists, the explorer's cap.")  # fmt: skip
+        stack.extend((x, depth + 1, top) for x in (v.values() if isinstance(v, dict) else v))
+
+
 def check_body(body) -> dict:
     if not isinstance(body, dict):
         raise ParameterError(f"`body` must be a JSON object (got {_short(body)}).")
@@ -149,6 +177,75 @@ def _clamp(v):
     return v
 
 
+#: the JSON forms of a ``mesh_stiffness`` (the text ones are the CLI's ``--set`` grammar)
+STIFFNESS_FORMS = ('"rectangular:CR:A[:PHASE]"', '"fourier:A1[,A2...]"', '"none"', "null",
+                   '{"kind": "rectangular", "contact_ratio", "amplitude", "phase"}',
+                   '{"kind": "fourier", "amplitudes", "phases"}')  # fmt: skip
+_STIFFNESS_KEYS = {"rectangular": ("contact_ratio", "amplitude", "phase"),
+                   "fourier": ("amplitudes", "phases")}  # fmt: skip
+
+
+def _stiffness_form(v) -> ParameterError:
+    return ParameterError(f"`mesh_stiffness` must be {', '.join(STIFFNESS_FORMS)} "
+                          f"(got {_short(v)}).")  # fmt: skip
+
+
+def mesh_stiffness_from(v):
+    """A request's ``mesh_stiffness`` -> :class:`geardyn.MeshStiffness` or None.
+
+    Parameters
+    ----------
+    v : str, dict or None
+        The text of the CLI's ``--set mesh_stiffness=`` (``"rectangular:CR:A[:PHASE]"``,
+        ``"fourier:A1[,A2...]"``, ``"none"``), an object as
+        :meth:`MeshStiffness.to_dict` writes it (``{"kind": "rectangular",
+        "contact_ratio", "amplitude", "phase"}``, ``{"kind": "fourier", "amplitudes",
+        "phases"}``; the phase(s) optional), or null (a constant mesh stiffness).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``mesh_stiffness`` first (then MeshStiffness's own message: the value out of
+        range, e.g. ``contact_ratio`` outside (1, 2)).
+    """
+    from ..model.stiffness import MeshStiffness
+
+    if v is None:
+        return None
+    if isinstance(v, str):
+        kind, _, rest = v.partition(":")
+        kind = kind.strip().lower()
+        if kind == "none" and not rest.strip():
+            return None
+        try:
+            nums = [float(x) for x in rest.split("," if kind == "fourier" else ":")]
+        except ValueError:
+            raise _stiffness_form(v) from None
+        if kind == "rectangular" and len(nums) in (2, 3):
+            v = dict(zip(_STIFFNESS_KEYS[kind], nums), kind=kind)
+        elif kind == "fourier":
+            v = {"kind": kind, "amplitudes": nums}
+        else:
+            raise _stiffness_form(v)
+    if not isinstance(v, dict) or v.get("kind") not in _STIFFNESS_KEYS:
+        raise _stiffness_form(v)
+    keys = _STIFFNESS_KEYS[v["kind"]]
+    for k in v:
+        if k != "kind" and k not in keys:
+            raise ParameterError(f"`mesh_stiffness`: `{k}` is not a key of the "
+                                 f"{v['kind']} form; it takes {', '.join(keys)}.")  # fmt: skip
+    if keys[0] not in v or (v["kind"] == "rectangular" and "amplitude" not in v):
+        raise ParameterError(f"`mesh_stiffness`: the {v['kind']} form needs "
+                             f"{' and '.join(keys[:2 if v['kind'] == 'rectangular' else 1])}.")
+    args = {k: v[k] for k in keys if k in v}
+    try:
+        if v["kind"] == "rectangular":
+            return MeshStiffness.rectangular(**args)
+        return MeshStiffness.fourier(**args)
+    except ParameterError as e:
+        raise ParameterError(f"`mesh_stiffness`: {e}") from None
+
+
 def _system_dict(d: dict, where: str) -> dict:
     out = {}
     for k, v in d.items():
@@ -159,6 +256,8 @@ def _system_dict(d: dict, where: str) -> dict:
             raise ParameterError(f"`bearing` must be one of 'A', 'B', 'roller', 'ball' "
                                  f"(got {_short(v)}).")  # fmt: skip
         out[k] = _clamp(v) if k == "clamp" else v
+    if "mesh_stiffness" in out:
+        out["mesh_stiffness"] = mesh_stiffness_from(out["mesh_stiffness"])
     return out
 
 
@@ -172,7 +271,12 @@ def system_from(body: dict) -> GearRotorSystem:
         name, checked by :func:`geardyn.preset`), ``"system"`` (dimensionless parameters of
         :class:`GearRotorSystem` by name) or ``"physical"`` (the SI arguments of
         :meth:`GearRotorSystem.from_physical`, plus ``bearing``, ``clamp``, ``phi_h``,
-        ``phi_T``).
+        ``phi_T``, ``mesh_stiffness``). In each, ``mesh_stiffness`` (a time-varying mesh
+        stiffness) is one of :data:`STIFFNESS_FORMS` (:func:`mesh_stiffness_from`): the
+        CLI's text ``"rectangular:1.6:0.2"`` or ``{"kind": "rectangular",
+        "contact_ratio": 1.6, "amplitude": 0.2, "phase": 0}``, ``"fourier:0.1,0.02"`` or
+        ``{"kind": "fourier", "amplitudes": [0.1, 0.02], "phases": [0, 0]}``, and
+        ``"none"`` / null for the paper's constant stiffness.
 
     Returns
     -------
@@ -196,9 +300,15 @@ def system_from(body: dict) -> GearRotorSystem:
         changes = body.get("set") or {}
         if not isinstance(changes, dict):
             raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
+        if "name" in changes:  # (preset()'s own first argument: not a change to pass on)
+            raise ParameterError("`name` is not a parameter: the preset is named by "
+                                 "\"preset\"; \"set\" changes its parameters (kappa11, Fm, "
+                                 "...).")  # fmt: skip
+        changes = {k: (_clamp(v) if k == "clamp" else v) for k, v in changes.items()}
+        if "mesh_stiffness" in changes:
+            changes["mesh_stiffness"] = mesh_stiffness_from(changes["mesh_stiffness"])
         # the preset's own checks (unknown names and bad values: the API's messages)
-        return preset(name, **{k: (_clamp(v) if k == "clamp" else v)
-                               for k, v in changes.items()})  # fmt: skip
+        return preset(name, **changes)
     if kind == "system":
         return GearRotorSystem(**_system_dict(_obj(body, "system"), "system"))
     phys = dict(_obj(body, "physical"))
@@ -206,9 +316,11 @@ def system_from(body: dict) -> GearRotorSystem:
 
     sig = inspect.signature(GearRotorSystem.from_physical).parameters
     known = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY]
-    known += ["bearing", "clamp", "phi_h", "phi_T"]  # (passed on to the constructor)
+    known += ["bearing", "clamp", "phi_h", "phi_T", "mesh_stiffness"]  # (to the constructor)
     if "clamp" in phys:
         phys["clamp"] = _clamp(phys["clamp"])
+    if "mesh_stiffness" in phys:
+        phys["mesh_stiffness"] = mesh_stiffness_from(phys["mesh_stiffness"])
     for k in phys:
         if k not in known:
             raise ParameterError(f"`{k}` is not an argument of from_physical; accepted: "
@@ -219,7 +331,7 @@ def system_from(body: dict) -> GearRotorSystem:
         raise ParameterError(f"`{missing[0]}` is required for SI data (missing: "
                              f"{', '.join(missing)}).")  # fmt: skip
     for k, v in phys.items():
-        if k not in ("teeth", "bearing", "clamp") and v is not None:
+        if k not in ("teeth", "bearing", "clamp", "mesh_stiffness") and v is not None:
             check_finite(k, v)
     return GearRotorSystem.from_physical(**phys)
 
@@ -234,7 +346,9 @@ def system_info(body: dict) -> dict:
     p = s.parameters()
     return clean({"parameters": p, "frequencies": _frequencies(s),
                   "n_dof": s.n_dof, "state_names": list(s.state_names),
-                  "has_scale": s.scale is not None})  # fmt: skip
+                  "has_scale": s.scale is not None,
+                  "mesh_stiffness": None if s.mesh_stiffness is None
+                  else s.mesh_stiffness.to_dict()})  # fmt: skip
 
 
 def preset_list() -> list:
@@ -244,9 +358,10 @@ def preset_list() -> list:
 
 
 def preset_info(name: str) -> dict:
+    """GET /api/presets/{name}: a preset's record, its name looked up as :func:`geardyn.preset`
+    does (case-insensitive, surrounding blanks ignored; an unknown one: its message)."""
     recs = presets()
-    if name not in recs:
-        preset(name)  # the API's own message for an unknown name
+    name = preset(name).name  # (the registered name; the API's own message if unknown)
     r = recs[name]
     s = r.system
     extra = {k: (list(v) if isinstance(v, tuple) else v) for k, v in (r.extra or {}).items()}
@@ -414,7 +529,12 @@ def _point_json(values, parameter, observable=None, static_te=None):
     return make
 
 
-def _linear(system, omegas) -> dict:
+def _linear(system, omegas) -> dict | None:
+    """The linear model's amplitudes over the sweep's range (the page's dashed overlay);
+    None where the linear model has no single-harmonic response (a multi-harmonic ``Fah``,
+    a time-varying mesh stiffness: :func:`geardyn.linear_response` refuses both)."""
+    if system.multi_harmonic or system.time_varying_stiffness:
+        return None
     w = np.linspace(float(omegas.min()), float(omegas.max()), 300)
     w = w[w > 0]
     r = linear_response(system, w)
@@ -423,9 +543,18 @@ def _linear(system, omegas) -> dict:
         out["y_g1a"] = r.of("y_g1")
     if "y_g2" in r.dofs:
         out["y_g2a"] = r.of("y_g2")
-    if system.scale is not None:
-        out["dte_a_um"] = out["dte_a"] * system.scale.b_c * 1e6
+    b_c = getattr(system.scale, "b_c", None)  # (a scale without a backlash: Table 1's)
+    if b_c:  # (as measures() has it: no micrometres without b_c)
+        out["dte_a_um"] = out["dte_a"] * b_c * 1e6
     return out
+
+
+def _static_te_at_sample(system) -> float:
+    """e(t) at a Poincare sample (t = k T): F_ah sin(phi_h), or the sum over the harmonics
+    of a multi-harmonic ``Fah`` (as :meth:`Sweep.poincare` ("dte") has it)."""
+    if system.multi_harmonic:
+        return float(system.static_te(0.0, 1.0))
+    return system.Fah * math.sin(system.phi_h)
 
 
 def start_sweep(reg: JobRegistry, body: dict) -> Job:
@@ -477,7 +606,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     name, vals, fixed = _split_parameters(given.pop("omega"), given)
     # every point validated before the job starts; e: the static TE at a Poincare sample
     _, pts, _, _ = sweep_tasks(system, name, vals, fixed, settings, direction, warm)
-    e = [p[0].Fah * math.sin(p[0].phi_h) for p in pts]
+    e = [_static_te_at_sample(p[0]) for p in pts]
     dirs = ("up", "down") if direction == "both" else (direction,)
     meta = {"parameter": parameter, "values": vals, "directions": list(dirs), "warm": warm,
             "settings": {**st, "n_keep": n_keep}, "observable": observable,
@@ -538,7 +667,7 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
                              f"explorer's cap (got {nx} x {ny} = {nx * ny:,}).")  # fmt: skip
     warm = check_bool("warm", body.get("warm", False))
     st = _settings(body, periods=SWEEP_PERIODS)
-    settings = settings_from(n_keep=8, **st)
+    settings = settings_from(n_keep=min(8, st["periods"]), **st)  # (as a sweep: <= periods)
     fixed = {}
     if "omega" not in (axes[0][0], axes[1][0]):
         fixed["omega"] = check_finite("omega", body.get("omega"))

@@ -1,7 +1,8 @@
 """The explorer's web application (Starlette): the page, its static files and the JSON API.
 
 Routes (every ``/api`` answer is JSON; a user mistake is HTTP 422 ``{"error": "<the API's
-one-line message>", "field": "<the field it names>"}``):
+one-line message>", "field": "<the field it names>"}``, a path that is no route 404 and a
+method a route does not take 405, both of that form, naming ``path`` / ``method``):
 
 ========================================  ==================================================
 ``GET /``                                 the page (``static/index.html``)
@@ -11,6 +12,11 @@ one-line message>", "field": "<the field it names>"}``):
 ``GET /api/presets``                      every preset: name, figure, description, range
 ``GET /api/presets/{name}``               parameters, statement, linear frequencies
 ``POST /api/system``                      validate a system; parameters and frequencies
+                                          (every system input takes a ``mesh_stiffness``:
+                                          "rectangular:CR:A[:PHASE]", "fourier:A1[,A2...]",
+                                          "none", or {"kind": "rectangular",
+                                          "contact_ratio", "amplitude", "phase"} /
+                                          {"kind": "fourier", "amplitudes", "phases"})
 ``POST /api/simulate``                    one steady state: trajectory, class, Poincare
                                           points, spectrum, regime (``?format=nc|csv``: file)
 ``POST /api/sweep``                       start a sweep / bifurcation job -> ``{"job": id}``
@@ -26,8 +32,9 @@ not carry it (``?token=``, ``Authorization: Bearer``, or the cookie the page get
 first ``?token=`` load); :func:`geardyn.web.serve` makes one for any host but loopback.
 Bound to loopback, only ``localhost`` / ``127.0.0.1`` / ``[::1]`` Host headers are served
 (no DNS rebinding). Bodies above :data:`~geardyn.web.api.CAPS` ``["body_bytes"]`` get 413,
-a job beyond the concurrent cap 429, a body that is not ``application/json`` 415 (so no
-page of another site can start work here), and no request names a file-system path.
+bodies nested deeper than ``["body_depth"]`` levels 400, a job beyond the concurrent cap
+429, a body that is not ``application/json`` 415 (so no page of another site can start
+work here), and no request names a file-system path.
 """
 
 from __future__ import annotations
@@ -43,9 +50,10 @@ from pathlib import Path
 from urllib.parse import parse_qs
 
 from starlette.applications import Starlette
+from starlette.exceptions import HTTPException
 from starlette.middleware import Middleware
 from starlette.requests import Request
-from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
@@ -86,7 +94,8 @@ class Busy(GeardynError):
 
 def _status_of(e: GeardynError) -> int:
     """The HTTP status of a refused request: 413, 415, 429, or 422 (a user mistake)."""
-    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429)):
+    for cls, status in ((BodyTooLarge, 413), (NotJson, 415), (TooManyJobs, 429), (Busy, 429),
+                        (api.BodyTooDeep, 400)):
         if isinstance(e, cls):
             return status
     return 422
@@ -117,9 +126,14 @@ async def _body(request: Request):
     if not raw.strip():
         return {}
     try:
-        return json.loads(raw)
+        body = json.loads(raw)
+    except RecursionError:  # (the decoder's own stack: nested thousands deep)
+        raise api.BodyTooDeep(f"`body` nests deeper than {api.CAPS['body_depth']} levels of "
+                              "objects and lists, the explorer's cap.") from None
     except (ValueError, UnicodeDecodeError) as e:
         raise api.ParameterError(f"`body` is not valid JSON ({e}).") from None
+    api.check_depth(body)
+    return body
 
 
 def _host_name(header: str) -> str:
@@ -374,10 +388,28 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
             jobs.shutdown()
             pool.shutdown(wait=True, cancel_futures=True)
 
+    async def http_error(request, exc: HTTPException):
+        # an /api answer is JSON, its errors too: a path or method that is no route
+        if not request.url.path.startswith("/api"):
+            return PlainTextResponse(exc.detail, status_code=exc.status_code,
+                                     headers=exc.headers)  # fmt: skip
+        if exc.status_code == 404:
+            body = {"error": f"`path` {request.url.path!r} is not a route of the explorer's "
+                    "API; GET /api lists them", "field": "path"}  # fmt: skip
+        elif exc.status_code == 405:
+            allowed = (exc.headers or {}).get("allow", "")
+            body = {"error": f"`method` {request.method} is not allowed on "
+                    f"{request.url.path!r} (allowed: {allowed or 'none'}); GET /api lists "
+                    "the routes", "field": "method"}  # fmt: skip
+        else:
+            body = {"error": " ".join(str(exc.detail).split()), "field": None}
+        return JSONResponse(body, status_code=exc.status_code, headers=exc.headers)
+
     middleware = [Middleware(_LoopbackHosts)] if host in LOOPBACK else []
     if token is not None:
         middleware.append(Middleware(_TokenGuard, token=token))
-    app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan)
+    app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan,
+                    exception_handlers={HTTPException: http_error})  # fmt: skip
     app.state.jobs = jobs
     app.state.token = token
     return app

@@ -293,7 +293,7 @@ def test_a_point_with_a_rectangular_mesh_stiffness_is_the_public_api_result(clie
 
 
 @pytest.mark.parametrize("value, words", [
-    ("rectangular:2.5:0.2", "`mesh_stiffness`: `contact_ratio` must be in (1, 2)"),
+    ("rectangular:2.5:0.2", "`mesh_stiffness`: `contact_ratio` must be in [1.001, 1.999]"),
     ("rectangular:1.6", "`mesh_stiffness` must be"),
     ("rectangular:1.6:x", "`mesh_stiffness` must be"),
     ("fourier:", "`mesh_stiffness` must be"),

@@ -590,3 +590,25 @@ def test_the_field_of_a_message_is_a_name_not_a_command():
     assert field_of("`omega` must be in [0.0001, 10000] (got -1)") == "omega"
     assert field_of("see `geardyn presets`, then `periods` must be >= 1") == "periods"
     assert field_of("no field here") is None
+
+
+@pytest.mark.parametrize("host, local", [("0.0.0.0", "127.0.0.1"), ("::", "[::1]")])
+def test_cli_serve_on_all_interfaces_prints_a_url_a_browser_opens(monkeypatch, host, local):
+    # http://0.0.0.0:PORT/ is an address to bind, not one to open: the printed URL is the
+    # loopback one, and the next line says it listens everywhere (and the name to use)
+    import uvicorn
+    from click.testing import CliRunner
+
+    from geardyn import web
+    from geardyn.cli import main
+
+    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: None)
+    monkeypatch.setattr(web, "_check_bind", lambda host, port: None)
+    r = CliRunner().invoke(main, ["serve", "--host", host, "--port", "9999"])
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[0].startswith(f"geardyn explorer: http://{local}:9999/?token=")
+    assert "0.0.0.0" not in lines[0] and "[::]" not in lines[0]
+    token = lines[0].rsplit("?token=", 1)[1]
+    assert "all interfaces" in lines[1] and f":9999/?token={token}" in lines[1]
+    assert socket.gethostname() in lines[1]

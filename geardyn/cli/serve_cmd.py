@@ -2,7 +2,9 @@
 
 ``geardyn serve [--host 127.0.0.1] [--port 8765] [--open]`` serves the page and its JSON API
 until Ctrl-C (status 0). It needs the ``web`` extra (``pip install "geardyn[web]"``). Bound
-to any host but loopback it prints a URL with a token and refuses every request without it.
+to any host but loopback it prints a URL with a token and refuses every request without it;
+bound to all interfaces (``--host 0.0.0.0``) that URL is the loopback one, and a second line
+says it listens on all interfaces and gives the host name to use from other machines.
 
 The web layer sits above this one (DESIGN.md: imports point downwards only), so this module
 does not import it: the command loads ``geardyn.web`` by name when it runs, as a console

@@ -38,7 +38,10 @@ def serve(host: str = "127.0.0.1", port: int = 8765, open_browser: bool = False,
     ----------
     host : str
         Address to bind; anything but loopback gets a token (``token``, or a random one),
-        printed in the URL to open, and every request without it is refused.
+        printed in the URL to open, and every request without it is refused. Bound to all
+        interfaces (``0.0.0.0``, ``::``), the URL printed is the loopback one (a browser
+        cannot open ``http://0.0.0.0:...``), with a second line naming this machine's host
+        name for other machines.
     port : int
     open_browser : bool
         Open the page in the default browser once the server is up.
@@ -57,15 +60,35 @@ def serve(host: str = "127.0.0.1", port: int = 8765, open_browser: bool = False,
     if token is None and not is_loopback(host):
         token = secrets.token_urlsafe(24)
     app = create_app(token=token, host=host)
-    shown = f"[{host}]" if ":" in host else host
-    url = f"http://{shown}:{port}/" + (f"?token={token}" if token else "")
+    query = f"?token={token}" if token else ""
+    url = f"http://{_url_host(host)}:{port}/{query}"
     echo(f"geardyn explorer: {url}")
-    if token:
+    if host in ANY_HOST:
+        # a browser cannot open http://0.0.0.0:...; the loopback URL above works here, the
+        # machine's name from elsewhere
+        import socket
+
+        echo(f"(listening on all interfaces ({host}): from another machine open "
+             f"http://{_url_host(socket.gethostname())}:{port}/{query} or this machine's "
+             "address; every request needs the token)")  # fmt: skip
+    elif token:
         echo("(bound beyond this machine: every request needs the token in that URL)")
     echo("Ctrl-C to stop.")
     if open_browser:
         threading.Timer(1.0, webbrowser.open, args=(url,)).start()
     uvicorn.run(app, host=host, port=port, log_level="warning")
+
+
+#: bind addresses that mean every interface (no browser can open them as a URL)
+ANY_HOST = ("0.0.0.0", "::", "[::]")
+
+
+def _url_host(host: str) -> str:
+    """The host part of a URL a browser can open for a server bound to ``host``: loopback
+    for an all-interfaces address, brackets around an IPv6 address."""
+    if host in ANY_HOST:
+        return "127.0.0.1" if host == "0.0.0.0" else "[::1]"
+    return f"[{host}]" if ":" in host and not host.startswith("[") else host
 
 
 def _check_bind(host: str, port: int) -> None:

@@ -305,8 +305,9 @@ def test_sweep_job_streams_points_and_matches_geardyn_sweep(client, tmp_path):
     lin = snap["meta"]["linear"]
     ref = geardyn.linear_response(geardyn.preset("fig17"), lin["omega"]).of("p")
     np.testing.assert_allclose(lin["p_a"], ref)
-    # jumps are those of Sweep.jumps
-    assert len(snap["meta"]["jumps"]["p_a"]) == len(sw.jumps("p_a"))
+    # a cold sweep (each point from rest) reports no jumps: a jump is a warm branch's
+    assert snap["meta"]["warm"] is False
+    assert all(j == [] for j in snap["meta"]["jumps"].values()), snap["meta"]["jumps"]
     # downloads of the result
     nc = client.get(f"/api/jobs/{job}/result.nc")
     assert nc.status_code == 200
@@ -328,6 +329,9 @@ def test_warm_sweep_job_points_arrive_in_the_direction_of_travel(client):
                        direction="down", transient=200, periods=64, progress=False)
     assert [p["measures"]["y_g2a"] for p in sorted(points, key=lambda p: p["index"])] == \
         pytest.approx(sw.measure("y_g2a", "down").tolist())
+    # a warm sweep's jumps are those of Sweep.jumps
+    for m in ("p_a", "y_g2a"):
+        assert len(snap["meta"]["jumps"][m]) == len(sw.jumps(m))
 
 
 def test_a_warm_point_is_reproduced_from_its_predecessors_final_state(client):

@@ -575,7 +575,9 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     -------
     Job
         Running :func:`geardyn.sweep` in its own thread; every point is added to
-        ``job.points`` as it finishes (``on_point``), the jumps to ``job.meta`` at the end.
+        ``job.points`` as it finishes (``on_point``), the jumps to ``job.meta`` at the end
+        (:meth:`geardyn.Sweep.jumps` of each measure; none for a cold sweep, ``"warm":
+        false``, whose points each start from rest: no branch to jump from).
 
     Raises
     ------
@@ -621,9 +623,11 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     def work(job: Job):
         sw = sweep(system, **kw, direction=direction, warm_start=warm, settings=settings,
                    progress=False, on_point=lambda d, i, row, r: job.add(make(d, i, row, r)))
+        # a jump is a warm branch leaving its solution; the points of a cold sweep start
+        # from rest each, so a step between them is no jump (the page draws none either)
         job.meta["jumps"] = clean({m: [{"direction": j.direction, "at": list(j.at),
                                         "before": j.before, "after": j.after}
-                                       for j in sw.jumps(m)]
+                                       for j in (sw.jumps(m) if warm else ())]
                                    for m in ("p_a", "y_g1a", "y_g2a", "dte_a", "dte_a_um",
                                              "dynamic_factor")})  # fmt: skip
         return sw

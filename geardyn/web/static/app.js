@@ -324,15 +324,15 @@ function drawResponse() {
                  marker: {color: COLORS[k], size: 9}, hoverinfo: "skip"});
   }
   const shapes = [], annotations = [];
-  let jumps = (sweepMeta && sweepMeta.jumps && sweepMeta.jumps[m]) || [];
-  // cold points do not depend on the direction: one branch's jumps say it all
-  if (sweepMeta && !sweepMeta.warm) jumps = jumps.filter((j) => j.direction === sweepMeta.directions[0]);
+  // a jump is a warm branch leaving its solution: a cold sweep (each point from rest) has
+  // none to draw (the API reports none for it either)
+  const jumps = (sweepMeta && sweepMeta.warm && sweepMeta.jumps && sweepMeta.jumps[m]) || [];
   for (const j of jumps) {
     const x = (j.at[0] + j.at[1]) / 2;
     shapes.push({type: "line", x0: x, x1: x, yref: "paper", y0: 0, y1: 1,
                  line: {color: j.direction === "up" ? "#e66" : "#66e", dash: "dot", width: 1}});
     annotations.push({x, y: 1.04, yref: "paper", showarrow: false, font: {size: 12},
-                      text: !sweepMeta.warm ? "jump" : (j.direction === "up" ? "\u2192" : "\u2190")});
+                      text: j.direction === "up" ? "\u2192" : "\u2190"});
   }
   $("jumps").textContent = jumps.length
     ? "jumps: " + jumps.map((j) => `${j.direction} ${j.at[0].toFixed(4)}\u2192${j.at[1].toFixed(4)}`).join("; ")

@@ -200,7 +200,7 @@ async function selectPreset(name, keepChanges) {
     if (r) { $("sw-start").value = r[0]; $("sw-stop").value = r[1]; }
     const zero = presetInfo.extra && presetInfo.extra.initial_conditions === "zero";
     $("sw-warm").value = zero ? "0" : "1";
-    if (presetInfo.omegas && presetInfo.omegas.length) $("in-omega").value = presetInfo.omegas[0];
+    if (presetInfo.omegas && presetInfo.omegas.length) setOmega(presetInfo.omegas[0]);
   }
   buildFields();
   await validateSystem();
@@ -238,6 +238,48 @@ async function pollJob(id, onPoints, onEnd, bar, text) {
 }
 
 function showError(id, e) { $(id).textContent = e ? e.message : ""; }
+
+const ERROR_IDS = ["system-error", "sw-error", "br-error", "bf-error", "mp-error", "in-error"];
+function clearErrors() { for (const id of ERROR_IDS) $(id).textContent = ""; }
+
+// -- plots -------------------------------------------------------------------------------------
+// A plot shows once it has data; until then a one-line hint (#<id>-hint) stands in its place,
+// not an empty frame of placeholder axes.
+function showPlot(id, on) {
+  $(id).classList.toggle("hidden", !on);
+  const hint = $(id + "-hint");
+  if (hint) hint.classList.toggle("hidden", on);
+}
+
+// click handlers of the plots, attached when a plot is first drawn (Plotly's gd.on exists then)
+const CLICKS = {};
+async function draw(id, traces, layout) {
+  showPlot(id, true);
+  const gd = $(id), first = !gd.dataset.drawn;
+  gd.dataset.drawn = "1";  // (set before the await: redraws come while the first is drawing)
+  await Plotly.react(gd, traces, layout, {responsive: true});
+  if (first && CLICKS[id]) gd.on("plotly_click", CLICKS[id]);
+}
+
+// every quantity here is dimensionless (or in micrometres): tick labels in powers of ten,
+// never Plotly's SI prefixes ("100u" for 1e-4 of a dimensionless amplitude)
+function axis(title, extra) {
+  return Object.assign({title: {text: title}, exponentformat: "power"}, extra || {});
+}
+
+// -- the Omega of a clicked point: shown to 6 significant digits, run exactly ----------------
+function setOmega(v) {
+  const el = $("in-omega"), shown = String(Number(Number(v).toPrecision(6)));
+  el.value = shown;
+  el.dataset.shown = shown;
+  el.dataset.exact = String(v);  // (a sweep's 1.4000000000000001 is run as the sweep ran it)
+}
+
+function omegaValue() {
+  const el = $("in-omega");
+  if (el.dataset.exact !== undefined && el.value === el.dataset.shown) return Number(el.dataset.exact);
+  return num("in-omega");  // typed by hand
+}
 
 // -- frequency response ------------------------------------------------------------------------
 async function runSweep() {
@@ -282,27 +324,41 @@ async function cancelJob(id) {
 
 function measureOf(p, m) { return p.measures[m]; }
 
+//: branch methods: colour, width and the dash of unstable segments, told apart at a glance
+const BRANCH_STYLE = {shooting: {name: "shooting", color: "#111", width: 1.5, unstable: "dot"},
+                      hb: {name: "harmonic balance", color: "#8c564b", width: 3, unstable: "dash"}};
+
 function drawResponse() {
+  if (!sweepJob && !branches.length) { showPlot("plot-response", false); return Promise.resolve(); }
   const m = $("sw-measure").value;
   const traces = [];
   if (sweepMeta && sweepMeta.linear && sweepMeta.linear[m]) {
     traces.push({x: sweepMeta.linear.omega, y: sweepMeta.linear[m], mode: "lines",
                  name: "linear", line: {dash: "dash", color: "#999"}, hoverinfo: "skip"});
   }
+  const bif = {x: [], y: [], text: [], color: []}, named = new Set();
   for (const b of branches) {
     const y = b.measures[m];
     if (!y) continue;
+    const st = BRANCH_STYLE[b.method] || BRANCH_STYLE.shooting;
     for (const stable of [true, false]) {
+      if (!b.stable.some((s) => s === stable)) continue;
+      const name = `${st.name} ${stable ? "stable" : "unstable"}`;
       traces.push({x: b.values.map((v, i) => (b.stable[i] === stable ? v : null)),
                    y: y.map((v, i) => (b.stable[i] === stable ? v : null)), mode: "lines",
-                   name: `${b.method} ${stable ? "stable" : "unstable"}`, connectgaps: false,
-                   line: {color: "#111", dash: stable ? "solid" : "dot", width: 1.5}});
+                   name, legendgroup: name, showlegend: !named.has(name), connectgaps: false,
+                   line: {color: st.color, dash: stable ? "solid" : st.unstable, width: st.width}});
+      named.add(name);  // one legend entry per method and stability, however many branches
     }
-    traces.push({x: b.bifurcations.map((q) => q.value),
-                 y: b.bifurcations.map((q) => interp(b.values, y, q.value)),
-                 mode: "markers+text", text: b.bifurcations.map((q) => q.kind),
+    for (const q of b.bifurcations) {
+      bif.x.push(q.value); bif.y.push(interp(b.values, y, q.value));
+      bif.text.push(q.kind); bif.color.push(st.color);
+    }
+  }
+  if (bif.x.length) {  // the bifurcations of every branch: one trace, one legend entry
+    traces.push({x: bif.x, y: bif.y, mode: "markers+text", text: bif.text,
                  textposition: "top center", name: "bifurcations",
-                 marker: {symbol: "diamond", size: 10, color: "#000"}});
+                 marker: {symbol: "diamond", size: 10, color: bif.color}});
   }
   for (const d of ["up", "down"]) {
     const pts = sweepPoints.filter((p) => p.direction === d)
@@ -338,7 +394,7 @@ function drawResponse() {
     ? "jumps: " + jumps.map((j) => `${j.direction} ${j.at[0].toFixed(4)}\u2192${j.at[1].toFixed(4)}`).join("; ")
     : "";
   const layout = {margin: {l: 60, r: 10, t: 20, b: 45}, hovermode: "closest",
-                  xaxis: {title: {text: "\u03a9_h"}}, yaxis: {title: {text: MEASURE_LABEL[m]}},
+                  xaxis: axis("\u03a9_h"), yaxis: axis(MEASURE_LABEL[m]),
                   shapes, annotations, legend: {font: {size: 10}}, uirevision: "keep"};
   if (sweepMeta && sweepMeta.frequencies) {
     const vs = sweepMeta.values;
@@ -347,7 +403,7 @@ function drawResponse() {
                    line: {color: "#444", width: 2}});
     }
   }
-  return Plotly.react("plot-response", traces, layout, {responsive: true});
+  return draw("plot-response", traces, layout);
 }
 
 function interp(xs, ys, x) {
@@ -395,7 +451,7 @@ function inspectSweepPoint(direction, index) {
     const prev = pts.find((q) => q.index === (direction === "up" ? index - 1 : index + 1));
     if (prev && prev.ok) y0 = activeState(prev.final_state).map(String).join(", ");  // exact
   }
-  $("in-omega").value = p.value;
+  setOmega(p.value);
   $("in-y0").value = y0;
   $("in-transient").value = sweepMeta ? sweepMeta.settings.transient : $("sw-transient").value;
   $("in-periods").value = sweepMeta ? Math.max(sweepMeta.settings.periods, 16) : $("sw-periods").value;
@@ -403,19 +459,37 @@ function inspectSweepPoint(direction, index) {
   return inspect(`sweep ${direction}, \u03a9 = ${p.value.toFixed(4)}: ${p.kind}`);
 }
 
+let inspectSeq = 0;  // an answer that comes after a newer request (or a reset) is dropped
+
+function clearInspection() {
+  inspectSeq++;
+  state.sel = null; lastInspect = null;
+  for (const id of ["insp-class", "insp-lyap", "insp-regime", "insp-evidence"]) $(id).textContent = "-";
+  for (const id of ["insp-period", "insp-lyap-err", "insp-reason", "insp-where"]) $(id).textContent = "";
+  $("insp-class").style.color = "";
+  delete $("insp-class").dataset.ready;
+  delete $("insp-lyap").dataset.value;
+  $("in-y0").value = "";
+  showPlot("insp-plots", false);
+}
+
 async function inspect(where) {
-  const t0 = performance.now();
+  const t0 = performance.now(), seq = ++inspectSeq;
   showError("in-error");
   const y0t = $("in-y0").value.trim();
   let y0 = null;
   if (y0t) y0 = y0t.split(/[\s,]+/).filter((s) => s).map((s) => (Number.isFinite(Number(s)) ? Number(s) : s));
   const body = Object.assign(systemSpec(), {
-    omega: num("in-omega"), transient: num("in-transient"), periods: num("in-periods"),
+    omega: omegaValue(), transient: num("in-transient"), periods: num("in-periods"),
     y0, observable: $("in-coord").value, at: (state.sel && state.sel.at) || {},
   });
   lastInspect = body;
   let r;
-  try { r = await api("POST", "/api/simulate", body); } catch (e) { showError("in-error", e); return; }
+  try { r = await api("POST", "/api/simulate", body); } catch (e) {
+    if (seq === inspectSeq) showError("in-error", e);
+    return;
+  }
+  if (seq !== inspectSeq) return;
   window.geardynTimings.inspect_fetch_ms = performance.now() - t0;
   $("insp-where").textContent = where || "";
   renderInspection(r);
@@ -447,6 +521,7 @@ function renderInspection(r) {
 
 async function drawInspection(r, t0) {
   if (!r.ok) return;
+  showPlot("insp-plots", true);  // (shown before drawing: Plotly sizes a plot by its div)
   const c = $("in-coord").value;
   const m = {margin: {l: 55, r: 10, t: 28, b: 40}, showlegend: false};
   const cfg = {responsive: true};
@@ -456,15 +531,15 @@ async function drawInspection(r, t0) {
     line: {width: 0.6, color: "#345"}}, {x: r.poincare[c], y: r.poincare[c + "_dot"], mode: "markers",
     marker: {size: 4, color: "#d62728"}}],
     Object.assign({}, m, {title: {text: `phase plane (${c}, ${c}')`, font: {size: 12}},
-                          xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
+                          xaxis: axis(c), yaxis: axis(c + "'")}), cfg);
   const time = () => Plotly.react("plot-time", ["y_g1", "y_g2", "p"].filter((k) => tn[k]).map((k) => ({
     x: tn.t, y: tn[k], mode: "lines", name: k, line: {width: k === c ? 1.6 : 0.8}})),
     Object.assign({}, m, {title: {text: "time history", font: {size: 12}}, showlegend: true,
-                          xaxis: {title: {text: "t / forcing period"}}}), cfg);
+                          xaxis: axis("t / forcing period"), yaxis: axis("")}), cfg);
   const pc = () => Plotly.react("plot-poincare", [{x: r.poincare[c], y: r.poincare[c + "_dot"],
     mode: "markers", marker: {size: 4, color: "#d62728"}}],
     Object.assign({}, m, {title: {text: `Poincare map (${r.poincare[c].length} points)`, font: {size: 12}},
-                          xaxis: {title: {text: c}}, yaxis: {title: {text: c + "'"}}}), cfg);
+                          xaxis: axis(c), yaxis: axis(c + "'")}), cfg);
   // spectral lines as stems: one path (hundreds of SVG bars would draw slowly)
   const sp = () => {
     const amp = r.spectrum.amplitude, fr = r.spectrum.frequency;
@@ -474,8 +549,8 @@ async function drawInspection(r, t0) {
     return Plotly.react("plot-spectrum", [{x: sx, y: sy, mode: "lines",
       line: {color: "#345", width: 1.2}}],
       Object.assign({}, m, {title: {text: `spectrum of ${r.spectrum.observable}`, font: {size: 12}},
-                            xaxis: {title: {text: "frequency / \u03a9_h"}},
-                            yaxis: {type: "log", title: {text: "amplitude"}}}), cfg);
+                            xaxis: axis("frequency / \u03a9_h"),
+                            yaxis: axis("amplitude", {type: "log"})}), cfg);
   };
   await phase();
   if (t0 !== undefined) window.geardynTimings.orbit_ms = performance.now() - t0;
@@ -509,22 +584,33 @@ async function runBifurcation() {
 }
 
 function drawBifurcation() {
-  const traces = [];
+  if (!bfJob) { showPlot("plot-bifurcation", false); return Promise.resolve(); }
+  const traces = [], seen = new Set();
+  const par = bfMeta ? bfMeta.parameter : $("bf-parameter").value;
   for (const d of ["up", "down"]) {
     const pts = bfPoints.filter((p) => p.direction === d && p.ok);
     if (!pts.length) continue;
-    const x = [], y = [], col = [], cd = [];
+    const x = [], y = [], col = [], cd = [], txt = [];
     for (const p of pts) {
-      for (const v of p.poincare) { x.push(p.value); y.push(v); col.push(COLORS[p.kind]); cd.push([d, p.index]); }
+      seen.add(p.kind);
+      for (const v of p.poincare) {
+        x.push(p.value); y.push(v); col.push(COLORS[p.kind]); cd.push([d, p.index]); txt.push(p.kind);
+      }
     }
-    traces.push({x, y, mode: "markers", type: "scattergl", name: d, customdata: cd,
-                 marker: {size: 3, color: col}});
+    // coloured by class point by point: the class legend below says what the colours are
+    traces.push({x, y, mode: "markers", type: "scattergl", name: d, customdata: cd, text: txt,
+                 showlegend: false, marker: {size: 3, color: col},
+                 hovertemplate: `${par} = %{x:.5g}<br>%{y:.4g}<br>%{text}<extra>${d} sweep</extra>`});
   }
-  const par = bfMeta ? bfMeta.parameter : $("bf-parameter").value;
-  return Plotly.react("plot-bifurcation", traces, {
-    margin: {l: 60, r: 10, t: 10, b: 45}, hovermode: "closest",
-    xaxis: {title: {text: par}}, yaxis: {title: {text: `Poincare ${$("bf-observable").value}`}},
-  }, {responsive: true});
+  for (const k of CLASSES) {  // legend of the classes on the diagram
+    if (!seen.has(k)) continue;
+    traces.push({x: [null], y: [null], mode: "markers", name: k,
+                 marker: {color: COLORS[k], size: 9}, hoverinfo: "skip"});
+  }
+  return draw("plot-bifurcation", traces, {
+    margin: {l: 60, r: 10, t: 10, b: 45}, hovermode: "closest", showlegend: true,
+    legend: {font: {size: 10}}, xaxis: axis(par), yaxis: axis(`Poincare ${$("bf-observable").value}`),
+  });
 }
 
 function inspectBifurcation(direction, index) {
@@ -534,7 +620,7 @@ function inspectBifurcation(direction, index) {
   $("in-y0").value = "";
   $("in-transient").value = bfMeta.settings.transient;
   $("in-periods").value = bfMeta.settings.periods;
-  if (par === "omega") { $("in-omega").value = p.value; state.sel = {from: "bifurcation", at: {}}; }
+  if (par === "omega") { setOmega(p.value); state.sel = {from: "bifurcation", omega: p.value, at: {}}; }
   else { $("in-omega").value = $("bf-omega").value; state.sel = {from: "bifurcation", at: {[par]: p.value}}; }
   return inspect(`bifurcation diagram, ${par} = ${fmt(p.value, 5)}: ${p.kind}`);
 }
@@ -588,23 +674,24 @@ function drawMap() {
     trace.colorscale = "RdBu"; trace.reversescale = true; trace.zmid = 0;
     trace.colorbar = {title: {text: "\u03bb"}};
   }
-  return Plotly.react("plot-map", [trace], {
-    margin: {l: 60, r: 10, t: 10, b: 45}, xaxis: {title: {text: mpMeta.x.name}},
-    yaxis: {title: {text: mpMeta.y.name}},
-  }, {responsive: true});
+  return draw("plot-map", [trace], {
+    margin: {l: 60, r: 10, t: 10, b: 45}, xaxis: axis(mpMeta.x.name), yaxis: axis(mpMeta.y.name),
+  });
 }
 
 function inspectMap(ix, iy) {
   const p = mpPoints.find((q) => q.ix === ix && q.iy === iy);
   if (!p) return;
   const at = {};
-  if (mpMeta.x.name === "omega") $("in-omega").value = p.x; else at[mpMeta.x.name] = p.x;
-  if (mpMeta.y.name === "omega") $("in-omega").value = p.y; else at[mpMeta.y.name] = p.y;
-  if (mpMeta.x.name !== "omega" && mpMeta.y.name !== "omega") $("in-omega").value = $("mp-omega").value;
+  let omega;
+  if (mpMeta.x.name === "omega") omega = p.x; else at[mpMeta.x.name] = p.x;
+  if (mpMeta.y.name === "omega") omega = p.y; else at[mpMeta.y.name] = p.y;
+  if (omega === undefined) $("in-omega").value = $("mp-omega").value; else setOmega(omega);
   $("in-y0").value = "";
   $("in-transient").value = mpMeta.settings.transient;
   $("in-periods").value = mpMeta.settings.periods;
   state.sel = {from: "map", at};
+  if (omega !== undefined) state.sel.omega = omega;
   return inspect(`map cell ${mpMeta.x.name} = ${fmt(p.x, 5)}, ${mpMeta.y.name} = ${fmt(p.y, 5)}: ${p.kind}`);
 }
 
@@ -624,7 +711,7 @@ async function downloadPoint(fmtName) {
   const url = URL.createObjectURL(blob);
   const a = document.createElement("a");
   a.href = url;
-  a.download = `geardyn-point-${lastInspect.omega}.${fmtName}`;
+  a.download = `geardyn-point-${Number(Number(lastInspect.omega).toPrecision(6))}.${fmtName}`;
   document.body.append(a); a.click(); a.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
@@ -655,14 +742,23 @@ async function main() {
   const keep = Object.keys(state.set).length > 0;
   await selectPreset(list.some((p) => p.name === state.preset) ? state.preset : "fig17", keep);
   for (const [id, v] of Object.entries(restored.inputs)) $(id).value = v;
+  // a restored point's exact Omega, where the box shows it rounded
+  const so = restored.sel && restored.sel.omega;
+  if (typeof so === "number" && String(Number(so.toPrecision(6))) === $("in-omega").value) setOmega(so);
   setTab(state.tab);
 
-  $("preset").addEventListener("change", () => selectPreset($("preset").value, false));
+  // a new preset, or the preset again: the errors and the point shown were of another system
+  $("preset").addEventListener("change", () => {
+    clearErrors(); clearInspection(); selectPreset($("preset").value, false);
+  });
   for (const r of document.querySelectorAll("input[name=mode]")) {
     r.addEventListener("change", () => { state.mode = r.value; buildFields(); validateSystem(); });
   }
-  $("reset-system").addEventListener("click", () => {
-    state.phys = Object.assign({}, SI_DEFAULTS); selectPreset(state.preset, false);
+  $("reset-system").addEventListener("click", async () => {
+    state.phys = Object.assign({}, SI_DEFAULTS);
+    clearErrors(); clearInspection();
+    await selectPreset(state.preset, false);
+    saveUrl();  // (without the point: validateSystem saves only a valid system)
   });
   for (const b of document.querySelectorAll("nav .tab")) b.addEventListener("click", () => setTab(b.dataset.tab));
   $("sw-run").addEventListener("click", runSweep);
@@ -689,25 +785,21 @@ async function main() {
   $("dl-pt-csv").addEventListener("click", () => downloadPoint("csv"));
   for (const id of URL_INPUTS) $(id).addEventListener("change", saveUrl);
 
-  await drawResponse();
-  await drawBifurcation();
-  $("plot-response").on("plotly_click", (ev) => {
+  CLICKS["plot-response"] = (ev) => {
     const pt = ev.points.find((p) => p.customdata);
     if (pt) inspectSweepPoint(pt.customdata[0], pt.customdata[1]);
-  });
-  $("plot-bifurcation").on("plotly_click", (ev) => {
+  };
+  CLICKS["plot-bifurcation"] = (ev) => {
     const pt = ev.points.find((p) => p.customdata);
     if (pt) inspectBifurcation(pt.customdata[0], pt.customdata[1]);
-  });
-  Plotly.newPlot("plot-map", [], {margin: {l: 60, r: 10, t: 10, b: 45}}, {responsive: true});
-  for (const id of ["plot-time", "plot-phase", "plot-poincare", "plot-spectrum"]) {
-    // made once, empty, so that showing a point only updates them
-    Plotly.newPlot(id, [], {margin: {l: 55, r: 10, t: 28, b: 40}}, {responsive: true});
-  }
-  $("plot-map").on("plotly_click", (ev) => {
+  };
+  CLICKS["plot-map"] = (ev) => {
     const p = ev.points[0];
     if (p && mpMeta) inspectMap(mpMeta.x.values.indexOf(p.x), mpMeta.y.values.indexOf(p.y));
-  });
+  };
+  // no plot is drawn before it has data: each shows its hint until then
+  await drawResponse();
+  await drawBifurcation();
   // a shared URL with a selection shows that point again (one quick simulation)
   if (restored.sel) { state.sel = restored.sel; inspect("from the URL"); }
   $("status-line").textContent = "ready";

@@ -109,7 +109,8 @@ def test_captions_lead_every_paper_figure_title():
     t = caption_title("fig30a", "Fig. 30(a)")
     assert t.startswith("Fig. 30(a). Effect of (a) alternating load")
     t = caption_title("fig15-kick", "fig12, $\\Omega_h$ = 0.85\ngeardyn: (iv) quasi-periodic")
-    assert t.splitlines()[0] == "Fig. 15. A chaotic response"
+    # geardyn measured another class than the caption states: the caption is the paper's
+    assert t.splitlines()[0] == "Fig. 15. paper: a chaotic response"
     assert "geardyn: (iv) quasi-periodic" in t  # what was computed stays beside the claim
     assert caption_title("warm-up", "x") is None and caption_title("fig99", "x") is None
     assert set(CAPTIONS) == set(range(3, 34)) - {1, 2}
@@ -151,3 +152,87 @@ def test_basin_figures_keep_their_legends_off_the_basins_and_bars():
             assert not leg.overlaps(t.get_window_extent(r))
         for p in ax.patches:
             assert not leg.overlaps(p.get_window_extent(r))
+
+
+def test_titles_state_the_paper_class_as_the_papers_where_geardyn_measures_another():
+    ok = caption_title("fig12-rest", "$\\Omega_h$ = 0.85\ngeardyn: (iii) subharmonic, period 2")
+    assert ok.splitlines()[0] == f"Fig. 12. {CAPTIONS[12]}"  # the same class: as it is
+    for name, found in (("fig12-rest", "(iii) subharmonic, period 4"),
+                        ("fig13-rest", "(v) chaotic"), ("fig11-rest", "(i) harmonic"),
+                        ("fig14-rest", "(?) undetermined")):  # fmt: skip
+        t = caption_title(name, f"$\\Omega_h$ = 1\ngeardyn: {found}; Poincare points 8/8")
+        head = t.splitlines()[0]
+        number = int(name[3:5])
+        assert head == f"Fig. {number}. paper: {CAPTIONS[number][0].lower()}{CAPTIONS[number][1:]}"
+        assert f"geardyn: {found}" in t
+    # a caption that states no class, or a figure that says nothing measured: as it is
+    assert caption_title("fig17-1.4", "geardyn: (iv) quasi-periodic").startswith(
+        f"Fig. 17. {CAPTIONS[17]}")
+    assert caption_title("fig15-kick", "$\\Omega_h$ = 0.85") == \
+        f"Fig. 15. {CAPTIONS[15]}\n$\\Omega_h$ = 0.85"
+
+
+def _titles(fig):
+    """Every title of a figure as the reproduction saves it: suptitle and axes titles."""
+    sup = [fig._suptitle.get_text()] if fig._suptitle is not None else []
+    return sup + [ax.get_title() for ax in fig.axes if ax.get_title()]
+
+
+def test_fig3_title_is_said_once():
+    from geardyn.paper.pipeline import _finish_figure
+    from geardyn.plot.bearing import plot_bearing_curves
+
+    fig = plot_bearing_curves(n_points=51)
+    _finish_figure(fig, "fig3")
+    text = "\n".join(_titles(fig)).lower()
+    assert text.count("bearing deflection functions") == 1, _titles(fig)
+    assert text.count("fig. 3") == 1
+
+
+def test_fig17_bifurcation_title_once_and_its_dotted_lines_explained(sweep):
+    from geardyn.paper.figures import bifurcation_figure
+    from geardyn.paper.pipeline import _finish_figure
+
+    fig = bifurcation_figure(sweep, "p", "Fig. 17: Poincare samples of p, warm-started down "
+                             "sweep", marks=(1.0, 1.5))  # fmt: skip
+    _finish_figure(fig, "fig17-bifurcation")
+    text = "\n".join(_titles(fig))
+    assert text.count("Fig. 17") == 1 and "Period-doubling route to chaos" in text, text
+    assert "Poincare samples of p" in text
+    ax = fig.axes[0]
+    dotted = [ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 2
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    explained = [t for t in legend if "1, 1.5" in t and "orbits shown" in t]
+    assert len(explained) == 1, legend  # one entry for the dotted lines, saying what they are
+    assert _inside_legend(ax) == 0
+
+
+class _Resp:
+    """Stands in for a reproduction's data: every label is the same sweep."""
+
+    def __init__(self, sw):
+        self.sw = sw
+
+    def resp(self, label):
+        return self.sw
+
+
+def test_multi_panel_figures_have_one_legend(sweep):
+    from geardyn.paper.figures import overlay_figure, response_figure
+
+    fig = response_figure(_Resp(sweep), [("a", "(a)"), ("b", "(b)"), ("c", "(c)")], "y_g1",
+                          "Fig. 19")  # fmt: skip
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert len(legends) == 1 and fig.axes[0].get_legend() is legends[0]
+    labels = [t.get_text() for t in legends[0].get_texts()]
+    assert labels[:3] == ["linear model", "up sweep", "down sweep"] and len(labels) >= 5
+    assert len(labels) == len(set(labels))
+    assert _inside_legend(fig.axes[0]) == 0
+    # the panels without a legend keep their data's own top (the same data here: only the
+    # first made room for a legend)
+    assert fig.axes[1].get_ylim() == fig.axes[2].get_ylim()
+    assert fig.axes[1].get_ylim()[1] < fig.axes[0].get_ylim()[1]
+    fig = overlay_figure(_Resp(sweep), [("a", "one", "k-"), ("b", "two", "r-")], ("p", "y_g1"),
+                         "Fig. 5")  # fmt: skip
+    assert sum(ax.get_legend() is not None for ax in fig.axes) == 1

@@ -78,7 +78,7 @@ def _figures(D):
             D.resp("route-rectangular"), "p",
             f"{BEYOND}: Fig. 17 system, rectangular k(t) (cr 1.6, peak-to-peak 0.2),\n"
             "Poincare samples of p, warm-started down sweep",
-            marks=rec.omegas),
+            marks=rec.omegas, marks_label="the orbits classified in the notes"),
         "mesh-response": overlay_figure(
             D, [("response-constant", "constant k", "k-"),
                 ("response-rectangular", "rectangular k(t)", "r-")], ("p", "y_g1"),

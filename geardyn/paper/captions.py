@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 import textwrap
 
-__all__ = ["CAPTIONS", "caption_title", "wrap"]
+__all__ = ["CAPTIONS", "CAPTION_CLASS", "caption_title", "wrap"]
 
 _VS = r"versus $\Omega_h$"
 CAPTIONS = {
@@ -49,6 +49,11 @@ CAPTIONS = {
     33: "Comparison of theory with Munro's experiment at 1/4 of the design load",
 }  # fmt: skip
 
+#: the class (kind, period) that the caption of each of Figs 11-15 states for its motion
+CAPTION_CLASS = {11: ("period-one-nonharmonic", None), 12: ("subharmonic", 2),
+                 13: ("subharmonic", 6), 14: ("quasi-periodic", None), 15: ("chaotic", None)}
+#: the class geardyn measured, as :attr:`geardyn.SteadyState.label` writes it in a title
+_MEASURED = re.compile(r"geardyn: \((?:[ivx]+|\?)\) ([a-z-]+)(?:, period (\d+))?")
 _NAME = re.compile(r"^fig(\d+)([a-z]?)(?:-(.*))?$")
 _OWN_PREFIX = re.compile(r"^Fig\.\s*\d+[a-z]?(?:\([a-z]\))?\s*[:.]?\s*")
 
@@ -59,16 +64,35 @@ def caption_title(name: str, current: str | None) -> str | None:
     First line: "Fig. N(x). <the paper's caption words>"; then what the figure itself said
     (with its own "Fig. N:" prefix dropped), e.g. geardyn's class of the motion shown. None
     for a figure that is not one of the paper's.
+
+    A caption that states a class (Figs 11-15: "A period-two subharmonic response") is the
+    paper's claim: where the figure says geardyn measured another class ("geardyn: (iv)
+    quasi-periodic"), the first line reads "Fig. N. paper: a period-two subharmonic
+    response", so that the title never states, as what is shown, a class that is not.
     """
     m = _NAME.match(name)
     if m is None or int(m.group(1)) not in CAPTIONS:
         return None
     number, panel = int(m.group(1)), m.group(2)
-    head = f"Fig. {number}{f'({panel})' if panel else ''}. {CAPTIONS[number]}"
+    words = CAPTIONS[number]
+    if _contradicted(number, current or ""):
+        words = f"paper: {words[0].lower()}{words[1:]}"
+    head = f"Fig. {number}{f'({panel})' if panel else ''}. {words}"
     rest = _OWN_PREFIX.sub("", (current or "").strip())
     if rest and rest.lower() in head.lower():
         rest = ""  # the figure's own title only repeated the caption
     return head if not rest else f"{head}\n{rest}"
+
+
+def _contradicted(number: int, current: str) -> bool:
+    """Whether the figure's own title says geardyn measured another class than the one the
+    caption of Fig. ``number`` states."""
+    claim = CAPTION_CLASS.get(number)
+    found = _MEASURED.search(current)
+    if claim is None or found is None:
+        return False
+    period = int(found.group(2)) if found.group(2) else None
+    return (found.group(1), period) != claim
 
 
 def wrap(title: str, width_in: float, fontsize: float) -> str:

@@ -13,7 +13,8 @@ from matplotlib.figure import Figure
 from ..plot._style import legend_clear
 from . import measure as M
 
-__all__ = ["response_figure", "overlay_figure", "bifurcation_figure", "deferred_figure"]
+__all__ = ["response_figure", "overlay_figure", "bifurcation_figure", "deferred_figure",
+           "one_legend"]
 
 _YLABEL = {"p": "$p_a$", "y_g1": "$y_{g1a}$", "y_g2": "$y_{g2a}$", "dte": "DTE$_a$"}
 
@@ -46,15 +47,51 @@ def deferred_figure(figsize) -> Figure:
     return fig
 
 
+def one_legend(axes, order=(), **kw):
+    """One legend for a row of panels that share their styles: every entry of every panel
+    (each label once; those named in ``order`` first, in that order, then the others as
+    met), in the first panel; the other panels' legends removed and the room made for them
+    given back to their data.
+
+    A legend repeated in every panel said the same thing again; entries that only one panel
+    has (a class found there only) stay in the one legend.
+    """
+    handles, seen = [], set()
+    for ax in axes:
+        leg = ax.get_legend()
+        if leg is None:
+            hs = ax.get_legend_handles_labels()[0]
+        elif hasattr(leg, "_geardyn"):  # a legend_clear legend: its handles, the data's top
+            hs, _, _, top = leg._geardyn
+            leg.remove()
+            ax.set_ylim(top=top)
+        else:
+            hs = leg.legend_handles
+            leg.remove()
+        for h in hs:
+            if h.get_label() not in seen:
+                seen.add(h.get_label())
+                handles.append(h)
+    rank = {name: k for k, name in enumerate(order)}
+    handles.sort(key=lambda h: rank.get(h.get_label(), len(rank)))  # (a stable sort)
+    return legend_clear(axes[0], handles, **kw)
+
+
+#: order of the entries of a response legend (the order :func:`plot_response` gives them)
+_ORDER = ("linear model", "up sweep", "down sweep")
+
+
 def response_figure(D, panels, observable, suptitle):
-    """One :func:`geardyn.plot.response.plot_response` panel per label (a), (b), (c)..."""
-    from ..plot.response import plot_response
+    """One :func:`geardyn.plot.response.plot_response` panel per label (a), (b), (c)...,
+    with one legend (in the first panel) of the styles of them all."""
+    from ..plot.response import CLASS_STYLE, plot_response
 
     n = len(panels)
     fig = deferred_figure((4.8 * n, 4.0))
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (label, title) in zip(axes, panels):
         plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
+    one_legend(axes, _ORDER + tuple(s[2] for s in CLASS_STYLE.values()))
     fig.suptitle(suptitle, fontsize=10)
     return fig
 
@@ -75,19 +112,29 @@ def overlay_figure(D, curves, observables, suptitle, *, markers=None):
         ax.set(xlabel=r"$\Omega_h$", ylabel=_YLABEL[obs])
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.25)
-        legend_clear(ax, fontsize=6, ncols=2)
+    legend_clear(axes[0], fontsize=6, ncols=2)  # the same curves in every panel: once
     fig.suptitle(suptitle, fontsize=10)
     return fig
 
 
-def bifurcation_figure(sw, observable, title, marks=()):
-    """Poincare samples of one observable against Omega_h (:func:`plot_bifurcation`)."""
+def bifurcation_figure(sw, observable, title, marks=(), marks_label="the orbits shown"):
+    """Poincare samples of one observable against Omega_h (:func:`plot_bifurcation`).
+
+    ``title`` is the figure's (suptitle): the reproduction leads it with the paper's
+    caption, which an axes title beside it would repeat. ``marks``: the Omega_h of the
+    orbits shown in the entry's other figures, dotted, and said so in the legend
+    (``marks_label``).
+    """
     from ..plot.response import plot_bifurcation
     from ..study import BifurcationDiagram
 
     fig = deferred_figure((7.5, 4.2))
     ax = fig.add_subplot()
-    plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title=title)
-    for om in marks:
-        ax.axvline(om, color="C3", lw=0.6, ls=":")
+    label = None
+    if len(marks):
+        vals = ", ".join(f"{m:g}" for m in marks)
+        label = rf"$\Omega_h$ = {vals}: {marks_label}"
+    plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title="", marks=marks,
+                     marks_label=label)  # fmt: skip
+    fig.suptitle(title, fontsize=10)
     return fig

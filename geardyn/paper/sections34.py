@@ -249,7 +249,7 @@ def _fig4_figures(D):
         ax.set(xlabel=r"$\Omega_h$", ylabel=axis_label({"p": "p_a"}.get(obs, f"{obs}a")))
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.25)
-        legend_clear(ax, fontsize=7)
+    legend_clear(fig.axes[0], fontsize=7)  # the same curves in both panels: one legend
     fig.suptitle("Fig. 4: describing-function HBM (triangles) vs digital simulation (lines)")
     return {"fig4": fig}
 

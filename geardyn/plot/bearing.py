@@ -90,7 +90,9 @@ def plot_bearing_curves(bearing: RollingBearing = ROLLER, *, y_max: float = 5.0,
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("$y_{gi} / b_{bi}$")
     ax.set_ylabel("$f_{bi}(y_{gi})$ (unit slope for $y > 3 b_{bi}$)")
-    ax.set_title("Fig. 3: exact and approximate bearing deflection functions")
+    # the figure's title, not the axes': the paper reproduction puts the caption there, and
+    # a second copy above the axes said the same again
+    fig.suptitle("Fig. 3: exact and approximate bearing deflection functions")
     ax.grid(True, alpha=0.3)
     legend_clear(ax, ncols=1, fontsize=8)
     return fig

@@ -127,24 +127,42 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
     return fig
 
 
-def plot_bifurcation(diagram, *, ax=None, title: str | None = None) -> Figure:
+def plot_bifurcation(diagram, *, ax=None, title: str | None = None, marks=(),
+                     marks_label: str | None = None) -> Figure:  # fmt: skip
     """Bifurcation diagram: Poincare points of the observable against the parameter.
 
     Up sweep blue, down sweep red (smaller, on top). A direction with more than
     :data:`RASTER_POINTS` points is rasterized in vector output (SVG, PDF: one image
     instead of an element per point, a quarter of the SVG time of Fig. 17); raster output
     (PNG) is the same either way.
+
+    Parameters
+    ----------
+    diagram : BifurcationDiagram
+    ax : matplotlib Axes, optional
+    title : str, optional
+        The axes title (default: the system's name); ``""`` for none.
+    marks : sequence of float
+        Parameter values marked by dotted vertical lines (e.g. where orbits are shown),
+        explained in the legend by ``marks_label``.
+    marks_label : str, optional
+        Legend entry of the dotted lines (default: the values).
     """
     fig, ax = _axes(ax)
     for d in diagram.sweep.directions:
         x, y = diagram.points(d)
         ax.plot(x, y, ".", ms=2.5 if d == "up" else 1.2, color=_DIR_COLOR[d],
                 label=f"{d} sweep", rasterized=x.size > RASTER_POINTS)  # fmt: skip
+    for k, v in enumerate(marks):
+        vals = ", ".join(f"{m:g}" for m in marks)
+        label = marks_label or f"{axis_label(diagram.parameter)} = {vals}"
+        ax.axvline(v, color="C3", lw=0.6, ls=":", label=None if k else label)
     ax.set_xlabel(axis_label(diagram.parameter))
     ax.set_ylabel(f"{axis_label(diagram.observable)} (Poincaré section)")
     legend_clear(ax, markerscale=4)
-    ax.set_title(title or f"{diagram.sweep.system.name or 'system'}: bifurcation diagram",
-                 fontsize=9)  # fmt: skip
+    if title is None:
+        title = f"{diagram.sweep.system.name or 'system'}: bifurcation diagram"
+    ax.set_title(title, fontsize=9)
     return fig
 
 

@@ -9,7 +9,7 @@ conversion that needs an unknown field raises :class:`MissingScaleError` naming 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, fields
 
 from .._validate import GeardynError, check_int, check_nonneg, check_positive
 
@@ -50,6 +50,10 @@ class PhysicalScale:
     c_h, c_b1, c_b2 : viscous damping coefficients [N s/m]
     F_mean : mean mesh force F_m bar = 2 T_g1m / d_g1 [N]
     teeth : tooth count z_1 of gear 1 (mesh frequency = z_1 * shaft speed)
+    inputs : the SI arguments of :meth:`GearRotorSystem.from_physical` that built the system,
+        as ``(name, value)`` pairs (empty for a scale given by hand): what a study varying
+        ``T_mean``, ``backlash``, ... rebuilds the system from. Not part of the scale's
+        equality, hash or repr (so neither of the fingerprints of stored results).
     """
 
     b_c: float | None = None
@@ -65,9 +69,10 @@ class PhysicalScale:
     c_b2: float | None = None
     F_mean: float | None = None
     teeth: int | None = None
+    inputs: tuple = field(default=(), compare=False, repr=False)
 
     def __post_init__(self):
-        for name, value in asdict(self).items():
+        for name, value in self.known().items():
             if value is None:
                 continue
             if name == "teeth":
@@ -76,6 +81,44 @@ class PhysicalScale:
                 check_nonneg(name, value)
             else:
                 check_positive(name, value)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The physical quantities (every field but ``inputs``)."""
+        return tuple(f.name for f in fields(cls) if f.name != "inputs")
+
+    def known(self) -> dict:
+        """``{field: value}`` of the physical quantities (``None`` = unknown)."""
+        return {k: getattr(self, k) for k in self.field_names()}
+
+    @property
+    def si_inputs(self) -> dict:
+        """The SI arguments of from_physical behind the system (``{}`` if none)."""
+        return dict(self.inputs)
+
+    def to_attrs(self) -> dict:
+        """``{"scale_<field>": value}`` of the known quantities: what every dataset of
+        geardyn stores, so that :meth:`from_attrs` rebuilds the scale from a file."""
+        return {f"scale_{k}": v for k, v in self.known().items() if v is not None}
+
+    @classmethod
+    def from_attrs(cls, attrs) -> PhysicalScale | None:
+        """The scale stored in a dataset's attributes (``scale_<field>``; others ignored),
+        e.g. ``PhysicalScale.from_attrs(xarray.open_dataset(path).attrs)``; None if the
+        dataset has none.
+
+        Examples
+        --------
+        >>> from geardyn import PhysicalScale
+        >>> sc = PhysicalScale(omega_n=2000.0, teeth=25)
+        >>> PhysicalScale.from_attrs(sc.to_attrs()) == sc
+        True
+        """
+        got = {k: attrs[f"scale_{k}"] for k in cls.field_names() if f"scale_{k}" in attrs}
+        if not got:
+            return None
+        got = {k: (int(v) if k == "teeth" else float(v)) for k, v in got.items()}
+        return cls(**got)
 
     def need(self, *names: str):
         """Return the named fields, raising :class:`MissingScaleError` if one is unknown."""

@@ -36,6 +36,7 @@ import numpy as np
 from .._validate import ParameterError, check_finite, check_nonneg, check_positive
 from .elements import CompiledLaw, RollingBearing, bearing_element, custom_element, mesh_element
 from .scale import MissingScaleError, PhysicalScale
+from .si import check_plausible
 from .stiffness import MeshStiffness
 
 __all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
@@ -313,6 +314,7 @@ class GearRotorSystem:
         e_amp: float = 0.0,
         b_c: float | None = None,
         teeth: int | None = None,
+        strict: bool = True,
         **kwargs,
     ) -> GearRotorSystem:
         """Build from SI quantities, converted by eqs. (1d-g) and (3c-k).
@@ -335,6 +337,10 @@ class GearRotorSystem:
             amplitudes of harmonics 1, 2, ... of the mesh frequency (``Fah`` a sequence)
         b_c : characteristic length [m]; default b_h, else the larger b_bi
         teeth : tooth count of gear 1, for speeds in rpm
+        strict : refuse (default) SI inputs outside the range of real gears (a backlash or a
+            bearing clearance above 10 mm, a transmission error above 1 mm or above 100 x
+            the backlash, a static mesh deflection above 1 mm: :mod:`geardyn.model.si`);
+            False lets them through with an :class:`~geardyn.model.si.ImplausibleInputWarning`
         **kwargs : ``bearing``, ``mesh``, ``mesh_stiffness``, ``clamp``, ``phi_h``, ``phi_T``,
             ``name``, ``description``
 
@@ -346,6 +352,8 @@ class GearRotorSystem:
         Eq. (1g) as printed, F_aT = m_c1 T_g1a / (2 I_g1), is not a force; the torsional
         equation gives F_aT = m_c1 d_g1 T_g1a / (2 I_g1), which is used here.
         """
+        si = {k: v for k, v in locals().items() if k not in ("cls", "kwargs")}
+        si.update(kwargs)  # (every argument: what a study rebuilds the system from)
         extra_ok = ("bearing", "mesh", "mesh_stiffness", "clamp", "phi_h", "phi_T", "name",
                     "description", "statement")  # fmt: skip
         for key in kwargs:  # refuse unknown keywords as a ParameterError, not a TypeError
@@ -396,6 +404,7 @@ class GearRotorSystem:
             scale = PhysicalScale(
                 b_c=b_c, k_h=k_h, omega_n=w_n, m_c1=m_c1, m_g1=m1, m_g2=m2, k_b1=k_b1, k_b2=k_b2,
                 c_h=c_h, c_b1=c_b1, c_b2=c_b2, F_mean=abs(F_mean), teeth=teeth,
+                inputs=tuple(si.items()),
             )  # fmt: skip
             derived = dict(
                 kappa11=k_b1 / (m1 * w_n**2),
@@ -429,6 +438,9 @@ class GearRotorSystem:
                     f"the SI quantities give the dimensionless `{key}` = {value:g}, outside "
                     f"[-{PARAMETER_MAX:g}, {PARAMETER_MAX:g}]; check their units and magnitudes."
                 )
+        if not isinstance(strict, bool):
+            raise ParameterError(f"`strict` must be True or False (got {strict!r}).")
+        check_plausible(si, F_mean, strict)
         return cls(**derived, scale=scale, **kwargs)
 
     def replace(self, **changes) -> GearRotorSystem:

@@ -315,7 +315,7 @@ def system_from(body: dict) -> GearRotorSystem:
     import inspect
 
     sig = inspect.signature(GearRotorSystem.from_physical).parameters
-    known = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY]
+    known = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY and k != "strict"]
     known += ["bearing", "clamp", "phi_h", "phi_T", "mesh_stiffness"]  # (to the constructor)
     if "clamp" in phys:
         phys["clamp"] = _clamp(phys["clamp"])
@@ -371,8 +371,7 @@ def preset_info(name: str) -> dict:
         "observables": list(r.observables or ()), "extra": extra,
         "parameters": s.parameters(), "frequencies": _frequencies(s), "n_dof": s.n_dof,
         "state_names": list(s.state_names), "has_scale": s.scale is not None,
-        "scale": None if s.scale is None else {f.name: getattr(s.scale, f.name)
-                                               for f in fields(s.scale)},
+        "scale": None if s.scale is None else s.scale.known(),
     })  # fmt: skip
 
 

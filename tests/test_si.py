@@ -3,6 +3,7 @@ scale in every dataset, implausible SI inputs refused, the explorer's SI fields.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import geardyn as gd
@@ -64,3 +65,80 @@ def test_scale_rebuilt_from_attrs(si_system):
     back = PhysicalScale.from_attrs(attrs)
     assert back == sc and isinstance(back.teeth, int)
     assert PhysicalScale.from_attrs({"param_Fm": 1.0}) is None
+
+
+# -- SI inputs swept and mapped --------------------------------------------------------------
+def test_sweep_over_T_mean_rebuilds_with_from_physical(si_system):
+    sw = gd.sweep(si_system, omega=1.2, T_mean=[40.0, 80.0, 160.0], direction="up", **FAST)
+    want = [GearRotorSystem.from_physical(**{**PHYS, "T_mean": t}) for t in (40.0, 80.0, 160.0)]
+    assert sw.systems == want  # the same dimensionless systems, bit for bit
+    assert [s.Fm for s in sw.systems] == pytest.approx([0.05, 0.1, 0.2])
+    assert [s.scale.F_mean for s in sw.systems] == pytest.approx([1000.0, 2000.0, 4000.0])
+    ds = sw.to_xarray()
+    np.testing.assert_array_equal(ds["T_mean"].values, [40.0, 80.0, 160.0])
+    assert ds["T_mean"].attrs["units"] == "N m"
+
+
+def test_backlash_sweep_keeps_one_characteristic_length(si_system):
+    sw = gd.sweep(si_system, omega=1.2, backlash=[0.0, 2e-4, 4e-4], direction="up", **FAST)
+    assert {s.scale.b_c for s in sw.systems} == {1e-4}  # b_c of the base system
+    assert [s.bh for s in sw.systems] == pytest.approx([0.0, 1.0, 2.0])
+    assert sw.to_xarray()["backlash"].attrs["units"] == "m"
+
+
+def test_rpm_and_hz_set_omega_with_the_scale(si_system):
+    sw = gd.sweep(si_system, rpm=[3000.0, 4000.0], direction="up", **FAST)
+    ds = sw.to_xarray()
+    assert ds["rpm"].attrs["units"] == "rpm"
+    np.testing.assert_allclose(ds["omega"].values, si_system.omega_from_rpm(np.array(
+        [3000.0, 4000.0])), rtol=1e-15)  # fmt: skip
+    ref = gd.sweep(si_system, omega=ds["omega"].values, direction="up", **FAST)
+    np.testing.assert_array_equal(sw.data["poincare"], ref.data["poincare"])
+    sh = gd.sweep(si_system, hz=[1250.0, 1250.0 * 4 / 3], direction="up", **FAST)
+    np.testing.assert_allclose(sh.to_xarray()["omega"].values, ds["omega"].values, rtol=1e-14)
+
+
+def test_a_fixed_rpm_stays_a_speed_when_k_h_moves_omega_n(si_system):
+    m = gd.regime_map(si_system, ("k_h", [1e8, 2e8]), ("T_mean", [40.0, 80.0]), rpm=3000.0,
+                      **FAST)  # fmt: skip
+    sw = gd.sweep(si_system, k_h=[1e8, 2e8], rpm=3000.0, direction="up", **FAST)
+    w = sw.to_xarray()["omega"].values
+    assert w[0] == pytest.approx(w[1] * np.sqrt(2.0))  # omega_n ~ sqrt(k_h)
+    assert [s.scale.rpm(x) for s, x in zip(sw.systems, w)] == pytest.approx([3000.0] * 2)
+    assert m.to_xarray()["k_h"].attrs["units"] == "N/m"
+
+
+@pytest.mark.parametrize(
+    ("system", "kw", "match"),
+    [
+        ("fig17", dict(omega=1.2, T_mean=[1.0, 2.0]), r"^`T_mean` needs a system built with "
+         r"GearRotorSystem.from_physical\(...\)"),
+        ("fig17-fm", dict(rpm=[1000.0, 2000.0]), r"`rpm` needs the tooth count of gear 1 "
+         r".* or give the mesh frequency as `hz`"),
+        ("bare", dict(hz=[1000.0, 2000.0]), r"`hz` needs a system with a physical scale"),
+        ("changed", dict(omega=1.2, backlash=[1e-4, 2e-4]), r"`backlash` needs the SI inputs "
+         r"of the system, but it was changed after"),
+        ("si", dict(omega=1.2, rpm=3000.0, T_mean=[1.0, 2.0]), r"`rpm` and `omega` both set "
+         r"the excitation frequency"),
+        ("si", dict(T_mean=[1.0, 2.0]), r"sweeping `T_mean` needs a fixed `omega` \(or `rpm`"),
+        ("si", dict(omega=1.2, backlash=[1e-4, 0.02]), r"`backlash` = 0.02 m: `backlash` = "
+         r"0.02 m is not a backlash"),
+        ("si", dict(rpm=[1e-3, 1.0]), r"`rpm` = 0.001 rpm is omega = .*, outside \[0.0001"),
+    ],
+)
+def test_si_study_refusals(si_system, system, kw, match):
+    s = {"si": si_system, "changed": si_system.replace(Fm=0.3),
+         "bare": GearRotorSystem(Fm=0.1, bh=1.0)}.get(system)  # fmt: skip
+    if s is None:
+        s = gd.preset("fig17") if system == "fig17" else gd.preset("fig17").replace(
+            scale=PhysicalScale(omega_n=2000.0))  # fmt: skip
+    with pytest.raises(ParameterError, match=match):
+        gd.sweep(s, direction="up", **FAST, **kw)
+
+
+def test_unknown_parameter_message_is_short_with_a_did_you_mean(si_system):
+    with pytest.raises(ParameterError) as e:
+        gd.sweep(si_system, omega=1.2, T_men=[1.0, 2.0], **FAST)
+    msg = str(e.value)
+    assert msg.startswith("cannot vary parameter 'T_men'; did you mean the parameter `T_mean`?")
+    assert len(msg) < 450 and "T_mean, backlash, clearance1, clearance2, e_amp" in msg

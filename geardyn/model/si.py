@@ -42,7 +42,9 @@ SI_UNITS = {
 }  # fmt: skip
 
 #: SI inputs a study may vary (a system built with from_physical is rebuilt with one changed)
-SI_PARAMETERS = tuple(k for k in SI_UNITS if k not in ("b_c", "rpm", "hz"))
+SI_PARAMETERS = ("T_mean", "backlash", "clearance1", "clearance2", "e_amp", "T_alt", "F_b1",
+                 "F_b2", "k_h", "k_b1", "k_b2", "c_h", "c_b1", "c_b2", "m_g1", "m_g2", "I_g1",
+                 "I_g2", "d_g1", "d_g2")  # fmt: skip
 
 # Plausible ranges, from real gear data (the limits are generous: a factor 5 to 20 beyond
 # the largest real values, so that only unit slips are caught, not unusual gears):

@@ -121,17 +121,22 @@ def map_tasks(system, x, y, fixed, settings, warm_start, y0=None):
         if k in (xn, yn):
             raise ParameterError(f"`{k}` is a map axis; do not also fix it.")
     fixed = {k: P.finite_scalar(k, v) for k, v in fixed.items()}
-    if "omega" not in (xn, yn) and "omega" not in fixed:
-        raise ParameterError("a map over two other parameters needs a fixed `omega`.")
+    if not any(f in (xn, yn, *fixed) for f in P.FREQUENCY_NAMES):
+        raise ParameterError("a map over two other parameters needs a fixed `omega` (or "
+                             "`rpm`, `hz`).")  # fmt: skip
+    P.check_one_frequency((xn, yn, *fixed), "a map")
     base, w, wT = system, fixed.get("omega"), fixed.get("omega_T")
+    late = [(k, v) for k, v in fixed.items() if k in P.SI_FREQUENCIES]
     for k, v in fixed.items():
-        if k not in P.SOLVER_PARAMETERS:
+        if k not in P.SOLVER_PARAMETERS + P.SI_FREQUENCIES:
             base, w, wT = P.apply(base, w, wT, k, v)
     y0 = _check_y0(base, y0)
     tasks = []
+    y_late = yn in P.SI_FREQUENCIES  # (rpm / Hz converted last, with each cell's system)
     for iy, vy in enumerate(yv):
-        row_sys, row_w, row_wT = P.apply(base, w, wT, yn, vy)
-        pts = [P.apply(row_sys, row_w, row_wT, xn, vx) for vx in xv]
+        row_sys, row_w, row_wT = (base, w, wT) if y_late else P.apply(base, w, wT, yn, vy)
+        cell = [(yn, vy)] if y_late else []
+        pts = [P.apply_changes(row_sys, row_w, row_wT, [(xn, vx), *cell, *late]) for vx in xv]
         if warm_start == "rows":
             tasks.append(Task(f"row-{iy:05d}", tuple(pts), settings, True, y0))
         else:

@@ -32,6 +32,25 @@ transmission error:
     The amplitude of harmonic 2 (3) of the static transmission error (``Fah`` becomes a
     sequence; missing harmonics are 0).
 
+SI names (issue 21)
+------------------
+``rpm``, ``hz``
+    The excitation frequency as the speed of gear 1 [rpm] (needs the scale's ``teeth``) or
+    the mesh frequency [Hz], converted to ``omega`` with the system's
+    :class:`~geardyn.PhysicalScale` (``omega_from_rpm``, ``omega_from_hz``). A fixed
+    ``rpm`` / ``hz`` is converted after the other changes of a point, so it stays a speed
+    when a swept ``k_h`` or mass moves omega_n.
+:data:`~geardyn.model.si.SI_PARAMETERS` (``T_mean``, ``backlash``, ``clearance1``, ``e_amp``,
+``k_h``, ...)
+    An SI argument of :meth:`~geardyn.GearRotorSystem.from_physical`, for a system built
+    with it: the system is rebuilt from its SI inputs (kept in its scale) with that one
+    changed, at the same characteristic length b_c (so that the dimensionless results of
+    every point are in the same unit, and a backlash of 0 is a point like any other).
+    ``e_amp`` is the amplitude of harmonic 1; setting ``k_b1`` / ``k_b2`` of a system given
+    ``k_hat`` sets both from it first, ``c_h`` replaces ``zeta_h`` (and so on). A system
+    changed after from_physical (its dimensionless parameters no longer those of its SI
+    inputs) is refused, as is one without SI inputs.
+
 Caps (:data:`CAPS`)
 -------------------
 So that no study can exhaust memory or run without bound by mistake, the sizes that set the
@@ -51,13 +70,15 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import LIMITS, OMEGA_RANGE, ParameterError, _brief, check_finite, check_omega
+from ..model.si import SI_PARAMETERS, SI_UNITS
 from ..model.system import (
     DIMENSIONLESS_PARAMETERS,
     GearRotorSystem,
     field_change,
 )
 
-__all__ = ["CAPS", "DERIVED", "MAX_CELLS", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
+__all__ = ["CAPS", "DERIVED", "FREQUENCY_NAMES", "MAX_CELLS", "SI_FREQUENCIES", "SI_PARAMETERS",
+           "SI_UNITS", "apply_changes", "MAX_VALUES", "OMEGA_MAX", "OMEGA_MIN",
            "SOLVER_PARAMETERS", "allowed_parameters", "apply", "check_cells", "check_frequency",
            "check_settings_caps", "check_parameter", "parse_values"]  # fmt: skip
 
@@ -76,6 +97,10 @@ _SPLIT = "split the study into several (e.g. one per range of values)"
 
 #: frequencies passed to simulate, not system fields
 SOLVER_PARAMETERS = ("omega", "omega_T")
+#: the excitation frequency in SI units, converted to omega with the system's scale
+SI_FREQUENCIES = ("rpm", "hz")
+#: the names that set the excitation frequency (one of them is needed by every point)
+FREQUENCY_NAMES = ("omega", *SI_FREQUENCIES)
 
 
 def _k_hat(system: GearRotorSystem, value: float) -> dict:
@@ -139,13 +164,30 @@ DERIVED = {
 
 def allowed_parameters() -> tuple[str, ...]:
     """Every name a study may vary."""
-    return SOLVER_PARAMETERS + DIMENSIONLESS_PARAMETERS + tuple(DERIVED)
+    return (SOLVER_PARAMETERS + SI_FREQUENCIES + DIMENSIONLESS_PARAMETERS + tuple(DERIVED)
+            + SI_PARAMETERS)  # fmt: skip
+
+
+def _group(label: str, names, shown: int) -> str:
+    if len(names) <= shown:
+        return f"{', '.join(names)} ({label})"
+    return f"{', '.join(names[:shown])}, ... ({label}, {len(names)} in all)"
+
+
+def allowed_summary() -> str:
+    """The allowed names grouped, each group cut after a few (a one-line message)."""
+    return "; ".join([
+        _group("frequencies", SOLVER_PARAMETERS + SI_FREQUENCIES, 4),
+        _group("fields of eq. 3a", DIMENSIONLESS_PARAMETERS, 6),
+        _group("derived", tuple(DERIVED), 4),
+        _group("SI inputs of from_physical", SI_PARAMETERS, 6),
+    ]) + "; all of them: geardyn.study.allowed_parameters()"  # fmt: skip
 
 
 def check_parameter(name, settings=()) -> str:
-    """Return ``name`` if a study can vary it, else raise with the list of allowed names
-    and, for a near miss of a parameter or of one of the caller's ``settings`` keywords
-    (``transiet`` for ``transient``), a "did you mean"."""
+    """Return ``name`` if a study can vary it, else raise with the allowed names (grouped
+    and cut short: :func:`allowed_summary`) and, for a near miss of a parameter or of one of
+    the caller's ``settings`` keywords (``transiet`` for ``transient``), a "did you mean"."""
     if not isinstance(name, str) or name not in allowed_parameters():
         import difflib
 
@@ -156,11 +198,98 @@ def check_parameter(name, settings=()) -> str:
             if close:
                 what = "the setting" if close[0] in settings else "the parameter"
                 hint = f"did you mean {what} `{close[0]}`? "
-        raise ParameterError(
-            f"cannot vary parameter {name!r}; {hint}allowed: {', '.join(allowed_parameters())} "
-            f"(derived: {'; '.join(f'{k} = {d}' for k, (_, d) in DERIVED.items())})."
-        )
+        shown = repr(name) if len(repr(name)) <= 40 else repr(name)[:37] + "..."
+        raise ParameterError(f"cannot vary parameter {shown}; {hint}allowed: "
+                             f"{allowed_summary()}.")  # fmt: skip
     return name
+
+
+# -- SI names ------------------------------------------------------------------------------------
+#: from_physical arguments that exclude one another: setting the key drops the value's
+_EXCLUSIVE = {"c_h": "zeta_h", "c_b1": "zeta_b1", "c_b2": "zeta_b2"}
+
+
+def _si_inputs(system: GearRotorSystem, name: str) -> dict:
+    """The SI inputs of a system built with from_physical (still the system's own)."""
+    scale = system.scale
+    inputs = scale.si_inputs if scale is not None else {}
+    if not inputs:
+        raise ParameterError(f"`{name}` needs a system built with "
+                             "GearRotorSystem.from_physical(...) (this one has no SI inputs).")
+    same = system.__dict__.get("_si_current")  # (systems are immutable: checked once each)
+    if same is None:
+        same = GearRotorSystem.from_physical(**inputs).parameters() == system.parameters()
+        system.__dict__["_si_current"] = same
+    if not same:
+        raise ParameterError(
+            f"`{name}` needs the SI inputs of the system, but it was changed after "
+            "GearRotorSystem.from_physical(...) (its dimensionless parameters are no longer "
+            "those of its SI inputs); build it again with from_physical(...) instead."
+        )
+    return inputs
+
+
+def _apply_si(system: GearRotorSystem, name: str, value: float) -> GearRotorSystem:
+    """The system rebuilt by from_physical with the SI input ``name`` set to ``value``."""
+    new = dict(_si_inputs(system, name))
+    if name in ("k_b1", "k_b2") and new.get("k_hat") is not None:
+        new["k_b1"] = new["k_b2"] = new.pop("k_hat") * new["k_h"]
+    if name in _EXCLUSIVE:
+        new[_EXCLUSIVE[name]] = None
+    old = new.get(name)
+    if name == "e_amp" and old is not None and np.ndim(old) > 0 and np.size(old) > 1:
+        value = (value, *tuple(np.ravel(old))[1:])  # harmonic 1; the others kept
+    new[name] = value
+    new["b_c"] = system.scale.b_c  # one unit of length for every point
+    new.update(name=system.name, description=system.description, statement=system.statement)
+    try:
+        return GearRotorSystem.from_physical(**new)
+    except ParameterError as exc:
+        raise ParameterError(f"`{name}` = {np.ravel(value)[0]:g} {SI_UNITS[name][0]}: {exc}") \
+            from None  # fmt: skip
+
+
+def _omega_of(system: GearRotorSystem, name: str, value: float) -> float:
+    """The dimensionless omega of a speed in rpm or a mesh frequency in Hz."""
+    if system.scale is None:
+        raise ParameterError(f"`{name}` needs a system with a physical scale: build it with "
+                             "GearRotorSystem.from_physical(...) (with `teeth` for rpm) or "
+                             "pass scale=PhysicalScale(omega_n=..., teeth=...).")  # fmt: skip
+    if not value > 0:
+        raise ParameterError(f"`{name}` must be > 0 (got {value:g}).")
+    if name == "rpm" and system.scale.teeth is None:
+        raise ParameterError("`rpm` needs the tooth count of gear 1 (the mesh frequency is "
+                             "teeth x rpm / 60): build the system with from_physical(..., "
+                             "teeth=...), or give the mesh frequency as `hz`.")  # fmt: skip
+    if system.scale.omega_n is None:
+        raise ParameterError(f"`{name}` needs the scale's `omega_n` (the mesh natural "
+                             "frequency), which the system's physical scale does not have.")
+    w = system.omega_from_rpm(value) if name == "rpm" else system.omega_from_hz(value)
+    if not OMEGA_MIN <= w <= OMEGA_MAX:
+        raise ParameterError(f"`{name}` = {value:g} {SI_UNITS[name][0]} is omega = {w:g}, "
+                             f"outside [{OMEGA_MIN:g}, {OMEGA_MAX:g}].")  # fmt: skip
+    return float(w)
+
+
+def check_one_frequency(names, where: str = "a study") -> None:
+    """Refuse a study given no excitation frequency (``omega``, ``rpm`` or ``hz``: as an
+    axis or fixed) or more than one."""
+    got = [n for n in FREQUENCY_NAMES if n in names]
+    if len(got) > 1:
+        raise ParameterError(f"`{got[1]}` and `{got[0]}` both set the excitation frequency "
+                             f"({where}); give one of omega, rpm, hz.")  # fmt: skip
+    if not got:
+        raise ParameterError(f"{where} needs an excitation frequency: a fixed `omega` (or "
+                             "`rpm`, `hz`) (got none).")  # fmt: skip
+
+
+def apply_changes(system: GearRotorSystem, omega, omega_T, changes):
+    """``(system, omega, omega_T)`` after each ``(name, value)`` of ``changes`` in turn,
+    ``rpm`` / ``hz`` last (converted with the scale of the system they end up with)."""
+    changes = list(changes)
+    for name, value in sorted(changes, key=lambda c: c[0] in SI_FREQUENCIES):
+        system, omega, omega_T = apply(system, omega, omega_T, name, value)
+    return system, omega, omega_T
 
 
 def apply(system: GearRotorSystem, omega, omega_T, name: str, value: float):
@@ -174,6 +303,10 @@ def apply(system: GearRotorSystem, omega, omega_T, name: str, value: float):
         return system, value, omega_T
     if name == "omega_T":
         return system, omega, value
+    if name in SI_FREQUENCIES:
+        return system, _omega_of(system, name, value), omega_T
+    if name in SI_PARAMETERS:
+        return _apply_si(system, name, value), omega, omega_T
     if name in DERIVED:
         return system.replace(**DERIVED[name][0](system, value)), omega, omega_T
     return system.replace(**field_change(system, name, value)), omega, omega_T
@@ -215,7 +348,7 @@ def parse_values(name: str, values) -> np.ndarray:
     arr = np.sort(arr)
     if arr.size > 1 and np.min(np.diff(arr)) <= 0:
         raise ParameterError(f"`{name}` values must be distinct (got {arr}).")
-    if name in SOLVER_PARAMETERS and arr[0] <= 0:
+    if name in SOLVER_PARAMETERS + SI_FREQUENCIES and arr[0] <= 0:
         raise ParameterError(f"`{name}` values must be > 0 (got {arr[0]:g}).")
     if name in SOLVER_PARAMETERS:
         check_frequency(name, arr[0])

@@ -32,6 +32,7 @@ __all__ = ["Sweep", "Jump", "sweep", "BifurcationDiagram", "bifurcation_diagram"
 DIRECTIONS = ("up", "down", "both")
 #: Poincare observables of a bifurcation diagram: state components, and dte = p + e
 OBSERVABLES = STATE_NAMES + ("dte",)
+_OMEGA_LONG = "dimensionless excitation frequency Omega_h (units of omega_n)"
 _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
                  "classify", "rtol", "atol", "max_events", "chatter", "settle")  # fmt: skip
 
@@ -97,6 +98,8 @@ class Sweep:
     fixed: dict
     systems: list = field(repr=False, default_factory=list)
     stats: dict = field(default_factory=dict)
+    #: omega of each value when the frequency was given in rpm or Hz (else None)
+    omegas: np.ndarray | None = field(repr=False, default=None)
 
     # -- access ------------------------------------------------------------------------------
     def _d(self, direction: str) -> int:
@@ -219,6 +222,9 @@ class Sweep:
             ("direction", self.parameter),
             {"direction": list(self.directions), self.parameter: self.values},
         )
+        if self.omegas is not None:  # (the frequency given in rpm or Hz)
+            ds = ds.assign_coords(omega=(self.parameter, np.asarray(self.omegas, dtype=float)))
+            ds["omega"].attrs.update(units="1", long_name=_OMEGA_LONG)
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "sweep", "swept": self.parameter, "warm_start": self.warm_start,
             **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
@@ -254,18 +260,22 @@ def _split_parameters(omega, params: dict):
         )
     name = arrays[0]
     fixed = {k: P.finite_scalar(k, v) for k, v in given.items() if k != name}
-    if name != "omega" and "omega" not in fixed:
-        raise ParameterError(f"sweeping `{name}` needs a fixed `omega` (got none).")
+    if name not in P.FREQUENCY_NAMES and not any(f in fixed for f in P.FREQUENCY_NAMES):
+        raise ParameterError(f"sweeping `{name}` needs a fixed `omega` (or `rpm`, `hz`) "
+                             "(got none).")  # fmt: skip
+    P.check_one_frequency(given, f"sweeping `{name}`")
     return name, P.parse_values(name, given[name]), fixed
 
 
 def _points(system, name, values, fixed):
-    """One (system, omega, omega_T) per value, validated here (before any task runs)."""
+    """One (system, omega, omega_T) per value, validated here (before any task runs); a
+    fixed ``rpm`` / ``hz`` is converted last at each point (:func:`params.apply_changes`)."""
     base_sys, omega, omega_T = system, fixed.get("omega"), fixed.get("omega_T")
+    late = [(k, v) for k, v in fixed.items() if k in P.SI_FREQUENCIES]
     for k, v in fixed.items():
-        if k not in P.SOLVER_PARAMETERS:
+        if k not in P.SOLVER_PARAMETERS + P.SI_FREQUENCIES:
             base_sys, omega, omega_T = P.apply(base_sys, omega, omega_T, k, v)
-    pts = [P.apply(base_sys, omega, omega_T, name, v) for v in values]
+    pts = [P.apply_changes(base_sys, omega, omega_T, [(name, v), *late]) for v in values]
     for _, w, wT in pts:
         if not w > 0 or (wT is not None and not wT > 0):
             raise ParameterError(f"`omega` and `omega_T` must be > 0 (got {w}, {wT}).")
@@ -418,8 +428,10 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
                              executor=executor, progress=progress, manifest=manifest,
                              label=f"sweep {name}", on_point=hook)  # fmt: skip
     data, reason = assemble(results, values.size, dirs, warm_start)
+    si_freq = name in P.SI_FREQUENCIES or any(k in P.SI_FREQUENCIES for k in fixed)
     return Sweep(base, name, values, dirs, data, reason, s, warm_start, fixed,
-                 [p[0] for p in pts], stats)  # fmt: skip
+                 [p[0] for p in pts], stats,
+                 np.array([p[1] for p in pts], dtype=float) if si_freq else None)  # fmt: skip
 
 
 # -- bifurcation diagrams --------------------------------------------------------------------

@@ -142,3 +142,37 @@ def test_unknown_parameter_message_is_short_with_a_did_you_mean(si_system):
     msg = str(e.value)
     assert msg.startswith("cannot vary parameter 'T_men'; did you mean the parameter `T_mean`?")
     assert len(msg) < 450 and "T_mean, backlash, clearance1, clearance2, e_amp" in msg
+
+
+# -- the physical scale in every dataset --------------------------------------------------------
+def test_a_saved_sweep_converts_back_to_rpm(si_system, tmp_path):
+    import xarray as xr
+
+    sw = gd.sweep(si_system, omega=[0.3, 0.4], direction="up", **FAST)
+    path = tmp_path / "sweep.nc"
+    sw.to_xarray().to_netcdf(path, engine="h5netcdf")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        scale = PhysicalScale.from_attrs(ds.attrs)
+        rpm = scale.rpm(ds["omega"].values)
+    assert scale == si_system.scale and scale.teeth == 25
+    np.testing.assert_allclose(rpm, si_system.rpm(np.array([0.3, 0.4])), rtol=1e-15)
+    assert rpm[0] == pytest.approx(0.3 * si_system.scale.omega_n / (2 * np.pi) * 60 / 25)
+
+
+def test_every_dataset_stores_the_scale(si_system):
+    known = si_system.scale.to_attrs()
+    dsets = {
+        "map": gd.regime_map(si_system, ("omega", [0.3, 0.4]), ("T_mean", [40.0, 80.0]),
+                             **FAST).to_xarray(),  # fmt: skip
+        "bifurcation": gd.bifurcation_diagram(si_system, "rpm", [3000.0, 3500.0],
+                                              direction="up", **FAST).to_xarray(),
+        "trajectory": gd.simulate(si_system, 0.4, periods=4, transient=4).to_xarray(),
+        "basins": gd.basins(si_system, 0.4, x=("p", -1.0, 1.0, 2), y=("p_dot", -1.0, 1.0, 2),
+                            transient=10, max_periods=40, workers=1,
+                            progress=False).to_xarray(),  # fmt: skip
+    }
+    for kind, ds in dsets.items():
+        assert PhysicalScale.from_attrs(ds.attrs) == si_system.scale, kind
+        assert {k: ds.attrs[k] for k in known} == known, kind
+    assert "scale_b_c" not in gd.sweep(GearRotorSystem(bh=1.0), omega=[0.3, 0.4],
+                                       direction="up", **FAST).to_xarray().attrs  # fmt: skip

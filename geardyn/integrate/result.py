@@ -178,8 +178,9 @@ class Trajectory:
         event log ``event_time``, ``event_element``, ``event_from_zone``, ``event_to_zone``.
         Every variable and coordinate has CF ``units`` and ``long_name`` (dimensionless
         quantities: units "1", lengths in units of b_c, time in units of 1 / omega_n).
-        Attributes: every system parameter (``param_*``), the solver settings
-        (``setting_*``), frequencies, status, method, the geardyn version, and ``attrs``.
+        Attributes: every system parameter (``param_*``), its physical scale (``scale_*``),
+        the solver settings (``setting_*``), frequencies, status, method, the geardyn
+        version, and ``attrs``.
         """
         import xarray as xr
 
@@ -215,6 +216,8 @@ class Trajectory:
         ds["event_element"].attrs["flag_values"] = np.arange(len(self.system.dofs))
         ds["event_element"].attrs["flag_meanings"] = " ".join(self.system.dofs)
         out = {f"param_{k}": clean_attr(v) for k, v in self.system.parameters().items()}
+        if self.system.scale is not None:  # (PhysicalScale.from_attrs rebuilds it)
+            out.update({k: clean_attr(v) for k, v in self.system.scale.to_attrs().items()})
         out.update({f"setting_{k}": clean_attr(v) for k, v in self.settings.items()})
         out.update(
             system=self.system.name, omega=self.omega, omega_T=self.omega_T,

@@ -14,6 +14,7 @@ import numpy as np
 
 from .._io import clean_attr
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
+from ..model.si import SI_UNITS
 from ..model.system import COORDINATES
 from ._task import STATE_NAMES, STATUS_NAMES
 
@@ -111,6 +112,8 @@ def _cf(name: str, kind: str) -> tuple[str | None, str]:
                            "period of")):  # fmt: skip
         if name.startswith(prefix):
             return "1", f"{words} {name[len(prefix):]}"
+    if name in SI_UNITS:  # an SI axis of a study (T_mean, backlash, rpm, ...)
+        return SI_UNITS[name]
     if name == "class":
         return "1", "steady-state class (section 5.1)"
     if name == "status":
@@ -118,11 +121,20 @@ def _cf(name: str, kind: str) -> tuple[str | None, str]:
     return (None if text else "1"), _LONG.get(name, name.replace("_", " "))
 
 
+def scale_attrs(system) -> dict:
+    """``scale_<field>`` of the known quantities of the system's physical scale ({} if it
+    has none): :meth:`geardyn.PhysicalScale.from_attrs` rebuilds the scale from them."""
+    scale = getattr(system, "scale", None)
+    return {} if scale is None else {k: clean_attr(v) for k, v in scale.to_attrs().items()}
+
+
 def attrs_for(system, settings, extra: dict) -> dict:
-    """Every system parameter, the solver settings, the package version, and ``extra``."""
+    """Every system parameter, its physical scale (``scale_*``), the solver settings, the
+    package version, and ``extra``."""
     from .. import __version__
 
     a = {f"param_{k}": clean_attr(v) for k, v in system.parameters().items()}
+    a.update(scale_attrs(system))
     a.update({f"setting_{k}": clean_attr(v) for k, v in settings.to_dict().items()})
     a.update({k: clean_attr(v) for k, v in extra.items()})
     a["system"] = system.name or str(system)

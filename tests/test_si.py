@@ -176,3 +176,44 @@ def test_every_dataset_stores_the_scale(si_system):
         assert {k: ds.attrs[k] for k in known} == known, kind
     assert "scale_b_c" not in gd.sweep(GearRotorSystem(bh=1.0), omega=[0.3, 0.4],
                                        direction="up", **FAST).to_xarray().attrs  # fmt: skip
+
+
+# -- rpm / Hz axes on the plots -----------------------------------------------------------------
+def _secondary(fig):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()  # (laid out and drawn: no warning, no error)
+    return fig.axes[0].child_axes
+
+
+def test_frequency_plots_get_an_rpm_axis(si_system):
+    from geardyn.plot import plot_bifurcation, plot_response
+
+    sw = gd.sweep(si_system, omega=[0.3, 0.4], direction="up", **FAST)
+    (sec,) = _secondary(plot_response(sw))
+    assert "rpm" in sec.get_xlabel()
+    lo, hi = sw.values[0], sw.values[-1]
+    fig = plot_response(sw)
+    (sec,) = _secondary(fig)
+    np.testing.assert_allclose(sec.get_xlim(), si_system.rpm(np.array(fig.axes[0].get_xlim())),
+                               rtol=1e-12)  # fmt: skip
+    assert fig.axes[0].get_xlim()[0] < lo < hi < fig.axes[0].get_xlim()[1]
+    bd = gd.bifurcation_diagram(si_system, "omega", [0.3, 0.4], direction="up", **FAST)
+    (sec,) = _secondary(plot_bifurcation(bd))
+    assert "rpm" in sec.get_xlabel()
+
+
+def test_plot_axis_hz_without_teeth_omega_over_rpm_and_none_without_scale(si_system):
+    from geardyn.plot import plot_response
+
+    no_teeth = GearRotorSystem.from_physical(**{**PHYS, "teeth": None})
+    sw = gd.sweep(no_teeth, omega=[0.3, 0.4], direction="up", **FAST)
+    (sec,) = _secondary(plot_response(sw))
+    assert "Hz" in sec.get_xlabel()
+    sw = gd.sweep(si_system, rpm=[3000.0, 3500.0], direction="up", **FAST)
+    (sec,) = _secondary(plot_response(sw))
+    assert "Omega" in sec.get_xlabel()
+    bare = gd.sweep(GearRotorSystem(bh=1.0), omega=[0.3, 0.4], direction="up", **FAST)
+    assert _secondary(plot_response(bare)) == []
+    assert _secondary(plot_response(gd.sweep(si_system, omega=[0.3, 0.4], direction="up",
+                                             **FAST), si_axis=False)) == []  # fmt: skip

@@ -54,7 +54,8 @@ def response_figure(D, panels, observable, suptitle):
     fig = deferred_figure((4.8 * n, 4.0))
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (label, title) in zip(axes, panels):
-        plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
+        plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title,
+                      si_axis=False)  # (the paper's figures, as printed)
     fig.suptitle(suptitle, fontsize=10)
     return fig
 
@@ -87,7 +88,7 @@ def bifurcation_figure(sw, observable, title, marks=()):
 
     fig = deferred_figure((7.5, 4.2))
     ax = fig.add_subplot()
-    plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title=title)
+    plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title=title, si_axis=False)
     for om in marks:
         ax.axvline(om, color="C3", lw=0.6, ls=":")
     return fig

@@ -13,10 +13,11 @@ import math
 
 import numpy as np
 
-__all__ = ["axis_label", "legend_clear", "clear_legends"]
+__all__ = ["axis_label", "legend_clear", "clear_legends", "si_frequency_axis"]
 
 _BASE = {
-    "omega": r"$\Omega_h$", "omega_T": r"$\Omega_T$", "Fm": r"$F_m$", "Fah": r"$F_{ah}$",
+    "omega": r"$\Omega_h$", "rpm": "speed of gear 1 (rpm)", "hz": "mesh frequency (Hz)",
+    "omega_T": r"$\Omega_T$", "Fm": r"$F_m$", "Fah": r"$F_{ah}$",
     "FaT": r"$F_{aT}$", "k_hat": r"$\hat k$", "bh": r"$b_h$", "p": r"$p$",
     "y_g1": r"$y_{g1}$", "y_g2": r"$y_{g2}$", "dte": r"DTE ($p + e$)",
     "p_a": r"$p_a$", "y_g1a": r"$y_{g1a}$", "y_g2a": r"$y_{g2a}$", "dte_a": r"DTE$_a$",
@@ -29,6 +30,47 @@ _BASE = {
 _SUFFIX = {"_mean": r"\overline{%s}", "_rms": r"{%s}_{\mathrm{rms}}", "_h1": r"|{%s}_1|",
            "_h1_phase": r"\arg {%s}_1"}  # fmt: skip
 _SYMBOL = {"p": "p", "y_g1": "y_{g1}", "y_g2": "y_{g2}", "dte": r"\mathrm{DTE}"}
+
+
+def _per_omega(systems, unit: str) -> float | None:
+    """rpm (or Hz) per unit of Omega_h, shared by every system; None if one has no scale
+    (or no tooth count, for rpm) or they differ."""
+    factors = set()
+    for s in systems:
+        sc = getattr(s, "scale", None)
+        if sc is None or sc.omega_n is None or (unit == "rpm" and not sc.teeth):
+            return None
+        factors.add(sc.omega_n / (2.0 * math.pi) * (60.0 / sc.teeth if unit == "rpm" else 1.0))
+    return factors.pop() if len(factors) == 1 else None
+
+
+def si_frequency_axis(ax, systems, parameter: str):
+    """A secondary x axis on top of a frequency plot of systems with a physical scale: the
+    speed of gear 1 in rpm (the mesh frequency in Hz when the tooth count is unknown) over
+    an ``omega`` axis, Omega_h over an ``rpm`` / ``hz`` axis. None (no axis) when the
+    systems have no scale, or do not share one omega_n (a sweep of ``k_h``).
+
+    Returns
+    -------
+    matplotlib.axes.Axes or None
+    """
+    if parameter == "omega":
+        unit = "rpm" if _per_omega(systems, "rpm") is not None else "hz"
+        k = _per_omega(systems, unit)
+        label = axis_label(unit)
+    elif parameter in ("rpm", "hz"):
+        per = _per_omega(systems, parameter)
+        k, label = (None, "") if per is None else (1.0 / per, axis_label("omega"))
+    else:
+        return None
+    if k is None:
+        return None
+    # (plain linear maps, not the scale's checked conversions: matplotlib also transforms
+    # negative and non-finite limits while it lays the axes out)
+    sec = ax.secondary_xaxis("top", functions=(lambda w: w * k, lambda f: f / k))
+    sec.set_xlabel(label, fontsize=8)
+    sec.tick_params(labelsize=7)
+    return sec
 
 
 def axis_label(name: str) -> str:

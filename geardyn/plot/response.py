@@ -17,7 +17,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from .._validate import ParameterError
-from ._style import axis_label, legend_clear
+from ._style import axis_label, legend_clear, si_frequency_axis
 
 __all__ = ["plot_response", "plot_bifurcation", "plot_regime_map", "CLASS_STYLE"]
 
@@ -61,7 +61,7 @@ def _linear(sweep, measure):
 
 
 def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
-                  title: str | None = None) -> Figure:  # fmt: skip
+                  title: str | None = None, si_axis: bool = True) -> Figure:  # fmt: skip
     """Frequency-response curve of a sweep: one marker per class, up/down distinguishable.
 
     Parameters
@@ -72,6 +72,10 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
     linear : bool
         Overlay the corresponding linear response, dashed (omega sweeps of p_a, y_g1a,
         y_g2a, dte_a).
+    si_axis : bool
+        For a system with a physical scale, a secondary x axis on top: rpm (Hz without a
+        tooth count) over Omega_h, or Omega_h over rpm / Hz
+        (:func:`geardyn.plot._style.si_frequency_axis`).
 
     Returns
     -------
@@ -119,6 +123,8 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
                 )
             )
     ax.set_xlabel(axis_label(sweep.parameter))
+    if si_axis:
+        si_frequency_axis(ax, sweep.systems or [sweep.system], sweep.parameter)
     ax.set_ylabel(axis_label(measure))
     ax.set_title(title or f"{sweep.system.name or 'system'}: {axis_label(measure)}",
                  fontsize=9)  # fmt: skip
@@ -127,13 +133,15 @@ def plot_response(sweep, measure: str = "p_a", *, ax=None, linear: bool = True,
     return fig
 
 
-def plot_bifurcation(diagram, *, ax=None, title: str | None = None) -> Figure:
+def plot_bifurcation(diagram, *, ax=None, title: str | None = None,
+                     si_axis: bool = True) -> Figure:  # fmt: skip
     """Bifurcation diagram: Poincare points of the observable against the parameter.
 
     Up sweep blue, down sweep red (smaller, on top). A direction with more than
     :data:`RASTER_POINTS` points is rasterized in vector output (SVG, PDF: one image
     instead of an element per point, a quarter of the SVG time of Fig. 17); raster output
-    (PNG) is the same either way.
+    (PNG) is the same either way. ``si_axis``: a secondary rpm / Hz axis, as
+    :func:`plot_response`.
     """
     fig, ax = _axes(ax)
     for d in diagram.sweep.directions:
@@ -141,6 +149,9 @@ def plot_bifurcation(diagram, *, ax=None, title: str | None = None) -> Figure:
         ax.plot(x, y, ".", ms=2.5 if d == "up" else 1.2, color=_DIR_COLOR[d],
                 label=f"{d} sweep", rasterized=x.size > RASTER_POINTS)  # fmt: skip
     ax.set_xlabel(axis_label(diagram.parameter))
+    if si_axis:
+        sw = diagram.sweep
+        si_frequency_axis(ax, sw.systems or [sw.system], diagram.parameter)
     ax.set_ylabel(f"{axis_label(diagram.observable)} (Poincaré section)")
     legend_clear(ax, markerscale=4)
     ax.set_title(title or f"{diagram.sweep.system.name or 'system'}: bifurcation diagram",

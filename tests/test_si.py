@@ -217,3 +217,41 @@ def test_plot_axis_hz_without_teeth_omega_over_rpm_and_none_without_scale(si_sys
     assert _secondary(plot_response(bare)) == []
     assert _secondary(plot_response(gd.sweep(si_system, omega=[0.3, 0.4], direction="up",
                                              **FAST), si_axis=False)) == []  # fmt: skip
+
+
+# -- the explorer's SI mode ---------------------------------------------------------------------
+@pytest.fixture
+def web():
+    pytest.importorskip("starlette")
+    pytest.importorskip("httpx")
+    import warnings
+
+    with warnings.catch_warnings():  # starlette >= 1.x would rather have httpx2; httpx works
+        warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
+        from starlette.testclient import TestClient
+    from geardyn.web import create_app
+
+    with TestClient(create_app(warmup=False), base_url="http://127.0.0.1:8765") as c:
+        yield c
+
+
+def test_explorer_si_fields_have_units_teeth_and_bearing(web):
+    fields = {f["name"]: f for f in web.get("/api").json()["physical_fields"]}
+    assert fields["backlash"]["unit"] == "m" and fields["T_mean"]["unit"] == "N m"
+    assert fields["k_h"]["unit"] == "N/m" and fields["I_g1"]["unit"] == "kg m2"
+    assert {"teeth", "bearing", "e_amp", "clearance1"} <= set(fields) and "strict" not in fields
+    r = web.post("/api/system", json={"physical": {**PHYS, "bearing": "B", "clearance1": 2e-5}})
+    assert r.status_code == 200, r.text
+    got = r.json()
+    assert got["parameters"]["bearing"] == "B" and got["scale"]["teeth"] == 25
+    assert got["scale"]["omega_n"] == pytest.approx((2e8 / 0.25) ** 0.5)  # eq. (1e)
+    js = web.get("/static/app.js").text
+    assert 'teeth: ""' in js and 'bearing: "A"' in js and "physical_fields" in js
+
+
+def test_explorer_refuses_an_implausible_si_input_naming_it(web):
+    r = web.post("/api/system", json={"physical": {**PHYS, "e_amp": 1.0}})
+    assert r.status_code == 422 and r.json()["field"] == "e_amp"
+    assert "1 m is not a transmission error" in r.json()["error"]
+    r = web.post("/api/system", json={"physical": {**PHYS, "strict": False}})
+    assert r.status_code == 422 and r.json()["field"] == "strict"

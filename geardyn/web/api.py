@@ -336,6 +336,29 @@ def system_from(body: dict) -> GearRotorSystem:
     return GearRotorSystem.from_physical(**phys)
 
 
+#: units of the arguments of from_physical that are not SI quantities of SI_UNITS
+_PHYSICAL_EXTRA = {"k_hat": ("1", "bearing-to-mesh stiffness ratio k_bi / k_h"),
+                   "zeta_h": ("1", "mesh damping ratio (zeta_33)"),
+                   "zeta_b1": ("1", "bearing damping ratio 1"),
+                   "zeta_b2": ("1", "bearing damping ratio 2"),
+                   "teeth": ("1", "tooth count of gear 1 (for speeds in rpm)"),
+                   "bearing": ("", "bearing law: A, B (eq. 7), roller, ball (eq. 6)")}  # fmt: skip
+
+
+def physical_fields() -> list:
+    """The fields of a ``"physical"`` system (the arguments of from_physical, and its
+    ``bearing`` law) with their units and labels: ``[{"name", "unit", "label"}, ...]``."""
+    import inspect
+
+    from ..model.si import SI_UNITS
+
+    sig = inspect.signature(GearRotorSystem.from_physical).parameters
+    names = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY and k != "strict"]
+    table = {**SI_UNITS, **_PHYSICAL_EXTRA}
+    return [{"name": k, "unit": table[k][0], "label": table[k][1]}
+            for k in [*names, "bearing"] if k in table]  # fmt: skip
+
+
 def _frequencies(system) -> list:
     return [float(f) for f in linear_modes(system).frequencies]
 
@@ -347,6 +370,7 @@ def system_info(body: dict) -> dict:
     return clean({"parameters": p, "frequencies": _frequencies(s),
                   "n_dof": s.n_dof, "state_names": list(s.state_names),
                   "has_scale": s.scale is not None,
+                  "scale": None if s.scale is None else s.scale.known(),
                   "mesh_stiffness": None if s.mesh_stiffness is None
                   else s.mesh_stiffness.to_dict()})  # fmt: skip
 

@@ -286,7 +286,8 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
 
     async def api_index(request):
         return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": _routes(),
-                             "caps": api.CAPS})  # fmt: skip
+                             "caps": api.CAPS,
+                             "physical_fields": api.physical_fields()})  # fmt: skip
 
     async def presets(request):
         return JSONResponse(api.preset_list())

@@ -15,7 +15,7 @@ const DIMLESS = ["kappa11", "kappa22", "kappa13", "kappa23", "zeta11", "zeta22",
 const SI_DEFAULTS = {m_g1: 1, m_g2: 1, I_g1: 8e-4, I_g2: 8e-4, d_g1: 0.08, d_g2: 0.08,
                      k_h: 2e8, k_hat: 5, zeta_h: 0.05, zeta_b1: 0.01, zeta_b2: 0.01,
                      backlash: 2e-4, clearance1: 0, clearance2: 0, T_mean: 80, T_alt: 0,
-                     F_b1: 0, F_b2: 0, e_amp: 5e-6};
+                     F_b1: 0, F_b2: 0, e_amp: 5e-6, teeth: "", bearing: "A"};
 const SWEEP_PARAMS = ["omega", "Fm", "Fah", "FaT", "k_hat", "bh", "bb", "zeta33", "kappa11",
                       "kappa22"];
 const MEASURE_LABEL = {p_a: "p_a", y_g1a: "y_g1a", y_g2a: "y_g2a", dte_a_um: "DTE [\u00b5m]",
@@ -27,6 +27,7 @@ const state = {
   tab: "response", sel: null,
 };
 let presetInfo = null, sysInfo = null;
+let physicalFields = {};  // name -> {unit, label}, from GET /api (the SI mode's units)
 let sweepJob = null, sweepPoints = [], sweepMeta = null, branches = [];
 let bfJob = null, bfPoints = [], bfMeta = null;
 let mpJob = null, mpPoints = [], mpMeta = null;
@@ -52,7 +53,11 @@ async function api(method, path, body) {
 }
 
 function systemSpec() {
-  if (state.mode === "si") return {physical: Object.assign({}, state.phys)};
+  if (state.mode === "si") {  // (an empty field is left out: teeth unknown, or a default)
+    const phys = {};
+    for (const [k, v] of Object.entries(state.phys)) if (v !== "" && v !== null) phys[k] = v;
+    return {physical: phys};
+  }
   return {preset: state.preset, set: Object.assign({}, state.set)};
 }
 
@@ -96,9 +101,9 @@ function loadUrl() {
 }
 
 // -- system panel ------------------------------------------------------------------------------
-function fieldRow(container, name, value, onInput, kind) {
+function fieldRow(container, name, value, onInput, kind, unit) {
   const label = document.createElement("label");
-  label.textContent = name;
+  label.textContent = unit && unit !== "1" ? `${name} [${unit}]` : name;
   label.htmlFor = "f-" + name;
   let input;
   if (kind === "bearing") {
@@ -126,14 +131,22 @@ function buildFields() {
   const dl = $("fields-dimless"), si = $("fields-si");
   dl.innerHTML = ""; si.innerHTML = "";
   const p = presetInfo ? presetInfo.parameters : {};
-  for (const k of DIMLESS) {
-    const v = k in state.set ? state.set[k] : p[k];
-    fieldRow(dl, k, v === undefined ? "" : v, onDimless);
+  if (state.mode !== "si") {  // (only the shown mode's fields: both have a `bearing`)
+    for (const k of DIMLESS) {
+      const v = k in state.set ? state.set[k] : p[k];
+      fieldRow(dl, k, v === undefined ? "" : v, onDimless);
+    }
+    fieldRow(dl, "bearing", state.set.bearing || p.bearing || "A", onDimless, "bearing");
+    fieldRow(dl, "clamp", state.set.clamp !== undefined ? state.set.clamp : (p.clamp || ""),
+             onDimless, "clamp");
+  } else {
+    for (const k of Object.keys(SI_DEFAULTS)) {
+      const f = physicalFields[k] || {};
+      fieldRow(si, k, state.phys[k] === undefined ? "" : state.phys[k], onSi,
+               k === "bearing" ? "bearing" : undefined, f.unit);
+      if (f.label) $("f-" + k).title = f.label;
+    }
   }
-  fieldRow(dl, "bearing", state.set.bearing || p.bearing || "A", onDimless, "bearing");
-  fieldRow(dl, "clamp", state.set.clamp !== undefined ? state.set.clamp : (p.clamp || ""),
-           onDimless, "clamp");
-  for (const k of Object.keys(SI_DEFAULTS)) fieldRow(si, k, state.phys[k], onSi);
   $("fields-dimless").classList.toggle("hidden", state.mode !== "dimless");
   $("fields-si").classList.toggle("hidden", state.mode !== "si");
 }
@@ -645,6 +658,9 @@ function setTab(tab) {
 
 async function main() {
   const restored = loadUrl();
+  try {
+    for (const f of (await api("GET", "/api")).physical_fields || []) physicalFields[f.name] = f;
+  } catch (e) { /* the SI fields without units */ }
   const list = await api("GET", "/api/presets");
   for (const p of list) $("preset").add(new Option(`${p.name}${p.figure ? " (" + p.figure + ")" : ""}`, p.name));
   for (const sel of ["bf-parameter", "mp-x", "mp-y"]) {

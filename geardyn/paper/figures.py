@@ -90,7 +90,8 @@ def response_figure(D, panels, observable, suptitle):
     fig = deferred_figure((4.8 * n, 4.0))
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (label, title) in zip(axes, panels):
-        plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title)
+        plot_response(D.resp(label), M.MEASURE_OF[observable], ax=ax, title=title,
+                      si_axis=False)  # (the paper's figures, as printed)
     one_legend(axes, _ORDER + tuple(s[2] for s in CLASS_STYLE.values()))
     fig.suptitle(suptitle, fontsize=10)
     return fig
@@ -135,6 +136,6 @@ def bifurcation_figure(sw, observable, title, marks=(), marks_label="the orbits 
         vals = ", ".join(f"{m:g}" for m in marks)
         label = rf"$\Omega_h$ = {vals}: {marks_label}"
     plot_bifurcation(BifurcationDiagram(sw, observable), ax=ax, title="", marks=marks,
-                     marks_label=label)  # fmt: skip
+                     marks_label=label, si_axis=False)  # fmt: skip
     fig.suptitle(title, fontsize=10)
     return fig

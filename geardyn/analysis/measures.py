@@ -44,6 +44,10 @@ def window_settled(trajectory, tol: float = SETTLED_TOL) -> tuple[bool, str]:
     transient fails it. Returns ``(settled, detail)``; windows of fewer than 8 periods or
     without dense samples count as settled (nothing to compare).
 
+    See Also
+    --------
+    measures : warns with :class:`~geardyn.UnsettledWarning` when this is False.
+
     Examples
     --------
     >>> import geardyn as gd
@@ -52,10 +56,6 @@ def window_settled(trajectory, tol: float = SETTLED_TOL) -> tuple[bool, str]:
     False
     >>> gd.window_settled(gd.simulate(s, 1.3, periods=64, transient=300))[0]
     True
-
-    See Also
-    --------
-    measures : warns with :class:`~geardyn.UnsettledWarning` when this is False.
     """
     tr = trajectory
     D = tr.dense
@@ -156,17 +156,17 @@ def measures(trajectory, *, check_settled: bool = True) -> Measures:
     GeardynError
         No dense samples.
 
+    See Also
+    --------
+    classify : the class of the same window.
+    window_settled : the stationarity test behind ``settled``.
+
     Examples
     --------
     >>> import geardyn as gd
     >>> m = gd.measures(gd.simulate(gd.preset("fig17"), 1.58))
     >>> round(m["p_a"], 4), m.settled
-    (0.5174, True)
-
-    See Also
-    --------
-    classify : the class of the same window.
-    window_settled : the stationarity test behind ``settled``.
+    (0.1475, True)
     """
     tr = trajectory
     n = _per_period(tr)

@@ -35,6 +35,20 @@ class LinearModes:
     damped : ndarray, shape (2n,)
         Eigenvalues of the damped first-order system (complex, decay rate = -real part).
     dofs : tuple of str
+
+    See Also
+    --------
+    linear_modes : computes it.
+    LinearResponse : the forced response.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> m = gd.linear_modes(gd.preset("fig17"))
+    >>> m.dofs, m.shapes.shape
+    (('y_g1', 'y_g2', 'p'), (3, 3))
+    >>> m.damping_ratios.round(4).tolist()
+    [0.0195, 0.0089, 0.0476]
     """
 
     frequencies: np.ndarray
@@ -79,6 +93,18 @@ def linear_modes(system: GearRotorSystem) -> LinearModes:
     """Natural frequencies and modes of the corresponding linear model (section 3, eq. 9).
 
     Works for any clamping: the 3-DOF model, the 2-DOF model (11) and the SDOF gear pair.
+
+    See Also
+    --------
+    LinearModes : the result.
+    linear_response : the forced response of the same linear model.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> m = gd.linear_modes(gd.preset("fig17"))
+    >>> m.frequencies.round(4).tolist()
+    [0.758, 1.118, 1.4749]
     """
     M, C, K = system.matrices()
     w2, vl, vr = sla.eig(K, M, left=True, right=True)
@@ -106,6 +132,18 @@ class LinearResponse:
     ``complex[k, i]`` is X_i with q_i(t) = q_mean_i + Im(X_i exp(j (Omega t + phi))), so
     ``amplitude = |X|`` is the alternating amplitude (p_a, y_g1a, ... of the paper) and
     ``mean`` the static deflection K^-1 F0.
+
+    See Also
+    --------
+    linear_response : computes it.
+    LinearModes : the modes behind the peaks.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> r = gd.linear_response(gd.preset("fig17"), [0.5, 1.0, 1.5])
+    >>> r.dofs, r.complex.shape, r.excitation
+    (('y_g1', 'y_g2', 'p'), (3, 3), 'internal')
     """
 
     omega: np.ndarray
@@ -152,6 +190,19 @@ def linear_response(
         (exact; agrees with direct to round-off).
         ``"paper"``: eq. (10), undamped modes with modal damping c_r (eq. 10b); exact only
         when C is diagonalised by the modes, otherwise an approximation.
+
+    See Also
+    --------
+    LinearResponse : the result.
+    linear_modes : the natural frequencies.
+    sweep : the non-linear response.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> r = gd.linear_response(gd.preset("fig17"), [0.5, 1.0, 1.5])
+    >>> r.of("p").round(4).tolist()
+    [0.0199, 0.0249, 0.2993]
     """
     check_choice("excitation", excitation, EXCITATIONS)
     check_choice("method", method, METHODS)

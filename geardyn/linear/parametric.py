@@ -71,6 +71,21 @@ class ParametricStability:
     natural_frequencies : ndarray (n_dof,)
         Undamped natural frequencies of the mean-stiffness linear model (for the resonance
         lines of the chart).
+
+    See Also
+    --------
+    parametric_stability : computes it.
+    MeshStiffness : the varying stiffness.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> ps = gd.parametric_stability(gd.preset("mesh-sdof-fourier"), [1.0, 2.0],
+    ...                              [0.0, 0.1, 0.4], steps=32)
+    >>> ps.multipliers.shape, ps.spectral_radius.shape
+    ((2, 3, 2), (2, 3))
+    >>> float(ps.onset(1))
+    0.4
     """
 
     system: GearRotorSystem
@@ -295,12 +310,26 @@ def parametric_stability(
     ParameterError
         Without a mesh stiffness, or for a bad grid or parameter (the message names it).
 
+    See Also
+    --------
+    ParametricStability : the result.
+    MeshStiffness : the varying stiffness.
+    linear_modes : the natural frequencies of the mean stiffness.
+
     Notes
     -----
     For the single-degree-of-freedom gear pair, q'' + 2 zeta_33 q' + k(t) q = 0 with
     k = 1 + a cos(Omega_h t) is the damped Mathieu equation: its principal region lies
     about Omega_h = 2, between 2 -+ sqrt(a^2 / 4 - 4 zeta^2) to first order, with onset at
     a = 4 zeta_33 (``tests/test_mesh_parametric.py`` checks both).
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> s = gd.preset("mesh-sdof-fourier")
+    >>> ps = gd.parametric_stability(s, [1.0, 2.0], [0.0, 0.4], steps=32)
+    >>> ps.unstable.tolist()
+    [[False, False], [False, True]]
     """
     from .modes import linear_modes
 

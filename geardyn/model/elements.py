@@ -63,6 +63,20 @@ class RollingBearing:
         Number Z of rolling elements, at angles alpha_r = 2 pi (r - 1) / Z.
     name : str
         Label used in tables and plots.
+
+    See Also
+    --------
+    CompiledLaw : any other element law.
+    GearRotorSystem : takes it as ``bearing``.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> gd.RollingBearing(exponent=1.5, elements=9, name="ball") == gd.BALL
+    True
+    >>> s = gd.GearRotorSystem(bb1=1.0, bb2=1.0, bearing=gd.ROLLER)
+    >>> s.bearing.name, s.bearing.elements
+    ('roller', 15)
     """
 
     exponent: float = 10.0 / 9.0
@@ -256,11 +270,32 @@ class CompiledLaw:
     name : str
         Label in tables, parameters and messages.
 
+    See Also
+    --------
+    RollingBearing : the exact rolling-element bearing law.
+    GearRotorSystem : takes the law as ``mesh`` or ``bearing``.
+    simulate : integrates it with ``method="rk"``.
+
     Notes
     -----
     Two laws are equal when they hold the same compiled functions (by identity), gap and
     name. The functions are checked at construction: compiled for float64, evaluated at
     u = 0, +-gap, +-(gap + 1), finite there, and the force continuous at +-gap.
+
+    Examples
+    --------
+    >>> import numba
+    >>> import geardyn as gd
+    >>> @numba.njit
+    ... def force(u):
+    ...     return u + 0.1 * u**3
+    >>> @numba.njit
+    ... def stiffness(u):
+    ...     return 1.0 + 0.3 * u**2
+    >>> law = gd.CompiledLaw(force, stiffness, name="cubic")
+    >>> s = gd.GearRotorSystem(Fm=0.1, Fah=0.1, mesh=law)
+    >>> law.name, s.is_piecewise_linear
+    ('cubic', False)
     """
 
     __slots__ = ("_force", "_stiffness", "_gap", "_name", "_fv", "_sv", "_edges")

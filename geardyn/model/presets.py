@@ -83,6 +83,20 @@ class Preset:
         The Omega_h values of a time-history figure's panels (empty for frequency sweeps).
     omega_range_note : str
         Empty when the range is from the paper, otherwise how it was chosen.
+
+    See Also
+    --------
+    presets : every preset by name.
+    preset : the system of one preset.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> p = gd.presets()["fig17"]
+    >>> p.figure, p.omega_range
+    ('Fig. 17', (1.35, 1.55))
+    >>> p.system.bh
+    1.0
     """
 
     name: str
@@ -541,6 +555,20 @@ def presets() -> dict[str, Preset]:
     -------
     dict of str to Preset
         A copy of the registry (the records themselves are frozen).
+
+    See Also
+    --------
+    preset : one preset's system, with overrides.
+    Preset : what each entry holds.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> p = gd.presets()
+    >>> "fig17" in p, p["fig17"].figure
+    (True, 'Fig. 17')
+    >>> list(p)[:3]
+    ['table1-k1', 'table1-k5', 'table1-k10']
     """
     return dict(_REGISTRY)
 
@@ -567,17 +595,17 @@ def preset(name: str, /, **overrides) -> GearRotorSystem:
     ParameterError
         Unknown name (the message lists the available ones) or a bad override.
 
+    See Also
+    --------
+    presets : every preset with its figure and statement.
+    GearRotorSystem.replace : the same changes on any system.
+
     Examples
     --------
     >>> import geardyn as gd
     >>> s = gd.preset("FIG17", bh=0.8)
     >>> s.name, s.bh
     ('fig17', 0.8)
-
-    See Also
-    --------
-    presets : every preset with its figure and statement.
-    GearRotorSystem.replace : the same changes on any system.
     """
     key = str(name).strip().lower()
     lookup = {k.lower(): k for k in _REGISTRY}

@@ -17,7 +17,22 @@ __all__ = ["PhysicalScale", "MissingScaleError"]
 
 
 class MissingScaleError(GeardynError, ValueError):
-    """A physical conversion needs a quantity the system was not given."""
+    """A physical conversion needs a quantity the system was not given.
+
+    See Also
+    --------
+    PhysicalScale : the quantities a conversion needs.
+    GeardynError : the base class.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> try:
+    ...     gd.PhysicalScale().length_um(1.0)
+    ... except gd.MissingScaleError as e:
+    ...     print(type(e).__name__, isinstance(e, gd.GeardynError))
+    MissingScaleError True
+    """
 
 
 def _nonneg_frequency(name: str, value, unit: str):
@@ -50,6 +65,21 @@ class PhysicalScale:
     c_h, c_b1, c_b2 : viscous damping coefficients [N s/m]
     F_mean : mean mesh force F_m bar = 2 T_g1m / d_g1 [N]
     teeth : tooth count z_1 of gear 1 (mesh frequency = z_1 * shaft speed)
+
+    See Also
+    --------
+    GearRotorSystem : holds the scale as ``scale``.
+    GearRotorSystem.omega_from_rpm : a shaft speed in rpm as Omega_h.
+    MissingScaleError : raised when a needed quantity is unknown.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> sc = gd.PhysicalScale(b_c=1e-4, omega_n=2000.0, teeth=25)
+    >>> round(float(sc.length_um(0.5)), 6), round(float(sc.time_s(2000.0)), 6)
+    (50.0, 1.0)
+    >>> round(float(sc.rpm(1.0)), 2)
+    763.94
     """
 
     b_c: float | None = None

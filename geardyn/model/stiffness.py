@@ -72,9 +72,24 @@ class MeshStiffness:
         Rectangular form: cr in [1.001, 1.999], peak-to-peak amplitude a, phase in mesh cycles
         (0 for the Fourier form).
 
+    See Also
+    --------
+    parametric_stability : its parametric instability regions.
+    GearRotorSystem : takes it as ``mesh_stiffness``.
+
     Notes
     -----
     Equal stiffnesses compare and hash equal; the object is immutable.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> k = gd.MeshStiffness.rectangular(1.6, 0.2)
+    >>> k.kind, round(k.minimum(), 4)
+    ('rectangular', 0.88)
+    >>> gd.MeshStiffness.fourier([0.1, 0.05]).amplitudes
+    (0.1, 0.05)
+    >>> s = gd.preset("fig17", mesh_stiffness=k)
     """
 
     kind: str

@@ -114,10 +114,25 @@ class GearRotorSystem:
     name, description, statement : str
         Labels (presets fill them with the paper's caption and statement).
 
+    See Also
+    --------
+    preset : a system of the paper by name.
+    PhysicalScale : the SI quantities behind the dimensionless parameters.
+    simulate : integrate its equations of motion.
+
     Notes
     -----
     The velocity coupling in the third row follows (2b): the mesh damping acts on p'.
     References: A. Kahraman, R. Singh, J. Sound Vib. 144(3) (1991) 469-506.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> s = gd.GearRotorSystem(bh=1.0, Fm=0.1, Fah=0.1)
+    >>> s.dofs, s.is_linear
+    (('y_g1', 'y_g2', 'p'), False)
+    >>> s.replace(Fah=0.2).Fah
+    0.2
     """
 
     kappa11: float = 0.25

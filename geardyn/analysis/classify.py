@@ -115,6 +115,21 @@ class SteadyState:
         False when the kept window has not settled (:func:`geardyn.window_settled`: its
         first and last quarters differ; the reason then says so and names ``transient``),
         None when not tested (:func:`classify_samples`).
+
+    See Also
+    --------
+    classify : makes it.
+    CLASSES : the class names.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=32, save=gd.SaveAt(per_period=32))
+    >>> ss = gd.classify(tr)
+    >>> ss.label
+    '(i) harmonic'
+    >>> ss.poincare_points, ss.settled
+    (1, True)
     """
 
     kind: str
@@ -189,6 +204,19 @@ def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int 
         Size of each component (default: its range over the samples, floored).
     max_period : int, optional
         Largest n tried; default N // 3 (three repetitions).
+
+    See Also
+    --------
+    distinct_points : the number of distinct points.
+    classify_samples : the class from the samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import poincare_period
+    >>> x = np.tile([[0.1, 0.0], [0.2, 0.0], [0.3, 0.0]], (8, 1))
+    >>> poincare_period(x), poincare_period(np.random.default_rng(0).random((24, 2)))
+    (3, None)
     """
     x = np.asarray(poincare, dtype=float)
     N = x.shape[0]
@@ -199,7 +227,20 @@ def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int 
 
 
 def distinct_points(poincare, *, tol: float = 1e-5, scale=None, cap: int = 2000) -> int:
-    """Number of Poincare points that differ by more than tol * scale (greedy clusters)."""
+    """Number of Poincare points that differ by more than tol * scale (greedy clusters).
+
+    See Also
+    --------
+    poincare_period : the period of the sequence.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import distinct_points
+    >>> x = np.tile([[0.1, 0.0], [0.2, 0.0], [0.3, 0.0]], (8, 1))
+    >>> distinct_points(x), distinct_points(x[:0])
+    (3, 0)
+    """
     x = np.asarray(poincare, dtype=float)[-cap:]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
     # greedy in order: a point is a new cluster when no earlier cluster's first point is
@@ -256,6 +297,20 @@ def classify_samples(
     Returns
     -------
     SteadyState
+
+    See Also
+    --------
+    geardyn.classify : the same from a trajectory.
+    poincare_period : the period test.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import classify_samples
+    >>> x = np.tile([[0.1, 0.0], [0.3, 0.0]], (32, 1))
+    >>> ss = classify_samples(x)
+    >>> ss.kind, ss.period
+    ('subharmonic', 2)
     """
     x = check_array("poincare", poincare)
     if x.ndim != 2 or x.shape[0] < 1 or x.shape[1] < 1:
@@ -486,6 +541,20 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
     SteadyState
         ``kind``, ``period``, ``reason`` and the evidence, including the contact regime of
         every clearance element (:func:`contact_regimes`).
+
+    See Also
+    --------
+    SteadyState : the result.
+    measures : amplitude measures of the same window.
+    geardyn.analysis.classify_samples : the same from arrays.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=32, save=gd.SaveAt(per_period=32))
+    >>> ss = gd.classify(tr)
+    >>> ss.kind, ss.period
+    ('harmonic', 1)
     """
     from ..integrate.result import Trajectory
     from .regimes import contact_regimes

@@ -57,6 +57,18 @@ class LyapunovResult:
         Periods between re-orthonormalisations.
     trajectory : Trajectory or None
         The simulation behind it (from :func:`lyapunov`), for reuse by :func:`classify`.
+
+    See Also
+    --------
+    lyapunov : makes it from a system.
+    lyapunov_from_jacobians : makes it from Jacobians.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> r = gd.lyapunov(gd.preset("fig17"), 1.58, periods=32, transient=100, spectrum=True)
+    >>> r.exponents.shape, bool(r.exponents[0] >= r.exponents[-1])
+    ((6,), True)
     """
 
     exponent: float
@@ -185,6 +197,20 @@ def lyapunov_from_jacobians(
     ------
     ParameterError
         Bad shapes, non-finite entries, ``renormalize`` < 1 or ``k`` out of range.
+
+    See Also
+    --------
+    lyapunov : from a system.
+    LyapunovResult : the result.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import geardyn as gd
+    >>> J = np.tile(np.diag([2.0, 0.5]), (400, 1, 1))
+    >>> r = gd.lyapunov_from_jacobians(J, spectrum=True)
+    >>> np.round(r.exponents, 2).tolist(), round(float(np.log(2)), 2)
+    ([0.69, -0.69], 0.69)
     """
     J = np.ascontiguousarray(np.asarray(jacobians, dtype=float))
     if J.ndim != 3 or J.shape[1] != J.shape[2] or J.shape[0] < 1:
@@ -300,12 +326,25 @@ def lyapunov(
         ``per_time`` per unit of dimensionless time t (divide by omega_n for seconds);
         ``stderr`` and ``drift`` estimate convergence; ``trajectory`` is the simulation.
 
+    See Also
+    --------
+    LyapunovResult : the result.
+    lyapunov_from_jacobians : the same from Jacobians.
+    classify : uses the exponent.
+
     Notes
     -----
     A stable periodic motion of period n has exponent log|mu|/n < 0 (mu: largest Floquet
     multiplier of the n-period map); a quasi-periodic motion has exponent 0; a chaotic one a
     positive exponent. For a linear system all exponents are Re(lambda_i) T, the least
     negative being -``linear_modes(system).least_damped_rate`` * T.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> r = gd.lyapunov(gd.preset("fig17"), 1.58, periods=32, transient=100)
+    >>> r.exponent < 0, r.periods
+    (True, 32)
     """
     from ..integrate import simulate
 

@@ -54,6 +54,18 @@ class ContactRegime:
         Zone changes in the window.
     complete : bool
         False when the event log was capped, so the fractions cover only part of the window.
+
+    See Also
+    --------
+    contact_regimes : makes one per clearance element.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=16)
+    >>> r = gd.contact_regimes(tr)["p"]
+    >>> r.element, r.drive_side, r.impacts_per_period, r.back_impacts_per_period
+    ('p', 1, 1.0, 0.0)
     """
 
     element: str
@@ -103,6 +115,23 @@ def regimes_from_events(events, *, n_elements: int, t0: float, t1: float, zone0,
     Returns
     -------
     list of ContactRegime, one per element.
+
+    See Also
+    --------
+    geardyn.contact_regimes : the same from a trajectory.
+    geardyn.ContactRegime : the result per element.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import regimes_from_events
+    >>> ev = np.array([(0.25, 0, 1, 0), (0.5, 0, 0, 1), (1.25, 0, 1, 0), (1.5, 0, 0, 1)],
+    ...               dtype=[("t", "f8"), ("element", "i8"), ("from_zone", "i8"),
+    ...                      ("to_zone", "i8")])
+    >>> (r,) = regimes_from_events(ev, n_elements=1, t0=0.0, t1=2.0, zone0=[1], drive=[1],
+    ...                            periods=2.0, names=["p"])
+    >>> r.regime, r.drive, r.free, r.impacts_per_period
+    ('single-sided impact', 0.75, 0.25, 1.0)
     """
     if not t1 > t0:
         raise ParameterError(f"the window must have t1 > t0 (got t0={t0}, t1={t1}).")
@@ -185,6 +214,19 @@ def contact_regimes(trajectory) -> dict[str, ContactRegime]:
     dict
         ``{coordinate: ContactRegime}`` for the elements that have a clearance (linear
         elements never switch and are left out).
+
+    See Also
+    --------
+    ContactRegime : the result per element.
+    geardyn.analysis.regimes_from_events : the same from an event log.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=16)
+    >>> reg = gd.contact_regimes(tr)
+    >>> list(reg), reg["p"].regime
+    (['p'], 'single-sided impact')
     """
     sys_ = trajectory.system
     els = sys_.elements

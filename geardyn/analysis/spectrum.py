@@ -41,6 +41,18 @@ class Spectrum:
     observable : str
     periods : int
         Forcing periods in the window (frequency resolution 1 / periods).
+
+    See Also
+    --------
+    spectrum : makes it.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=32, save=gd.SaveAt(per_period=32))
+    >>> sp = gd.spectrum(tr, "y_g2")
+    >>> sp.observable, sp.periods, sp.frequency.shape == sp.amplitude.shape
+    ('y_g2', 32, True)
     """
 
     frequency: np.ndarray
@@ -80,6 +92,21 @@ def amplitude_spectrum(x, per_period: int, *, window: str = "rect") -> tuple:
     frequency : ndarray
         In units of Omega_h, bin j at j / K.
     amplitude : ndarray
+
+    See Also
+    --------
+    geardyn.spectrum : the same from a trajectory.
+    harmonic_coefficients : exact lines at the harmonics.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import amplitude_spectrum
+    >>> t = np.arange(8 * 16) / 16
+    >>> f, a = amplitude_spectrum(1.0 + 0.5 * np.sin(2 * np.pi * t), 16)
+    >>> i = a[1:].argmax() + 1
+    >>> float(f[i]), round(float(a[i]), 6), round(float(a[0]), 6)
+    (1.0, 0.5, 1.0)
     """
     x, per_period = _as_signal(x, per_period)
     M = x.size
@@ -103,6 +130,20 @@ def harmonic_coefficients(x, per_period: int, harmonics: int | None = None) -> n
 
     ``x(t) = c_0 + sum_m Re(c_m exp(j m Omega_h (t - t_first)))``: c_m is taken over the whole
     window of K periods (bin m K), so a periodic signal's harmonics are exact to round-off.
+
+    See Also
+    --------
+    harmonic_distortion : the energy outside the fundamental.
+    amplitude_spectrum : the whole spectrum.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import harmonic_coefficients
+    >>> t = np.arange(4 * 16) / 16
+    >>> c = harmonic_coefficients(1.0 + 0.5 * np.cos(2 * np.pi * t), 16, harmonics=2)
+    >>> np.round(np.abs(c), 6).tolist()
+    [1.0, 0.5, 0.0]
     """
     x, per_period = _as_signal(x, per_period)
     K = x.size // per_period
@@ -124,6 +165,22 @@ def harmonic_distortion(x, per_period: int) -> float:
     fundamental carries no energy. Every bin except the fundamental counts (harmonics,
     subharmonics, broadband), so D is the usual total harmonic distortion
     ``sqrt(sum_{m>=2} |c_m|^2) / sqrt(sum_{m>=1} |c_m|^2)`` for a period-one signal.
+
+    See Also
+    --------
+    harmonic_coefficients : the lines themselves.
+    line_content : lines versus broadband energy.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import harmonic_distortion
+    >>> t = np.arange(4 * 16) / 16
+    >>> x = np.sin(2 * np.pi * t) + 0.1 * np.sin(4 * np.pi * t)
+    >>> round(harmonic_distortion(np.sin(2 * np.pi * t), 16), 6)
+    0.0
+    >>> round(harmonic_distortion(x, 16), 6)
+    0.099504
     """
     x, per_period = _as_signal(x, per_period)
     return float(distortions(x[:, None], x.size // per_period)[0])
@@ -157,6 +214,21 @@ def line_content(
         Number of lines above ``floor``.
     broadband : float
         Fraction of the alternating energy outside the main lobes of the lines (0..1).
+
+    See Also
+    --------
+    harmonic_distortion : the energy outside the fundamental.
+    amplitude_spectrum : the spectrum itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geardyn.analysis import line_content
+    >>> t = np.arange(256 * 8) / 8
+    >>> x = np.sin(2 * np.pi * t) + 0.3 * np.sin(2 * np.pi * 0.37 * t)
+    >>> lines, broadband = line_content(x, 8)
+    >>> lines, broadband < 1e-3
+    (2, True)
     """
     x, per_period = _as_signal(x, per_period)
     return line_content_columns(x[:, None], per_period, contrast=contrast, floor=floor,
@@ -201,6 +273,20 @@ def spectrum(trajectory, observable: str = "p", *, window: str = "rect", periods
     -------
     Spectrum
         Frequencies in units of Omega_h.
+
+    See Also
+    --------
+    Spectrum : the result.
+    geardyn.analysis.amplitude_spectrum : the same from an array.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=32, save=gd.SaveAt(per_period=32))
+    >>> sp = gd.spectrum(tr, "p")
+    >>> i = sp.amplitude[1:].argmax() + 1
+    >>> float(sp.frequency[i]), round(float(sp.amplitude[i]), 3)
+    (1.0, 0.148)
     """
     x = observable_samples(trajectory, observable)
     n = _per_period(trajectory)

@@ -38,7 +38,22 @@ _TRAJECTORY_CF = {
 
 
 class Status(StatusCode):
-    """Outcome of a simulation; the value is the kernels' integer status code."""
+    """Outcome of a simulation; the value is the kernels' integer status code.
+
+    See Also
+    --------
+    Trajectory : carries it as ``status``.
+    SimulationError : raised for any other status when ``throw=True``.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> gd.Status.SUCCESS.value, gd.Status(1).name
+    (0, 'MAX_EVENTS')
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50)
+    >>> tr.status is gd.Status.SUCCESS
+    True
+    """
 
     SUCCESS = 0
     MAX_EVENTS = 1  # more contact switches than `max_events`
@@ -68,7 +83,26 @@ _MESSAGES = {
 
 
 class SimulationError(GeardynError, RuntimeError):
-    """A simulation ended with a status other than SUCCESS (raised when ``throw=True``)."""
+    """A simulation ended with a status other than SUCCESS (raised when ``throw=True``).
+
+    See Also
+    --------
+    Status : the outcomes of a simulation.
+    simulate : raises it (``throw=True``) or records the status (``throw=False``).
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> try:
+    ...     gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50, max_events=20)
+    ... except gd.SimulationError as e:
+    ...     print(e.trajectory.status)
+    MAX_EVENTS
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50, max_events=20,
+    ...                  throw=False)
+    >>> tr.ok
+    False
+    """
 
     def __init__(self, trajectory: Trajectory):
         super().__init__(trajectory.message)
@@ -96,6 +130,19 @@ class SaveAt:
     ParameterError
         For a value of the wrong type or outside its range; the caps are raised with
         :func:`geardyn.set_limits`.
+
+    See Also
+    --------
+    simulate : takes it as ``save``.
+    Trajectory : holds what was saved.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=4, transient=50,
+    ...                  save=gd.SaveAt(per_period=16, events=True))
+    >>> tr.t.shape, tr.dense.shape, tr.events.dtype.names
+    ((64,), (64, 6), ('t', 'element', 'from_zone', 'to_zone'))
     """
 
     per_period: int = 0
@@ -143,6 +190,23 @@ class Trajectory:
         Product of ``jacobians``: d x(t_end) / d x(t0).
     method : str
         ``"exact"`` or ``"rk"``.
+
+    See Also
+    --------
+    simulate : makes it.
+    measures : amplitude measures of its window.
+    classify : the class of its steady state.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, save=gd.SaveAt(per_period=32))
+    >>> tr.ok, tr.n_periods, tr.method
+    (True, 8, 'exact')
+    >>> tr.state_names
+    ('y_g1', 'y_g2', 'p', 'y_g1_dot', 'y_g2_dot', 'p_dot')
+    >>> round(float(tr.coordinate("p").max()), 3)
+    1.239
     """
 
     system: GearRotorSystem

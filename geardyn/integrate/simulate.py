@@ -139,6 +139,23 @@ def simulate(
         :func:`geardyn.set_limits`.
     SimulationError
         When the run did not succeed and ``throw`` is True.
+
+    See Also
+    --------
+    Trajectory : the result.
+    SaveAt : what to keep besides the Poincare samples.
+    classify : the class of the steady state.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50)
+    >>> tr.status, tr.poincare.shape
+    (<Status.SUCCESS: 0>, (8, 6))
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=4, transient=50,
+    ...                  save=gd.SaveAt(per_period=16))
+    >>> tr.dense.shape
+    (64, 6)
     """
     job, method, save = _validate(
         system, omega, periods, transient, y0, omega_T, method, save, tangent, max_events,

@@ -131,6 +131,19 @@ class Basins:
         In order of their first cell (row by row from the low y, low x corner).
     periods : ndarray of int, shape (ny, nx)
         Forcing periods integrated per cell (the early stop's saving).
+
+    See Also
+    --------
+    basins : makes it.
+    attractors : count attractors over a frequency range.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> b = gd.basins(gd.preset("fig17"), 1.58, x=("y_g1", -1.0, 1.0, 2), y=("p", -1.0, 1.0, 2),
+    ...               transient=100, max_periods=1000, workers=1, progress=False)
+    >>> b.x_name, b.y_name, b.counts()
+    ('y_g1', 'p', {'harmonic': 4})
     """
 
     system: GearRotorSystem
@@ -488,6 +501,11 @@ def basins(system: GearRotorSystem, omega: float, *, x, y, fixed=None, transient
     ParameterError
         A bad argument (the message names it).
 
+    See Also
+    --------
+    Basins : the result.
+    attractors : count the attractors over a frequency range.
+
     Notes
     -----
     Attractors are found as the grid runs: a start is integrated in chunks of 16 periods,
@@ -497,6 +515,14 @@ def basins(system: GearRotorSystem, omega: float, *, x, y, fixed=None, transient
     new periodic attractor, refined by :func:`geardyn.shoot` (Floquet multipliers). Labels do
     not depend on the number of workers; the periods a cell needs can (what was found
     before it).
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> b = gd.basins(gd.preset("fig17"), 1.58, x=("y_g1", -1.0, 1.0, 2), y=("p", -1.0, 1.0, 2),
+    ...               transient=100, max_periods=1000, workers=1, progress=False)
+    >>> b.labels.shape, len(b.attractors)
+    ((2, 2), 1)
     """
     check_bool("progress", progress)
     plan = basin_plan(system, omega, x=x, y=y, fixed=fixed, transient=transient,

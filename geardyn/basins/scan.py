@@ -166,6 +166,19 @@ def attractors(system: GearRotorSystem, *, omega, samples: int = 60, box=None, s
     Returns
     -------
     AttractorScan
+
+    See Also
+    --------
+    basins : the basin of each attractor at one frequency.
+    sweep : follow one attractor up and down.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> scan = gd.attractors(gd.preset("fig17"), omega=[1.45, 1.58], samples=4, transient=100,
+    ...                      max_periods=1000, workers=1, progress=False)
+    >>> scan.count.tolist()
+    [1, 1]
     """
     check_bool("progress", progress)
     plan = scan_plan(system, omega=omega, samples=samples, box=box, seed=seed,

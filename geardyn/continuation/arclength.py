@@ -173,6 +173,20 @@ def continue_branch(
     Branch
         ``.values``, ``.states``, ``.stable``, ``.multipliers``, ``.measures``,
         ``.bifurcations`` (each with ``.kind`` and ``.value``); ``.to_xarray()``.
+
+    See Also
+    --------
+    Branch : the result.
+    shoot : a starting orbit.
+    solve_hb : a starting harmonic-balance solution.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
+    >>> br = gd.continue_branch(orb, "omega", 1.6, max_points=20)
+    >>> br.kind, br.status.name, round(float(br.values[-1]), 4)
+    ('shooting', 'REACHED_STOP', 1.6)
     """
     if not isinstance(start, (HBSolution, PeriodicOrbit, Bifurcation)):
         raise ParameterError(

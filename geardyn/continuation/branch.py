@@ -55,6 +55,20 @@ class Bifurcation:
         For a period doubling: the real eigenvector of the monodromy for mu = -1.
     tangent : ndarray
         Branch tangent (unknowns, parameter) at the point.
+
+    See Also
+    --------
+    Branch : holds them in ``bifurcations``.
+    continue_branch : detects them.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> br = gd.continue_branch(gd.shoot(gd.preset("fig17"), 1.58), "omega", 1.45, max_points=60)
+    >>> [b.kind for b in br.bifurcations]
+    ['period-doubling']
+    >>> round(br.of("period-doubling")[0].value, 2)
+    1.49
     """
 
     kind: str
@@ -97,6 +111,18 @@ class Branch:
     kind : str
         "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
     status : BranchStatus
+
+    See Also
+    --------
+    continue_branch : makes it.
+    Bifurcation : its special points.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> br = gd.continue_branch(gd.shoot(gd.preset("fig17"), 1.58), "omega", 1.6, max_points=20)
+    >>> br.parameter, bool(br.stable.all()), br.measure("p_a").shape == br.values.shape
+    ('omega', True, True)
     """
 
     parameter: str

@@ -56,6 +56,20 @@ class PeriodicOrbit:
         Floquet multipliers (eigenvalues of Phi), sorted by decreasing modulus.
     residual_norm : float
         ||x(nT) - x(0)||.
+
+    See Also
+    --------
+    shoot : makes it.
+    continue_branch : follows it in a parameter.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
+    >>> orb.state.shape, orb.monodromy.shape
+    ((6,), (6, 6))
+    >>> bool(abs(orb.multipliers).max() < 1)
+    True
     """
 
     system: GearRotorSystem
@@ -157,6 +171,21 @@ def shoot(
     -------
     PeriodicOrbit
         With ``state``, ``multipliers`` and ``stable``.
+
+    See Also
+    --------
+    PeriodicOrbit : the result.
+    solve_hb : the same orbit by harmonic balance.
+    continue_branch : follow it in a parameter.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
+    >>> orb.ok, orb.stable, orb.period
+    (True, True, 1)
+    >>> round(float(orb.amplitude("p")), 3)
+    0.148
     """
     if not isinstance(system, GearRotorSystem):
         raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}).")

@@ -66,7 +66,22 @@ MEASURES = ("half-pp", "rms", "first-harmonic", "mean")
 
 
 class HBStatus(StatusCode):
-    """Outcome of a harmonic-balance solve."""
+    """Outcome of a harmonic-balance solve.
+
+    See Also
+    --------
+    geardyn.HBSolution : carries it as ``status``.
+    HBError : raised for any other status when ``throw=True``.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn.hb import HBStatus
+    >>> [s.name for s in HBStatus]
+    ['SUCCESS', 'MAX_ITER', 'SINGULAR', 'DIVERGED']
+    >>> gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5).status is HBStatus.SUCCESS
+    True
+    """
 
     SUCCESS = 0
     MAX_ITER = 1
@@ -84,7 +99,23 @@ class HBStatus(StatusCode):
 
 
 class HBError(GeardynError, RuntimeError):
-    """A harmonic-balance solve failed (raised when ``throw=True``)."""
+    """A harmonic-balance solve failed (raised when ``throw=True``).
+
+    See Also
+    --------
+    HBStatus : the outcomes of a solve.
+    geardyn.solve_hb : raises it.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn.hb import HBError
+    >>> try:
+    ...     gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5, max_iter=1)
+    ... except HBError as e:
+    ...     print(type(e).__name__)
+    HBError
+    """
 
 
 class HBModel:
@@ -104,6 +135,23 @@ class HBModel:
     aft : {"auto", "exact", "sampled"}
         "exact" (dead zones integrated in closed form) needs piecewise-linear elements;
         "auto" picks exact where it applies.
+
+    See Also
+    --------
+    geardyn.solve_hb : solves its residual.
+    hb_monodromy : stability of a solution.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import geardyn as gd
+    >>> from geardyn.hb import HBModel
+    >>> s = gd.preset("fig17")
+    >>> sol = gd.solve_hb(s, 1.58, harmonics=5)
+    >>> model = HBModel(s, harmonics=5)
+    >>> R, J = model.residual(sol.coefficients.ravel(), 1.58)
+    >>> bool(np.abs(R).max() < 1e-8), J.shape
+    (True, (33, 33))
     """
 
     def __init__(self, system, harmonics=5, subharmonic=1, ratio_T=1.0, n_time=None, aft="auto"):
@@ -346,6 +394,18 @@ class HBSolution:
     multipliers : ndarray (2 n_dof,) complex or None
         Floquet multipliers of the linearisation along the HB orbit over its period
         (see :func:`geardyn.hb.floquet.hb_monodromy`).
+
+    See Also
+    --------
+    solve_hb : makes it.
+    continue_branch : follows it in a parameter.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> sol = gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5)
+    >>> sol.harmonics, sol.subharmonic, sol.coefficients.shape
+    (5, 1, (3, 11))
     """
 
     system: GearRotorSystem
@@ -552,6 +612,21 @@ def solve_hb(
     Returns
     -------
     HBSolution
+
+    See Also
+    --------
+    HBSolution : the result.
+    shoot : the same orbit by shooting.
+    continue_branch : follow it in a parameter.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> sol = gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5)
+    >>> sol.status, sol.stable
+    (<HBStatus.SUCCESS: 0>, True)
+    >>> round(float(sol.amplitude("p")), 3)
+    0.147
     """
     omega = check_omega("omega", omega)
     ratio = 1.0 if omega_T is None else check_omega("omega_T", omega_T) / omega

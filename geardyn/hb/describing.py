@@ -89,9 +89,22 @@ def deadzone_df(ym, ya, b):
     Na : ndarray
         First-harmonic describing function N_a in [0, 1].
 
+    See Also
+    --------
+    impact_regime : which side the input hits.
+    describing_function : uses it.
+
     Notes
     -----
     Closed forms in the module docstring; with ya = 0 the static law f(ym) and its slope.
+
+    Examples
+    --------
+    >>> from geardyn.hb import deadzone_df
+    >>> [round(float(v), 4) for v in deadzone_df(0.0, 2.0, 1.0)]
+    [0.0, 0.391]
+    >>> [round(float(v), 4) for v in deadzone_df(0.5, 0.2, 1.0)]
+    [0.0, 0.0]
     """
     ym = np.asarray(ym, dtype=float)
     ya = np.asarray(ya, dtype=float)
@@ -106,7 +119,18 @@ def deadzone_df(ym, ya, b):
 
 
 def impact_regime(ym: float, ya: float, b: float) -> str:
-    """Impact regime of the input y_m + y_a sin(theta) against the dead zone [-b, b]."""
+    """Impact regime of the input y_m + y_a sin(theta) against the dead zone [-b, b].
+
+    See Also
+    --------
+    deadzone_df : the describing function of the same input.
+
+    Examples
+    --------
+    >>> from geardyn.hb import impact_regime
+    >>> impact_regime(0.0, 0.5, 1.0), impact_regime(1.5, 1.0, 1.0), impact_regime(0.0, 2.0, 1.0)
+    ('no-contact', 'single-sided', 'double-sided')
+    """
     hi, lo = ym + ya, ym - ya
     if hi <= b and lo >= -b:
         return "no-contact"
@@ -123,6 +147,19 @@ class DFSolution:
 
     ``Y``, ``P`` are complex amplitudes with q = q_m + Im(X exp(j(Omega t + phi_h))), so
     ``ya = |Y|`` and ``pa = |P|`` are the alternating amplitudes y_g2a, p_a of Fig. 4.
+
+    See Also
+    --------
+    describing_function : makes them.
+    impact_regime : the regime of each solution.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn.hb import describing_function
+    >>> sol = describing_function(gd.preset("fig4"), [0.5]).solutions[0][0]
+    >>> sol.regime, round(sol.ya, 4)
+    ('no-impact', 0.4955)
     """
 
     omega: float
@@ -139,7 +176,21 @@ class DFSolution:
 
 @dataclass
 class DescribingFunctionResult:
-    """All single-harmonic solutions at each frequency (several inside the jump region)."""
+    """All single-harmonic solutions at each frequency (several inside the jump region).
+
+    See Also
+    --------
+    describing_function : makes it.
+    DFSolution : one solution.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn.hb import describing_function
+    >>> r = describing_function(gd.preset("fig4"), [0.5, 1.0])
+    >>> sorted(r.points())
+    ['Na', 'Nm', 'omega', 'pa', 'pm', 'regime', 'ya', 'ym']
+    """
 
     omega: np.ndarray
     solutions: list  # list (per omega) of lists of DFSolution, ordered by ya
@@ -297,11 +348,25 @@ def describing_function(
     ParameterError
         If the system is not the paper's section 4.2 case.
 
+    See Also
+    --------
+    DescribingFunctionResult : the result.
+    deadzone_df : the describing function of the dead zone.
+    geardyn.solve_hb : multi-harmonic balance of the full model.
+
     Notes
     -----
     Derivation in the module docstring (eqs. 12-14 re-derived; the mean balance is eq. 14g,
     p_m = F_m eq. 14e). The scan covers y_a in ``(0, 1.02 max_{N_a in [0,1]} |Y(N_a)|]``, which
     holds every solution since any solution has N_a in [0, 1].
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn.hb import describing_function
+    >>> r = describing_function(gd.preset("fig4"), [0.5, 1.0])
+    >>> r.n_solutions.tolist()
+    [1, 1]
     """
     b = _check_system(system)
     n_scan = check_int("n_scan", n_scan, minimum=50, cap="n_scan")

@@ -51,7 +51,24 @@ class _Propagators:
 
 
 def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
-    """Monodromy matrix (2n, 2n) of the linearisation along the HB orbit over nu 2 pi/omega."""
+    """Monodromy matrix (2n, 2n) of the linearisation along the HB orbit over nu 2 pi/omega.
+
+    See Also
+    --------
+    HBModel : the model it linearises.
+    geardyn.solve_hb : computes it when ``stability=True``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import geardyn as gd
+    >>> from geardyn.hb import HBModel, hb_monodromy
+    >>> s = gd.preset("fig17")
+    >>> sol = gd.solve_hb(s, 1.58, harmonics=5)
+    >>> M = hb_monodromy(HBModel(s, harmonics=5), sol.coefficients, 1.58)
+    >>> M.shape, bool(np.abs(np.linalg.eigvals(M)).max() < 1)
+    ((6, 6), True)
+    """
     basis = model.basis(omega)
     n = model.n
     U = np.asarray(u, dtype=float).reshape(n, model.m)

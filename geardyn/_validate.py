@@ -33,20 +33,84 @@ __all__ = [
 
 
 class GeardynError(Exception):
-    """Base class of every error geardyn raises on purpose."""
+    """Base class of every error geardyn raises on purpose.
+
+    See Also
+    --------
+    ParameterError : a parameter out of range.
+    GeardynWarning : the base class of geardyn's warnings.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> try:
+    ...     gd.GearRotorSystem(bh=-0.1)
+    ... except gd.GeardynError as e:
+    ...     print(type(e).__name__)
+    ParameterError
+    """
 
 
 class GeardynWarning(UserWarning):
-    """Base class of geardyn's warnings."""
+    """Base class of geardyn's warnings.
+
+    See Also
+    --------
+    UnsettledWarning : a transient-polluted result.
+    GeardynError : the base class of geardyn's errors.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> issubclass(gd.UnsettledWarning, gd.GeardynWarning)
+    True
+    >>> issubclass(gd.GeardynWarning, UserWarning)
+    True
+    """
 
 
 class UnsettledWarning(GeardynWarning):
     """A result computed from a window whose transient has not decayed (increase
-    ``transient``)."""
+    ``transient``).
+
+    See Also
+    --------
+    window_settled : the test behind it.
+    measures : warns with it.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import geardyn as gd
+    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=0,
+    ...                  save=gd.SaveAt(per_period=16))
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     m = gd.measures(tr)
+    >>> m.settled, any(issubclass(x.category, gd.UnsettledWarning) for x in w)
+    (False, True)
+    """
 
 
 class ParameterError(GeardynError, ValueError):
-    """A parameter is outside its physically meaningful range."""
+    """A parameter is outside its physically meaningful range.
+
+    See Also
+    --------
+    GeardynError : the base class.
+    set_limits : raise the caps on sizes.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> try:
+    ...     gd.GearRotorSystem(bh=-0.1)
+    ... except gd.ParameterError as e:
+    ...     print(e)
+    `bh` must be >= 0 (got -0.1); use 0 for a linear mesh.
+    >>> issubclass(gd.ParameterError, ValueError)
+    True
+    """
 
 
 def _is_number(value) -> bool:
@@ -177,6 +241,21 @@ def set_limits(**caps) -> contextlib.AbstractContextManager:
 
     Takes effect at once, for the whole process; used as a context manager
     (``with set_limits(harmonics=400): ...``) it restores the old caps on exit.
+
+    See Also
+    --------
+    ParameterError : raised for a size over its cap.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> from geardyn._validate import LIMITS
+    >>> old = LIMITS["periods"]
+    >>> with gd.set_limits(periods=10**7):
+    ...     print(LIMITS["periods"])
+    10000000
+    >>> LIMITS["periods"] == old
+    True
     """
     old = {}
     for key, value in caps.items():

@@ -41,6 +41,19 @@ class RegimeMap:
     data : dict of ndarray
         As :attr:`Sweep.data` with leading axes (ny, nx).
     reason : ndarray of str, shape (ny, nx)
+
+    See Also
+    --------
+    regime_map : makes it.
+    Sweep : the one-parameter result.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> rm = gd.regime_map(gd.preset("fig17"), ("omega", [1.55, 1.6]), ("Fah", [0.05, 0.1]),
+    ...                    periods=16, transient=100, workers=1, progress=False)
+    >>> rm.x[0], rm.y[0], sum(rm.counts().values())
+    ('omega', 'Fah', 4)
     """
 
     system: GearRotorSystem
@@ -170,6 +183,19 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     Returns
     -------
     RegimeMap
+
+    See Also
+    --------
+    RegimeMap : the result.
+    sweep : one parameter.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> rm = gd.regime_map(gd.preset("fig17"), ("omega", [1.55, 1.6]), ("Fah", [0.05, 0.1]),
+    ...                    periods=16, transient=100, workers=1, progress=False)
+    >>> rm.kinds.shape
+    (2, 2)
     """
     x, y = _axis("x", x), _axis("y", y)
     P.check_cells(x[1].size, y[1].size)  # before a task is built

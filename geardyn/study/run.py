@@ -53,7 +53,36 @@ RUNNERS: dict = {}
 
 @dataclass
 class StudyResult:
-    """What :func:`run_study` made: the result object, run statistics and files written."""
+    """What :func:`run_study` made: the result object, run statistics and files written.
+
+    See Also
+    --------
+    run_study : makes it.
+    Study : what was run.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import geardyn as gd
+    >>> text = '''
+    ... kind = "simulate"
+    ... name = "demo"
+    ... [system]
+    ... preset = "fig17"
+    ... [simulate]
+    ... omega = 1.58
+    ... [solver]
+    ... transient = 50
+    ... periods = 8
+    ... per_period = 16
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "demo.toml"
+    ...     _ = path.write_text(text)
+    ...     res = gd.run_study(gd.load_study(path), out=pathlib.Path(d) / "out", progress=False)
+    >>> res.study.name, res.status_line()
+    ('demo', 'points: 1 SUCCESS')
+    """
 
     study: Study
     result: object
@@ -159,6 +188,34 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
     ------
     OutputLocationError, ForeignDirectoryError, StoreMismatchError, DirectoryBusyError
         Before anything is computed or written (:mod:`geardyn.study.storage`).
+
+    See Also
+    --------
+    load_study : read the study file.
+    StudyResult : the result.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import geardyn as gd
+    >>> text = '''
+    ... kind = "simulate"
+    ... name = "demo"
+    ... [system]
+    ... preset = "fig17"
+    ... [simulate]
+    ... omega = 1.58
+    ... [solver]
+    ... transient = 50
+    ... periods = 8
+    ... per_period = 16
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "demo.toml"
+    ...     _ = path.write_text(text)
+    ...     res = gd.run_study(gd.load_study(path), out=pathlib.Path(d) / "out", progress=False)
+    ...     print(sorted(res.files), type(res.result).__name__)
+    ['netcdf'] Trajectory
     """
     out_dir = study.out_dir(out)
     fp = study.fingerprint()

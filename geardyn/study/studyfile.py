@@ -336,7 +336,26 @@ _NAME_MAX = NAME_MAX - len(".nc")
 
 
 class StudyFileError(ParameterError):
-    """A study file is not valid (the message names the key, the value and what is allowed)."""
+    """A study file is not valid (the message names the key, the value and what is allowed).
+
+    See Also
+    --------
+    load_study : raises it.
+    GeardynError : the base class.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import geardyn as gd
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "bad.toml"
+    ...     _ = path.write_text('kind = "simulat"')
+    ...     try:
+    ...         gd.load_study(path)
+    ...     except gd.StudyFileError as e:
+    ...         print(type(e).__name__, "kind" in str(e))
+    StudyFileError True
+    """
 
 
 def _fail(msg: str):
@@ -364,6 +383,34 @@ class Study:
     """A validated study: what to run, on which system, with which settings, where to write.
 
     ``plan`` holds the kind-specific, validated arguments (values as arrays).
+
+    See Also
+    --------
+    load_study : makes it from a file.
+    run_study : runs it.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import geardyn as gd
+    >>> text = '''
+    ... kind = "simulate"
+    ... name = "demo"
+    ... [system]
+    ... preset = "fig17"
+    ... [simulate]
+    ... omega = 1.58
+    ... [solver]
+    ... transient = 50
+    ... periods = 8
+    ... per_period = 16
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "demo.toml"
+    ...     _ = path.write_text(text)
+    ...     study = gd.load_study(path)
+    >>> study.kind, float(study.plan["omega"]), study.settings.periods
+    ('simulate', 1.58, 8)
     """
 
     kind: str
@@ -756,6 +803,35 @@ def load_study(path) -> Study:
     ------
     StudyFileError
         Invalid TOML, unknown key, bad value (the message names the key and what is allowed).
+
+    See Also
+    --------
+    run_study : run it.
+    Study : the result.
+    StudyFileError : raised for an invalid file.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import geardyn as gd
+    >>> text = '''
+    ... kind = "simulate"
+    ... name = "demo"
+    ... [system]
+    ... preset = "fig17"
+    ... [simulate]
+    ... omega = 1.58
+    ... [solver]
+    ... transient = 50
+    ... periods = 8
+    ... per_period = 16
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = pathlib.Path(d) / "demo.toml"
+    ...     _ = path.write_text(text)
+    ...     study = gd.load_study(path)
+    >>> study.kind, study.name, study.system.name
+    ('simulate', 'demo', 'fig17')
     """
     path = Path(path)
     try:

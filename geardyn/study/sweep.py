@@ -49,7 +49,23 @@ def settings_from(settings=None, **kw) -> Settings:
 
 @dataclass(frozen=True)
 class Jump:
-    """A jump of one branch: between ``values[i_from]`` and ``values[i_to]`` (adjacent)."""
+    """A jump of one branch: between ``values[i_from]`` and ``values[i_to]`` (adjacent).
+
+    See Also
+    --------
+    Sweep.jumps : finds them.
+    Sweep.hysteresis : where the branches differ.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import geardyn as gd
+    >>> sw = gd.sweep(gd.preset("fig6a"), np.linspace(0.3, 0.7, 21), periods=16, transient=200,
+    ...               workers=1, progress=False)
+    >>> [(j.direction, round(float(j.at[0]), 2), round(float(j.at[1]), 2))
+    ...  for j in sw.jumps("y_g2a")]
+    [('up', 0.4, 0.42), ('down', 0.38, 0.36)]
+    """
 
     direction: str
     measure: str
@@ -84,6 +100,19 @@ class Sweep:
         The system of each value (the same for solver-level parameters).
     stats : dict
         Tasks loaded from a store / computed, workers, elapsed seconds.
+
+    See Also
+    --------
+    sweep : makes it.
+    Jump : a jump of one branch.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> sw = gd.sweep(gd.preset("fig17"), [1.55, 1.6], direction="up", periods=16,
+    ...               transient=100, workers=1, progress=False)
+    >>> sw.parameter, sw.values.tolist(), sw.counts()
+    ('omega', [1.55, 1.6], {'up': {'harmonic': 2}})
     """
 
     system: GearRotorSystem
@@ -403,6 +432,22 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     ------
     ParameterError
         Unknown parameter, not exactly one array, bad values (checked before anything runs).
+
+    See Also
+    --------
+    Sweep : the result.
+    bifurcation_diagram : the Poincare points of a sweep.
+    regime_map : the same over two parameters.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> sw = gd.sweep(gd.preset("fig17"), [1.55, 1.6], periods=16, transient=100, workers=1,
+    ...               progress=False)
+    >>> sw.directions, sw.kinds("up").tolist()
+    (('up', 'down'), ['harmonic', 'harmonic'])
+    >>> sw.measure("p_a", "up").round(3).tolist()
+    [0.155, 0.143]
     """
     name, values, fixed = _split_parameters(omega, parameter)
     s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
@@ -432,6 +477,19 @@ class BifurcationDiagram:
     sweep : Sweep
         The underlying sweep (every point's class and measures).
     observable : str
+
+    See Also
+    --------
+    bifurcation_diagram : makes it.
+    Sweep : the sweep it wraps.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> bd = gd.bifurcation_diagram(gd.preset("fig17"), "omega", [1.55, 1.6], periods=8,
+    ...                             transient=100, workers=1, progress=False)
+    >>> bd.parameter, bd.observable, type(bd.sweep).__name__
+    ('omega', 'p', 'Sweep')
     """
 
     sweep: Sweep
@@ -478,6 +536,20 @@ def bifurcation_diagram(system: GearRotorSystem, parameter: str, values, *,
         Periods kept per point, and Poincare samples kept (default: all ``periods``).
     **kw
         Any option of :func:`sweep`.
+
+    See Also
+    --------
+    BifurcationDiagram : the result.
+    sweep : the sweep behind it.
+
+    Examples
+    --------
+    >>> import geardyn as gd
+    >>> bd = gd.bifurcation_diagram(gd.preset("fig17"), "omega", [1.55, 1.6], periods=8,
+    ...                             transient=100, workers=1, progress=False)
+    >>> x, y = bd.points("up")
+    >>> x.shape, y.shape
+    ((16,), (16,))
     """
     check_choice("observable", observable, OBSERVABLES)
     P.check_parameter(parameter)

@@ -119,7 +119,7 @@ class SteadyState:
     See Also
     --------
     classify : makes it.
-    CLASSES : the class names.
+    analysis.classify.CLASSES : the class names.
 
     Examples
     --------

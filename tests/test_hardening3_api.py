@@ -103,3 +103,26 @@ def test_attractors_caps_checked_before_planning():
     with pytest.raises(ParameterError, match=r"`omega` x `samples`"):
         gd.attractors(gd.preset("fig17"), omega=np.linspace(0.5, 1.5, 2000), progress=False)
     assert time.monotonic() - t0 < 5
+
+
+def test_basin_files_are_identical_on_one_and_two_workers():
+    """Fig. 4 at 1.15 (a harmonic orbit and a period-three one): the cells are shared
+    differently between the workers, so the period-three orbit was first met at another
+    phase, its points cyclically shifted and 2e-13 apart; each orbit is now shot again from
+    its canonical point, so the datasets are the same."""
+    kw = dict(x=("p", -6, 6, 8), y=("p_dot", -6, 6, 8), progress=False)
+    one = gd.basins(gd.preset("fig4"), 1.15, workers=1, **kw).to_xarray()
+    two = gd.basins(gd.preset("fig4"), 1.15, workers=2, **kw).to_xarray()
+    drop = [k for k in one.attrs if "time" in k or k.endswith("_s") or "worker" in k]
+    for ds in (one, two):
+        for k in drop:
+            ds.attrs.pop(k, None)
+    assert sorted(one.data_vars) == sorted(two.data_vars)
+    # (``periods``, the work per cell, depends on which attractors were known when a cell
+    # ran, so on the schedule: a cost, not a result)
+    def same(a, b):
+        return np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+
+    bad = [name for name in one.data_vars
+           if name != "periods" and not same(one[name].values, two[name].values)]
+    assert not bad, bad

@@ -65,6 +65,9 @@ CLOUD_WINDOW = 16
 #: section points kept per aperiodic attractor (its invariant measure)
 CLOUD_POINTS = 1024
 _PERIODIC = ("harmonic", "period-one-nonharmonic", "subharmonic")
+#: decimals of the canonical point a periodic attractor is shot from (its points found from
+#: different cells agree to ~1e-13; rounded to 1e-9 they are one number)
+CANON_DIGITS = 9
 
 
 @dataclass
@@ -408,6 +411,12 @@ class CellEngine:
             np.abs(np.roll(P, -d, axis=0) - P).max()) <= 1e-8 * ref))  # fmt: skip
         if d < n:
             return self._new_periodic(P[:d], d, saddle_ok)
+        # one orbit, one record, whichever cell (hence worker) found it first: shoot again
+        # from its canonical point (the lexicographically smallest, rounded to CANON_DIGITS,
+        # so that runs reaching it from different cells start Newton from the same number)
+        orbit, P = self._canonical(orbit, P, n)
+        if orbit is None:
+            return None
         if not (orbit.stable or saddle_ok):
             return None
         kind, lyap, scale, amp = self._classify_orbit(orbit.state, n)
@@ -417,6 +426,22 @@ class CellEngine:
         lyap = math.log(mu) / n if mu > 0 else -math.inf
         return self.registry.add(Entry(kind, n, P, scale, lyap, orbit=orbit,
                                        stable=bool(orbit.stable), amplitude=amp))
+
+    def _canonical(self, orbit, P, n):
+        """The orbit shot again from its canonical Poincare point, and its n points from
+        there (``(None, None)`` if that fails)."""
+        from ..continuation import shoot
+
+        R = np.round(P, CANON_DIGITS)
+        k = int(np.lexsort(R.T[::-1])[0])  # (first column first, ties by the next)
+        orbit = shoot(self.system, self.omega, period=n, y0=R[k], method=self.method,
+                      tol=1e-10, throw=False)  # fmt: skip
+        if not orbit.ok:
+            return None, None
+        status, Q, _, _ = self.chunk(orbit.state, n)
+        if status != SUCCESS or len(Q) < n:
+            return None, None
+        return orbit, Q
 
     def _classify_orbit(self, x, n):
         from ..analysis import classify

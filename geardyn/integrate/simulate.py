@@ -199,6 +199,16 @@ _NOTICE_LOCK = threading.Lock()
 NOTICE_AFTER_S = 1.5
 
 
+def _cached(name: str) -> bool:
+    """Whether the kernels of back end ``name`` are in Numba's cache (False if unknown)."""
+    try:
+        from .._warmup import GROUPS, cold_groups
+
+        return name in GROUPS and not cold_groups((name,))
+    except Exception:  # (the notice must never fail a run)
+        return False
+
+
 @contextmanager
 def compile_notice(name: str):
     """Say on stderr that the ``name`` kernels are being compiled when the first call of
@@ -216,6 +226,10 @@ def compile_notice(name: str):
 
     def say():
         shown.append(True)
+        if _cached(name):  # (a slow load, e.g. on a busy machine: not a compile)
+            print(f"geardyn: loading the {name} kernels from Numba's cache ...",
+                  file=sys.stderr, flush=True)  # fmt: skip
+            return
         print(f"geardyn: compiling the {name} kernels (first run only; later runs load "
               "them from Numba's cache) ...", file=sys.stderr, flush=True)  # fmt: skip
 

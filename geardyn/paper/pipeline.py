@@ -347,6 +347,10 @@ def reproduce(out="paper-out", *, only=None, quick: bool = False, workers: int |
     workers = default_workers() if workers is None else check_int("workers", workers, minimum=1)
     out = Path(out)
     with _claim(out, overwrite):
+        if workers > 1:  # a cold cache: the back ends compile side by side, once
+            from .._warmup import warm_up
+
+            warm_up(processes=min(2, workers), verbose=progress)
         return _reproduce(out, sel, cfg, workers, progress, formats, report, t0, cpu0)
 
 

@@ -235,8 +235,7 @@ def monodromy(system: GearRotorSystem, ks: MeshStiffness, omega, steps: int = 12
         E1 = expm_batch((T * (1.0 - f2))[:, None, None] * A1[None])
         return E1 @ E2
     # Magnus 4 (two Gauss points and their commutator) on equal sub-steps
-    scale = np.abs(A0).sum(axis=1).max() + np.abs(B).sum(axis=1).max() * (ks.minimum() + 1)
-    steps = max(int(steps), int(math.ceil(T.max() * scale / MAGNUS_STEP)))
+    steps = magnus_steps(system, ks, w, steps)
     g = 0.5 / math.sqrt(3.0)
     Phi = np.broadcast_to(np.eye(A0.shape[0]), (w.size,) + A0.shape).copy()
     h = T / steps
@@ -251,9 +250,22 @@ def monodromy(system: GearRotorSystem, ks: MeshStiffness, omega, steps: int = 12
     return Phi
 
 
+def magnus_steps(system: GearRotorSystem, ks: MeshStiffness, omega, steps: int) -> int:
+    """Magnus sub-steps per mesh period that :func:`monodromy` takes for the Fourier form:
+    ``steps``, raised so that ||A|| h <= ``MAGNUS_STEP`` at the lowest ``omega``."""
+    A0, B = _matrices(system)
+    T = 2.0 * math.pi / np.atleast_1d(np.asarray(omega, dtype=float))
+    scale = np.abs(A0).sum(axis=1).max() + np.abs(B).sum(axis=1).max() * (ks.minimum() + 1)
+    return max(int(steps), int(math.ceil(T.max() * scale / MAGNUS_STEP)))
+
+
 #: most monodromy sub-steps of one parametric_stability call (grid cells x Magnus steps for
 #: the Fourier form, grid cells for the rectangular one): about a minute on one core
 PARAMETRIC_WORK_MAX = 200_000_000
+#: most sequential Magnus steps of one call (Fourier form: values x the steps per mesh period,
+#: which a low ``omega`` raises, 2 pi ||A|| / (MAGNUS_STEP omega)): each is a numpy call of
+#: 0.1-0.2 ms, so this too is under a minute on one core
+PARAMETRIC_LOOP_MAX = 250_000
 
 
 def parametric_stability(
@@ -329,6 +341,9 @@ def parametric_stability(
             "`steps` (or split the map into several)."
         )
     forms = [_with(ks, parameter, float(v)) for v in vals]
+    if ks.kind == "fourier":  # (the steps a low omega adds: found by the API fuzz tier)
+        loops = sum(magnus_steps(system, kj, w, steps) for kj in forms)
+        _check_work(w.size * loops, loops, w.min())
     mu = np.empty((w.size, vals.size, 2 * system.n_dof), dtype=complex)
     for j, kj in enumerate(forms):
         ev = np.linalg.eigvals(monodromy(system, kj, w, steps))
@@ -341,6 +356,18 @@ def parametric_stability(
         settings={"form": ks.kind, "steps": steps,
                   "method": "exact exponentials" if ks.kind == "rectangular" else "Magnus 4"},
     )  # fmt: skip
+
+
+def _check_work(work: int, loops: int, omega_min: float) -> None:
+    """Refuse a Fourier-form grid whose Magnus steps, as raised for the lowest ``omega``,
+    exceed the caps."""
+    if work > PARAMETRIC_WORK_MAX or loops > PARAMETRIC_LOOP_MAX:
+        raise ParameterError(
+            f"`omega` down to {omega_min:g} needs {loops:,} sequential Magnus steps "
+            f"({work:,} monodromy steps); the monodromy steps exceed {PARAMETRIC_WORK_MAX:,} "
+            f"or the sequential ones {PARAMETRIC_LOOP_MAX:,}; raise the lowest `omega`, or use "
+            "fewer `values` or `steps`."
+        )
 
 
 def _grid(name, value, cap):

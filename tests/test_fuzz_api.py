@@ -69,3 +69,13 @@ def test_parametric_stability_counts_the_magnus_steps_a_low_omega_adds():
         gd.parametric_stability(s, [1e-3, 1.0], [0.1, 0.2])
     assert time.perf_counter() - t0 < 2
     assert gd.parametric_stability(s, [0.3, 2.0], [0.1]).multipliers.shape == (2, 1, 6)
+
+
+@pytest.mark.parametrize("value", ["x", 10**400, None, [0.1], 1j])
+def test_with_scalar_checks_its_value(value):
+    # float(value) raised ValueError / OverflowError / TypeError of its own
+    for ks in (MeshStiffness.rectangular(1.5, 0.2), MeshStiffness.fourier([0.1, 0.05])):
+        with pytest.raises(ParameterError, match=r"`amplitude` must be (a real number|finite)"):
+            ks.with_scalar("amplitude", value)
+    assert MeshStiffness.fourier([0.1]).with_scalar("amplitude", np.float32(0.25)).amplitudes \
+        == (0.25,)  # fmt: skip

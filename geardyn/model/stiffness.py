@@ -297,9 +297,10 @@ class MeshStiffness:
         if field is None:
             raise ParameterError(f"a {self.kind} MeshStiffness has no `{name}`; it has "
                                  f"{', '.join(_SCALAR[self.kind])}.")  # fmt: skip
+        value = check_finite(name, value)  # (float() let a string or 10**400 through raw)
         if self.kind == "rectangular":
-            return self.with_(**{field: float(value)})
-        return self.with_(**{field: (float(value),) + tuple(getattr(self, field)[1:])})
+            return self.with_(**{field: value})
+        return self.with_(**{field: (value,) + tuple(getattr(self, field)[1:])})
 
     def with_(self, **changes) -> MeshStiffness:
         """A copy with some of its constructor arguments changed (validated again):

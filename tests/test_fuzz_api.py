@@ -79,3 +79,12 @@ def test_with_scalar_checks_its_value(value):
             ks.with_scalar("amplitude", value)
     assert MeshStiffness.fourier([0.1]).with_scalar("amplitude", np.float32(0.25)).amplitudes \
         == (0.25,)  # fmt: skip
+
+
+def test_parametric_stability_grid_of_a_huge_integer():
+    # np.asarray([10**400], dtype=float) raised OverflowError, which _grid did not catch
+    s = gd.preset("fig17").replace(mesh_stiffness=MeshStiffness.rectangular(1.5, 0.2))
+    with pytest.raises(ParameterError, match=r"`values` must be an array of numbers"):
+        gd.parametric_stability(s, [1.0], [10**400])
+    with pytest.raises(ParameterError, match=r"`omega` must be an array of numbers"):
+        gd.parametric_stability(s, [1.0, -(10**400)], [0.1])

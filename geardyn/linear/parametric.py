@@ -373,7 +373,7 @@ def _check_work(work: int, loops: int, omega_min: float) -> None:
 def _grid(name, value, cap):
     try:
         a = np.atleast_1d(np.asarray(value, dtype=float)).reshape(-1)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # (OverflowError: 10**400)
         raise ParameterError(f"`{name}` must be an array of numbers (got {value!r}).") from None
     if not 1 <= a.size <= cap:
         raise ParameterError(f"`{name}` must hold 1 to {cap:,} values (got {a.size:,}).")

@@ -88,3 +88,13 @@ def test_parametric_stability_grid_of_a_huge_integer():
         gd.parametric_stability(s, [1.0], [10**400])
     with pytest.raises(ParameterError, match=r"`omega` must be an array of numbers"):
         gd.parametric_stability(s, [1.0, -(10**400)], [0.1])
+
+
+def test_basin_axis_and_attractor_box_of_an_overflowing_span():
+    # (-1e308, 1e308): hi - lo overflows, a RuntimeWarning of linspace / the uniform starts
+    f4 = gd.preset("fig4")
+    kw = {"transient": 1, "max_periods": 4, "progress": False, "workers": 1}
+    with pytest.raises(ParameterError, match=r"`x` high - low must be finite"):
+        gd.basins(f4, 1.15, x=("p", -1e308, 1e308, 2), y=("p_dot", -1, 1, 2), **kw)
+    with pytest.raises(ParameterError, match=r"`box` p high - low must be finite"):
+        gd.attractors(f4, omega=[1.1], samples=2, box={"p": (-1e308, 1e308)}, **kw)

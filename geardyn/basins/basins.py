@@ -410,6 +410,8 @@ def check_axis(label: str, spec, names) -> tuple[str, np.ndarray]:
     lo, hi = check_finite(f"{label} low", spec[1]), check_finite(f"{label} high", spec[2])
     if not lo < hi:
         raise ParameterError(f"`{label}` low must be < high (got {lo:g} and {hi:g}).")
+    if not math.isfinite(hi - lo):  # (linspace would overflow)
+        raise ParameterError(f"`{label}` high - low must be finite (got {lo:g} and {hi:g}).")
     n = check_int(f"{label} cells", spec[3], minimum=2, maximum=MAX_AXIS)
     return name, np.linspace(lo, hi, n)
 

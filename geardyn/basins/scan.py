@@ -9,6 +9,7 @@ they follow.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -138,6 +139,9 @@ def _check_box(box, names) -> dict:
         lo, hi = check_finite(f"box {k} low", v[0]), check_finite(f"box {k} high", v[1])
         if lo > hi:
             raise ParameterError(f"`box` {k} low must be <= high (got {lo:g} and {hi:g}).")
+        if not math.isfinite(hi - lo):  # (the uniform starts would overflow)
+            raise ParameterError(f"`box` {k} high - low must be finite (got {lo:g} and "
+                                 f"{hi:g}).")  # fmt: skip
         out[k] = (lo, hi)
     return out
 

@@ -98,3 +98,18 @@ def test_basin_axis_and_attractor_box_of_an_overflowing_span():
         gd.basins(f4, 1.15, x=("p", -1e308, 1e308, 2), y=("p_dot", -1, 1, 2), **kw)
     with pytest.raises(ParameterError, match=r"`box` p high - low must be finite"):
         gd.attractors(f4, omega=[1.1], samples=2, box={"p": (-1e308, 1e308)}, **kw)
+
+
+def test_mesh_stiffness_refuses_a_field_of_the_other_form():
+    # MeshStiffness("fourier", amplitudes=..., contact_ratio=1.0) kept the stray contact ratio:
+    # a form equal to fourier([0.1]) that compared and hashed unequal to it
+    with pytest.raises(ParameterError, match=r"`contact_ratio` is not a field of the fourier"):
+        MeshStiffness("fourier", amplitudes=(0.1,), contact_ratio=1.0)
+    with pytest.raises(ParameterError, match=r"`amplitudes` is not a field of the rectangular"):
+        MeshStiffness("rectangular", contact_ratio=1.5, amplitude=0.2, amplitudes=[0.3])
+    with pytest.raises(ParameterError, match=r"`phase` is not a field"):
+        MeshStiffness("fourier", amplitudes=(0.1,), phase=np.array([1.0, 2.0]))
+    assert MeshStiffness("fourier", amplitudes=(0.1,)) == MeshStiffness.fourier([0.1])
+    r = MeshStiffness.rectangular(1.5, 0.2, 0.1)
+    assert MeshStiffness("rectangular", contact_ratio=1.5, amplitude=0.2, phase=0.1) == r
+    assert r.with_(amplitude=0.3).amplitude == 0.3 and r.with_scalar("phase", 0.5).phase == 0.5

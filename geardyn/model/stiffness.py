@@ -49,6 +49,12 @@ _SCALAR = {"rectangular": {"amplitude": "amplitude", "phase": "phase",
            "fourier": {"amplitude": "amplitudes", "phase": "phases"}}  # fmt: skip
 
 
+#: the fields of the other form, per form (they must keep their defaults)
+_OTHER_FIELDS = {"fourier": ("contact_ratio", "amplitude", "phase"),
+                 "rectangular": ("amplitudes", "phases")}  # fmt: skip
+_ARGS = {"fourier": "amplitudes, phases", "rectangular": "contact_ratio, amplitude, phase"}
+
+
 #: the rectangular form's contact ratio stays this far from 1 and 2 (each contact interval
 #: at least a thousandth of a mesh cycle: closer, the switch times crowd and the work of a
 #: period grows without bound)
@@ -90,6 +96,14 @@ class MeshStiffness:
                 f"`kind` must be one of {', '.join(KINDS)} (got {self.kind!r}); build a "
                 "MeshStiffness with MeshStiffness.fourier or MeshStiffness.rectangular."
             )
+        other = _OTHER_FIELDS[self.kind]
+        for name in other:  # (kept silently, it made two equal forms compare unequal)
+            v = getattr(self, name)
+            if not (type(v) in (int, float, tuple) and v == type(v)()):
+                raise ParameterError(
+                    f"`{name}` is not a field of the {self.kind} form (got {v!r}); build a "
+                    f"MeshStiffness with MeshStiffness.{self.kind}({_ARGS[self.kind]})."
+                )
         if self.kind == "fourier":
             self._check_fourier()
         else:

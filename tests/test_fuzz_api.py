@@ -113,3 +113,17 @@ def test_mesh_stiffness_refuses_a_field_of_the_other_form():
     r = MeshStiffness.rectangular(1.5, 0.2, 0.1)
     assert MeshStiffness("rectangular", contact_ratio=1.5, amplitude=0.2, phase=0.1) == r
     assert r.with_(amplitude=0.3).amplitude == 0.3 and r.with_scalar("phase", 0.5).phase == 0.5
+
+
+@pytest.mark.parametrize("form", ["rectangular", "fourier"])
+def test_mesh_stiffness_phase_is_bounded(form):
+    # a phase of 1e300 was accepted: Omega_h t + phase lost the time, and k(t) became one
+    # constant level of mean 1.73 (the stiffness's mean must be 1)
+    make = {"rectangular": lambda ph: MeshStiffness.rectangular(1.5, 0.4, ph),
+            "fourier": lambda ph: MeshStiffness.fourier([0.2], [ph])}[form]
+    name = "phase" if form == "rectangular" else r"phases\[0\]"
+    with pytest.raises(ParameterError, match=rf"`{name}` must be in \[-1e\+06, 1e\+06\]"):
+        make(1e300)
+    ks = make(-1e6)
+    k = ks(np.linspace(0, 2 * np.pi, 4096, endpoint=False), 1.0)
+    assert abs(k.mean() - 1) < 1e-3

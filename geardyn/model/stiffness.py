@@ -49,6 +49,19 @@ _SCALAR = {"rectangular": {"amplitude": "amplitude", "phase": "phase",
            "fourier": {"amplitude": "amplitudes", "phase": "phases"}}  # fmt: skip
 
 
+#: largest magnitude of a phase (as of ``phi_h``, ``PARAMETER_MAX`` of the system): beyond
+#: it Omega_h t + phase loses the time (at 1e300, k(t) is one constant level, mean != 1)
+PHASE_MAX = 1e6
+
+
+def _check_phase(name: str, value) -> float:
+    value = check_finite(name, value)
+    if abs(value) > PHASE_MAX:
+        raise ParameterError(f"`{name}` must be in [-{PHASE_MAX:g}, {PHASE_MAX:g}] (got "
+                             f"{value:g}); a phase is defined modulo one cycle.")  # fmt: skip
+    return value
+
+
 #: the fields of the other form, per form (they must keep their defaults)
 _OTHER_FIELDS = {"fourier": ("contact_ratio", "amplitude", "phase"),
                  "rectangular": ("amplitudes", "phases")}  # fmt: skip
@@ -116,7 +129,7 @@ class MeshStiffness:
                 f"`amplitudes` must hold 1 to {MAX_HARMONICS} harmonics (got {len(amps)})."
             )
         phs = self.phases if len(self.phases) or not amps else (0.0,) * len(amps)
-        phs = _as_tuple("phases", phs, check_finite)
+        phs = _as_tuple("phases", phs, _check_phase)
         if len(phs) != len(amps):
             raise ParameterError(
                 f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
@@ -146,7 +159,7 @@ class MeshStiffness:
                 f"`amplitude` must be <= {AMPLITUDE_MAX:g} (got {a:g}): the peak-to-peak "
                 "variation in units of the mean mesh stiffness (real spur gears: 0.2-0.8)."
             )
-        ph = check_finite("phase", self.phase)
+        ph = _check_phase("phase", self.phase)
         if not 1.0 - a * (cr - 1.0) > 0.0:
             raise ParameterError(
                 f"`amplitude` must be < 1 / (contact_ratio - 1) = {1.0 / (cr - 1.0):.6g} (got "
@@ -165,7 +178,8 @@ class MeshStiffness:
         amplitudes : float or sequence of float
             a_1, a_2, ... (>= 0), one per harmonic of the mesh frequency, at most 64.
         phases : float or sequence of float, optional
-            phi_1, phi_2, ... [rad], as many as ``amplitudes``; zeros by default.
+            phi_1, phi_2, ... [rad], as many as ``amplitudes``, each in [-1e6, 1e6]; zeros by
+            default.
 
         Returns
         -------
@@ -183,7 +197,7 @@ class MeshStiffness:
         amps = _as_tuple("amplitudes", amplitudes, check_nonneg)
         if phases is None:
             return cls("fourier", amplitudes=amps, phases=(0.0,) * len(amps))
-        phs = _as_tuple("phases", phases, check_finite)
+        phs = _as_tuple("phases", phases, _check_phase)
         if len(phs) != len(amps):  # (checked here too: an empty sequence is not "none")
             raise ParameterError(
                 f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
@@ -205,7 +219,7 @@ class MeshStiffness:
             Peak-to-peak amplitude a >= 0 (the two-pair level minus the one-pair level),
             with 1 - a (cr - 1) > 0.
         phase : float
-            Phase in mesh cycles (a fraction of the tooth-pass period), finite.
+            Phase in mesh cycles (a fraction of the tooth-pass period), in [-1e6, 1e6].
 
         Returns
         -------

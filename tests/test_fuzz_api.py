@@ -127,3 +127,13 @@ def test_mesh_stiffness_phase_is_bounded(form):
     ks = make(-1e6)
     k = ks(np.linspace(0, 2 * np.pi, 4096, endpoint=False), 1.0)
     assert abs(k.mean() - 1) < 1e-3
+
+
+@pytest.mark.parametrize("settings", [{}, {"transient": 2}, "fast", 3])
+def test_study_settings_must_be_a_settings_object(settings):
+    # sweep(..., settings={}) raised AttributeError: 'dict' object has no attribute 'to_dict'
+    kw = {"settings": settings, "workers": 1, "progress": False}
+    with pytest.raises(ParameterError, match=r"`settings` must be a geardyn.study.Settings"):
+        gd.sweep(gd.preset("fig17"), [1.0], **kw)
+    with pytest.raises(ParameterError, match=r"`settings` must be a geardyn.study.Settings"):
+        gd.regime_map(gd.preset("fig17"), ("omega", [1.0]), ("Fm", [0.1]), **kw)

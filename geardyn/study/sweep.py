@@ -36,8 +36,21 @@ _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tang
                  "classify", "rtol", "atol", "max_events", "chatter", "settle")  # fmt: skip
 
 
+def check_settings(settings) -> Settings | None:
+    """``settings`` of a study call: None or a :class:`Settings` (a dict or anything else
+    reached ``settings.to_dict()`` as an AttributeError)."""
+    if settings is not None and not isinstance(settings, Settings):
+        raise ParameterError(
+            f"`settings` must be a geardyn.study.Settings or None (got "
+            f"{type(settings).__name__} {settings!r:.60}); or pass the solver options as "
+            "keywords (transient=..., periods=...)."
+        )
+    return settings
+
+
 def settings_from(settings=None, **kw) -> Settings:
     """A :class:`Settings` from keyword options (unknown ones refused)."""
+    check_settings(settings)
     for k in kw:
         if k not in _SETTING_KEYS:
             raise ParameterError(
@@ -405,6 +418,7 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
         Unknown parameter, not exactly one array, bad values (checked before anything runs).
     """
     name, values, fixed = _split_parameters(omega, parameter)
+    check_settings(settings)
     s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
                       n_keep=n_keep, method=method, tangent=tangent, classify=classify,
                       settle=settle) \

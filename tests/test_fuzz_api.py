@@ -603,3 +603,13 @@ def test_study_settings_must_be_a_settings_object(settings):
         gd.sweep(gd.preset("fig17"), [1.0], **kw)
     with pytest.raises(ParameterError, match=r"`settings` must be a geardyn.study.Settings"):
         gd.regime_map(gd.preset("fig17"), ("omega", [1.0]), ("Fm", [0.1]), **kw)
+
+
+@pytest.mark.parametrize("system", ["fig17", None, 3])
+def test_study_system_must_be_a_system(system):
+    # sweep("fig17", [1.0]) raised AttributeError: 'str' object has no attribute 'parameters'
+    kw = {"transient": 0, "periods": 8, "workers": 1, "progress": False}
+    with pytest.raises(ParameterError, match=r"`system` must be a GearRotorSystem"):
+        gd.sweep(system, [1.0], **kw)
+    with pytest.raises(ParameterError, match=r"`system` must be a GearRotorSystem"):
+        gd.regime_map(system, ("omega", [1.0]), ("Fm", [0.1]), **kw)

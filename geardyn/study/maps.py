@@ -26,7 +26,7 @@ from . import params as P
 from ._dataset import attrs_for, point_dataset
 from ._engine import execute
 from ._task import Settings, Task, blank_arrays
-from .sweep import _check_y0, check_settings, settings_from
+from .sweep import _check_y0, check_settings, check_system, settings_from
 
 __all__ = ["RegimeMap", "regime_map"]
 
@@ -110,6 +110,7 @@ def _axis(label, spec):
 
 def map_tasks(system, x, y, fixed, settings, warm_start, y0=None):
     """Tasks of a map: one per cell (cold) or one per row (``warm_start="rows"``)."""
+    check_system(system)
     if warm_start not in (None, False, "rows"):
         raise ParameterError(f"`warm_start` must be None/False (independent cells) or 'rows' "
                              f"(got {warm_start!r}).")  # fmt: skip

@@ -300,8 +300,21 @@ def _check_y0(system, y0):
     return tuple(float(v) for v in x)
 
 
+def check_system(system) -> GearRotorSystem:
+    """``system`` of a study call (a preset name reached ``system.parameters()`` as an
+    AttributeError)."""
+    if not isinstance(system, GearRotorSystem):
+        raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}"
+                             f"); for a preset, geardyn.preset({system!r:.40})."
+                             if isinstance(system, str) else
+                             f"`system` must be a GearRotorSystem (got "
+                             f"{type(system).__name__}).")  # fmt: skip
+    return system
+
+
 def sweep_tasks(system, name, values, fixed, settings, direction, warm_start, y0=None):
     """The tasks of a sweep and the points (for the result)."""
+    check_system(system)
     check_choice("direction", direction, DIRECTIONS)
     if not isinstance(warm_start, bool):
         raise ParameterError(f"`warm_start` must be True or False (got {warm_start!r}).")

@@ -613,3 +613,13 @@ def test_study_system_must_be_a_system(system):
         gd.sweep(system, [1.0], **kw)
     with pytest.raises(ParameterError, match=r"`system` must be a GearRotorSystem"):
         gd.regime_map(system, ("omega", [1.0]), ("Fm", [0.1]), **kw)
+
+
+@pytest.mark.parametrize("on_point", [3, "print"])
+def test_study_on_point_must_be_callable(on_point):
+    # regime_map(..., on_point=3) raised TypeError: 'int' object is not callable, mid-study
+    kw = {"transient": 0, "periods": 8, "workers": 1, "progress": False, "on_point": on_point}
+    with pytest.raises(ParameterError, match=r"`on_point` must be a callable or None"):
+        gd.regime_map(gd.preset("fig17"), ("omega", [1.0]), ("Fm", [0.1]), **kw)
+    with pytest.raises(ParameterError, match=r"`on_point` must be a callable or None"):
+        gd.sweep(gd.preset("fig17"), [1.0], **kw)

@@ -48,6 +48,15 @@ def check_settings(settings) -> Settings | None:
     return settings
 
 
+def check_on_point(on_point):
+    """``on_point`` of a study call: None or a callable (an int was called in a worker, a
+    TypeError mid-study)."""
+    if on_point is not None and not callable(on_point):
+        raise ParameterError(f"`on_point` must be a callable or None (got "
+                             f"{type(on_point).__name__} {on_point!r:.40}).")  # fmt: skip
+    return on_point
+
+
 def settings_from(settings=None, **kw) -> Settings:
     """A :class:`Settings` from keyword options (unknown ones refused)."""
     check_settings(settings)
@@ -432,6 +441,7 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     """
     name, values, fixed = _split_parameters(omega, parameter)
     check_settings(settings)
+    check_on_point(on_point)
     s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
                       n_keep=n_keep, method=method, tangent=tangent, classify=classify,
                       settle=settle) \

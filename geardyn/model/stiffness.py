@@ -49,6 +49,25 @@ _SCALAR = {"rectangular": {"amplitude": "amplitude", "phase": "phase",
            "fourier": {"amplitude": "amplitudes", "phase": "phases"}}  # fmt: skip
 
 
+#: largest magnitude of a phase (as of ``phi_h``, ``PARAMETER_MAX`` of the system): beyond
+#: it Omega_h t + phase loses the time (at 1e300, k(t) is one constant level, mean != 1)
+PHASE_MAX = 1e6
+
+
+def _check_phase(name: str, value) -> float:
+    value = check_finite(name, value)
+    if abs(value) > PHASE_MAX:
+        raise ParameterError(f"`{name}` must be in [-{PHASE_MAX:g}, {PHASE_MAX:g}] (got "
+                             f"{value:g}); a phase is defined modulo one cycle.")  # fmt: skip
+    return value
+
+
+#: the fields of the other form, per form (they must keep their defaults)
+_OTHER_FIELDS = {"fourier": ("contact_ratio", "amplitude", "phase"),
+                 "rectangular": ("amplitudes", "phases")}  # fmt: skip
+_ARGS = {"fourier": "amplitudes, phases", "rectangular": "contact_ratio, amplitude, phase"}
+
+
 #: the rectangular form's contact ratio stays this far from 1 and 2 (each contact interval
 #: at least a thousandth of a mesh cycle: closer, the switch times crowd and the work of a
 #: period grows without bound)
@@ -105,6 +124,14 @@ class MeshStiffness:
                 f"`kind` must be one of {', '.join(KINDS)} (got {self.kind!r}); build a "
                 "MeshStiffness with MeshStiffness.fourier or MeshStiffness.rectangular."
             )
+        other = _OTHER_FIELDS[self.kind]
+        for name in other:  # (kept silently, it made two equal forms compare unequal)
+            v = getattr(self, name)
+            if not (type(v) in (int, float, tuple) and v == type(v)()):
+                raise ParameterError(
+                    f"`{name}` is not a field of the {self.kind} form (got {v!r}); build a "
+                    f"MeshStiffness with MeshStiffness.{self.kind}({_ARGS[self.kind]})."
+                )
         if self.kind == "fourier":
             self._check_fourier()
         else:
@@ -117,7 +144,7 @@ class MeshStiffness:
                 f"`amplitudes` must hold 1 to {MAX_HARMONICS} harmonics (got {len(amps)})."
             )
         phs = self.phases if len(self.phases) or not amps else (0.0,) * len(amps)
-        phs = _as_tuple("phases", phs, check_finite)
+        phs = _as_tuple("phases", phs, _check_phase)
         if len(phs) != len(amps):
             raise ParameterError(
                 f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
@@ -147,7 +174,7 @@ class MeshStiffness:
                 f"`amplitude` must be <= {AMPLITUDE_MAX:g} (got {a:g}): the peak-to-peak "
                 "variation in units of the mean mesh stiffness (real spur gears: 0.2-0.8)."
             )
-        ph = check_finite("phase", self.phase)
+        ph = _check_phase("phase", self.phase)
         if not 1.0 - a * (cr - 1.0) > 0.0:
             raise ParameterError(
                 f"`amplitude` must be < 1 / (contact_ratio - 1) = {1.0 / (cr - 1.0):.6g} (got "
@@ -166,7 +193,8 @@ class MeshStiffness:
         amplitudes : float or sequence of float
             a_1, a_2, ... (>= 0), one per harmonic of the mesh frequency, at most 64.
         phases : float or sequence of float, optional
-            phi_1, phi_2, ... [rad], as many as ``amplitudes``; zeros by default.
+            phi_1, phi_2, ... [rad], as many as ``amplitudes``, each in [-1e6, 1e6]; zeros by
+            default.
 
         Returns
         -------
@@ -184,7 +212,7 @@ class MeshStiffness:
         amps = _as_tuple("amplitudes", amplitudes, check_nonneg)
         if phases is None:
             return cls("fourier", amplitudes=amps, phases=(0.0,) * len(amps))
-        phs = _as_tuple("phases", phases, check_finite)
+        phs = _as_tuple("phases", phases, _check_phase)
         if len(phs) != len(amps):  # (checked here too: an empty sequence is not "none")
             raise ParameterError(
                 f"`phases` must hold one phase per amplitude ({len(amps)}) (got {len(phs)})."
@@ -206,7 +234,7 @@ class MeshStiffness:
             Peak-to-peak amplitude a >= 0 (the two-pair level minus the one-pair level),
             with 1 - a (cr - 1) > 0.
         phase : float
-            Phase in mesh cycles (a fraction of the tooth-pass period), finite.
+            Phase in mesh cycles (a fraction of the tooth-pass period), in [-1e6, 1e6].
 
         Returns
         -------
@@ -312,9 +340,10 @@ class MeshStiffness:
         if field is None:
             raise ParameterError(f"a {self.kind} MeshStiffness has no `{name}`; it has "
                                  f"{', '.join(_SCALAR[self.kind])}.")  # fmt: skip
+        value = check_finite(name, value)  # (float() let a string or 10**400 through raw)
         if self.kind == "rectangular":
-            return self.with_(**{field: float(value)})
-        return self.with_(**{field: (float(value),) + tuple(getattr(self, field)[1:])})
+            return self.with_(**{field: value})
+        return self.with_(**{field: (value,) + tuple(getattr(self, field)[1:])})
 
     def with_(self, **changes) -> MeshStiffness:
         """A copy with some of its constructor arguments changed (validated again):

@@ -26,7 +26,7 @@ from . import params as P
 from ._dataset import attrs_for, point_dataset
 from ._engine import execute
 from ._task import Settings, Task, blank_arrays
-from .sweep import _check_y0, settings_from
+from .sweep import _check_y0, check_on_point, check_settings, check_system, settings_from
 
 __all__ = ["RegimeMap", "regime_map"]
 
@@ -123,6 +123,7 @@ def _axis(label, spec):
 
 def map_tasks(system, x, y, fixed, settings, warm_start, y0=None):
     """Tasks of a map: one per cell (cold) or one per row (``warm_start="rows"``)."""
+    check_system(system)
     if warm_start not in (None, False, "rows"):
         raise ParameterError(f"`warm_start` must be None/False (independent cells) or 'rows' "
                              f"(got {warm_start!r}).")  # fmt: skip
@@ -204,7 +205,8 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     """
     x, y = _axis("x", x), _axis("y", y)
     P.check_cells(x[1].size, y[1].size)  # before a task is built
-    s = settings if settings is not None else settings_from(
+    check_on_point(on_point)
+    s = check_settings(settings) if settings is not None else settings_from(
         transient=transient, periods=periods, per_period=per_period, n_keep=n_keep,
         method=method, tangent=tangent, classify=classify)  # fmt: skip
     base, fixed, tasks = map_tasks(system, x, y, fixed, s, warm_start, y0)

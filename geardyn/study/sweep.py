@@ -37,8 +37,30 @@ _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tang
                  "classify", "rtol", "atol", "max_events", "chatter", "settle")  # fmt: skip
 
 
+def check_settings(settings) -> Settings | None:
+    """``settings`` of a study call: None or a :class:`Settings` (a dict or anything else
+    reached ``settings.to_dict()`` as an AttributeError)."""
+    if settings is not None and not isinstance(settings, Settings):
+        raise ParameterError(
+            f"`settings` must be a geardyn.study.Settings or None (got "
+            f"{type(settings).__name__} {settings!r:.60}); or pass the solver options as "
+            "keywords (transient=..., periods=...)."
+        )
+    return settings
+
+
+def check_on_point(on_point):
+    """``on_point`` of a study call: None or a callable (an int was called in a worker, a
+    TypeError mid-study)."""
+    if on_point is not None and not callable(on_point):
+        raise ParameterError(f"`on_point` must be a callable or None (got "
+                             f"{type(on_point).__name__} {on_point!r:.40}).")  # fmt: skip
+    return on_point
+
+
 def settings_from(settings=None, **kw) -> Settings:
     """A :class:`Settings` from keyword options (unknown ones refused)."""
+    check_settings(settings)
     for k in kw:
         if k not in _SETTING_KEYS:
             raise ParameterError(
@@ -326,8 +348,21 @@ def _check_y0(system, y0):
     return tuple(float(v) for v in x)
 
 
+def check_system(system) -> GearRotorSystem:
+    """``system`` of a study call (a preset name reached ``system.parameters()`` as an
+    AttributeError)."""
+    if not isinstance(system, GearRotorSystem):
+        raise ParameterError(f"`system` must be a GearRotorSystem (got {type(system).__name__}"
+                             f"); for a preset, geardyn.preset({system!r:.40})."
+                             if isinstance(system, str) else
+                             f"`system` must be a GearRotorSystem (got "
+                             f"{type(system).__name__}).")  # fmt: skip
+    return system
+
+
 def sweep_tasks(system, name, values, fixed, settings, direction, warm_start, y0=None):
     """The tasks of a sweep and the points (for the result)."""
+    check_system(system)
     check_choice("direction", direction, DIRECTIONS)
     if not isinstance(warm_start, bool):
         raise ParameterError(f"`warm_start` must be True or False (got {warm_start!r}).")
@@ -460,6 +495,8 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     [0.155, 0.143]
     """
     name, values, fixed = _split_parameters(omega, parameter)
+    check_settings(settings)
+    check_on_point(on_point)
     s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
                       n_keep=n_keep, method=method, tangent=tangent, classify=classify,
                       settle=settle) \

@@ -72,9 +72,11 @@ def _trigger(group: str) -> None:
     if group == "exact":
         gd.simulate(s, 1.4, periods=2, transient=0, method="exact")
         gd.simulate(s, 1.4, periods=2, transient=0, method="exact", save=None, tangent=False)
-    elif group == "rk":
+    elif group == "rk":  # (each law tuple and the Fourier stiffness are a specialization)
         gd.simulate(s, 1.4, periods=2, transient=0, method="rk")
         gd.simulate(s, 1.4, periods=2, transient=0, method="rk", save=None, tangent=False)
+        for name in ("fig5", "mesh-3dof-fourier"):  # the rolling-element law; k(t) Fourier
+            gd.simulate(gd.preset(name), 1.0, periods=2, transient=0, method="rk")
     elif group == "basin":
         gd.basins(gd.preset("fig4"), 0.6, x=("y_g2", -1, 1, 2), y=("p", -1, 1, 2), workers=1,
                   progress=False, transient=2, max_periods=8)  # fmt: skip

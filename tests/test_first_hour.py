@@ -161,3 +161,24 @@ def test_rpm_and_hz_to_omega_and_back():
         sc.omega_from_rpm(-5.0)
     with pytest.raises(gd.ParameterError, match="`f` must be a number"):
         sc.omega_from_hz("fast")
+
+
+def test_processes_from_standard_input_is_one_line(tmp_path):
+    """`python - < script.py` with executor="processes": spawned workers cannot re-import a
+    main script read from standard input; one line naming `executor`, not BrokenProcessPool."""
+    import os
+    import subprocess
+    import sys
+
+    script = ("import geardyn as gd\n"
+              "try:\n"
+              "    gd.sweep(gd.preset('fig6a'), omega=[0.4, 0.5], executor='processes', "
+              "workers=2, progress=False, periods=8, transient=10)\n"
+              "except gd.ParameterError as e:\n"
+              "    print('refused:', e)\n")  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    r = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True,
+                       timeout=120, env=env, cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "refused: `executor`='processes' cannot run from a script that is not a file" in r.stdout
+    assert "BrokenProcessPool" not in r.stderr

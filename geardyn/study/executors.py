@@ -36,7 +36,7 @@ from __future__ import annotations
 import os
 import threading
 
-from .._validate import ParameterError, check_int
+from .._validate import GeardynError, ParameterError, check_int
 from ._task import run_task
 
 __all__ = ["SerialExecutor", "ThreadExecutor", "ProcessExecutor", "LocalExecutor",
@@ -228,6 +228,22 @@ def _run_task_process(task):
     return run_task(task)
 
 
+def _check_spawnable_main() -> None:
+    """Refuse, before any worker starts, a main module that spawned workers cannot import
+    again: a script read from standard input (``python - < script.py``: its ``__file__``
+    is ``<stdin>``, not a file)."""
+    import sys
+
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if path is not None and not os.path.isfile(path):
+        raise ParameterError(
+            f"`executor`='processes' cannot run from a script that is not a file (__main__ "
+            f"is {path!r}, e.g. `python - < script.py`): spawned workers re-import the main "
+            "script; save it to a file, or use executor='threads' (the default)."
+        )
+
+
 class ProcessExecutor(_Pool):
     """A spawn-safe process pool of ``workers`` processes, kept open until :meth:`close`.
 
@@ -241,6 +257,7 @@ class ProcessExecutor(_Pool):
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
+            _check_spawnable_main()
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=mp.get_context("spawn"),
                 initializer=_worker_init, initargs=(os.getpid(),),
@@ -249,12 +266,21 @@ class ProcessExecutor(_Pool):
 
     def run(self, tasks, on_point=None):
         from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
         pool = self._get_pool()
         futures = [pool.submit(_run_task_process, t) for t in tasks]
         try:
             for f in as_completed(futures):
-                yield f.result()
+                try:
+                    yield f.result()
+                except BrokenProcessPool:
+                    raise GeardynError(
+                        "a worker process of executor='processes' died before its task "
+                        "ended (out of memory, killed, or it could not start: spawned "
+                        "workers re-import the main script); the finished tasks are kept "
+                        "in the store, if any; use executor='threads' or fewer workers."
+                    ) from None
         except BaseException:  # Ctrl-C, or the consumer stopped early / failed
             for f in futures:
                 f.cancel()

@@ -169,10 +169,12 @@ def classes_in_range(
 ):
     """Fraction of sweep points in (lo, hi) whose class is in ``allowed`` / not forbidden."""
 
+    w_lo, w_hi = lo, hi
+
     def check(D):
         ds = D.resp(label)
         w = ds.values
-        sel = (w > lo) & (w < hi)
+        sel = (w > w_lo) & (w < w_hi)
         dirs = ("up", "down") if direction is None else (direction,)
         names = np.concatenate([M.class_names(ds, d)[sel] for d in dirs])
         good = np.ones(names.size, bool)
@@ -181,6 +183,13 @@ def classes_in_range(
         if forbidden is not None:
             good &= ~np.isin(names, forbidden)
         frac = float(good.mean()) if names.size else math.nan
+        # an undetermined point (a window too short to tell) neither proves nor disproves
+        # the statement, unless it names that class itself: where the undetermined points
+        # alone decide, the verdict is inconclusive
+        und = names == "undetermined"
+        named = "undetermined" in (allowed or ()) or "undetermined" in (forbidden or ())
+        lo = float((good & ~und).mean()) if names.size and not named else frac
+        hi = float((good | und).mean()) if names.size and not named else frac
         counts = ", ".join(f"{k} {v}" for k, v in M.class_counts(names).items())
         sp = ds.data.get("settle_periods")
         settled = "" if sp is None else (
@@ -189,11 +198,19 @@ def classes_in_range(
             f"{ds.settings.settle} periods more (used here: up to {int(sp[:, sel].max())}, "
             f"{int((sp[:, sel] > 0).sum())} points), {ds.settings.periods} periods analysed."
         )  # fmt: skip
+        ok = names.size > 0 and lo >= min_fraction - 1e-12
+        v = verdict(ok)
+        undecided = ""
+        if not ok and names.size > 0 and hi >= min_fraction - 1e-12:
+            v = INCONCLUSIVE
+            undecided = (f" The {int(und.sum())} undetermined points decide it (with them "
+                         f"{hi:.0%} would qualify, without {lo:.0%}): their windows are too "
+                         "short to classify.")  # fmt: skip
         return CheckResult(
-            verdict(names.size > 0 and frac >= min_fraction - 1e-12),
-            f"{frac:.0%} of {names.size} points in {lo} < Omega_h < {hi} qualify ({counts})",
+            v,
+            f"{lo:.0%} of {names.size} points in {w_lo} < Omega_h < {w_hi} qualify ({counts})",
             f"classes of the {'/'.join(dirs)} sweep points; {what} required fraction "
-            f">= {min_fraction:.0%}.{settled}", frac,
+            f">= {min_fraction:.0%}.{settled}{undecided}", lo,
         )  # fmt: skip
 
     return check

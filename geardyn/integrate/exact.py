@@ -437,7 +437,10 @@ def _kernel_tables(core: CoreArrays, job: Job, tab: dict):
         Mt=Mt, VW=tab["VW"], nm=tab["nm"], Ac=tab["Ac"], G=G, Vabs=tab["Vabs"], Bt=Bt,
         Lg=Lg, Lga=np.abs(Lg), Pg=Pg, Ld=Ld, Pd=Pd,
         switching=(core.kind == DEADZONE).astype(np.int64),
-        sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64), gap=core.gap, wjet=wjet,
+        sw=np.flatnonzero(core.kind == DEADZONE).astype(np.int64),
+        # (a writable copy: the core's array is read-only on some paths, and a read-only
+        # array is another Numba type, hence a second compile of the whole kernel)
+        gap=np.array(core.gap, dtype=float), wjet=wjet,
         n_sub=int(n_sub), grid_ok=grid_ok, om_h=float(job.omega_h), om_T=float(job.omega_T),
         T=float(job.T), phi_h=float(core.phi_h), phi_T=float(core.phi_T), n_reg=3**n,
         **_stiffness_schedule(core, job), wx=wx,

@@ -78,10 +78,12 @@ def core_arrays(system: GearRotorSystem) -> CoreArrays:
     hit = system.__dict__.get("_core_arrays")
     if hit is None:
         hit = _core_arrays(system)
-        for a in hit:
-            if isinstance(a, np.ndarray):
-                a.flags.writeable = False
         system.__dict__["_core_arrays"] = hit  # (a frozen dataclass: not through setattr)
+    # read-only always, also after a pickle round trip (unpickled arrays are writable): a
+    # read-only and a writable array are two Numba types, two compiles of a kernel
+    for a in hit:
+        if isinstance(a, np.ndarray) and a.flags.writeable:
+            a.flags.writeable = False
     return hit
 
 

@@ -182,3 +182,22 @@ def test_processes_from_standard_input_is_one_line(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "refused: `executor`='processes' cannot run from a script that is not a file" in r.stdout
     assert "BrokenProcessPool" not in r.stderr
+
+
+def test_one_compiled_exact_kernel_for_every_caller():
+    """The exact kernel is one Numba specialization whoever calls it: a system fresh or
+    unpickled (its core arrays writable after the round trip), the default and the lean
+    call, a mesh stiffness, the basin driver. Two types (a read-only and a writable array)
+    meant a second compile of the whole kernel (25 s in the paper's cold run)."""
+    import pickle
+
+    from geardyn.integrate import exact
+
+    s = gd.preset("fig17")
+    gd.simulate(s, 1.4, periods=2, transient=0)
+    again = pickle.loads(pickle.dumps(s))
+    gd.simulate(again, 1.4, periods=2, transient=0, save=None, tangent=False)
+    gd.simulate(gd.preset("mesh-3dof-rectangular"), 1.0, periods=2, transient=0)
+    gd.basins(gd.preset("fig4"), 0.6, x=("y_g2", -1, 1, 2), y=("p", -1, 1, 2), workers=1,
+              progress=False, transient=2, max_periods=8)  # fmt: skip
+    assert len(exact._kernel.signatures) == 1, exact._kernel.signatures

@@ -393,3 +393,24 @@ def test_a_map_axis_with_nested_values_is_refused():
                    "y": {"parameter": "Fm", "values": [0.1]}}}  # fmt: skip
     with pytest.raises(StudyFileError, match=r"`map\.x\.values` must be a flat list"):
         parse_study(doc)
+
+
+def test_a_writer_error_on_a_full_disk_is_one_line(tmp_path, monkeypatch):
+    """The NetCDF C library reports a full disk as its own error ("NetCDF: HDF error"), no
+    errno: when the disk is in fact full, that is an OutputWriteError, not an internal
+    error; on a disk with room the writer's error is left as it is."""
+    import shutil as _sh
+    from collections import namedtuple
+
+    from geardyn.study import storage
+
+    def failing(tmp):
+        raise RuntimeError("NetCDF: HDF error")
+
+    with pytest.raises(RuntimeError, match="HDF error"):
+        storage.replace_file(tmp_path / "a.nc", failing)
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(_sh, "disk_usage", lambda p: usage(10**9, 10**9 - 1000, 1000))
+    with pytest.raises(storage.OutputWriteError, match=r"the disk is full \(1,000 bytes free\)"):
+        storage.replace_file(tmp_path / "a.nc", failing)
+    assert not [p for p in tmp_path.iterdir()]  # no half file left

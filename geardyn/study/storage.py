@@ -156,6 +156,32 @@ def writing(target):
         if err is None:
             raise
         raise err from e
+    except Exception as e:  # a writer's own error (the NetCDF library: "HDF error", no errno)
+        err = _full_disk_error(target)
+        if err is None:
+            raise
+        raise err from e
+
+
+#: free bytes below which a writer's failure is put down to a full disk
+FULL_DISK_BYTES = 4 * 2**20
+
+
+def _full_disk_error(target) -> OutputWriteError | None:
+    """An :class:`OutputWriteError` when the file system of ``target`` is (nearly) full,
+    else None: writers such as the NetCDF C library report a full disk without an errno."""
+    import shutil
+
+    try:
+        free = shutil.disk_usage(Path(target).parent).free
+    except (OSError, TypeError, ValueError):
+        return None
+    if free >= FULL_DISK_BYTES:
+        return None
+    return OutputWriteError(
+        f"cannot write {str(target)!r}: the disk is full ({free:,} bytes free); what was "
+        "finished before is kept: free some space and run the same command again to resume."
+    )
 
 
 # -- fingerprints -----------------------------------------------------------------------------

@@ -243,9 +243,9 @@ def distinct_points(poincare, *, tol: float = 1e-5, scale=None, cap: int = 2000)
     """
     x = np.asarray(poincare, dtype=float)[-cap:]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
+    s = np.where(s > 0, s, 1.0)  # (a motion of size 0: one point, not 0 / 0)
     # greedy in order: a point is a new cluster when no earlier cluster's first point is
     # within tol (compiled, see _kernels.greedy_clusters)
-    s = np.where(s > 0, s, 1.0)  # (a motion of size 0: one point, not 0 / 0)
     return int(greedy_clusters(np.ascontiguousarray(x / s), float(tol)))
 
 

@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 
 from .._validate import GeardynError, UnsettledWarning
-from ._kernels import measure_stats, twiddles
+from ._kernels import column_ranges, measure_stats, twiddles
 from .spectrum import _per_period
 
 __all__ = ["measures", "MEASURE_NAMES", "Measures", "window_settled", "SETTLED_TOL"]
@@ -63,18 +63,18 @@ def window_settled(trajectory, tol: float = SETTLED_TOL) -> tuple[bool, str]:
         return True, ""
     D = np.asarray(D, dtype=float)[:, : tr.system.n_dof]
     q = D.shape[0] // 4
-    a, b = D[:q], D[-q:]
-    ra, rb = a.max(0) - a.min(0), b.max(0) - b.min(0)
+    a, b = np.ascontiguousarray(D[:q]), np.ascontiguousarray(D[-q:])
+    ra, rb = column_ranges(a), column_ranges(b)
     top = np.maximum(ra, rb)
     moving = top > 1e-9 * max(float(top.max()), 1e-300)
     if not moving.any():
         return True, ""
-    rel = np.where(moving, np.abs(ra - rb) / np.where(moving, top, 1.0), 0.0)
-    shift = np.where(moving, np.abs(a.mean(0) - b.mean(0)) / np.where(moving, top, 1.0), 0.0)
-    worst = float(max(rel.max(), shift.max()))
+    size = np.where(moving, top, 1.0)  # (a still coordinate counts as agreeing: 0 / 1)
+    diff = moving * np.maximum(np.abs(ra - rb), np.abs(a.mean(0) - b.mean(0))) / size
+    worst = float(diff.max())
     if worst <= tol:
         return True, ""
-    c = int(np.argmax(np.maximum(rel, shift)))
+    c = int(np.argmax(diff))
     name = tr.system.state_names[c]
     transient = tr.settings.get("transient", round(tr.t0 / tr.period) if tr.period else 0)
     return False, (f"the window has not settled: the range of {name} over its first and last "

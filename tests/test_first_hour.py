@@ -127,6 +127,8 @@ def test_unsettled_window_is_said_not_silent():
     assert m.settled is False and "transient" in m.note
     st = gd.classify(raw)
     assert st.settled is False and "`transient`" in st.reason
+    quiet = gd.classify(raw, check_settled=False)  # (what a sweep point asks for)
+    assert quiet.settled is None and "not settled" not in quiet.reason and quiet.kind == st.kind
     steady = gd.simulate(FIG17, 1.30, periods=200)
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -524,7 +524,8 @@ def _aperiodic(N, nmax, lam, lam_err, lyapunov_tol, ev):
 
 
 def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
-             lyapunov_tol: float = 0.01, max_period: int = 64) -> SteadyState:  # fmt: skip
+             lyapunov_tol: float = 0.01, max_period: int = 64,
+             check_settled: bool = True) -> SteadyState:  # fmt: skip
     """Classify a trajectory's kept window into the paper's five classes (section 5.1).
 
     Parameters
@@ -535,6 +536,10 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
         re-simulated over one period from its Poincare point to measure the distortion.
     tol, distortion_tol, lyapunov_tol, max_period
         See :func:`classify_samples`.
+    check_settled : bool
+        Test the window with :func:`geardyn.window_settled` (``settled``, and the reason
+        names ``transient`` when it has not settled); sweeps, which settle their points
+        themselves (``settle=``), pass False, as they do to :func:`geardyn.measures`.
 
     Returns
     -------
@@ -580,7 +585,8 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
               max_period=max_period, regimes=regimes, switches=switches,
               columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
     res = classify_samples(tr.poincare, dense=dense if n else None, per_period=n, **kw)
-    res = _with_settled(res, tr)
+    if check_settled:
+        res = _with_settled(res, tr)
     if res.kind == "undetermined" and res.period == 1 and not n and _restartable(tr):
         d = _distortion(_one_period(tr), 256, list(range(tr.system.n_dof)))
         kind = "harmonic" if d <= distortion_tol else "period-one-nonharmonic"

@@ -341,7 +341,7 @@ def _record(a: dict, i: int, tr, s: Settings) -> str:
         return f"simulation did not finish: {tr.message}"
     m = measures(tr, check_settled=False)  # (settle= judges the window of a sweep point)
     a["measures"][i] = [m[n] for n in MEASURE_NAMES]
-    st = classify(tr) if s.classify else None
+    st = classify(tr, check_settled=False) if s.classify else None  # (as measures above)
     # classify() carries the contact regimes it computed: not computed twice
     for name, r in (contact_regimes(tr) if st is None else st.regimes).items():
         j = COORDINATES.index(name)

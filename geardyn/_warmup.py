@@ -3,8 +3,8 @@
 A fresh machine compiles every compiled back end on its first call: the exact solver (some
 40 s on a free core), the Runge-Kutta solver (35 s), the basin chunk loop (12 s, which needs
 the exact kernel compiled first) and the analysis passes. In one process that is a sum; the
-back ends are independent, so :func:`warm_up` compiles them in up to ``processes`` worker
-processes at once, each writing its kernels into the one Numba cache, and the caller then
+back ends are independent, so :func:`warm_up` compiles them in up to ``processes`` fresh
+interpreters at once, each writing its kernels into the one Numba cache, and the caller then
 loads them (a second or two). The groups of one process run in order (``exact`` before
 ``basin``).
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 __all__ = ["GROUPS", "cold_groups", "warm_up"]
 
@@ -89,8 +88,7 @@ def _trigger(group: str) -> None:
 
 
 def _compile(groups: tuple[str, ...]) -> dict[str, float]:
-    """In a worker process: compile ``groups`` in order; seconds each."""
-    os.environ.setdefault("GEARDYN_WARMUP_CHILD", "1")
+    """Compile ``groups`` in order (in this process); seconds each."""
     out = {}
     for g in groups:
         t0 = time.perf_counter()
@@ -99,8 +97,31 @@ def _compile(groups: tuple[str, ...]) -> dict[str, float]:
     return out
 
 
+def _compile_in_subprocesses(plan) -> list[dict]:
+    """Each part of ``plan`` compiled by its own ``python -c`` interpreter, all at once.
+
+    Plain interpreters, not a multiprocessing pool: a spawned pool re-imports the caller's
+    main script, which fails for a script without a ``__main__`` guard (its children would
+    start the paper again) or read from standard input. A part whose interpreter fails
+    is left to the caller, which compiles what it needs on first use as before.
+    """
+    import json
+    import subprocess
+
+    code = ("import json, sys; from geardyn._warmup import _compile; "
+            "print(json.dumps(_compile(tuple(sys.argv[1:]))))")  # fmt: skip
+    procs = [subprocess.Popen([sys.executable, "-c", code, *part], stdout=subprocess.PIPE,
+                              text=True) for part in plan]  # fmt: skip
+    out = []
+    for p in procs:
+        stdout, _ = p.communicate()
+        if p.returncode == 0 and stdout.strip():
+            out.append(json.loads(stdout.strip().splitlines()[-1]))
+    return out
+
+
 def warm_up(groups=GROUPS, *, processes: int | None = None, verbose: bool = True) -> dict:
-    """Compile the cold groups among ``groups`` in parallel worker processes.
+    """Compile the cold groups among ``groups`` in parallel interpreters.
 
     Parameters
     ----------
@@ -148,12 +169,8 @@ def warm_up(groups=GROUPS, *, processes: int | None = None, verbose: bool = True
     if len(plan) == 1:
         times.update(_compile(plan[0]))
     else:
-        import multiprocessing
-
-        ctx = multiprocessing.get_context("spawn")  # (a fresh interpreter: no fork of threads)
-        with ProcessPoolExecutor(max_workers=len(plan), mp_context=ctx) as pool:
-            for part in pool.map(_compile, plan):
-                times.update(part)
+        for part in _compile_in_subprocesses(plan):
+            times.update(part)
     times["wall_s"] = time.perf_counter() - t0
     if verbose:
         parts = ", ".join(f"{g} {s:.0f} s" for g, s in times.items() if g != "wall_s")

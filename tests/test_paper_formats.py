@@ -62,3 +62,24 @@ def test_undetermined_points_make_a_class_check_inconclusive_not_differs():
     assert run(["chaotic", "undetermined", "undetermined", "harmonic"]).verdict == INCONCLUSIVE
     assert run(["chaotic", "subharmonic", "undetermined", "harmonic"]).verdict == "agrees"
     assert run(["harmonic", "harmonic", "undetermined", "harmonic"]).verdict == "differs"
+
+
+@pytest.mark.slow
+def test_cold_cache_paper_from_a_script_without_a_main_guard(tmp_path):
+    """On a cold Numba cache the paper's kernels compile in helper interpreters; a user's
+    plain script (no ``if __name__ == "__main__"``) must not be run again by them (a spawned
+    pool re-imported it: the children started the paper too and hit its lock)."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "noguard.py"
+    script.write_text('import geardyn.paper as P\n'
+                      'rep = P.reproduce("out", only="table1", progress=False)\n'
+                      'print("verdicts", rep.counts())\n')  # fmt: skip
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+           "PYTHONPATH": os.pathsep.join(sys.path)}  # fmt: skip
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                       cwd=tmp_path, env=env, timeout=900)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr and "verdicts {'agrees': 6}" in r.stdout

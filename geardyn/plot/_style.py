@@ -44,11 +44,12 @@ def _per_omega(systems, unit: str) -> float | None:
     return factors.pop() if len(factors) == 1 else None
 
 
-def si_frequency_axis(ax, systems, parameter: str):
+def si_frequency_axis(ax, systems, parameter: str, axis: str = "x"):
     """A secondary x axis on top of a frequency plot of systems with a physical scale: the
     speed of gear 1 in rpm (the mesh frequency in Hz when the tooth count is unknown) over
     an ``omega`` axis, Omega_h over an ``rpm`` / ``hz`` axis. None (no axis) when the
-    systems have no scale, or do not share one omega_n (a sweep of ``k_h``).
+    systems have no scale, or do not share one omega_n (a sweep of ``k_h``). ``axis="y"``
+    puts it on the right of a frequency y axis (a regime map with Omega_h vertical).
 
     Returns
     -------
@@ -67,8 +68,13 @@ def si_frequency_axis(ax, systems, parameter: str):
         return None
     # (plain linear maps, not the scale's checked conversions: matplotlib also transforms
     # negative and non-finite limits while it lays the axes out)
-    sec = ax.secondary_xaxis("top", functions=(lambda w: w * k, lambda f: f / k))
-    sec.set_xlabel(label, fontsize=8)
+    funcs = (lambda w: w * k, lambda f: f / k)
+    if axis == "y":
+        sec = ax.secondary_yaxis("right", functions=funcs)
+        sec.set_ylabel(label, fontsize=8)
+    else:
+        sec = ax.secondary_xaxis("top", functions=funcs)
+        sec.set_xlabel(label, fontsize=8)
     sec.tick_params(labelsize=7)
     return sec
 

@@ -185,7 +185,8 @@ def _edges(v):
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
 
 
-def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = None) -> Figure:
+def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = None,
+                    si_axis: bool = True) -> Figure:  # fmt: skip
     """A regime map coloured by class (with a legend), Lyapunov exponent, or impact regime.
 
     Parameters
@@ -194,17 +195,26 @@ def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = 
         ``"class"`` (categorical, legend), ``"lyapunov"`` (diverging colour scale), or
         ``"regime_p"``, ``"regime_y_g1"``, ``"regime_y_g2"`` (impact regime of the mesh or a
         bearing, categorical).
+    si_axis : bool
+        For a system with a physical scale, a secondary axis beside the frequency axis
+        (``omega``, ``rpm`` or ``hz``, either x or y): rpm (Hz without a tooth count) over
+        Omega_h, or Omega_h over rpm / Hz. Not drawn when the other axis is an SI input
+        that changes the scale's natural frequency from cell to cell (``k_h``, a mass, ...).
     """
     from ..analysis import REGIMES
 
     (xn, xv), (yn, yv) = rmap.x, rmap.y
     fig, ax = _axes(ax, (6.8, 4.6))
+    si_axes = _map_si_axes(rmap) if si_axis else []
+    # the colour bar or the legend go right of a right-hand rpm / Hz axis
+    right = 0.16 if any(axis == "y" for _, axis in si_axes) else 0.0
     X, Y = _edges(xv), _edges(yv)
     if layer == "lyapunov":
         lam = np.where(rmap.ok, rmap.lyapunov, np.nan)
         vmax = np.nanmax(np.abs(lam)) if np.isfinite(lam).any() else 1.0
         m = ax.pcolormesh(X, Y, lam, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
-        fig.colorbar(m, ax=ax, label="largest Lyapunov exponent per period")
+        fig.colorbar(m, ax=ax, label="largest Lyapunov exponent per period",
+                     pad=0.05 + 0.6 * right)  # fmt: skip
     elif layer == "class" or layer.startswith("regime_"):
         if layer == "class":
             names = list(_MAP_COLORS)
@@ -223,12 +233,41 @@ def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = 
                                                                len(names)))  # fmt: skip
         present = sorted(set(code.ravel().tolist()))
         ax.legend(handles=[Patch(color=colors[i], label=names[i]) for i in present],
-                  fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # fmt: skip
+                  fontsize=7, loc="upper left", bbox_to_anchor=(1.01 + right, 1.0))  # fmt: skip
     else:
         raise ParameterError(f"`layer` must be 'class', 'lyapunov', 'regime_p', "
                              f"'regime_y_g1' or 'regime_y_g2' (got {layer!r}).")  # fmt: skip
     ax.set_xlabel(axis_label(xn))
     ax.set_ylabel(axis_label(yn))
+    for name, axis in si_axes:
+        si_frequency_axis(ax, [rmap.system], name, axis=axis)
     ax.set_title(title or f"{rmap.system.name or 'system'}: {layer}", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+_FREQUENCY_AXES = ("omega", "rpm", "hz")
+#: SI inputs that leave the natural frequency omega_n of the scale unchanged: the other axis of
+#: a map may be one of these and the frequency axis still has one rpm per Omega_h
+_SCALE_KEEPING = ("T_mean", "T_alt", "F_b1", "F_b2", "backlash", "clearance1", "clearance2",
+                  "e_amp", "c_h", "c_b1", "c_b2")  # fmt: skip
+
+
+def _map_si_axes(rmap) -> list:
+    """[(parameter, "x" or "y")]: the frequency axes of a regime map that get an rpm / Hz (or
+    Omega_h) twin; none without a scale (checked by si_frequency_axis) or when the other
+    axis changes the scale's omega_n."""
+    from ..model.si import SI_UNITS
+
+    sc = getattr(rmap.system, "scale", None)
+    if sc is None or sc.omega_n is None:
+        return []
+    (xn, _), (yn, _) = rmap.x, rmap.y
+    out = []
+    for name, other, axis in ((xn, yn, "x"), (yn, xn, "y")):
+        if name not in _FREQUENCY_AXES or other in _FREQUENCY_AXES:
+            continue
+        if other in SI_UNITS and other not in _SCALE_KEEPING:
+            continue  # the scale's omega_n differs from cell to cell
+        out.append((name, axis))
+    return out

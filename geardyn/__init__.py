@@ -6,6 +6,7 @@ rotor-bearing system with multiple clearances", J. Sound Vib. 144(3) (1991) 469-
 
 # Explicit re-exports (``from .x import name as name`` style lists), so that type checkers
 # and IDEs see every public name of ``import geardyn as gd`` (``gd.simulate``).
+from . import geometry as geometry  # geardyn.geometry.GearPair (ISO 6336-1 stiffness)
 from . import hb as hb  # geardyn.hb.describing_function
 from ._validate import GeardynError as GeardynError
 from ._validate import GeardynWarning as GeardynWarning
@@ -33,6 +34,7 @@ from .continuation import Branch as Branch
 from .continuation import PeriodicOrbit as PeriodicOrbit
 from .continuation import continue_branch as continue_branch
 from .continuation import shoot as shoot
+from .geometry import GearPair as GearPair
 from .hb import HBSolution as HBSolution
 from .hb import solve_hb as solve_hb
 from .integrate import SaveAt as SaveAt
@@ -88,3 +90,4 @@ __all__ = [
 ]  # fmt: skip
 __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
 __all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]
+__all__ += ["GearPair"]  # issue 25 (geardyn.geometry)

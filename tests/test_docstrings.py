@@ -21,7 +21,7 @@ import pytest
 import geardyn
 
 API_RST = Path(__file__).resolve().parent.parent / "docs" / "reference" / "api.rst"
-SUBPACKAGES = ("geardyn.hb", "geardyn.analysis", "geardyn.paper")
+SUBPACKAGES = ("geardyn.hb", "geardyn.analysis", "geardyn.paper", "geardyn.geometry")
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 

@@ -23,7 +23,8 @@ import pytest
 from click.testing import CliRunner
 
 from geardyn.cli import main
-from geardyn.study.storage import LOCK, MARKER, DirLock, OutputLocationError, Store
+from geardyn.study.safety import LOCK, MARKER, DirLock, OutputLocationError
+from geardyn.study.storage import Store
 
 TINY = """
 kind = "sweep"
@@ -402,7 +403,7 @@ def test_a_writer_error_on_a_full_disk_is_one_line(tmp_path, monkeypatch):
     import shutil as _sh
     from collections import namedtuple
 
-    from geardyn.study import storage
+    from geardyn.study import safety as storage
 
     def failing(tmp):
         raise RuntimeError("NetCDF: HDF error")

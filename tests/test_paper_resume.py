@@ -1,7 +1,7 @@
 """``geardyn paper`` on the study engine: stored jobs, resume after SIGKILL, exit status and
 the safety of the output folder.
 
-The reproduction runs its jobs through :func:`geardyn.study._engine.execute` with a store
+The reproduction runs its jobs through :func:`geardyn.study.engine.execute` with a store
 under ``OUT/store``; a rerun loads the finished jobs and its checks are the same as those
 of the run that computed them, a killed run resumes with the missing jobs only, a job that
 raised makes ``geardyn paper`` exit with status 3 (and is computed again next time), and
@@ -24,7 +24,7 @@ from click.testing import CliRunner
 from geardyn.cli import main as cli_main
 from geardyn.paper import RunConfig, entry, reproduce
 from geardyn.paper.studies import job_plan, run_study, store_key
-from geardyn.study.storage import MARKER, DirLock, read_marker
+from geardyn.study.safety import MARKER, DirLock, read_marker
 
 QUICK = RunConfig.fast()
 

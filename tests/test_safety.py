@@ -20,19 +20,17 @@ from click.testing import CliRunner
 import geardyn
 from geardyn.cli import main
 from geardyn.study import parse_study, run_study, sweep
-from geardyn.study.storage import (
+from geardyn.study.safety import (
     LOCK,
     MARKER,
     DirectoryBusyError,
     DirLock,
     ForeignDirectoryError,
     OutputLocationError,
-    Store,
-    StoreMismatchError,
     claim_results_dir,
     safe_output_path,
-    study_fingerprint,
 )
+from geardyn.study.storage import Store, StoreMismatchError, study_fingerprint
 
 TINY = """
 kind = "sweep"
@@ -262,7 +260,7 @@ def test_sweep_store_of_another_study_is_refused_before_its_manifest(tmp_path):
 # -- 4. the lock --------------------------------------------------------------------------------
 _HOLDER = """
 import sys, time
-from geardyn.study.storage import DirLock
+from geardyn.study.safety import DirLock
 lock = DirLock(sys.argv[1], command="holder-of-the-lock").acquire()
 print("locked", flush=True)
 time.sleep(60)

@@ -6,12 +6,9 @@ random starts. Both find the attractors on the fly and stop each start as soon a
 one already found (:mod:`geardyn.basins._engine`), on the study engine's threads.
 """
 
-from ._study import register as _register
 from .basins import Attractor, Basins, basins
 from .measures import UncertaintyExponent, basin_entropy
 from .scan import AttractorScan, attractors
-
-_register()  # the "basins" and "attractors" kinds of study files (geardyn run)
 
 __all__ = ["Attractor", "AttractorScan", "Basins", "UncertaintyExponent", "attractors",
            "basin_entropy", "basins"]  # fmt: skip

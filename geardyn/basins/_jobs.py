@@ -1,6 +1,6 @@
 """Study-engine jobs of the basin computations: one grid row, or one frequency of a scan.
 
-Each job is run by :func:`geardyn.study._engine.execute` (threads, store, progress, resume)
+Each job is run by :func:`geardyn.study.engine.execute` (threads, store, progress, resume)
 like every study task. Its result holds plain arrays: per start, the attractor label it
 reached (an index into the job's own attractor table) and the periods integrated; and the
 table of the attractors its starts reached (class, period, points, scale, Lyapunov
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..study._task import Cancelled, TaskResult, system_identity
+from ..study.engine import Cancelled, TaskResult, system_identity
 from ._engine import FAILED, Entry, Registry
 
 __all__ = ["CellsJob", "entries_of", "merge"]
@@ -59,6 +59,12 @@ class CellsJob:
     def points(self) -> tuple:
         return tuple(range(len(self.starts)))
 
+    def estimate(self) -> tuple[float, float]:
+        """(GIL released, GIL held) estimated seconds: ``estimate_s`` split by
+        :attr:`estimate_held_s` (the job protocol, :class:`geardyn.study.engine.Job`)."""
+        held = min(self.estimate_held_s, self.estimate_s)
+        return self.estimate_s - held, held
+
     def fingerprint(self) -> str:
         e = self.engine
         hit = self.__dict__.get("_fp")
@@ -70,7 +76,9 @@ class CellsJob:
             object.__setattr__(self, "_fp", hit)
         return hit
 
-    def run(self, callback=None, cancel=None) -> TaskResult:
+    def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
+        """Settle every start in order; ``on_row`` is not called (labels are only final
+        once the study's attractor tables are merged)."""
         eng = self.engine
         n = len(self.starts)
         labels = np.full(n, FAILED, dtype=np.int64)

@@ -1,17 +1,18 @@
 """Runners of the ``basins`` and ``attractors`` study-file kinds (``geardyn run``).
 
 The study layer sits below this package, so it cannot call :func:`geardyn.basins` itself:
-it keeps a table of runners (:data:`geardyn.study.run.RUNNERS`) that this module fills when
-:mod:`geardyn.basins` is imported (``import geardyn`` does). A runner gets the validated
-:class:`~geardyn.study.Study` and the engine's keyword arguments (the results directory's
-store among them, so a study file resumes like every study).
+its registry of study kinds (:func:`geardyn.study.engine.register_study_kind`) names these
+runners by module and imports this module when a study of either kind first runs, whatever
+was imported before. A runner gets the validated :class:`~geardyn.study.Study` and the
+engine's keyword arguments (the results directory's store among them, so a study file
+resumes like every study).
 """
 
 from __future__ import annotations
 
 from .._validate import ParameterError
 
-__all__ = ["register"]
+__all__ = ["run_basins", "run_attractors"]
 
 
 def _local(study, common) -> None:
@@ -47,10 +48,3 @@ def run_attractors(study, common):
                    workers=common.get("workers"), progress=common.get("progress", True),
                    store=common.get("store"))  # fmt: skip
     return s, s.stats, s.to_xarray()
-
-
-def register() -> None:
-    from ..study.run import RUNNERS
-
-    RUNNERS.setdefault("basins", run_basins)
-    RUNNERS.setdefault("attractors", run_attractors)

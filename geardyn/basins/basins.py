@@ -106,7 +106,7 @@ class Attractor:
 
 
 class _Settings:
-    """What :func:`geardyn.study._dataset.attrs_for` reads of a study's settings."""
+    """What :func:`geardyn.study.engine.attrs_for` reads of a study's settings."""
 
     def __init__(self, **kw):
         self._kw = kw
@@ -313,7 +313,7 @@ class Basins:
         """
         import xarray as xr
 
-        from ..study._dataset import attrs_for
+        from ..study.engine import attrs_for
 
         K, ns = len(self.attractors), len(self.system.state_names)
         m = max([len(a.points) for a in self.attractors] + [1])
@@ -602,7 +602,7 @@ def check_fixed(fixed, names, axes) -> dict:
 
 
 def _execute(jobs, engine, store, workers, progress, manifest, label):
-    from ..study._engine import execute
+    from ..study.engine import execute
 
     def seed(result, loaded):  # a resumed run knows the attractors of the stored rows
         if loaded:

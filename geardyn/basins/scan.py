@@ -61,7 +61,7 @@ class AttractorScan:
         ``lyapunov``, ``stable`` and ``amplitude`` (omega, slot, state)."""
         import xarray as xr
 
-        from ..study._dataset import attrs_for
+        from ..study.engine import attrs_for
         from .basins import _Settings
 
         n, K = len(self.omega), max([len(a) for a in self.attractors] + [1])
@@ -268,7 +268,7 @@ def scan_plan(system, *, omega, samples=60, box=None, seed=0, transient=500, max
 
 
 def _scan_execute(jobs, store, workers, progress, manifest):
-    from ..study._engine import execute
+    from ..study.engine import execute
 
     return execute(jobs, store=store, workers=workers, progress=progress, manifest=manifest,
                    label="attractors")  # fmt: skip

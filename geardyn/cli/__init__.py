@@ -9,7 +9,7 @@ Errors: a user mistake (unknown preset, bad value, bad option) is reported as on
 :class:`geardyn.GeardynError` (including :class:`geardyn.ParameterError`) raised inside a
 command, for every click usage error, at any depth of subcommands, and for an error of the
 environment while writing (a full disk or quota, a read-only file system, no permission:
-``OSError`` with an errno of :data:`geardyn.study.storage.ENV_ERRNOS`). Anything else is a
+``OSError`` with an errno of :data:`geardyn.study.safety.ENV_ERRNOS`). Anything else is a
 bug: one line ``internal error: ...; please report`` with exit status 1 (set the
 environment variable ``GEARDYN_DEBUG=1`` to see the traceback). Ctrl-C outside a command's
 own handling exits with status 130.
@@ -117,9 +117,9 @@ class GeardynGroup(click.Group):
 
 def _environment_error(e: OSError):
     """A full disk, a quota, a read-only file system, no permission (the errors of
-    :data:`geardyn.study.storage.ENV_ERRNOS`) reached the command line unconverted: a user's
+    :data:`geardyn.study.safety.ENV_ERRNOS`) reached the command line unconverted: a user's
     matter, one ``error:`` line with exit status 2; None for any other OSError (a bug)."""
-    from ..study.storage import write_error
+    from ..study.safety import write_error
 
     return write_error(e)
 

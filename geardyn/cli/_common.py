@@ -160,9 +160,9 @@ def check_output_file(path, field: str, overwrite: bool = False) -> Path:
 
     Raises
     ------
-    geardyn.study.storage.OutputLocationError
+    geardyn.study.safety.OutputLocationError
     """
-    from ..study.storage import OutputLocationError, check_location
+    from ..study.safety import OutputLocationError, check_location
 
     text = os.fspath(path)
     if not text.strip() or any(ord(c) < 32 or ord(c) == 127 for c in text):
@@ -186,7 +186,7 @@ def write_dataset(path, make, label: str = "netcdf") -> None:
     """Write the dataset ``make()`` to ``path`` (checked by :func:`check_outputs`) as NetCDF-4,
     replacing it whole (never a partial file), and say so on stderr as ``label: path``."""
     from .._io import write_netcdf
-    from ..study.storage import replace_file
+    from ..study.safety import replace_file
 
     ds = make()
     replace_file(path, lambda tmp: write_netcdf(ds, tmp))
@@ -195,7 +195,7 @@ def write_dataset(path, make, label: str = "netcdf") -> None:
 
 def write_figure(path, make) -> None:
     """Save the figure ``make()`` to ``path`` (format by extension, 120 dpi), whole."""
-    from ..study.storage import replace_file
+    from ..study.safety import replace_file
 
     fig = make()
     replace_file(path, lambda tmp: fig.savefig(tmp, dpi=120))

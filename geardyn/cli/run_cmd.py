@@ -8,7 +8,7 @@ stops cleanly (exit status 130) and keeps what is done.
 
 Safety and exit status: every output name stays inside the results directory, which is
 checked (geardyn's marker and the study fingerprint, the lock, writability) with every
-output before anything runs (:mod:`geardyn.study.storage`); ``--overwrite`` takes over a
+output before anything runs (:mod:`geardyn.study.safety`); ``--overwrite`` takes over a
 foreign or other-study directory, replacing only geardyn's outputs. Exit status 0 done,
 1 internal error, 2 user error or a full or read-only disk (one ``error:`` line), 3 points
 that did not reach SUCCESS (a ``points:`` line; all kept), 130 interrupted.

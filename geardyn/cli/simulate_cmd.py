@@ -14,7 +14,7 @@ import click
 from .._defaults import POINT_PERIODS, STEADY_TRANSIENT
 from ..analysis import classify, measures
 from ..integrate import simulate
-from ..study._dataset import trajectory_dataset
+from ..study.engine import trajectory_dataset
 from ._common import (
     check_outputs,
     dump_json,

@@ -4,11 +4,11 @@ Two kinds of work:
 
 1. **jobs**: the unique studies of the selected entries (sweeps shared between figure pairs
    such as Figs 6/7 are computed once), run by the study engine
-   (:func:`geardyn.study._engine.execute`) on its thread pool: a sweep as its warm
+   (:func:`geardyn.study.engine.execute`) on its thread pool: a sweep as its warm
    branches, a single steady state or a describing function as a self-running job
    (:func:`geardyn.paper.studies.job_plan`). Each finished task is saved at once under
    ``<out>/store`` (the study :class:`~geardyn.study.Store`, fingerprints of
-   :func:`~geardyn.study._task.system_identity` and the settings), so a killed reproduction
+   :func:`~geardyn.study.engine.system_identity` and the settings), so a killed reproduction
    (SIGKILL included) resumes with the missing jobs only, and ``--quick`` and full results
    live side by side.
 2. **entries**: per table or figure, the figures (PNG and SVG), the data (NetCDF, engine
@@ -37,11 +37,10 @@ from matplotlib.ticker import NullLocator
 from .._io import write_netcdf
 from .._validate import ParameterError, check_int
 from ..plot._style import clear_legends
-from ..study._engine import execute, progress_bar
-from ..study.executors import _worker_init, default_workers
+from ..study.engine import execute, progress_bar
+from ..study.executors import default_workers, worker_init
 from ..study.jobs import JobFailed, failed
-from ..study.storage import (
-    Store,
+from ..study.safety import (
     StoreMismatchError,
     check_inside,
     check_location,
@@ -49,6 +48,7 @@ from ..study.storage import (
     read_marker,
     replace_file,
 )
+from ..study.storage import Store
 from ._base import INCONCLUSIVE, CheckResult, RunConfig
 from .captions import caption_title, wrap
 from .registry import EntryData, entries, entry
@@ -495,7 +495,7 @@ class _Builder:
     fork copies the calling thread only, so a fork beside running threads can leave a lock
     held for ever in the child), they need no ``__main__`` guard, and they start with
     geardyn and matplotlib imported. They ignore Ctrl-C and end when this process dies,
-    however it dies (:func:`geardyn.study.executors._worker_init`).
+    however it dies (:func:`geardyn.study.executors.worker_init`).
     """
 
     def __init__(self, n: int, cfg, out, formats, owners):
@@ -550,7 +550,7 @@ def _build_worker_init(parent: int):
     """A build worker: Ctrl-C ignored, ends with the parent, matplotlib warmed up (fonts,
     mathtext parser: ~1 s, in parallel with the first jobs rather than in the first
     build)."""
-    _worker_init(parent)
+    worker_init(parent)
     # below the jobs: a figure waits for its jobs, so the jobs are the critical path and
     # take the cores first; the builds fill the time the jobs leave
     os.nice(10)

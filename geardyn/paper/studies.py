@@ -16,7 +16,7 @@ A job is one of
 
 Jobs are pure functions of their spec and the settings, so they run in any thread in any
 order. :func:`job_plan` turns one into tasks of the study engine
-(:func:`geardyn.study._engine.execute`): a sweep into its warm branches, a single steady
+(:func:`geardyn.study.engine.execute`): a sweep into its warm branches, a single steady
 state and a describing function into self-running jobs (:mod:`geardyn.study.jobs`); each
 task's result is stored under ``<out>/store`` and the job's result is rebuilt from the task
 results whether they were computed or read back.
@@ -32,7 +32,7 @@ import xarray as xr
 
 from ..analysis import classify
 from ..study import Settings, Sweep
-from ..study._task import run_task, system_identity
+from ..study.engine import system_identity
 from ..study.jobs import DescribingFunctionJob, SteadyStateJob
 from ..study.params import parse_values
 from ..study.sweep import assemble, settings_from, sweep_tasks
@@ -73,7 +73,7 @@ def _digest(*parts) -> str:
 
 
 def _fingerprint(system) -> str:
-    """The system's identity without its name (:func:`geardyn.study._task.system_identity`:
+    """The system's identity without its name (:func:`geardyn.study.engine.system_identity`:
     parameters, physical scale, custom-law digests), so equal systems of different figures
     share a job and systems that differ in scale or law do not."""
     return repr(sorted((k, v) for k, v in system_identity(system).items() if k != "name"))
@@ -117,7 +117,7 @@ def run_study(spec: StudySpec, cfg: RunConfig):
     """Run one job in this thread: its engine tasks one after the other, then the loader
     (the same path as :func:`geardyn.paper.reproduce`, without the store)."""
     plan = job_plan(spec, cfg)
-    return plan.load({t.key: run_task(t) for t in plan.tasks})
+    return plan.load({t.key: t.run() for t in plan.tasks})
 
 
 # -- jobs as engine tasks ----------------------------------------------------------------------
@@ -125,7 +125,7 @@ def run_study(spec: StudySpec, cfg: RunConfig):
 class JobPlan:
     """The engine tasks of one paper job and how to rebuild its result from theirs.
 
-    ``load(results)`` takes the :class:`~geardyn.study._task.TaskResult` of every task (by
+    ``load(results)`` takes the :class:`~geardyn.study.engine.TaskResult` of every task (by
     key), computed or read from the store alike, and returns what the figures use: the
     :class:`~geardyn.study.Sweep`, ``{"trajectory", "steady", "settle_periods"}`` or the
     describing-function result. It raises :class:`~geardyn.study.jobs.JobFailed` when a
@@ -211,7 +211,7 @@ def _single_load(job: SteadyStateJob, result) -> dict:
 def trajectory_dataset(tr, st) -> xr.Dataset:
     """A steady state of a time-history figure for NetCDF: the trajectory schema
     (:meth:`Trajectory.to_xarray`) with its class (``class_*``)."""
-    from ..study._dataset import trajectory_dataset as dataset
+    from ..study.engine import trajectory_dataset as dataset
 
     return dataset(tr, st, extra={} if st else {"class_kind": "failed",
                                                 "class_reason": tr.message})  # fmt: skip

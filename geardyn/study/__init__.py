@@ -2,11 +2,13 @@
 storage, and where they run (this thread, local threads, a local process pool, or Dask
 distributed).
 
-Every study is a list of independent *tasks* (:mod:`geardyn.study._task`): a point of a
-zero-initial-condition sweep, a map cell, or a warm-started branch run in sequence. Tasks are
-deterministic, so results do not depend on the executor or the number of workers, and each
-finished task is saved at once (:class:`Store`), so a killed study resumes with only the
-missing tasks.
+Every study is a list of independent *jobs* run by the study engine
+(:mod:`geardyn.study.engine`: the job protocol, ``execute`` and the registry of study
+kinds): a point of a zero-initial-condition sweep, a map cell, or a warm-started branch run
+in sequence. Jobs are deterministic, so results do not depend on the executor or the number
+of workers, and each finished job is saved at once (:class:`Store`,
+:mod:`geardyn.study.storage`; the output safety rules are :mod:`geardyn.study.safety`), so
+a killed study resumes with only the missing jobs.
 """
 
 from ._task import Settings, settle_simulate

@@ -163,6 +163,32 @@ class Task:
         }
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
+    def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
+        """Run the points in order (:func:`run_task`); the job protocol's ``run``."""
+        return run_task(self, callback, cancel, on_row)
+
+    def estimate(self) -> tuple[float, float]:
+        """Estimated single-core seconds: (in the kernels, GIL released; in Python, GIL
+        held), from the periods integrated per point (:data:`PERIOD_S`, :data:`POINT_S`)."""
+        s, free, held = self.settings, 0.0, 0.0
+        for system, _, _ in self.points:
+            exact = s.method == "exact" or (s.method == "auto" and system.is_piecewise_linear)
+            per = PERIOD_S["exact" if exact else "rk"] * (2.0 if s.tangent else 1.0)
+            free += (s.transient + s.periods) * per
+            held += POINT_S
+        return free, held
+
+
+#: estimated cost of one forcing period in the kernels (exact solver, RK solver; GIL
+#: released), and the part of one point that two threads do not overlap, in seconds on one
+#: core. The second was the GIL-held Python part (about 2 ms before the per-frequency
+#: tables and the analysis passes were compiled); since then it is about 0.5 ms of Python
+#: plus about 0.5 ms of compiled analysis passes that stream the dense samples and gain
+#: little from a second thread on the 2-core test machine: fig17 at the default settings
+#: (300 + 64 periods) runs 1.0-1.1x faster on two threads, at 3000 + 64 periods 1.75-1.9x
+#: (see benchmarks/bench_sweep.py), so 2 ms still draws the line where threads pay
+PERIOD_S = {"exact": 2.5e-6, "rk": 3e-5}
+POINT_S = 2e-3
 
 #: scalar per-point fields of a TaskResult (name -> dtype, fill)
 _SCALARS = {
@@ -375,8 +401,6 @@ def run_task(task: Task, callback=None, cancel=None, on_row=None) -> TaskResult:
     if given, is called after each point with the task's key, the point's index in the task
     and its per-point arrays (``{name: value}``); an exception it raises ends the task.
     """
-    if not isinstance(task, Task):  # another kind of job (e.g. the paper's): it runs itself
-        return task.run(callback, cancel)
     s = task.settings
     n = len(task.points)
     a = _empty(n, s)

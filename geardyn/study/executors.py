@@ -3,10 +3,10 @@
 Every executor has one method, ``run(tasks, on_point=None)``, yielding each
 :class:`TaskResult` as soon as its task finishes (in completion order; the study puts them
 back in order by key). The in-process ones also take ``on_row`` (see
-:func:`~geardyn.study._task.run_task`): each point's arrays as soon as the point finishes.
-The unit of work is always one :class:`~geardyn.study._task.Task` run
-by :func:`~geardyn.study._task.run_task`, whatever the executor and the number of workers, so
-the numbers never depend on them.
+:class:`geardyn.study.engine.Job`): each point's arrays as soon as the point finishes.
+The unit of work is always one job (a study's task, or any object of the job protocol
+:class:`geardyn.study.engine.Job`) run by its own ``run``, whatever the executor and the
+number of workers, so the numbers never depend on them.
 
 * :class:`SerialExecutor`: in this thread (``workers=1``, or a study too small to share).
 * :class:`ThreadExecutor` (the local default): a pool of threads in this process. The
@@ -37,26 +37,17 @@ import os
 import threading
 
 from .._validate import GeardynError, ParameterError, check_int
-from ._task import run_task
+from ._task import Cancelled
 
 __all__ = ["SerialExecutor", "ThreadExecutor", "ProcessExecutor", "LocalExecutor",
            "DaskExecutor", "make_executor", "default_workers", "estimate_seconds",
-           "is_executor", "worth_threads", "EXECUTORS", "SERIAL_BELOW_S"]  # fmt: skip
+           "is_executor", "worth_threads", "worker_init", "EXECUTORS",
+           "SERIAL_BELOW_S"]  # fmt: skip
 
 #: names accepted by ``executor=``
 EXECUTORS = ("serial", "threads", "processes")
 #: with ``workers=None``, studies estimated below this many seconds of work run serially
 SERIAL_BELOW_S = 0.05
-#: estimated cost of one forcing period in the kernels (exact solver, RK solver; GIL
-#: released), and the part of one point that two threads do not overlap, in seconds on one
-#: core. The second was the GIL-held Python part (about 2 ms before the per-frequency
-#: tables and the analysis passes were compiled); since then it is about 0.5 ms of Python
-#: plus about 0.5 ms of compiled analysis passes that stream the dense samples and gain
-#: little from a second thread on the 2-core test machine: fig17 at the default settings
-#: (300 + 64 periods) runs 1.0-1.1x faster on two threads, at 3000 + 64 periods 1.75-1.9x
-#: (see benchmarks/bench_sweep.py), so 2 ms still draws the line where threads pay
-_PERIOD_S = {"exact": 2.5e-6, "rk": 3e-5}
-_POINT_S = 2e-3
 
 
 def default_workers() -> int:
@@ -69,20 +60,13 @@ def default_workers() -> int:
 
 def estimate_seconds(tasks) -> tuple[float, float]:
     """Estimated single-core seconds of ``tasks``: (in the kernels, GIL released; in
-    Python, GIL held)."""
+    Python, GIL held), the sums of each job's ``estimate()`` (the job protocol,
+    :class:`geardyn.study.engine.Job`)."""
     free = held = 0.0
     for t in tasks:
-        if hasattr(t, "estimate_s"):  # a job that knows its own cost: all of it in kernels,
-            part = min(getattr(t, "estimate_held_s", 0.0), t.estimate_s)  # or this in Python
-            free += t.estimate_s - part
-            held += part
-            continue
-        s = t.settings
-        for system, _, _ in t.points:
-            exact = s.method == "exact" or (s.method == "auto" and system.is_piecewise_linear)
-            per = _PERIOD_S["exact" if exact else "rk"] * (2.0 if s.tangent else 1.0)
-            free += (s.transient + s.periods) * per
-            held += _POINT_S
+        f, h = t.estimate()
+        free += f
+        held += h
     return free, held
 
 
@@ -117,7 +101,7 @@ class SerialExecutor(_Executor):
 
     def run(self, tasks, on_point=None, on_row=None):
         for task in tasks:
-            yield run_task(task, on_point, None, on_row)
+            yield task.run(on_point, None, on_row)
 
     def __repr__(self):
         return "SerialExecutor()"
@@ -161,7 +145,7 @@ class ThreadExecutor(_Pool):
         cancel = threading.Event()
         if on_row is not None:
             on_row = _stop_on_raise(on_row, cancel)
-        futures = [pool.submit(run_task, t, on_point, cancel, on_row) for t in tasks]
+        futures = [pool.submit(t.run, on_point, cancel, on_row) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()
@@ -184,8 +168,6 @@ def _stop_on_raise(on_row, cancel: threading.Event):
 
     def guarded(*args):
         if cancel.is_set():
-            from ._task import Cancelled
-
             raise Cancelled("the study was stopped by its on_point callback")
         try:
             on_row(*args)
@@ -196,7 +178,7 @@ def _stop_on_raise(on_row, cancel: threading.Event):
     return guarded
 
 
-def _worker_init(parent: int):
+def worker_init(parent: int):
     """Process-pool worker set-up: ignore Ctrl-C (the parent handles it) and end with the
     parent, however it ends (SIGKILL included)."""
     import signal
@@ -224,8 +206,9 @@ def _worker_init(parent: int):
     threading.Thread(target=watchdog, daemon=True, name="geardyn-parent-watchdog").start()
 
 
-def _run_task_process(task):
-    return run_task(task)
+def _run_job(job):
+    """``job.run()`` (module level, so a process pool or Dask ships the job, not a method)."""
+    return job.run()
 
 
 def _check_spawnable_main() -> None:
@@ -260,7 +243,7 @@ class ProcessExecutor(_Pool):
             _check_spawnable_main()
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=mp.get_context("spawn"),
-                initializer=_worker_init, initargs=(os.getpid(),),
+                initializer=worker_init, initargs=(os.getpid(),),
             )  # fmt: skip
         return self._pool
 
@@ -269,7 +252,7 @@ class ProcessExecutor(_Pool):
         from concurrent.futures.process import BrokenProcessPool
 
         pool = self._get_pool()
-        futures = [pool.submit(_run_task_process, t) for t in tasks]
+        futures = [pool.submit(_run_job, t) for t in tasks]
         try:
             for f in as_completed(futures):
                 try:
@@ -341,7 +324,7 @@ class DaskExecutor(_Executor):
     def run(self, tasks, on_point=None):
         from distributed import as_completed
 
-        futures = [self.client.submit(run_task, t, pure=False) for t in tasks]
+        futures = [self.client.submit(_run_job, t, pure=False) for t in tasks]
         try:
             for f in as_completed(futures):
                 yield f.result()

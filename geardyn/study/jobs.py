@@ -1,10 +1,10 @@
 """Jobs that are not lists of sweep points, run by the same engine as every study.
 
-:func:`geardyn.study._engine.execute` runs any object with ``key``, ``points`` (its length
-is the progress count), ``fingerprint()``, ``estimate_s`` and ``run(callback, cancel) ->
-TaskResult`` beside the study's own :class:`~geardyn.study._task.Task` s, on the same
-threads, with the same store and progress bar. Two are defined here, both used by
-``geardyn paper``:
+:func:`geardyn.study.engine.execute` runs any object of the job protocol
+(:class:`geardyn.study.engine.Job`: ``key``, ``points``, ``fingerprint()``,
+``run(callback, cancel, on_row) -> TaskResult``, ``estimate()``) beside the study's own
+tasks, on the same threads, with the same store and progress bar. Two are defined here,
+both used by ``geardyn paper``:
 
 :class:`SteadyStateJob`
     One settled steady state from a given start, keeping the whole trajectory (dense
@@ -144,13 +144,19 @@ class SteadyStateJob:
         return _sha({"job": "steady-state", "system": system_identity(self.system),
                      "omega": repr(float(self.omega)), "settings": settings, "y0": y0})
 
-    def run(self, callback=None, cancel=None) -> TaskResult:
+    def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
+        """Compute the result (an error is recorded, not raised); one whole result, so
+        ``on_row`` is not called."""
         def compute():
             tr, extra = settle_simulate(self.system, self.omega, self.settings, y0=self.y0)
             return {**trajectory_arrays(tr), "settle_periods": np.array(int(extra))}, (
                 "" if tr.ok else f"simulation did not finish: {tr.message}")  # fmt: skip
 
         return _guarded(self, compute, callback, cancel)
+
+    def estimate(self) -> tuple[float, float]:
+        """``(estimate_s, 0)``: all of it in compiled kernels (the job protocol)."""
+        return self.estimate_s, 0.0
 
     def load(self, result: TaskResult) -> dict:
         """``{"trajectory": Trajectory, "settle_periods": int}`` from a result.
@@ -189,7 +195,9 @@ class DescribingFunctionJob:
                      "omega": [repr(float(w)) for w in self.omega],
                      "n_scan": self.n_scan})  # fmt: skip
 
-    def run(self, callback=None, cancel=None) -> TaskResult:
+    def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
+        """Compute the result (an error is recorded, not raised); one whole result, so
+        ``on_row`` is not called."""
         def compute():
             from ..hb import describing_function
 
@@ -206,6 +214,10 @@ class DescribingFunctionJob:
             return a, ""
 
         return _guarded(self, compute, callback, cancel)
+
+    def estimate(self) -> tuple[float, float]:
+        """``(estimate_s, 0)``: all of it in compiled kernels (the job protocol)."""
+        return self.estimate_s, 0.0
 
     def load(self, result: TaskResult):
         """The :class:`~geardyn.hb.describing.DescribingFunctionResult` of a result.

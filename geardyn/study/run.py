@@ -11,7 +11,7 @@ Results directory (``Study.out_dir``)::
     <output.figures>     drawn by the caller's ``figures`` hook (``geardyn run``), which
                          sits above the plotting layer
 
-Safety (:mod:`geardyn.study.storage`): every output name stays inside the results
+Safety (:mod:`geardyn.study.safety`): every output name stays inside the results
 directory; the location, the marker (a foreign directory, another study) and every output
 are checked before the first byte is written; the directory is locked while the run writes;
 outputs are written to a temporary name and renamed into place. ``overwrite=True`` lets a
@@ -36,19 +36,14 @@ from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, trajectory_dataset
 from ._task import STATUS_NAMES
+from .engine import study_runner
 from .maps import regime_map
-from .storage import STORE_DIR, Store, check_results_dir, claim_results_dir, safe_output_path
+from .safety import STORE_DIR, check_results_dir, claim_results_dir, safe_output_path
+from .storage import Store
 from .studyfile import Study
 from .sweep import bifurcation_diagram, sweep
 
-__all__ = ["StudyResult", "run_study", "RUNNERS"]
-
-#: runners of study kinds defined in a layer above this one, by kind:
-#: ``run(study, common) -> (result, stats, dataset)``, ``common`` the keyword arguments of
-#: the study engine (settings, workers, scheduler, executor, store, progress, y0); the result
-#: has ``counts()`` and ``status_counts()``. :mod:`geardyn.basins` registers "basins" and
-#: "attractors" when it is imported (``import geardyn`` does).
-RUNNERS: dict = {}
+__all__ = ["StudyResult", "run_study", "run_sweep", "run_bifurcation", "run_map"]
 
 
 @dataclass
@@ -96,7 +91,7 @@ class StudyResult:
         ...), most frequent first."""
         if self.study.kind == "simulate":
             return {self.result.status.name: 1}
-        if hasattr(self.result, "status_counts"):  # a kind of RUNNERS
+        if hasattr(self.result, "status_counts"):  # basins, attractors
             return self.result.status_counts()
         sw = self.result.sweep if hasattr(self.result, "sweep") else self.result
         codes, n = np.unique(np.asarray(sw.data["status"]).ravel(), return_counts=True)
@@ -187,7 +182,7 @@ def run_study(study: Study, *, workers=None, scheduler=None, out=None, progress:
     Raises
     ------
     OutputLocationError, ForeignDirectoryError, StoreMismatchError, DirectoryBusyError
-        Before anything is computed or written (:mod:`geardyn.study.storage`).
+        Before anything is computed or written (:mod:`geardyn.study.safety`).
 
     See Also
     --------
@@ -299,33 +294,46 @@ def _run(study: Study, workers, scheduler, executor, store, progress) -> StudyRe
     common = dict(settings=s, workers=workers, scheduler=scheduler, executor=executor,
                   store=store, progress=progress, y0=p.get("y0"))  # fmt: skip
     steady = None
-    if study.kind == "simulate":
+    if study.kind == "simulate":  # one trajectory: not a study of the engine
         result, steady, stats = _simulate(study, progress)
         ds = _trajectory_dataset(result, steady, s)
-    elif study.kind == "sweep":
-        kw = {p["parameter"]: p["values"], **p["fixed"]}
-        result = sweep(study.system, direction=p["direction"], warm_start=p["warm_start"],
-                       **common, **kw)  # fmt: skip
-        stats, ds = result.stats, result.to_xarray()
-    elif study.kind == "bifurcation":
-        common.pop("settings")
-        result = bifurcation_diagram(study.system, p["parameter"], p["values"],
-                                     observable=p["observable"], direction=p["direction"],
-                                     warm_start=p["warm_start"], settings=s, **common,
-                                     **p["fixed"])  # fmt: skip
-        stats, ds = result.sweep.stats, result.to_xarray()
-    elif study.kind in RUNNERS:
-        result, stats, ds = RUNNERS[study.kind](study, common)
     else:
-        ws = None if p["warm_start"] == "none" else "rows"
-        result = regime_map(study.system, p["x"], p["y"], warm_start=ws, **common, **p["fixed"])
-        stats, ds = result.stats, result.to_xarray()
+        result, stats, ds = study_runner(study.kind)(study, common)
     ds.attrs.update(study_name=study.name, study_file=str(study.source),
                     study_description=study.description,
                     study_fingerprint=study.fingerprint())  # fmt: skip
     res = StudyResult(study, result, stats, {}, steady)
     res.dataset = ds
     return res
+
+
+def run_sweep(study: Study, common: dict):
+    """Runner of the ``sweep`` study kind (:func:`geardyn.study.engine.study_runner`):
+    ``(Sweep, stats, dataset)``."""
+    p = study.plan
+    kw = {p["parameter"]: p["values"], **p["fixed"]}
+    result = sweep(study.system, direction=p["direction"], warm_start=p["warm_start"],
+                   **common, **kw)  # fmt: skip
+    return result, result.stats, result.to_xarray()
+
+
+def run_bifurcation(study: Study, common: dict):
+    """Runner of the ``bifurcation`` study kind: ``(BifurcationDiagram, stats, dataset)``."""
+    p, kw = study.plan, dict(common)
+    s = kw.pop("settings")
+    result = bifurcation_diagram(study.system, p["parameter"], p["values"],
+                                 observable=p["observable"], direction=p["direction"],
+                                 warm_start=p["warm_start"], settings=s, **kw,
+                                 **p["fixed"])  # fmt: skip
+    return result, result.sweep.stats, result.to_xarray()
+
+
+def run_map(study: Study, common: dict):
+    """Runner of the ``map`` study kind: ``(RegimeMap, stats, dataset)``."""
+    p = study.plan
+    ws = None if p["warm_start"] == "none" else "rows"
+    result = regime_map(study.system, p["x"], p["y"], warm_start=ws, **common, **p["fixed"])
+    return result, result.stats, result.to_xarray()
 
 
 def figure_paths(study: Study, out=None) -> list[Path]:

@@ -47,7 +47,7 @@ import numpy as np
 from .._validate import ParameterError
 from . import params as P
 from ._task import Settings
-from .storage import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
+from .safety import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
 
 #: largest study file read (bytes): a study is a page of TOML
@@ -331,7 +331,7 @@ _SECTION = {k: SCHEMA[k].names for k in KINDS}
 _REQUIRED = {k: SCHEMA[k].required for k in KINDS}
 
 
-#: the longest study name: <name>.nc must be a file name (storage.NAME_MAX bytes)
+#: the longest study name: <name>.nc must be a file name (safety.NAME_MAX bytes)
 _NAME_MAX = NAME_MAX - len(".nc")
 
 

@@ -23,7 +23,7 @@ from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
 from . import params as P
 from ._dataset import attrs_for, point_dataset
-from ._engine import execute
+from .engine import execute
 from ._task import STATE_NAMES, Settings, Task, blank_arrays
 
 __all__ = ["Sweep", "Jump", "sweep", "BifurcationDiagram", "bifurcation_diagram",

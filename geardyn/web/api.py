@@ -26,7 +26,7 @@ from ..integrate import SaveAt, simulate
 from ..linear import linear_modes, linear_response
 from ..model.presets import preset, presets
 from ..model.system import COORDINATES, GearRotorSystem
-from ..study._task import STATE_NAMES, STATUS_NAMES
+from ..study.engine import STATE_NAMES, STATUS_NAMES
 from ..study.sweep import OBSERVABLES
 from .jobs import Job, JobRegistry
 

@@ -6,7 +6,7 @@ the function calls the public API (:func:`geardyn.sweep`, :func:`geardyn.regime_
 and reports each finished point through ``on_point``; the job appends it to
 :attr:`Job.points`, where ``GET /api/jobs/{id}`` reads it. Cancelling sets
 :attr:`Job.cancel`; the next finished point then raises
-:class:`~geardyn.study._task.Cancelled` inside the engine, which drops the queued points,
+:class:`~geardyn.study.engine.Cancelled` inside the engine, which drops the queued points,
 lets the running ones end (one point each) and closes its pool: the workers are free.
 A job whose client has not asked about it for :attr:`JobRegistry.abandon_s` seconds is
 cancelled the same way (a closed browser tab frees its workers). A finished job stays
@@ -24,7 +24,7 @@ import time
 from collections import OrderedDict
 
 from .._validate import GeardynError
-from ..study._task import Cancelled
+from ..study.engine import Cancelled
 
 __all__ = ["Job", "JobRegistry", "TooManyJobs", "STATES"]
 

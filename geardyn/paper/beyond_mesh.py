@@ -21,8 +21,8 @@ import numpy as np
 from ..model.presets import preset, preset_record
 from . import measure as M
 from ._base import INCONCLUSIVE, Check, CheckResult, verdict
+from .entry import Entry, grid
 from .figures import bifurcation_figure, overlay_figure
-from .registry import Entry, grid
 from .studies import single_spec, sweep_spec
 
 __all__ = ["ENTRIES"]

@@ -1,6 +1,6 @@
 """Checks of the paper's statements: small factories, each returning ``func(D) -> CheckResult``.
 
-``D`` is the :class:`~geardyn.paper.registry.EntryData` of one table or figure (its sweeps,
+``D`` is the :class:`~geardyn.paper.entry.EntryData` of one table or figure (its sweeps,
 steady states and systems by panel label). Every check measures with geardyn's results only
 and reports the measured value; thresholds are fixed here, before any comparison, and stated
 in the explanation. Nothing is tuned towards the paper.

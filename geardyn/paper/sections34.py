@@ -10,8 +10,8 @@ from ..plot._style import axis_label, legend_clear
 from . import checks as C
 from . import measure as M
 from ._base import AGREES, DIFFERS, INCONCLUSIVE, Check, CheckResult, verdict
+from .entry import Entry, grid, sweeps_of
 from .figures import deferred_figure, overlay_figure, response_figure
-from .registry import Entry, grid, sweeps_of
 from .studies import df_spec, omega_grid, sweep_spec
 
 # -- Table 1 -----------------------------------------------------------------------------------

@@ -12,8 +12,8 @@ from ..model.presets import preset, preset_record
 from . import checks as C
 from . import measure as M
 from ._base import INCONCLUSIVE, Check, CheckResult, verdict
+from .entry import Entry, grid, sweeps_of
 from .figures import bifurcation_figure, overlay_figure, response_figure
-from .registry import Entry, grid, sweeps_of
 from .studies import single_spec, sweep_spec
 
 _ASYM = (1e-3, 0.0, 0.0, 0.0, 0.0, 0.0)  # small asymmetric kick off y_g1 = -y_g2

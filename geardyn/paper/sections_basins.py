@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.presets import preset
 from ._base import INCONCLUSIVE, Check, CheckResult, verdict
-from .registry import Entry
+from .entry import Entry
 from .studies import JobPlan, StudySpec, _digest, _fingerprint
 
 __all__ = ["ENTRIES"]

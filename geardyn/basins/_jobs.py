@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..study.engine import Cancelled, TaskResult, system_identity
-from ._engine import FAILED, Entry, Registry
+from ._engine import FAILED, CellEngine, Entry, Registry
 
 __all__ = ["CellsJob", "entries_of", "merge"]
 
@@ -41,7 +41,7 @@ class CellsJob:
 
     key: str
     starts: np.ndarray
-    engine: object
+    engine: CellEngine
     estimate_s: float = 0.01
 
     @property

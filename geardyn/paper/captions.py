@@ -99,7 +99,7 @@ def wrap(title: str, width_in: float, fontsize: float) -> str:
     """``title`` broken into lines that fit ``width_in`` inches at ``fontsize`` points
     (never inside a math-text ``$...$`` span)."""
     chars = max(30, int(width_in * 72.0 / (0.55 * fontsize)))
-    out = []
+    out: list[str] = []
     for line in title.split("\n"):
         parts = line.split("$")
         # protect the spaces of math spans (odd parts) from the wrapper

@@ -10,7 +10,9 @@ sections import this module and the registry imports the sections: no import cir
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -50,12 +52,12 @@ class Entry:
     title: str
     caption: str
     presets: tuple = ()
-    specs: object = None
-    figures: object = None
-    datasets: object = None
+    specs: Callable[[Any], dict] | None = None
+    figures: Callable[[EntryData], dict] | None = None
+    datasets: Callable[[EntryData], dict] | None = None
     checks: tuple = ()
-    notes: object = None
-    table: object = None
+    notes: Callable[[EntryData], str] | None = None
+    table: Callable[[EntryData], tuple] | None = None
     meta: dict = field(default_factory=dict, compare=False)
 
     def jobs(self, cfg) -> list[StudySpec]:

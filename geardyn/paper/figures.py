@@ -43,7 +43,7 @@ def deferred_figure(figsize) -> Figure:
         Without a layout engine until :func:`~geardyn.paper.pipeline._finish_figure`.
     """
     fig = Figure(figsize=figsize)
-    fig._geardyn_layout = "constrained"
+    fig._geardyn_layout = "constrained"  # type: ignore[attr-defined]  # (read by _finish_figure)
     return fig
 
 

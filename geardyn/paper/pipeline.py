@@ -31,6 +31,7 @@ import traceback
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 from matplotlib.ticker import NullLocator
 
@@ -132,8 +133,8 @@ def _build(key, cfg, data, out: Path, formats, owners=None):
               if not isinstance(s, (list, tuple)) and s.key in owners
               and owners[s.key] != f"data/{key}-{_safe(lab)}.nc"}  # fmt: skip
     missing = [lab for lab, s in D.specs.items() if data.get(s.key) is None]
-    res = {"checks": [], "figures": [], "datasets": [], "errors": [], "table": None,
-           "notes": ""}  # fmt: skip
+    res: dict[str, Any] = {"checks": [], "figures": [], "datasets": [], "errors": [],
+                           "table": None, "notes": ""}  # fmt: skip
     if missing:
         res["errors"].append(f"jobs failed for panels {', '.join(missing)}")
     for name, fn in (("table", e.table), ("notes", e.notes)):
@@ -241,6 +242,7 @@ def _fixed_layout(fig) -> bool:
     if len(axes) < 2 or len(gs) != 1 or None in gs:
         return False
     (g,) = gs
+    assert g is not None  # (None in gs returned above)
     rows, cols = g.get_geometry()
     w, h = fig.get_size_inches()
     left, right, bottom, top, ws, hs = _MARGINS
@@ -454,6 +456,7 @@ class _Run:
         self.data, self.errors, self.done_at = {}, {}, {}
         self.started: set = set()
         self.computed = 0
+        self.built: dict[str, dict] = {}  # by entry, once the run is over
 
     def on_result(self, r, loaded: bool):
         """One task result (from the engine, in this thread): complete its job, and build
@@ -500,7 +503,10 @@ class _Builder:
 
     def __init__(self, n: int, cfg, out, formats, owners):
         self.args = (cfg, out, formats, owners)
-        self.built, self.futures, self.data, self.pool = {}, {}, {}, None
+        self.built: dict[str, dict] = {}
+        self.futures: dict = {}
+        self.data: dict = {}
+        self.pool = None
         if n > 1 and "fork" in mp.get_all_start_methods():
             from concurrent.futures import ProcessPoolExecutor
 

@@ -60,7 +60,7 @@ def _basin_spec(label, name, omega, x, y, full, cfg) -> StudySpec:
 def _scan_spec(label, name, rng, half, full, cfg) -> StudySpec:
     nw, ns = _scan_size(cfg, full)
     system = preset(name)
-    w = tuple(float(v) for v in np.linspace(*rng, nw))
+    w = tuple(float(v) for v in np.linspace(rng[0], rng[1], nw))
     meta = {"what": "attractors", "samples": ns, "half": half, "plan": _scan_job_plan}
     key = f"attractors:{_digest(_fingerprint(system), w, ns, half)}"
     return StudySpec(key, "plan", system, w, cost=nw * ns * 3e-3, meta=meta)

@@ -25,12 +25,15 @@ results whether they were computed or read back.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from ..analysis import classify
+from ..model.system import GearRotorSystem
 from ..study import Settings, Sweep
 from ..study.engine import system_identity
 from ..study.jobs import DescribingFunctionJob, SteadyStateJob
@@ -58,7 +61,7 @@ class StudySpec:
 
     key: str
     kind: str
-    system: object
+    system: GearRotorSystem
     omega: tuple = ()
     direction: str = "both"
     y0: tuple | None = None
@@ -134,7 +137,7 @@ class JobPlan:
 
     spec: StudySpec
     tasks: tuple
-    load: object
+    load: Callable[[dict], Any]
 
 
 def store_key(spec: StudySpec, cfg: RunConfig) -> str:
@@ -158,9 +161,9 @@ def job_plan(spec: StudySpec, cfg: RunConfig) -> JobPlan:
     if spec.kind == "df":
         # n_scan 500 brackets every root of the smooth amplitude equation on this curve
         # (the default 2000 costs 4x for the same solutions)
-        job = DescribingFunctionJob(key, spec.system, tuple(spec.omega), n_scan=500,
-                                    estimate_s=spec.cost)  # fmt: skip
-        return JobPlan(spec, (job,), lambda res: job.load(res[key]))
+        df = DescribingFunctionJob(key, spec.system, tuple(spec.omega), n_scan=500,
+                                   estimate_s=spec.cost)  # fmt: skip
+        return JobPlan(spec, (df,), lambda res: df.load(res[key]))
     if spec.kind == "plan":  # a job that plans itself (the basins entry, issue 16)
         return spec.meta["plan"](spec, cfg, key)
     raise ValueError(f"unknown study kind {spec.kind!r}")

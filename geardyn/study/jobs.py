@@ -30,10 +30,12 @@ import hashlib
 import json
 import traceback
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .._validate import GeardynError
+from ..model.system import GearRotorSystem
 from ._task import Cancelled, Settings, TaskResult, settle_simulate, system_identity
 
 __all__ = ["SteadyStateJob", "DescribingFunctionJob", "JobFailed", "failed"]
@@ -98,7 +100,7 @@ def trajectory_from_arrays(system, a: dict):
     """The Trajectory that :func:`trajectory_arrays` stored, with ``system``."""
     from ..integrate import Status, Trajectory
 
-    kw = {k: a.get(f"tr_{k}") for k in _TRAJ_ARRAYS}
+    kw: dict[str, Any] = {k: a.get(f"tr_{k}") for k in _TRAJ_ARRAYS}
     kw.update({k: float(a[f"tr_{k}"]) for k in _TRAJ_FLOATS})
     return Trajectory(system=system, status=Status(int(a["tr_status"])),
                       method=str(a["tr_method"]), stats=json.loads(str(a["tr_stats"])),
@@ -126,7 +128,7 @@ class SteadyStateJob:
     """
 
     key: str
-    system: object
+    system: GearRotorSystem
     omega: float
     settings: Settings
     y0: tuple | None = None
@@ -181,7 +183,7 @@ class DescribingFunctionJob:
     (:func:`geardyn.hb.describing_function` with ``n_scan``)."""
 
     key: str
-    system: object
+    system: GearRotorSystem
     omega: tuple
     n_scan: int = 2000
     estimate_s: float = 0.5

@@ -24,8 +24,8 @@ from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES, GearRotorSystem
 from . import params as P
 from ._dataset import attrs_for, point_dataset
-from .engine import execute
 from ._task import Settings, Task, blank_arrays
+from .engine import execute
 from .sweep import _check_y0, check_on_point, check_settings, check_system, settings_from
 
 __all__ = ["RegimeMap", "regime_map"]

@@ -27,6 +27,7 @@ import warnings
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -80,11 +81,11 @@ class StudyResult:
     """
 
     study: Study
-    result: object
+    result: Any  # Trajectory, Sweep, BifurcationDiagram, RegimeMap, Basins, AttractorScan
     stats: dict
     files: dict = field(default_factory=dict)
-    steady: object = None  # SteadyState of a "simulate" study
-    dataset: object = None  # the xarray Dataset written to the NetCDF file
+    steady: Any = None  # SteadyState of a "simulate" study
+    dataset: Any = None  # the xarray Dataset written to the NetCDF file
 
     def status_counts(self) -> dict:
         """``{status name: points}`` over every point (``SUCCESS``, ``CHATTER``, ``ERROR``,

@@ -58,7 +58,7 @@ from .._validate import GeardynError, ParameterError
 try:  # POSIX; elsewhere the lock is advisory only (see DirLock)
     import fcntl
 except ImportError:  # pragma: no cover - Windows
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]
 
 __all__ = [
     "ENV_ERRNOS", "LOCK", "MARKER", "NAME_MAX", "STORE_DIR", "DirLock", "DirectoryBusyError",
@@ -120,7 +120,7 @@ def write_error(e: OSError, target=None) -> OutputWriteError | None:
     where = target if target is not None else e.filename
     what = f"cannot write {str(where)!r}" if where is not None else "cannot write the results"
     return OutputWriteError(
-        f"{what}: {e.strerror or e} ({errno.errorcode.get(e.errno, e.errno)}); what was "
+        f"{what}: {e.strerror or e} ({errno.errorcode.get(e.errno or 0, e.errno)}); what was "
         "finished before is kept: free some space (or fix the location) and run the same "
         "command again to resume."
     )
@@ -452,7 +452,7 @@ class DirLock:
     def __init__(self, path, command: str | None = None):
         self.path = Path(path)
         self.command = command or " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])
-        self._fd = None
+        self._fd: int | None = None
         self._depth = 0
 
     def acquire(self) -> DirLock:
@@ -505,6 +505,7 @@ class DirLock:
         if self._depth:
             return
         fd, self._fd = self._fd, None
+        assert fd is not None  # (held: _depth > 0)
         try:
             os.ftruncate(fd, 0)  # no stale holder shown once released
         finally:
@@ -817,7 +818,7 @@ def remove_temps(folder) -> list[str]:
     a link, a folder or anything else). The caller holds the lock of the results directory
     or store that owns ``folder`` (and has checked that ``folder`` does not lead out of it).
     """
-    removed = []
+    removed: list[str] = []
     try:
         with os.scandir(folder) as it:
             found = [e for e in it if _TMP_FILE.fullmatch(e.name)]

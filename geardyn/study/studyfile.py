@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from .._validate import ParameterError
+from ..model.system import GearRotorSystem
 from . import params as P
 from ._task import Settings
 from .safety import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
@@ -416,7 +417,7 @@ class Study:
     kind: str
     name: str
     description: str
-    system: object
+    system: GearRotorSystem
     plan: dict
     settings: Settings
     workers: int | None = None

@@ -23,8 +23,8 @@ from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
 from . import params as P
 from ._dataset import attrs_for, point_dataset
-from .engine import execute
 from ._task import STATE_NAMES, Settings, Task, blank_arrays
+from .engine import execute
 
 __all__ = ["Sweep", "Jump", "sweep", "BifurcationDiagram", "bifurcation_diagram",
            "settings_from", "OBSERVABLES"]  # fmt: skip

@@ -54,7 +54,7 @@ class Job:
         self.first_point_s: float | None = None
         self.last_seen = time.monotonic()
         self._lock = threading.Lock()
-        self._abandon_s = None
+        self._abandon_s: float | None = None
 
     # -- called by the work ------------------------------------------------------------------
     def add(self, point: dict) -> None:
@@ -188,10 +188,10 @@ class JobRegistry:
         held)."""
         now = time.monotonic()
         ended = sorted((j for j in self._jobs.values() if j.finished is not None),
-                       key=lambda j: j.finished)  # fmt: skip
+                       key=lambda j: j.finished or 0.0)  # fmt: skip (all finished)
         n, points = len(ended), sum(j.done for j in ended)
         for j in ended:  # (oldest first: once one stays, every younger one stays too)
-            age = now - j.finished
+            age = now - (j.finished or 0.0)
             over = n > self.max_kept or points > self.max_points
             if not (age > self.keep_s or (over and age >= self.grace_s)):
                 break

@@ -113,7 +113,8 @@ def test_every_job_of_geardyn_follows_the_protocol():
 
 # -- the registry of study kinds ------------------------------------------------------------------
 def test_every_study_file_kind_but_simulate_is_registered_explicitly():
-    assert set(engine.study_kinds()) == set(KINDS) - {"simulate"}
+    assert set(KINDS) - {"simulate"} <= set(engine.study_kinds())  # (examples may add more)
+    assert "simulate" not in engine.study_kinds()
     assert engine._KINDS["basins"] == StudyKind("basins", "geardyn.basins._study:run_basins")
     assert engine._KINDS["attractors"].module == "geardyn.basins._study"
     assert engine.study_runner("map").__module__ == "geardyn.study.run"

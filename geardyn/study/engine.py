@@ -127,6 +127,9 @@ class Job(Protocol):
 
 
 _MEMBERS = ("key", "points", "fingerprint", "run", "estimate")
+#: types whose instances passed the protocol check: a runtime protocol check costs ~18 us
+#: (five hasattr), 0.7 s over the 40,000 cells of a 200 x 200 map; once per type is enough
+_JOB_TYPES: set[type] = set()
 
 
 def check_job(job, field: str = "jobs") -> Job:
@@ -161,7 +164,10 @@ def check_job(job, field: str = "jobs") -> Job:
     ...     print(type(e).__name__, "fingerprint" in str(e))
     ParameterError True
     """
+    if type(job) in _JOB_TYPES:
+        return job
     if isinstance(job, Job):
+        _JOB_TYPES.add(type(job))
         return job
     missing = [m for m in _MEMBERS if not hasattr(job, m)]
     raise ParameterError(
@@ -294,8 +300,7 @@ def study_runner(name: str) -> Callable:
     """
     if name not in _KINDS:
         raise ParameterError(
-            f"`kind` must be one of {', '.join(repr(k) for k in study_kinds())} "
-            f"(got {name!r})."
+            f"`kind` must be one of {', '.join(repr(k) for k in study_kinds())} (got {name!r})."
         )
     return _KINDS[name].resolve()
 

@@ -149,6 +149,7 @@ class SteadyStateJob:
     def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
         """Compute the result (an error is recorded, not raised); one whole result, so
         ``on_row`` is not called."""
+
         def compute():
             tr, extra = settle_simulate(self.system, self.omega, self.settings, y0=self.y0)
             return {**trajectory_arrays(tr), "settle_periods": np.array(int(extra))}, (
@@ -200,6 +201,7 @@ class DescribingFunctionJob:
     def run(self, callback=None, cancel=None, on_row=None) -> TaskResult:
         """Compute the result (an error is recorded, not raised); one whole result, so
         ``on_row`` is not called."""
+
         def compute():
             from ..hb import describing_function
 

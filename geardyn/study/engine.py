@@ -26,7 +26,7 @@ import importlib
 import os
 import re
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -391,9 +391,9 @@ def _executor(executor, workers, scheduler, todo):
     return make_executor(workers, scheduler, len(todo), kind, work), True
 
 
-def execute(tasks, *, store=None, workers=None, scheduler=None, executor=None,
+def execute(tasks: Iterable[Job], *, store=None, workers=None, scheduler=None, executor=None,
             progress: bool = True, label: str = "study", manifest: dict | None = None,
-            on_result=None, on_point=None):  # fmt: skip
+            on_result=None, on_point=None) -> tuple[dict[str, TaskResult], dict]:  # fmt: skip
     """Run jobs: load the finished ones from the store, compute the rest, save each result
     as it arrives; results of every job by key, and run statistics.
 

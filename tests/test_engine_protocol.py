@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geardyn import ParameterError
+from geardyn import GeardynError, ParameterError
 from geardyn.study import engine
 from geardyn.study.engine import Job, StudyKind, TaskResult, check_job, execute
 from geardyn.study.studyfile import KINDS
@@ -140,6 +140,13 @@ def test_register_study_kind_refuses_bad_entries_and_replaces_only_when_asked():
         engine.register_study_kind("", runner)
     with pytest.raises(ParameterError, match=r"`kind` must be one of 'sweep', .*\(got 'nope'\)"):
         engine.study_runner("nope")
+    with pytest.raises(GeardynError, match=r"'geardyn.study.run:no_such' of study kind 'x' "
+                       r"cannot be loaded: AttributeError"):  # fmt: skip
+        StudyKind("x", "geardyn.study.run:no_such").resolve()
+    with pytest.raises(GeardynError, match=r"cannot be loaded: ModuleNotFoundError"):
+        StudyKind("x", "geardyn.no_such_module:f").resolve()
+    with pytest.raises(GeardynError, match=r"'geardyn.study.run:STORE_DIR' .* is not callable"):
+        StudyKind("x", "geardyn.study.run:STORE_DIR").resolve()
 
 
 BASINS = """

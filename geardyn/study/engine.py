@@ -31,7 +31,7 @@ from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from .._validate import ParameterError
+from .._validate import GeardynError, ParameterError
 from ._dataset import attrs_for, trajectory_dataset
 from ._task import STATE_NAMES, STATUS_NAMES, Cancelled, TaskResult, system_identity
 from .executors import (
@@ -221,11 +221,27 @@ class StudyKind:
         return self.runner.partition(":")[0] if isinstance(self.runner, str) else None
 
     def resolve(self) -> Callable:
-        """The runner, importing its module if it was named."""
+        """The runner, importing its module if it was named.
+
+        Raises
+        ------
+        GeardynError
+            The named module or function does not exist (a registration's mistake).
+        """
         if callable(self.runner):
             return self.runner
         module, _, name = self.runner.partition(":")
-        return getattr(importlib.import_module(module), name)
+        try:
+            fn = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as e:
+            raise GeardynError(
+                f"the runner {self.runner!r} of study kind {self.name!r} cannot be loaded: "
+                f"{type(e).__name__}: {e}"
+            ) from e
+        if not callable(fn):
+            raise GeardynError(f"the runner {self.runner!r} of study kind {self.name!r} is "
+                               f"not callable (got {type(fn).__name__}).")  # fmt: skip
+        return fn
 
 
 _KINDS: dict[str, StudyKind] = {}

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.presets import preset
 from ._base import INCONCLUSIVE, Check, CheckResult, verdict
-from .registry import Entry
+from .entry import Entry
 from .studies import JobPlan, StudySpec, _digest, _fingerprint
 
 __all__ = ["ENTRIES"]
@@ -60,7 +60,7 @@ def _basin_spec(label, name, omega, x, y, full, cfg) -> StudySpec:
 def _scan_spec(label, name, rng, half, full, cfg) -> StudySpec:
     nw, ns = _scan_size(cfg, full)
     system = preset(name)
-    w = tuple(float(v) for v in np.linspace(*rng, nw))
+    w = tuple(float(v) for v in np.linspace(rng[0], rng[1], nw))
     meta = {"what": "attractors", "samples": ns, "half": half, "plan": _scan_job_plan}
     key = f"attractors:{_digest(_fingerprint(system), w, ns, half)}"
     return StudySpec(key, "plan", system, w, cost=nw * ns * 3e-3, meta=meta)

@@ -6,7 +6,7 @@ the function calls the public API (:func:`geardyn.sweep`, :func:`geardyn.regime_
 and reports each finished point through ``on_point``; the job appends it to
 :attr:`Job.points`, where ``GET /api/jobs/{id}`` reads it. Cancelling sets
 :attr:`Job.cancel`; the next finished point then raises
-:class:`~geardyn.study._task.Cancelled` inside the engine, which drops the queued points,
+:class:`~geardyn.study.engine.Cancelled` inside the engine, which drops the queued points,
 lets the running ones end (one point each) and closes its pool: the workers are free.
 A job whose client has not asked about it for :attr:`JobRegistry.abandon_s` seconds is
 cancelled the same way (a closed browser tab frees its workers). A finished job stays
@@ -24,7 +24,7 @@ import time
 from collections import OrderedDict
 
 from .._validate import GeardynError
-from ..study._task import Cancelled
+from ..study.engine import Cancelled
 
 __all__ = ["Job", "JobRegistry", "TooManyJobs", "STATES"]
 
@@ -54,7 +54,7 @@ class Job:
         self.first_point_s: float | None = None
         self.last_seen = time.monotonic()
         self._lock = threading.Lock()
-        self._abandon_s = None
+        self._abandon_s: float | None = None
 
     # -- called by the work ------------------------------------------------------------------
     def add(self, point: dict) -> None:
@@ -188,10 +188,10 @@ class JobRegistry:
         held)."""
         now = time.monotonic()
         ended = sorted((j for j in self._jobs.values() if j.finished is not None),
-                       key=lambda j: j.finished)  # fmt: skip
+                       key=lambda j: j.finished or 0.0)  # fmt: skip (all finished)
         n, points = len(ended), sum(j.done for j in ended)
         for j in ended:  # (oldest first: once one stays, every younger one stays too)
-            age = now - j.finished
+            age = now - (j.finished or 0.0)
             over = n > self.max_kept or points > self.max_points
             if not (age > self.keep_s or (over and age >= self.grace_s)):
                 break

@@ -57,6 +57,7 @@ from .model import RollingBearing as RollingBearing
 from .model.presets import Preset as Preset
 from .model.presets import preset as preset
 from .model.presets import presets as presets
+from .model.spec import system_from_spec as system_from_spec
 from .study import BifurcationDiagram as BifurcationDiagram
 from .study import Jump as Jump
 from .study import RegimeMap as RegimeMap
@@ -88,3 +89,4 @@ __all__ = [
 ]  # fmt: skip
 __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
 __all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]
+__all__ += ["system_from_spec"]  # issue 23 (the one reader of a system specification)

@@ -11,19 +11,18 @@ from pathlib import Path
 import click
 
 from .._validate import ParameterError
-from ..model.presets import preset
 
 __all__ = ["SET_HELP", "check_output_file", "dump_json", "parse_assignment",
            "set_option", "system_from", "write_dataset", "write_figure"]  # fmt: skip
 
 SET_HELP = (
     "Change one parameter of the preset, NAME=VALUE (repeatable), e.g. "
-    "--set Fm=0.2 --set bearing=roller --set clamp=y_g1. Names are those of GearRotorSystem "
-    "(kappa11 ... zeta33, Fm, Fah, FaT, Fb1, Fb2, bh, bb1, bb2, bearing, clamp, phi_h, phi_T) "
-    "and the derived names of study files (k_hat, bb, Fah_ratio, Fah2, Fah3, "
-    "stiffness_amplitude, contact_ratio, stiffness_phase: applied after the others, in "
-    "order); a time-varying mesh stiffness is --set mesh_stiffness=rectangular:CR:A[:PHASE], "
-    "fourier:A1[,A2...] or none."
+    "--set Fm=0.2 --set bearing=roller --set clamp=y_g1. Names are those of a study file's "
+    "set (geardyn.system_from_spec): the fields of GearRotorSystem (kappa11 ... zeta33, Fm, "
+    "Fah, FaT, Fb1, Fb2, bh, bb1, bb2, bearing, clamp, phi_h, phi_T) and the derived names "
+    "(k_hat, bb, Fah_ratio, Fah2, Fah3, stiffness_amplitude, contact_ratio, stiffness_phase: "
+    "applied after the others, in order); a time-varying mesh stiffness is --set "
+    "mesh_stiffness=rectangular:CR:A[:PHASE], fourier:A1[,A2...] or none."
 )
 
 
@@ -79,62 +78,33 @@ def check_outputs(out_path, plot_path, overwrite: bool) -> None:
 
 
 def parse_assignment(text: str) -> tuple[str, object]:
-    """``"Fm=0.2"`` -> ``("Fm", 0.2)``; ``clamp`` takes comma-separated names."""
+    """``"Fm=0.2"`` -> ``("Fm", 0.2)``: the text of a number for a numeric name of the
+    parameter registry, the text itself otherwise (``clamp=y_g1,y_g2``,
+    ``mesh_stiffness=rectangular:1.6:0.2``, ``bearing=roller``: read by
+    :func:`geardyn.system_from_spec`)."""
+    from ..model.parameters import PARAMETERS
+
     name, sep, raw = text.partition("=")
     name, raw = name.strip(), raw.strip()
     if not sep or not name or not raw:
         raise ParameterError(f"`--set` expects NAME=VALUE (got {text!r}).")
-    if name == "clamp":
-        return name, tuple(c.strip() for c in raw.split(",") if c.strip())
-    if name in ("bearing", "name", "description", "statement"):
+    p = PARAMETERS.get(name)
+    if p is None or not p.numeric:  # (an unknown name: the reader's message, with a hint)
         return name, raw
-    if name == "mesh_stiffness":
-        return name, _mesh_stiffness(raw)
     try:
         return name, float(raw)
     except ValueError:
         raise ParameterError(f"`{name}` must be a number (got {raw!r} in --set).") from None
 
 
-_STIFFNESS_FORMS = ("rectangular:CR:A[:PHASE]", "fourier:A1[,A2...]", "none")
-
-
-def _mesh_stiffness(raw: str):
-    """``--set mesh_stiffness=`` text -> a MeshStiffness (or None for ``none``)."""
-    from ..model.stiffness import MeshStiffness
-
-    kind, _, rest = raw.partition(":")
-    kind = kind.strip().lower()
-    if kind == "none" and not rest:
-        return None
-    try:
-        if kind == "rectangular":
-            args = [float(v) for v in rest.split(":")]
-            if len(args) in (2, 3):
-                return MeshStiffness.rectangular(*args)
-        elif kind == "fourier" and rest:
-            return MeshStiffness.fourier([float(v) for v in rest.split(",")])
-    except ValueError:
-        pass  # (a number that does not parse: the form message below)
-    raise ParameterError(f"`mesh_stiffness` must be {', '.join(_STIFFNESS_FORMS)} "
-                         f"(got {raw!r} in --set).")  # fmt: skip
-
-
 def system_from(name: str, assignments=()):
-    """The preset ``name`` with the ``--set`` changes applied in order (validated); a derived
-    name of the study files (``k_hat``, ``stiffness_amplitude``, ...) changes the fields it
-    stands for, from the system as it is at that point."""
-    from ..study.params import DERIVED
+    """The preset ``name`` with the ``--set`` changes: the command-line syntax of
+    :func:`geardyn.system_from_spec` (``{"preset": name, "set": [(NAME, VALUE), ...]}``;
+    the fields at once, then the derived names such as ``k_hat`` in order)."""
+    from ..model.spec import system_from_spec
 
     changes = [parse_assignment(a) for a in assignments]
-    plain = {k: v for k, v in changes if k not in DERIVED}
-    system = preset(name, **{k: v for k, v in plain.items() if k != "mesh_stiffness"})
-    for k, v in changes:
-        if k in DERIVED:
-            system = system.replace(**DERIVED[k][0](system, v))
-        elif k == "mesh_stiffness":
-            system = system.replace(mesh_stiffness=v)
-    return system
+    return system_from_spec({"preset": name, "set": changes} if changes else {"preset": name})
 
 
 def _clean(obj):

@@ -2,78 +2,44 @@
 
 A problem provides ``residual(u, lam) -> (R, dR/du)``, ``dlam(u, lam)`` (dR/dlambda, by
 central differences), ``monodromy(u, lam)``, ``measures(u, lam)`` and ``solution(u, lam)``.
-The parameter is "omega" or any dimensionless parameter of :class:`GearRotorSystem`, or
-(issue 15) ``stiffness_amplitude`` / ``contact_ratio`` of its :class:`~geardyn.MeshStiffness`
-(the rectangular peak-to-peak amplitude or the Fourier a_1; the rectangular contact ratio).
+The parameter is any continuable name of the parameter registry
+(:func:`geardyn.model.parameters.continuable_parameters`): "omega", a dimensionless field of
+:class:`GearRotorSystem`, a derived name (``k_hat``, ``bb``, ``Fah_ratio``,
+``stiffness_amplitude``, ``contact_ratio``, ``stiffness_phase``, ``Fah2``, ``Fah3``) or an SI
+input of a system built with from_physical; the same names, applied the same way, as a sweep.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .._validate import ParameterError
 from ..hb.aft import HBModel, HBSolution, HBStatus
 from ..hb.floquet import hb_monodromy
-from ..model.system import DIMENSIONLESS_PARAMETERS, field_change, scalar_value
+from ..model.parameters import apply, lookup, value_of
 from .branch import with_sweep_names
 
-__all__ = ["HBProblem", "STIFFNESS_PARAMETERS", "check_parameter", "parameter_value",
-           "system_at"]  # fmt: skip
-
-#: parameters of the system's mesh stiffness a branch can follow
-STIFFNESS_PARAMETERS = ("stiffness_amplitude", "contact_ratio")
-
-_BOUNDS = {  # the parameters that must stay > 0 or >= 0 along a branch
-    **{k: 0.0 for k in ("kappa11", "kappa22", "kappa13", "kappa23")},
-}
+__all__ = ["HBProblem", "check_parameter", "parameter_value", "system_at"]
 
 
-def check_parameter(parameter: str, system) -> str:
-    if not isinstance(parameter, str):
-        raise ParameterError(
-            f"`parameter` must be 'omega' or one of {', '.join(DIMENSIONLESS_PARAMETERS)} "
-            f"(got {parameter!r})."
-        )
-    if parameter == "omega":
-        return parameter
-    if parameter in STIFFNESS_PARAMETERS:
-        ks = getattr(system, "mesh_stiffness", None)
-        if ks is None:
-            raise ParameterError(
-                f"`parameter`={parameter!r} needs a system with a `mesh_stiffness` "
-                "(MeshStiffness.rectangular(...) or MeshStiffness.fourier(...))."
-            )
-        if parameter == "contact_ratio" and ks.kind != "rectangular":
-            raise ParameterError(
-                "`parameter`='contact_ratio' needs the rectangular mesh stiffness (the "
-                "system's is the Fourier form)."
-            )
-        return parameter
-    if parameter not in DIMENSIONLESS_PARAMETERS:
-        raise ParameterError(
-            f"`parameter` must be 'omega' or one of {', '.join(DIMENSIONLESS_PARAMETERS)} "
-            f"(got {parameter!r})."
-        )
-    return parameter
+def check_parameter(parameter, system) -> str:
+    """``parameter`` if a branch of ``system`` can follow it (a continuable name of the
+    registry whose precondition the system meets), else a ParameterError."""
+    p = lookup(parameter, continuable=True)
+    if system is not None:
+        p.require(system)
+    return p.name
 
 
 def system_at(system, parameter: str, lam: float):
     """The system with ``parameter`` set to ``lam`` (unchanged for "omega")."""
     if parameter == "omega":
         return system
-    if parameter in STIFFNESS_PARAMETERS:
-        new = system.mesh_stiffness.with_scalar(parameter.removeprefix("stiffness_"), lam)
-        return system.replace(mesh_stiffness=new)
-    return system.replace(**field_change(system, parameter, lam))
+    return apply(system, None, None, parameter, lam)[0]
 
 
 def parameter_value(system, parameter: str, omega: float) -> float:
     """The current value of ``parameter`` (``omega`` for "omega")."""
-    if parameter == "omega":
-        return float(omega)
-    if parameter in STIFFNESS_PARAMETERS:
-        return system.mesh_stiffness.scalar(parameter.removeprefix("stiffness_"))
-    return scalar_value(system, parameter)
+    return value_of(system, parameter, omega)
 
 
 class _Cached:

@@ -36,15 +36,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import OMEGA_RANGE, ParameterError, check_choice, check_int
+from .._validate import OMEGA_RANGE, ParameterError, check_int
+from ..model.parameters import lookup, suggest
 from ..model.stiffness import MeshStiffness
 from ..model.system import GearRotorSystem
 
 __all__ = ["ParametricStability", "parametric_stability", "PARAMETERS"]
 
-#: stiffness parameters a grid may vary: the rectangular amplitude (peak-to-peak) and
-#: contact ratio; for the Fourier form "amplitude" is a_1 (the other harmonics kept)
-PARAMETERS = ("amplitude", "contact_ratio")
+#: names of the parameter registry (geardyn.model.parameters) a grid may vary: the
+#: rectangular amplitude (peak-to-peak) and contact ratio; for the Fourier form the amplitude
+#: is a_1 (the other harmonics kept). "amplitude", the MeshStiffness's own name of the first,
+#: is accepted too (and is the result's ``parameter``, as before)
+PARAMETERS = ("stiffness_amplitude", "contact_ratio")
 #: a multiplier this far beyond the unit circle counts as unstable (round-off of Phi)
 UNSTABLE_MARGIN = 1e-9
 #: largest ||A|| h of a Magnus step (Fourier form): the monodromy agrees with the RK
@@ -193,13 +196,19 @@ class ParametricStability:
                 f"{self.unstable.mean():.3g})")  # fmt: skip
 
 
-def _with(ks: MeshStiffness, parameter: str, value: float) -> MeshStiffness:
-    if parameter == "contact_ratio" and ks.kind != "rectangular":
-        raise ParameterError(
-            "`parameter`='contact_ratio' needs a rectangular mesh stiffness (got the Fourier "
-            "form); vary 'amplitude'."
-        )
-    return ks.with_scalar(parameter, value)
+def _parameter(system: GearRotorSystem, parameter) -> str:
+    """The MeshStiffness scalar (``"amplitude"``, ``"contact_ratio"``) that ``parameter``
+    names: a name of the parameter registry in :data:`PARAMETERS` (with the registry's
+    precondition and its message), or ``"amplitude"``."""
+    name = "stiffness_amplitude" if parameter == "amplitude" else parameter
+    if name not in PARAMETERS:
+        close = suggest(name, PARAMETERS)
+        hint = f"; did you mean `{close}`?" if close else "."
+        raise ParameterError(f"`parameter` must be one of {', '.join(map(repr, PARAMETERS))}, "
+                             f"the parameters of the mesh stiffness (got "
+                             f"{parameter!r:.40}){hint}")  # fmt: skip
+    lookup(name).require(system)
+    return name.removeprefix("stiffness_")
 
 
 def _matrices(system: GearRotorSystem):
@@ -288,7 +297,7 @@ def parametric_stability(
     omega,
     values,
     *,
-    parameter: str = "amplitude",
+    parameter: str = "stiffness_amplitude",
     steps: int = 128,
 ) -> ParametricStability:
     """Floquet multipliers of the clearance-free linear time-periodic system over a grid of
@@ -304,9 +313,12 @@ def parametric_stability(
         Mesh frequencies Omega_h (> 0, finite), 1 to 100,000 values.
     values : array_like
         Values of ``parameter`` (each must make a valid MeshStiffness), 1 to 10,000.
-    parameter : {"amplitude", "contact_ratio"}
-        ``"amplitude"``: the rectangular peak-to-peak amplitude, or a_1 of the Fourier form
-        (its other harmonics kept); ``"contact_ratio"``: rectangular only.
+    parameter : {"stiffness_amplitude", "contact_ratio"}
+        The names of the parameter registry (:mod:`geardyn.model.parameters`), as in a
+        sweep: ``"stiffness_amplitude"`` (or ``"amplitude"``): the rectangular peak-to-peak
+        amplitude, or a_1 of the Fourier form (its other harmonics kept);
+        ``"contact_ratio"``: rectangular only. The result's ``parameter`` is the
+        MeshStiffness's own name, ``"amplitude"`` or ``"contact_ratio"``.
     steps : int
         Magnus sub-steps per mesh period (Fourier form; the rectangular monodromy is exact),
         8 to 100,000.
@@ -353,7 +365,7 @@ def parametric_stability(
             "`system` needs a `mesh_stiffness` (MeshStiffness.fourier(...) or "
             "MeshStiffness.rectangular(...)): it gives the form whose parameter is varied."
         )
-    parameter = check_choice("parameter", parameter, PARAMETERS)
+    parameter = _parameter(system, parameter)
     steps = check_int("steps", steps, minimum=8, maximum=100_000)
     w = _grid("omega", omega, 100_000)
     lo, hi = OMEGA_RANGE
@@ -369,7 +381,7 @@ def parametric_stability(
             f"monodromy steps exceed {PARAMETRIC_WORK_MAX:,}; use a coarser grid or fewer "
             "`steps` (or split the map into several)."
         )
-    forms = [_with(ks, parameter, float(v)) for v in vals]
+    forms = [ks.with_scalar(parameter, float(v)) for v in vals]
     if ks.kind == "fourier":  # (the steps a low omega adds: found by the API fuzz tier)
         loops = sum(magnus_steps(system, kj, w, steps) for kj in forms)
         _check_work(w.size * loops, loops, w.min())

@@ -2,13 +2,15 @@
 
 from .core import CoreArrays, core_arrays
 from .elements import BALL, ROLLER, CompiledLaw, Element, RollingBearing
+from .parameters import PARAMETERS, Parameter
 from .scale import MissingScaleError, PhysicalScale
+from .spec import system_from_spec
 from .stiffness import MeshStiffness
 from .system import COORDINATES, DIMENSIONLESS_PARAMETERS, GearRotorSystem
 
 __all__ = [
     "BALL", "ROLLER", "COORDINATES", "DIMENSIONLESS_PARAMETERS", "CompiledLaw", "CoreArrays",
     "Element",
-    "GearRotorSystem", "MeshStiffness", "MissingScaleError", "PhysicalScale", "RollingBearing",
-    "core_arrays",
+    "GearRotorSystem", "MeshStiffness", "MissingScaleError", "PARAMETERS", "Parameter",
+    "PhysicalScale", "RollingBearing", "core_arrays", "system_from_spec",
 ]  # fmt: skip

@@ -587,8 +587,10 @@ def preset(name: str, /, **overrides) -> GearRotorSystem:
         Preset name, e.g. ``"fig17"``, ``"fig6b"``, ``"table1-k5"``, ``"munro-0.5"``
         (case-insensitive).
     **overrides
-        Parameters to change, validated as in :meth:`GearRotorSystem.replace`; the labels
-        ``name``, ``description`` and ``statement`` are not parameters and are refused.
+        Parameters to change, as the ``set`` of :func:`geardyn.system_from_spec`: any
+        field, derived name (``k_hat``, ...) or SI input of the parameter registry; the
+        labels ``name``, ``description`` and ``statement`` are not parameters and are
+        refused.
 
     Raises
     ------
@@ -617,29 +619,11 @@ def preset(name: str, /, **overrides) -> GearRotorSystem:
             f"(e.g. {', '.join(list(_REGISTRY)[:3])}, fig17, munro-1)."
         )
     system = _REGISTRY[lookup[key]].system
-    labels = [k for k in overrides if k in LABEL_FIELDS]
-    if labels:
-        raise ParameterError(
-            f"`{labels[0]}` is the preset's label, not a parameter, and cannot be overridden "
-            f"(got {labels[0]}={overrides[labels[0]]!r:.40}); to relabel a system use "
-            "GearRotorSystem.replace(name=...) on it."
-        )
-    if overrides:
-        allowed = _parameters_of(system)
-        bad = [k for k in overrides if k not in allowed]
-        if bad:
-            close = difflib.get_close_matches(bad[0], allowed, n=3, cutoff=0.6)
-            hint = f"did you mean {', '.join(close)}? " if close else ""
-            raise ParameterError(f"unknown parameter `{bad[0]}`; {hint}accepted: "
-                                 f"{', '.join(sorted(allowed))}.")  # fmt: skip
-    return system.replace(**overrides) if overrides else system
+    if not overrides:
+        return system
+    from .spec import apply_set  # (the one reader of changes: spec.system_from_spec)
 
-
-def _parameters_of(system) -> list[str]:
-    """The fields an override may set: every field of the system but its labels."""
-    import dataclasses
-
-    return [f.name for f in dataclasses.fields(system) if f.name not in LABEL_FIELDS]
+    return apply_set(system, list(overrides.items()), "preset")
 
 
 def preset_record(name: str) -> Preset:

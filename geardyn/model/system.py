@@ -35,6 +35,7 @@ import numpy as np
 
 from .._validate import ParameterError, check_finite, check_nonneg, check_positive
 from .elements import CompiledLaw, RollingBearing, bearing_element, custom_element, mesh_element
+from .parameters import PARAMETER_MAX, PARAMETERS
 from .scale import MissingScaleError, PhysicalScale
 from .si import check_plausible
 from .stiffness import MeshStiffness
@@ -52,12 +53,10 @@ DIMENSIONLESS_PARAMETERS = (
     "bh", "bb1", "bb2", "phi_h", "phi_T",
 )  # fmt: skip
 
-_POSITIVE = ("kappa11", "kappa22", "kappa13", "kappa23")
-_NONNEG = ("zeta11", "zeta22", "zeta13", "zeta23", "zeta33", "Fah", "FaT", "bh", "bb1", "bb2")
-_FINITE = ("Fm", "Fb1", "Fb2", "phi_h", "phi_T")
-#: largest magnitude of a dimensionless parameter (the paper's are below 10): beyond it the
-#: model is not a gear pair any more and the solvers lose every digit
-PARAMETER_MAX = 1e6
+# the bounds of every field are those of the parameter registry (model/parameters.py)
+_POSITIVE, _NONNEG, _FINITE = (tuple(k for k in DIMENSIONLESS_PARAMETERS
+                                     if PARAMETERS[k].bound == b)
+                               for b in ("positive", "nonneg", "finite"))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -166,18 +165,13 @@ class GearRotorSystem:
 
     # -- validation --------------------------------------------------------------------------
     def __post_init__(self):
-        hints = {
-            "bh": "use 0 for a linear mesh",
-            "bb1": "use 0 for a linear bearing",
-            "bb2": "use 0 for a linear bearing",
-        }
         for name in _POSITIVE:
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         self._check_harmonics()
         for name in _NONNEG:
             if name == "Fah" and isinstance(self.Fah, tuple):
                 continue
-            value = check_nonneg(name, getattr(self, name), hints.get(name, ""))
+            value = check_nonneg(name, getattr(self, name), PARAMETERS[name].hint)
             object.__setattr__(self, name, value)
         for name in _FINITE:
             if name == "phi_h" and isinstance(self.phi_h, tuple):
@@ -692,24 +686,3 @@ def _damping(cname, c, zname, zeta, factor):
     if zeta is not None:
         return check_nonneg(zname, zeta) * factor
     return 0.0
-
-
-#: fields that hold one value per transmission-error harmonic when ``Fah`` is a sequence
-HARMONIC_FIELDS = ("Fah", "phi_h")
-
-
-def field_change(system: GearRotorSystem, name: str, value: float) -> dict:
-    """The field changes that set the plain field ``name`` to ``value``: of a multi-harmonic
-    transmission error, ``Fah`` and ``phi_h`` are those of harmonic 1 (the others kept, as
-    ``Fah2`` and ``Fah3`` set theirs)."""
-    old = getattr(system, name, None)
-    if name in HARMONIC_FIELDS and isinstance(old, tuple):
-        return {name: (float(value),) + tuple(old[1:])}
-    return {name: float(value)}
-
-
-def scalar_value(system: GearRotorSystem, name: str) -> float:
-    """The value of the plain field ``name`` that :func:`field_change` sets (harmonic 1 of a
-    multi-harmonic ``Fah`` / ``phi_h``)."""
-    old = getattr(system, name)
-    return float(old[0]) if isinstance(old, tuple) else float(old)

@@ -255,8 +255,8 @@ _TABLES = (
             "GearRotorSystem.from_dimensionless (kappa11, ..., bh)"),
         Key("physical", "table", "keyword arguments of GearRotorSystem.from_physical "
             "(SI units)"),
-        Key("set", "table", "overrides applied last, field = value "
-            "(GearRotorSystem.replace)", {}))),
+        Key("set", "table", "changes applied last, name = value: a field, a derived name "
+            "(k_hat, bb, ...) or an SI input (geardyn.system_from_spec)", {}))),
     *_KIND_TABLES,
     Table("map.x", "An axis of a map ([map] x and y): both keys required.", (
         Key("parameter", "string", "the parameter on this axis", required=True,
@@ -450,35 +450,14 @@ class Study:
 
 
 def _system(tab: dict):
-    from ..model.presets import preset
-    from ..model.system import GearRotorSystem
+    """The ``[system]`` table: the TOML syntax of :func:`geardyn.system_from_spec`."""
+    from ..model.spec import SpecError, system_from_spec
 
     _keys(tab, _SYSTEM, "system")
-    given = [k for k in ("preset", "dimensionless", "physical") if k in tab]
-    if len(given) != 1:
-        _fail("`system` needs exactly one of `preset`, `dimensionless`, `physical` "
-              f"(got {', '.join(given) or 'none'}).")  # fmt: skip
-    src = given[0]
-    where = f"system.{src}"
     try:
-        if src == "preset":
-            system = preset(_type(tab["preset"], (str,), where, "a preset name"))
-        else:
-            kw = _keys(tab[src], tab[src], where)  # a table; the builder checks its keys
-            if "clamp" in kw and isinstance(kw["clamp"], list):
-                kw = {**kw, "clamp": tuple(kw["clamp"])}
-            build = (GearRotorSystem.from_dimensionless if src == "dimensionless"
-                     else GearRotorSystem.from_physical)  # fmt: skip
-            system = build(**kw)
-        where = "system.set"
-        changes = dict(_keys(tab.get("set", {}), tab.get("set", {}), where))
-        if "clamp" in changes and isinstance(changes["clamp"], list):
-            changes["clamp"] = tuple(changes["clamp"])
-        return system.replace(**changes) if changes else system
-    except StudyFileError:
-        raise
-    except (ParameterError, TypeError) as e:
-        _fail(f"`{where}`: {e}")
+        return system_from_spec(tab)
+    except SpecError as e:
+        _fail(f"`system.{e.where}`: {e}" if e.where else str(e))
 
 
 def _values(v, where: str, name: str) -> np.ndarray:

@@ -15,7 +15,6 @@ import io
 import math
 import os
 import tempfile
-from dataclasses import fields
 
 import numpy as np
 
@@ -25,6 +24,7 @@ from ..analysis import CLASSES, MEASURE_NAMES, REGIMES, classify, measures, spec
 from ..integrate import SaveAt, simulate
 from ..linear import linear_modes, linear_response
 from ..model.presets import preset, presets
+from ..model.spec import STIFFNESS_FORMS, mesh_stiffness_from
 from ..model.system import COORDINATES, GearRotorSystem
 from ..study._task import STATE_NAMES, STATUS_NAMES
 from ..study.sweep import OBSERVABLES
@@ -54,8 +54,6 @@ CAPS = {
 PLOT_MEASURES = ("p_a", "y_g1a", "y_g2a", "dte_a", "dte_a_um", "dynamic_factor", "p_mean")
 #: periods of dense samples returned by /api/simulate for the time history / phase plane
 _DENSE_PERIODS = (16, 48)
-_SYSTEM_FIELDS = tuple(f.name for f in fields(GearRotorSystem)
-                       if f.name not in ("mesh", "scale", "name", "description", "statement"))
 
 
 def field_of(message: str) -> str | None:
@@ -169,114 +167,23 @@ def check_body(body) -> dict:
 
 
 # -- systems ---------------------------------------------------------------------------------
-def _clamp(v):
-    if isinstance(v, str):
-        return tuple(c.strip() for c in v.split(",") if c.strip())
-    if isinstance(v, list):
-        return tuple(v)
-    return v
-
-
-#: the JSON forms of a ``mesh_stiffness`` (the text ones are the CLI's ``--set`` grammar)
-STIFFNESS_FORMS = ('"rectangular:CR:A[:PHASE]"', '"fourier:A1[,A2...]"', '"none"', "null",
-                   '{"kind": "rectangular", "contact_ratio", "amplitude", "phase"}',
-                   '{"kind": "fourier", "amplitudes", "phases"}')  # fmt: skip
-_STIFFNESS_KEYS = {"rectangular": ("contact_ratio", "amplitude", "phase"),
-                   "fourier": ("amplitudes", "phases")}  # fmt: skip
-
-
-def _stiffness_form(v) -> ParameterError:
-    return ParameterError(f"`mesh_stiffness` must be {', '.join(STIFFNESS_FORMS)} "
-                          f"(got {_short(v)}).")  # fmt: skip
-
-
-def mesh_stiffness_from(v):
-    """A request's ``mesh_stiffness`` -> :class:`geardyn.MeshStiffness` or None.
-
-    Parameters
-    ----------
-    v : str, dict or None
-        The text of the CLI's ``--set mesh_stiffness=`` (``"rectangular:CR:A[:PHASE]"``,
-        ``"fourier:A1[,A2...]"``, ``"none"``), an object as
-        :meth:`MeshStiffness.to_dict` writes it (``{"kind": "rectangular",
-        "contact_ratio", "amplitude", "phase"}``, ``{"kind": "fourier", "amplitudes",
-        "phases"}``; the phase(s) optional), or null (a constant mesh stiffness).
-
-    Raises
-    ------
-    ParameterError
-        Naming ``mesh_stiffness`` first (then MeshStiffness's own message: the value out of
-        range, e.g. ``contact_ratio`` outside (1, 2)).
-    """
-    from ..model.stiffness import MeshStiffness
-
-    if v is None:
-        return None
-    if isinstance(v, str):
-        kind, _, rest = v.partition(":")
-        kind = kind.strip().lower()
-        if kind == "none" and not rest.strip():
-            return None
-        try:
-            nums = [float(x) for x in rest.split("," if kind == "fourier" else ":")]
-        except ValueError:
-            raise _stiffness_form(v) from None
-        if kind == "rectangular" and len(nums) in (2, 3):
-            v = dict(zip(_STIFFNESS_KEYS[kind], nums), kind=kind)
-        elif kind == "fourier":
-            v = {"kind": kind, "amplitudes": nums}
-        else:
-            raise _stiffness_form(v)
-    if not isinstance(v, dict) or v.get("kind") not in _STIFFNESS_KEYS:
-        raise _stiffness_form(v)
-    keys = _STIFFNESS_KEYS[v["kind"]]
-    for k in v:
-        if k != "kind" and k not in keys:
-            raise ParameterError(f"`mesh_stiffness`: `{k}` is not a key of the "
-                                 f"{v['kind']} form; it takes {', '.join(keys)}.")  # fmt: skip
-    if keys[0] not in v or (v["kind"] == "rectangular" and "amplitude" not in v):
-        raise ParameterError(f"`mesh_stiffness`: the {v['kind']} form needs "
-                             f"{' and '.join(keys[:2 if v['kind'] == 'rectangular' else 1])}.")
-    args = {k: v[k] for k in keys if k in v}
-    try:
-        if v["kind"] == "rectangular":
-            return MeshStiffness.rectangular(**args)
-        return MeshStiffness.fourier(**args)
-    except ParameterError as e:
-        raise ParameterError(f"`mesh_stiffness`: {e}") from None
-
-
-def _system_dict(d: dict, where: str) -> dict:
-    out = {}
-    for k, v in d.items():
-        if k not in _SYSTEM_FIELDS:
-            raise ParameterError(f"`{k}` is not a parameter of the system (in `{where}`); "
-                                 f"accepted: {', '.join(_SYSTEM_FIELDS)}.")  # fmt: skip
-        if k == "bearing" and not isinstance(v, str):
-            raise ParameterError(f"`bearing` must be one of 'A', 'B', 'roller', 'ball' "
-                                 f"(got {_short(v)}).")  # fmt: skip
-        out[k] = _clamp(v) if k == "clamp" else v
-    if "mesh_stiffness" in out:
-        out["mesh_stiffness"] = mesh_stiffness_from(out["mesh_stiffness"])
-    return out
-
-
 def system_from(body: dict) -> GearRotorSystem:
-    """The system of a request.
+    """The system of a request: the JSON syntax of :func:`geardyn.system_from_spec`.
 
     Parameters
     ----------
     body : dict
-        Exactly one of ``"preset"`` (a name, with optional ``"set"``: changes by parameter
-        name, checked by :func:`geardyn.preset`), ``"system"`` (dimensionless parameters of
-        :class:`GearRotorSystem` by name) or ``"physical"`` (the SI arguments of
-        :meth:`GearRotorSystem.from_physical`, plus ``bearing``, ``clamp``, ``phi_h``,
-        ``phi_T``, ``mesh_stiffness``). In each, ``mesh_stiffness`` (a time-varying mesh
-        stiffness) is one of :data:`STIFFNESS_FORMS` (:func:`mesh_stiffness_from`): the
-        CLI's text ``"rectangular:1.6:0.2"`` or ``{"kind": "rectangular",
-        "contact_ratio": 1.6, "amplitude": 0.2, "phase": 0}``, ``"fourier:0.1,0.02"`` or
-        ``{"kind": "fourier", "amplitudes": [0.1, 0.02], "phases": [0, 0]}``, and
-        ``"none"`` / null for the paper's constant stiffness.
+        Exactly one of ``"preset"`` (a name, with optional ``"set"``: changes by any name
+        of the parameter registry, as in a study file's ``set``), ``"system"`` (or
+        ``"dimensionless"``: the dimensionless parameters of :class:`GearRotorSystem` by
+        name) or ``"physical"`` (the SI arguments of :meth:`GearRotorSystem.from_physical`,
+        plus ``bearing``, ``clamp``, ``phi_h``, ``phi_T``, ``mesh_stiffness``); ``"set"``
+        applies to each. ``mesh_stiffness`` (a time-varying mesh stiffness) is one of
+        :data:`STIFFNESS_FORMS` (:func:`mesh_stiffness_from`): the CLI's text
+        ``"rectangular:1.6:0.2"`` or ``{"kind": "rectangular", "contact_ratio": 1.6,
+        "amplitude": 0.2, "phase": 0}``, ``"fourier:0.1,0.02"`` or ``{"kind": "fourier",
+        "amplitudes": [0.1, 0.02], "phases": [0, 0]}``, and ``"none"`` / null for the
+        paper's constant stiffness.
 
     Returns
     -------
@@ -287,53 +194,29 @@ def system_from(body: dict) -> GearRotorSystem:
     ParameterError
         The API's own one-line message for a bad value; the field named first.
     """
-    given = [k for k in ("preset", "system", "physical") if body.get(k) is not None]
+    from ..model.spec import system_from_spec
+
+    given = [k for k in ("preset", "system", "dimensionless", "physical")
+             if body.get(k) is not None]  # fmt: skip
     if len(given) != 1:
         raise ParameterError("`system` must be given once: as \"preset\" (a name, with "
                              "optional \"set\" changes), \"system\" (parameters) or "
                              f"\"physical\" (SI data) (got {', '.join(given) or 'none'}).")
-    kind = given[0]
-    if kind == "preset":
-        name = body["preset"]
-        if not isinstance(name, str):
-            raise ParameterError(f"`preset` must be a preset name (got {_short(name)}).")
-        changes = body.get("set") or {}
-        if not isinstance(changes, dict):
-            raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
-        if "name" in changes:  # (preset()'s own first argument: not a change to pass on)
-            raise ParameterError("`name` is not a parameter: the preset is named by "
-                                 "\"preset\"; \"set\" changes its parameters (kappa11, Fm, "
-                                 "...).")  # fmt: skip
-        changes = {k: (_clamp(v) if k == "clamp" else v) for k, v in changes.items()}
-        if "mesh_stiffness" in changes:
-            changes["mesh_stiffness"] = mesh_stiffness_from(changes["mesh_stiffness"])
-        # the preset's own checks (unknown names and bad values: the API's messages)
-        return preset(name, **changes)
-    if kind == "system":
-        return GearRotorSystem(**_system_dict(_obj(body, "system"), "system"))
-    phys = dict(_obj(body, "physical"))
-    import inspect
-
-    sig = inspect.signature(GearRotorSystem.from_physical).parameters
-    known = [k for k, p in sig.items() if p.kind == p.KEYWORD_ONLY and k != "strict"]
-    known += ["bearing", "clamp", "phi_h", "phi_T", "mesh_stiffness"]  # (to the constructor)
-    if "clamp" in phys:
-        phys["clamp"] = _clamp(phys["clamp"])
-    if "mesh_stiffness" in phys:
-        phys["mesh_stiffness"] = mesh_stiffness_from(phys["mesh_stiffness"])
-    for k in phys:
-        if k not in known:
-            raise ParameterError(f"`{k}` is not an argument of from_physical; accepted: "
-                                 f"{', '.join(known)}.")  # fmt: skip
-    missing = [k for k in known if k in sig and sig[k].default is sig[k].empty
-               and k not in phys]  # fmt: skip
-    if missing:
-        raise ParameterError(f"`{missing[0]}` is required for SI data (missing: "
-                             f"{', '.join(missing)}).")  # fmt: skip
-    for k, v in phys.items():
-        if k not in ("teeth", "bearing", "clamp", "mesh_stiffness") and v is not None:
-            check_finite(k, v)
-    return GearRotorSystem.from_physical(**phys)
+    changes = body.get("set")
+    if changes is not None and not isinstance(changes, dict):
+        raise ParameterError(f"`set` must be a JSON object (got {_short(changes)}).")
+    if given[0] == "preset" and changes and "name" in changes:
+        # (preset()'s own first argument: not a change to pass on)
+        raise ParameterError("`name` is not a parameter: the preset is named by "
+                             "\"preset\"; \"set\" changes its parameters (kappa11, Fm, "
+                             "...).")  # fmt: skip
+    src = "dimensionless" if given[0] == "system" else given[0]
+    if src != "preset":
+        _obj(body, given[0])
+    spec = {src: body[given[0]]}
+    if changes:
+        spec["set"] = changes
+    return system_from_spec(spec)
 
 
 #: units of the arguments of from_physical that are not SI quantities of SI_UNITS

@@ -26,7 +26,10 @@ from . import params as P
 from ._dataset import attrs_for, point_dataset
 from ._engine import execute
 from ._task import Settings, Task, blank_arrays
-from .sweep import _check_y0, check_on_point, check_settings, check_system, settings_from
+from .sweep import _check_y0, _defaults, check_on_point, check_system, study_settings
+
+#: the solver keywords of regime_map() (checked against its ``settings``)
+_OPTIONS = ("transient", "periods", "per_period", "n_keep", "method", "tangent", "classify")
 
 __all__ = ["RegimeMap", "regime_map"]
 
@@ -206,9 +209,9 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     x, y = _axis("x", x), _axis("y", y)
     P.check_cells(x[1].size, y[1].size)  # before a task is built
     check_on_point(on_point)
-    s = check_settings(settings) if settings is not None else settings_from(
-        transient=transient, periods=periods, per_period=per_period, n_keep=n_keep,
-        method=method, tangent=tangent, classify=classify)  # fmt: skip
+    s = study_settings(settings, _defaults(regime_map, _OPTIONS), transient=transient,
+                       periods=periods, per_period=per_period, n_keep=n_keep, method=method,
+                       tangent=tangent, classify=classify)  # fmt: skip
     base, fixed, tasks = map_tasks(system, x, y, fixed, s, warm_start, y0)
     manifest = {"kind": "map", "x": [x[0], x[1].tolist()], "y": [y[0], y[1].tolist()],
                 "fixed": fixed, "warm_start": warm_start, "settings": s.to_dict(),

@@ -13,6 +13,7 @@ numbers, computed once.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +34,9 @@ DIRECTIONS = ("up", "down", "both")
 #: Poincare observables of a bifurcation diagram: state components, and dte = p + e
 OBSERVABLES = STATE_NAMES + ("dte",)
 _OMEGA_LONG = "dimensionless excitation frequency Omega_h (units of omega_n)"
+#: the solver keywords of sweep() (and regime_map(), without settle)
+_SWEEP_OPTIONS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
+                  "classify", "settle")
 _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
                  "classify", "rtol", "atol", "max_events", "chatter", "settle")  # fmt: skip
 
@@ -68,6 +72,37 @@ def settings_from(settings=None, **kw) -> Settings:
             )
     base = {} if settings is None else settings.to_dict()
     return Settings(**{**base, **kw})
+
+
+def study_settings(settings, defaults: dict, **given) -> Settings:
+    """The settings of a study call from ``settings`` and its solver keywords ``given``
+    (whose defaults, in the call's signature, are ``defaults``).
+
+    Without ``settings``: the keywords. With it: ``settings``, and a keyword given a value
+    other than its default that differs from the one in ``settings`` is refused, naming
+    both (never silently ignored, as it was: ``sweep(settings=s, transient=5000)`` ran
+    ``s.transient``). Refused rather than merged because either merge rule would override a
+    value the caller wrote down: a keyword left at its default cannot be told from one not
+    given, so "keywords win" would reset ``settings`` to the defaults, and "settings win" is
+    the silent ignoring itself.
+    """
+    if settings is None:
+        return settings_from(**given)
+    check_settings(settings)
+    have = settings.to_dict()
+    for k, v in given.items():
+        if k in defaults and v != defaults[k] and v != have.get(k):
+            raise ParameterError(
+                f"`{k}`={v!r} conflicts with `settings.{k}`={have.get(k)!r}; give each solver "
+                f"option once: in the Settings (Settings(..., {k}={v!r})) or as keywords "
+                "without `settings`."
+            )
+    return settings
+
+
+def _defaults(func, names) -> dict:
+    sig = inspect.signature(func).parameters
+    return {k: sig[k].default for k in names}
 
 
 @dataclass(frozen=True)
@@ -495,12 +530,10 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
     [0.155, 0.143]
     """
     name, values, fixed = _split_parameters(omega, parameter)
-    check_settings(settings)
     check_on_point(on_point)
-    s = settings_from(settings, transient=transient, periods=periods, per_period=per_period,
-                      n_keep=n_keep, method=method, tangent=tangent, classify=classify,
-                      settle=settle) \
-        if settings is None else settings  # fmt: skip
+    s = study_settings(settings, _defaults(sweep, _SWEEP_OPTIONS), transient=transient,
+                       periods=periods, per_period=per_period, n_keep=n_keep, method=method,
+                       tangent=tangent, classify=classify, settle=settle)  # fmt: skip
     base, pts, dirs, tasks = sweep_tasks(system, name, values, fixed, s, direction, warm_start, y0)
     manifest = {"kind": "sweep", "parameter": name, "values": values.tolist(), "fixed": fixed,
                 "directions": dirs, "warm_start": warm_start, "settings": s.to_dict(),
@@ -605,6 +638,10 @@ def bifurcation_diagram(system: GearRotorSystem, parameter: str, values, *,
     if parameter in kw:
         raise ParameterError(f"`{parameter}` is the swept parameter; give its values once.")
     kw[parameter] = values if P.is_array(values) else [values]
-    sw = sweep(system, direction=direction, periods=periods,
-               n_keep=periods if n_keep is None else n_keep, **kw)  # fmt: skip
+    if kw.get("settings") is not None:  # (its own periods and n_keep: as sweep's keywords)
+        study_settings(kw["settings"], _defaults(bifurcation_diagram, ("periods", "n_keep")),
+                       periods=periods, n_keep=n_keep)  # fmt: skip
+    else:
+        kw.update(periods=periods, n_keep=periods if n_keep is None else n_keep)
+    sw = sweep(system, direction=direction, **kw)
     return BifurcationDiagram(sw, observable)

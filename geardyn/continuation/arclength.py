@@ -142,8 +142,11 @@ def continue_branch(
         period-2n branch born there is followed (branch switching along the critical
         eigenvector, orthogonal to the period-n branch).
     parameter : str
-        "omega" or any dimensionless system parameter ("Fm", "Fah", "zeta33", ...), or
-        "stiffness_amplitude" / "contact_ratio" of the system's mesh stiffness.
+        Any continuable name of the parameter registry, the names a sweep varies
+        (:func:`geardyn.model.parameters.continuable_parameters`): "omega", a dimensionless
+        field ("Fm", "Fah", "zeta33", ...), a derived name ("k_hat", "bb", "Fah_ratio",
+        "stiffness_amplitude", "contact_ratio", "stiffness_phase", "Fah2", "Fah3") or an SI
+        input of a system built with from_physical ("T_mean", "backlash", ...).
     stop : float
         The branch is followed while the parameter stays between its start value and
         ``stop`` (folds included); the last point is put exactly on the boundary. Finite

@@ -28,7 +28,7 @@ and ``phi_h`` are those of harmonic 1 (row 0 of ``Fhl``).
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -98,7 +98,7 @@ def _core_arrays(system: GearRotorSystem) -> CoreArrays:
     for r, (_, a, _) in enumerate(te):
         Fhl[r] = Fhi if r == 0 else Mi @ (_mesh_unit(system) * a)
     ks = system.mesh_stiffness
-    kt = {}
+    kt: dict[str, Any] = {}
     if ks is not None and not ks.is_constant:
         kt = dict(kt_kind=KT_FOURIER if ks.kind == "fourier" else KT_RECTANGULAR)
         if ks.kind == "fourier":

@@ -299,6 +299,13 @@ class CompiledLaw:
     """
 
     __slots__ = ("_force", "_stiffness", "_gap", "_name", "_fv", "_sv", "_edges")
+    _force: Any
+    _stiffness: Any
+    _gap: float
+    _name: str
+    _fv: Any
+    _sv: Any
+    _edges: np.ndarray
 
     def __init__(self, force, stiffness=None, gap: float = 0.0, name: str = "custom"):
         if not isinstance(name, str) or not name:

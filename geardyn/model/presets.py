@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass, field
+from typing import Any
 
 from .._validate import ParameterError
 from .scale import PhysicalScale
@@ -231,6 +232,8 @@ _COUPLED_SAYS = {
     "c": "Coupled modes: both non-linearities act on both peaks; both must be included "
     "simultaneously in the model.",
 }
+_says: Any  # (the loops below bind it to a dict of statements, then to one statement)
+_kap: Any
 for _fig, _obs, _coupling, _says, _extra_note in (
     (6, ("y_g2",), "uncoupled", _UNCOUPLED_SAYS, "omega = 0.437, 1.144"),
     (7, ("p",), "uncoupled", _UNCOUPLED_SAYS, "omega = 0.437, 1.144"),

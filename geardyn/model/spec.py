@@ -203,7 +203,7 @@ def _pairs(changes, where: str) -> list[tuple[str, Any]]:
         return list(changes.items())
     if isinstance(changes, (list, tuple)) and all(
             isinstance(c, (list, tuple)) and len(c) == 2 for c in changes):  # fmt: skip
-        return [tuple(c) for c in changes]  # type: ignore[misc]
+        return [(c[0], c[1]) for c in changes]
     raise SpecError(f"`{where}` must be a mapping of names to values (got {_short(changes)}).",
                     where)
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -349,6 +350,7 @@ class MeshStiffness:
         """A copy with some of its constructor arguments changed (validated again):
         ``amplitude``, ``contact_ratio``, ``phase`` (rectangular) or ``amplitudes``,
         ``phases`` (fourier)."""
+        args: dict[str, Any]
         if self.kind == "rectangular":
             args = {"contact_ratio": self.contact_ratio, "amplitude": self.amplitude,
                     "phase": self.phase}  # fmt: skip

@@ -213,6 +213,10 @@ def system_from(body: dict) -> GearRotorSystem:
     src = "dimensionless" if given[0] == "system" else given[0]
     if src != "preset":
         _obj(body, given[0])
+    if src == "physical" and "strict" in body["physical"]:  # (the explorer's policy)
+        raise ParameterError("`strict` is not taken by the explorer: an SI input outside the "
+                             "range of real gears is always refused here (a unit slip); use "
+                             "the Python API's from_physical(..., strict=False) for one.")
     spec = {src: body[given[0]]}
     if changes:
         spec["set"] = changes

@@ -17,7 +17,6 @@ from geardyn.model.parameters import (
     allowed_parameters,
     apply,
     continuable_parameters,
-    lookup,
     value_of,
 )
 from geardyn.study import Settings

@@ -41,6 +41,7 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -49,6 +50,9 @@ from . import params as P
 from ._task import Settings
 from .storage import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
+
+if TYPE_CHECKING:
+    from ..model.system import GearRotorSystem
 
 #: largest study file read (bytes): a study is a page of TOML
 _MAX_FILE = 1_000_000
@@ -358,7 +362,7 @@ class StudyFileError(ParameterError):
     """
 
 
-def _fail(msg: str):
+def _fail(msg: str) -> NoReturn:
     raise StudyFileError(f"study file: {msg}")
 
 
@@ -416,7 +420,7 @@ class Study:
     kind: str
     name: str
     description: str
-    system: object
+    system: GearRotorSystem
     plan: dict
     settings: Settings
     workers: int | None = None
@@ -583,7 +587,7 @@ def _basin_plan(kind: str, tab: dict) -> dict:
     from .._validate import limit
 
     t = SCHEMA[kind]
-    plan = {}
+    plan: dict[str, Any] = {}
     plan["transient"] = _int(tab.get("transient", t.default("transient")),
                              f"{kind}.transient", 1, limit("transient"))  # fmt: skip
     plan["max_periods"] = _int(tab.get("max_periods", t.default("max_periods")),
@@ -672,8 +676,7 @@ def _output(tab: dict) -> dict:
             check_name_length(Path(tab["zarr"]).name, "output.zarr", NAME_MAX - len(".tmp-old-"))
     except ParameterError as e:
         _fail(str(e))
-    names = [tab.get("netcdf"), tab.get("zarr"), *figs]
-    names = [Path(n).as_posix() for n in names if n]
+    names = [Path(n).as_posix() for n in (tab.get("netcdf"), tab.get("zarr"), *figs) if n]
     if len(set(names)) < len(names):
         _fail(f"`output`: two outputs have the same name ({', '.join(names)}).")
     if "measure" in tab:

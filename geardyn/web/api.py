@@ -15,6 +15,7 @@ import io
 import math
 import os
 import tempfile
+from typing import Any
 
 import numpy as np
 
@@ -508,6 +509,7 @@ def start_sweep(reg: JobRegistry, body: dict) -> Job:
     n_keep = _capped_int(body, "n_keep", min(st["periods"], CAPS["n_keep"]) if observable
                          else 8, 1)  # fmt: skip
     n_keep = min(n_keep, st["periods"])
+    given: dict[str, Any]
     if parameter == "omega":
         values = _values(body.get("omega"), "omega")
         given = {"omega": values}
@@ -582,7 +584,7 @@ def start_map(reg: JobRegistry, body: dict) -> Job:
     warm = check_bool("warm", body.get("warm", False))
     st = _settings(body, periods=SWEEP_PERIODS)
     settings = settings_from(n_keep=min(8, st["periods"]), **st)  # (as a sweep: <= periods)
-    fixed = {}
+    fixed: dict[str, Any] = {}
     if "omega" not in (axes[0][0], axes[1][0]):
         fixed["omega"] = check_finite("omega", body.get("omega"))
     map_tasks(system, axes[0], axes[1], fixed, settings, "rows" if warm else None)
@@ -646,6 +648,7 @@ def start_branch(reg: JobRegistry, body: dict) -> Job:
                                   "preset": body.get("preset")}))  # fmt: skip
 
     def work(job: Job):
+        start: Any
         if method == "hb":
             start = solve_hb(system, w0, harmonics=harmonics, subharmonic=period)
         else:
@@ -705,7 +708,7 @@ def job_file(job: Job, fmt: str) -> tuple[bytes, str]:
     if job.status != "done":
         raise ParameterError(f"`job` {job.id} is {job.status}; only a finished job has a "
                              "result to download.")  # fmt: skip
-    r = job.result
+    r: Any = job.result
     if fmt == "nc":
         if job.kind == "branch":
             raise ParameterError("`format` 'nc' is not available for a branch; use 'csv'.")

@@ -64,6 +64,13 @@ def test_the_system_checks_its_fields_with_the_registry_bounds(name, value):
         _message(lambda: PARAMETERS[name].check(value))  # fmt: skip
 
 
+@pytest.mark.parametrize("name, value", [("m_g1", 0.0), ("k_h", -1.0), ("backlash", -1e-4),
+                                         ("clearance2", -1e-4), ("T_mean", float("inf"))])
+def test_from_physical_checks_its_inputs_with_the_registry_bounds(name, value):
+    assert _message(lambda: gd.GearRotorSystem.from_physical(**{**PHYS, name: value})) == \
+        _message(lambda: PARAMETERS[name].check(value))  # fmt: skip
+
+
 def test_a_derived_name_reads_back_what_it_set():
     rect = gd.preset("mesh-3dof-rectangular")
     for system, name, value in [(FIG17, "k_hat", 3.0), (FIG17, "bb", 0.5),

@@ -389,6 +389,16 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
 )  # fmt: skip
 
 
+#: bounds of the SI inputs that may be 0 or negative (the others, masses, inertias,
+#: diameters and stiffnesses, are > 0), with the hints of from_physical's messages
+_SI_BOUNDS = {"backlash": ("nonneg", "use 0 for a linear mesh"),
+              "clearance1": ("nonneg", "use 0 for a linear bearing"),
+              "clearance2": ("nonneg", "use 0 for a linear bearing"),
+              "e_amp": ("nonneg", ""), "T_alt": ("nonneg", ""), "c_h": ("nonneg", ""),
+              "c_b1": ("nonneg", ""), "c_b2": ("nonneg", ""), "T_mean": ("finite", ""),
+              "F_b1": ("finite", ""), "F_b2": ("finite", "")}  # fmt: skip
+
+
 def _build() -> dict[str, Parameter]:
     reg: dict[str, Parameter] = {}
 
@@ -440,6 +450,8 @@ def _build() -> dict[str, Parameter]:
     for n in SI_PARAMETERS:
         unit, what = SI_UNITS[n]
         add(Parameter(n, "si", f"{what} (SI input of from_physical)", unit=unit,
+                      bound=_SI_BOUNDS.get(n, ("positive", ""))[0],
+                      hint=_SI_BOUNDS.get(n, ("", ""))[1],
                       requires="a system built with GearRotorSystem.from_physical",
                       _value=_si_value(n), _check=_needs_si(n)))  # fmt: skip
     return reg

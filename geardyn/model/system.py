@@ -45,13 +45,10 @@ __all__ = ["GearRotorSystem", "COORDINATES", "DIMENSIONLESS_PARAMETERS"]
 #: the three coordinates of eq. (3a), in order
 COORDINATES = ("y_g1", "y_g2", "p")
 
-#: every dimensionless parameter of eq. (3a), in the paper's names
-DIMENSIONLESS_PARAMETERS = (
-    "kappa11", "kappa22", "kappa13", "kappa23",
-    "zeta11", "zeta22", "zeta13", "zeta23", "zeta33",
-    "Fm", "Fah", "FaT", "Fb1", "Fb2",
-    "bh", "bb1", "bb2", "phi_h", "phi_T",
-)  # fmt: skip
+#: every dimensionless parameter of eq. (3a), in the paper's names (kappa11 ... zeta33, Fm,
+#: Fah, FaT, Fb1, Fb2, bh, bb1, bb2, phi_h, phi_T): the numeric fields of the registry
+DIMENSIONLESS_PARAMETERS = tuple(k for k, p in PARAMETERS.items()
+                                 if p.kind == "field" and p.numeric)  # fmt: skip
 
 # the bounds of every field are those of the parameter registry (model/parameters.py)
 _POSITIVE, _NONNEG, _FINITE = (tuple(k for k in DIMENSIONLESS_PARAMETERS

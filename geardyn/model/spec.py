@@ -271,12 +271,13 @@ def physical_arguments() -> list[str]:
 
 
 def _physical(tab, pairs: list) -> GearRotorSystem:
-    """from_physical of the table; the SI names of ``set`` are merged into it first (set
-    wins), so that they are the system's own SI inputs."""
+    """from_physical of the table; the names of ``set`` that from_physical takes (the SI
+    inputs, ``k_hat``, ``bearing``, ``clamp``, ...) are merged into it first (set wins), so
+    that they are the system's own SI inputs and a study can still vary an SI input of it."""
     tab = _table(tab, "physical")
     known = physical_arguments()
     for k, v in list(pairs):
-        if k in known and k in PARAMETERS:  # (the SI inputs, and k_hat: k_bi / k_h)
+        if k in known and k not in LABELS:
             tab[k] = v
             pairs.remove((k, v))
     for k in tab:

@@ -182,7 +182,8 @@ def regime_map(system: GearRotorSystem, x, y, *, warm_start=None, transient: int
     **fixed
         Fixed parameters, e.g. ``omega=1.2`` when neither axis is ``omega``.
     transient, periods, per_period, n_keep, method, tangent, classify, settings, y0
-        As in :func:`geardyn.sweep` (``n_keep`` defaults to 8 Poincare samples per cell).
+        As in :func:`geardyn.sweep` (``n_keep`` defaults to 8 Poincare samples per cell; a
+        keyword that conflicts with ``settings`` is refused).
     workers, scheduler, executor, store, progress
         As in :func:`geardyn.sweep`.
     on_point : callable, optional

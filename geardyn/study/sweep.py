@@ -457,8 +457,9 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
         Excitation frequency Omega_h: the swept values (array, or ``{"start", "stop",
         "num"}``) or, when another parameter is swept, its fixed value.
     **parameter
-        Any other parameter (:func:`geardyn.study.params.allowed_parameters`: the fields
-        of the system, ``omega_T``, derived ``k_hat``, ``bb``, ``Fah_ratio``), fixed or swept,
+        Any other parameter of the registry (:data:`geardyn.model.parameters.PARAMETERS`,
+        :func:`geardyn.study.allowed_parameters`: the fields of the system, ``omega_T``,
+        derived ``k_hat``, ``bb``, ``Fah_ratio``, ..., SI inputs), fixed or swept,
         e.g. ``sweep(system, omega=1.2, Fm=np.linspace(0.05, 0.5, 40))``. Exactly one
         parameter is array-valued.
     direction : {"both", "up", "down"}
@@ -467,7 +468,9 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
         Carry each point's final state into the next (jumps, coexisting solutions);
         ``False``: every point from zero initial conditions (or ``y0``), as in Fig. 17.
     transient, periods, per_period, n_keep, method, tangent, classify
-        Per-point settings (:class:`~geardyn.study._task.Settings`); or pass ``settings``.
+        Per-point settings (:class:`~geardyn.study._task.Settings`); or pass ``settings``
+        (then a keyword given a value other than its default and the one in ``settings`` is
+        refused, naming both: never silently ignored).
     settle : int
         Adaptive settling (0: off): up to this many periods more than ``transient`` at a
         point whose window is still converging (a periodic motion whose Poincare samples

@@ -576,11 +576,6 @@ def presets() -> dict[str, Preset]:
     return dict(_REGISTRY)
 
 
-#: fields of a system that label it rather than set its dynamics: not overrides of a preset
-#: (``preset("fig17", name=...)``, ``--set name=...``, the explorer's ``set``)
-LABEL_FIELDS = ("name", "description", "statement")
-
-
 def preset(name: str, /, **overrides) -> GearRotorSystem:
     """The system of a named paper parameter set (see :func:`presets` for the list).
 

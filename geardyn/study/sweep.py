@@ -34,7 +34,7 @@ DIRECTIONS = ("up", "down", "both")
 #: Poincare observables of a bifurcation diagram: state components, and dte = p + e
 OBSERVABLES = STATE_NAMES + ("dte",)
 _OMEGA_LONG = "dimensionless excitation frequency Omega_h (units of omega_n)"
-#: the solver keywords of sweep() (and regime_map(), without settle)
+#: the solver keywords of sweep() (checked against its ``settings``)
 _SWEEP_OPTIONS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",
                   "classify", "settle")
 _SETTING_KEYS = ("transient", "periods", "per_period", "n_keep", "method", "tangent",

@@ -108,6 +108,24 @@ class Parameter:
         The precondition on the system, in words ('' if none).
     continuable : bool
         :func:`geardyn.continue_branch` can follow a branch in it.
+
+    See Also
+    --------
+    PARAMETERS : every one, by name.
+    lookup : the one by name, with a "did you mean" for a typo.
+    geardyn.system_from_spec : the reader of a system from these names.
+
+    Examples
+    --------
+    >>> from geardyn.model.parameters import PARAMETERS
+    >>> p = PARAMETERS["bh"]
+    >>> p.kind, p.bound, p.allowed()
+    ('field', 'nonneg', 'in [0, 1e+06]')
+    >>> try:
+    ...     p.check(-0.5)
+    ... except ValueError as e:
+    ...     print(e)
+    `bh` must be >= 0 (got -0.5); use 0 for a linear mesh.
     """
 
     name: str

@@ -41,6 +41,7 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -50,6 +51,9 @@ from . import params as P
 from ._task import Settings
 from .safety import NAME_MAX, brief, check_name_length, safe_dir_name, safe_output_path
 from .sweep import DIRECTIONS, OBSERVABLES, settings_from
+
+if TYPE_CHECKING:
+    from ..model.system import GearRotorSystem
 
 #: largest study file read (bytes): a study is a page of TOML
 _MAX_FILE = 1_000_000
@@ -256,8 +260,8 @@ _TABLES = (
             "GearRotorSystem.from_dimensionless (kappa11, ..., bh)"),
         Key("physical", "table", "keyword arguments of GearRotorSystem.from_physical "
             "(SI units)"),
-        Key("set", "table", "overrides applied last, field = value "
-            "(GearRotorSystem.replace)", {}))),
+        Key("set", "table", "changes applied last, name = value: a field, a derived name "
+            "(k_hat, bb, ...) or an SI input (geardyn.system_from_spec)", {}))),
     *_KIND_TABLES,
     Table("map.x", "An axis of a map ([map] x and y): both keys required.", (
         Key("parameter", "string", "the parameter on this axis", required=True,
@@ -359,7 +363,7 @@ class StudyFileError(ParameterError):
     """
 
 
-def _fail(msg: str):
+def _fail(msg: str) -> NoReturn:
     raise StudyFileError(f"study file: {msg}")
 
 
@@ -451,35 +455,14 @@ class Study:
 
 
 def _system(tab: dict):
-    from ..model.presets import preset
-    from ..model.system import GearRotorSystem
+    """The ``[system]`` table: the TOML syntax of :func:`geardyn.system_from_spec`."""
+    from ..model.spec import SpecError, system_from_spec
 
     _keys(tab, _SYSTEM, "system")
-    given = [k for k in ("preset", "dimensionless", "physical") if k in tab]
-    if len(given) != 1:
-        _fail("`system` needs exactly one of `preset`, `dimensionless`, `physical` "
-              f"(got {', '.join(given) or 'none'}).")  # fmt: skip
-    src = given[0]
-    where = f"system.{src}"
     try:
-        if src == "preset":
-            system = preset(_type(tab["preset"], (str,), where, "a preset name"))
-        else:
-            kw = _keys(tab[src], tab[src], where)  # a table; the builder checks its keys
-            if "clamp" in kw and isinstance(kw["clamp"], list):
-                kw = {**kw, "clamp": tuple(kw["clamp"])}
-            build = (GearRotorSystem.from_dimensionless if src == "dimensionless"
-                     else GearRotorSystem.from_physical)  # fmt: skip
-            system = build(**kw)
-        where = "system.set"
-        changes = dict(_keys(tab.get("set", {}), tab.get("set", {}), where))
-        if "clamp" in changes and isinstance(changes["clamp"], list):
-            changes["clamp"] = tuple(changes["clamp"])
-        return system.replace(**changes) if changes else system
-    except StudyFileError:
-        raise
-    except (ParameterError, TypeError) as e:
-        _fail(f"`{where}`: {e}")
+        return system_from_spec(tab)
+    except SpecError as e:
+        _fail(f"`system.{e.where}`: {e}" if e.where else str(e))
 
 
 def _values(v, where: str, name: str) -> np.ndarray:
@@ -605,7 +588,7 @@ def _basin_plan(kind: str, tab: dict) -> dict:
     from .._validate import limit
 
     t = SCHEMA[kind]
-    plan = {}
+    plan: dict[str, Any] = {}
     plan["transient"] = _int(tab.get("transient", t.default("transient")),
                              f"{kind}.transient", 1, limit("transient"))  # fmt: skip
     plan["max_periods"] = _int(tab.get("max_periods", t.default("max_periods")),
@@ -694,8 +677,7 @@ def _output(tab: dict) -> dict:
             check_name_length(Path(tab["zarr"]).name, "output.zarr", NAME_MAX - len(".tmp-old-"))
     except ParameterError as e:
         _fail(str(e))
-    names = [tab.get("netcdf"), tab.get("zarr"), *figs]
-    names = [Path(n).as_posix() for n in names if n]
+    names = [Path(n).as_posix() for n in (tab.get("netcdf"), tab.get("zarr"), *figs) if n]
     if len(set(names)) < len(names):
         _fail(f"`output`: two outputs have the same name ({', '.join(names)}).")
     if "measure" in tab:

@@ -44,7 +44,7 @@ def _dispatchers(group: str) -> list:
     if group == "analysis":
         from .analysis import _kernels
 
-        return [_kernels.measure_stats, _kernels.first_period]
+        return [_kernels.measure_stats, _kernels.recurrence]
     raise ValueError(f"unknown kernel group {group!r}; one of {', '.join(GROUPS)}")
 
 

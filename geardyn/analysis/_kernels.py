@@ -17,9 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["line_stats", "greedy_clusters", "first_period", "signal_stats",
+__all__ = ["line_stats", "greedy_clusters", "recurrence", "signal_stats",
            "column_ranges", "hann", "twiddles", "scales", "hann_detrend", "line_pass",
-           "select_columns", "distortion_of", "regime_table", "measure_stats", "recurrence_min"]
+           "select_columns", "distortion_of", "regime_table", "measure_stats"]
 
 
 @njit(cache=True, nogil=True)
@@ -91,24 +91,6 @@ def greedy_clusters(y, tol):
             if not far:
                 covered[j] = True
     return count
-
-
-@njit(cache=True, nogil=True)
-def first_period(x, bound, nmax):
-    """Smallest n <= nmax with |x[k+n, c] - x[k, c]| <= bound[c] for all k, c; else 0."""
-    N, d = x.shape
-    for n in range(1, nmax + 1):
-        ok = True
-        for k in range(N - n):
-            for c in range(d):
-                if not abs(x[k + n, c] - x[k, c]) <= bound[c]:
-                    ok = False
-                    break
-            if not ok:
-                break
-        if ok:
-            return n
-    return 0
 
 
 _TWIDDLES: dict = {}
@@ -380,26 +362,45 @@ def measure_stats(dense, idx, ste, cs, sn):
 
 
 @njit(cache=True, nogil=True)
-def recurrence_min(x, s, nmax, enough):
-    """min over n = 1..nmax of max_{k, c} |x[k + n, c] - x[k, c]| / s[c], stopping at the
-    first n whose value is <= ``enough`` (a NaN value is passed over, as Python's ``min``)."""
+def recurrence(x, s, nmax, tol, tail, reps, best_of):
+    """The one periodicity test of a sequence of Poincare samples (classify, the sweeps'
+    settling and the basin engine): (n, r) with n the smallest period in 1..nmax whose
+    recurrence residual
+
+        r_n = max over the compared rows i and components c of |x[i, c] - x[i - n, c]| / s[c]
+
+    is <= ``tol`` (and r = r_n), else the n of the smallest residual and that residual
+    ((0, inf) when none was formed). The rows compared are i = n .. N - 1 (every pair),
+    or with ``tail`` > 0 the last ``tail * n`` rows only; with ``reps`` > 0 the search
+    ends at the first n with N < reps * n. A NaN residual is passed over (never a period,
+    never the smallest). ``best_of`` False: the caller wants only the verdict, so a
+    residual is not formed beyond ``tol`` (r is then inf when no period was found).
+
+    The callers' normalisations are the arguments: classify and the settling divide by the
+    size of the motion per component (``s``: the column ranges, floored), the basin engine
+    by one scale max(1, |x|max) for every component (``s`` filled with it); the basin
+    engine compares the last 2n rows of a window of at least 3n (``tail=2, reps=3``).
+    """
     N, d = x.shape
-    best = math.inf
+    best_n, best = 0, math.inf
     for n in range(1, nmax + 1):
-        r = -math.inf
-        for k in range(N - n):
+        if reps > 0 and N < reps * n:
+            break
+        i0 = max(n, N - tail * n) if tail > 0 else n
+        if i0 >= N:
+            continue
+        r = 0.0
+        for i in range(i0, N):
             for c in range(d):
-                v = abs(x[k + n, c] - x[k, c]) / s[c]
+                v = abs(x[i, c] - x[i - n, c]) / s[c]
                 if v > r or v != v:
                     r = v
-                if r != r:
-                    break
-            if r != r:
+            if r != r or (r > tol and (not best_of or r > best)):
                 break
-        if N - n <= 0:
+        if r != r:
             continue
-        if r < best:
-            best = r
-        if best <= enough:
-            break
-    return best
+        if r <= tol:
+            return n, r
+        if best_of and r < best:
+            best_n, best = n, r
+    return best_n, best

@@ -51,8 +51,8 @@ from .._validate import ParameterError, check_array, check_int, check_positive, 
 from ._kernels import (
     column_ranges,
     distortion_of,
-    first_period,
     greedy_clusters,
+    recurrence,
     scales,
     select_columns,
     twiddles,
@@ -222,7 +222,8 @@ def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int 
     N = x.shape[0]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
     nmax = N // 3 if max_period is None else min(max_period, N - 1)
-    n = first_period(np.ascontiguousarray(x), np.ascontiguousarray(tol * s), int(nmax))
+    n, _ = recurrence(np.ascontiguousarray(x), np.ascontiguousarray(s), int(nmax), float(tol),
+                      0, 0, False)  # (the one periodicity test; the verdict only)
     return n or None
 
 

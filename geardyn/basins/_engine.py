@@ -1,12 +1,13 @@
 """The per-cell engine of :func:`geardyn.basins`: a start state integrated to its attractor.
 
-A cell is integrated in chunks of forcing periods straight through the solver back ends
-(``exact.run`` / ``rk.run`` with the :class:`~geardyn.integrate._common.Job` contract; Job.x0
-is the state at t = 0 and the forcing is T-periodic, so a chunk restarts from the previous
-chunk's final state). :func:`geardyn.simulate` would validate and assemble a Trajectory per
-chunk: measured at ~0.2 ms of Python per call here against 12 us for the bare back end and
-~0.5 us per forcing period of the Fig. 4 kernel, so the engine calls the back end itself
-(validation is done once per study, in :func:`geardyn.basins`).
+A cell is integrated in chunks of forcing periods by the stroboscopic map of the system
+at the frequency (:class:`~geardyn.integrate.map.StroboscopicMap`, made once per engine:
+the forcing is T-periodic, so a chunk restarts at t = 0 from the previous chunk's final
+state). :func:`geardyn.simulate` would validate and assemble a Trajectory per chunk:
+measured at ~0.2 ms of Python per call against 12 us for the bare back end and ~0.5 us per
+forcing period of the Fig. 4 kernel, so the engine advances the map itself (validation is
+done once per study, in :func:`geardyn.basins`); with the exact solver the whole chunk loop
+runs compiled on the map's compiled entry (:func:`~geardyn.integrate.map.advance_exact`).
 
 After each chunk the latest Poincare points are tested against the attractors already
 found (:class:`Registry`):
@@ -43,7 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..integrate._common import SUCCESS, Job
+from ..integrate._common import SUCCESS
 from . import _kernels as _k
 
 __all__ = ["Entry", "Registry", "CellEngine", "FAILED", "NEW_TOL"]
@@ -138,20 +139,6 @@ def recurrence(w: np.ndarray, max_period: int, tol: float = NEW_TOL) -> tuple[in
     points <= tol relative to max(1, |x|max) of the window, else the best n."""
     n, r = _k.recurrence(np.ascontiguousarray(w), int(max_period), float(tol))
     return int(n), float(r)
-
-
-def mirror_symmetric(core) -> bool:
-    """Whether the 3-DOF eq. (3a) is equivariant under the mirror
-    S: (y_g1, y_g2, p) -> (-y_g2, -y_g1, p) (identical bearings; the test of the exact
-    solver's ``_mirror_symmetric``, kept here so that this module calls no private name)."""
-    if core.n != 3 or core.kind[0] != core.kind[1] or core.gap[0] != core.gap[1]:
-        return False
-    S = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    for a, b in ((S @ core.Ci, core.Ci @ S), (S @ core.Ki, core.Ki @ S), (S @ core.F0i, core.F0i),
-                 (S @ core.Fhi, core.Fhi), (S @ core.FTi, core.FTi)):  # fmt: skip
-        if np.abs(a - b).max() > 1e-14 * (1.0 + np.abs(b).max()):
-            return False
-    return True
 
 
 def on_mirror_subspace(x) -> bool:
@@ -253,49 +240,26 @@ class CellEngine:
 
     def __init__(self, system, omega, method, transient, max_periods, tol=1e-3, max_period=32,
                  registry: Registry | None = None, rtol=1e-9, atol=1e-12):  # fmt: skip
-        from ..integrate.simulate import forcing_period
-        from ..model.core import core_arrays
+        from ..integrate.map import StroboscopicMap
 
         self.system, self.omega, self.method = system, float(omega), method
         self.transient, self.max_periods = int(transient), int(max_periods)
         self.tol, self.max_period = float(tol), int(max_period)
         self.registry = registry if registry is not None else Registry(tol)
-        self.core = core_arrays(system)
-        self.T = forcing_period(system, omega, omega)
-        self.rtol, self.atol = rtol, atol
-        self.ns = 2 * system.n_dof
-        self.mirror = mirror_symmetric(self.core)
-        self._compiled = None
-        if method == "exact":
-            from ..integrate import exact
-
-            self._tables = exact.prepare(self.core, self.omega, self.omega)
-            if self._tables[1]:
-                raise ValueError(self._tables[1])
-            self._run = lambda job: exact.run(self.core, job, self._tables)
-            # the chunk loop runs compiled (_kernels.settle_chunks) on the kernel's tables
-            self._compiled = exact.compiled_inputs(self.core, self._job(np.zeros(self.ns), 1),
-                                                   self._tables)  # fmt: skip
-        else:
-            from ..integrate import rk
-
-            self._run = lambda job: rk.run(self.core, job)
-
-    def _job(self, x0, n: int, tangent: bool = False) -> Job:
-        return Job(self.omega, self.omega, self.T, np.ascontiguousarray(x0, dtype=float), 0, n,
-                   0, MAX_EVENTS, 0, CHATTER, tangent, self.rtol, self.atol, 0.0,
-                   max(10**6, 10_000 * n))  # fmt: skip
+        self.map = StroboscopicMap(system, omega, method=method, max_events=MAX_EVENTS,
+                                   chatter=CHATTER, rtol=rtol, atol=atol)  # fmt: skip
+        if self.map.method != method:  # (the caller resolved it: exact applies)
+            raise ValueError(f"the exact solver does not apply at omega={omega:g}")
+        self.T = self.map.T
+        self.ns = self.map.ns
+        self.mirror = self.map.mirror
+        # the exact chunk loop runs compiled (_kernels.settle_chunks) on the map's tables
+        self._compiled = self.map.compiled if method == "exact" else None
 
     def chunk(self, x0, n: int, tangent: bool = False):
         """(status, poincare (n, ns), final, jacobians) of n periods from x0 at t = 0."""
-        job = self._job(x0, n, tangent)
-        try:
-            with np.errstate(all="ignore"):
-                out = self._run(job)
-        except (ZeroDivisionError, OverflowError, FloatingPointError):
-            return 6, np.zeros((0, self.ns)), np.asarray(x0, float), None
-        k = out.periods_done
-        return out.status, out.poincare[:k], out.final, (out.jac[:k] if tangent else None)
+        c = self.map.advance(x0, n, tangent=tangent)
+        return c.status, c.poincare, c.final, c.jacobians
 
     def settle(self, x0) -> tuple[int, int]:
         """(label, periods integrated) of the start state x0 (label -1: escape / failed).
@@ -351,17 +315,17 @@ class CellEngine:
         :func:`~geardyn.basins._kernels.settle_chunks`, which runs this loop compiled for
         the exact solver; ``x``, ``wbuf`` and ``st`` are updated in place)."""
         if self._compiled is not None:
-            from ..integrate.simulate import compile_notice
+            from ..integrate.simulate import _FP_ERRORS, compile_notice
 
-            tabs, sym = self._compiled
+            tabs, mirror = self._compiled
             try:
                 with np.errstate(all="ignore"), compile_notice("basin"):
                     return _k.settle_chunks(
-                        tabs, sym, self.mirror, sub, x, wbuf, st, *self.registry.packed(),
+                        tabs, mirror, sub, x, wbuf, st, *self.registry.packed(),
                         self.max_periods, CHUNK, self.max_period, self.tol, NEW_TOL,
                         PERIODIC_LIKE, CLOUD_WINDOW, MAX_EVENTS, CHATTER,
                     )  # fmt: skip
-            except (ZeroDivisionError, OverflowError, FloatingPointError):
+            except _FP_ERRORS:  # (the map's guard: NUMERICAL_ERROR, a failed run)
                 return _k.FAILED_RUN, 0
         while st[1] < self.max_periods:
             done = int(st[1])

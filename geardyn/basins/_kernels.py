@@ -5,8 +5,8 @@ candidate periods, a few array temporaries each) cost ~0.15 ms per chunk, more t
 chunk's integration, so they are plain loops here.
 
 :func:`settle_chunks` runs the chunk loop of :meth:`CellEngine.settle` itself (exact
-solver): integrate a chunk, keep the window, match it against the attractors found so far,
-test its recurrence, until a cell is on an attractor or needs Python (a new attractor to
+solver, on the stroboscopic map's compiled entry): integrate a chunk, keep the window,
+match it against the attractors found so far, test its recurrence, until a cell is on an attractor or needs Python (a new attractor to
 confirm by shooting or classify). In Python each chunk cost ~40 us of calls around ~25 us
 of integration (Fig. 4), with the GIL held; here a cell is one call, with the GIL released.
 """
@@ -20,7 +20,8 @@ import os
 import numpy as np
 from numba import njit
 
-from ..integrate.exact import Control, Outputs, kernel
+from ..analysis._kernels import recurrence as periodicity
+from ..integrate.map import advance_exact
 
 __all__ = ["recurrence", "match_periodic", "match_cloud", "settle_chunks", "HIT", "FAILED_RUN",
            "PERIODIC", "CLASSIFY", "END"]  # fmt: skip
@@ -32,28 +33,15 @@ HIT, FAILED_RUN, PERIODIC, CLASSIFY, END = range(5)
 @njit(cache=True, nogil=True)
 def recurrence(w, max_period, tol):
     """(n, r): the smallest n <= max_period whose residual max over the last 2n points of
-    |x_k - x_{k-n}| / max(1, |x|max) is <= tol, else the n of the smallest residual."""
+    |x_k - x_{k-n}| / max(1, |x|max) is <= tol, else the n of the smallest residual (the
+    one periodicity test, :func:`geardyn.analysis._kernels.recurrence`, with the window's
+    own scale for every component)."""
     k, ns = w.shape
     ref = 1.0
     for i in range(k):
         for j in range(ns):
             ref = max(ref, abs(w[i, j]))
-    best_n, best = 0, math.inf
-    for n in range(1, max_period + 1):
-        if k < 3 * n:
-            break
-        r = 0.0
-        for i in range(k - 2 * n, k):
-            for j in range(ns):
-                r = max(r, abs(w[i, j] - w[i - n, j]))
-            if r > best * ref and r > tol * ref:
-                break
-        r /= ref
-        if r < best:
-            best_n, best = n, r
-        if r <= tol:
-            return n, r
-    return best_n, best
+    return periodicity(w, np.full(ns, ref), max_period, tol, 2, 3, True)
 
 
 @njit(cache=True, nogil=True)
@@ -133,12 +121,13 @@ def _match(w, e_period, e_stable, e_off, e_pts, e_scale, e_lo, e_hi, e_radius, s
 
 
 @njit(cache=True, nogil=True)
-def settle_chunks(tabs, kernel_sym, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
+def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
                   e_pts, e_scale, e_lo, e_hi, e_radius, max_periods, chunk, max_period, tol,
                   new_tol, periodic_like, cloud_window, max_events, chatter):  # fmt: skip
     """The chunk loop of ``CellEngine.settle`` (see there), from state ``x`` (updated in
     place) with the window ``wbuf[:st[0]]``, ``st[1]`` periods done and the next
-    classification at ``st[2]`` periods (updated in place).
+    classification at ``st[2]`` periods (updated in place); ``tabs, mirror`` are the
+    stroboscopic map's compiled entry (:attr:`StroboscopicMap.compiled`).
 
     Returns (code, value): (HIT, label); (FAILED_RUN, 0) for a failed or non-finite chunk;
     (PERIODIC, n) when the window recurs with period n (to refine by shooting);
@@ -149,10 +138,6 @@ def settle_chunks(tabs, kernel_sym, mirror, sub, x, wbuf, st, e_period, e_stable
     P = np.zeros((2 * chunk, ns))
     final = np.zeros(ns)
     counters = np.zeros(5, np.int64)
-    dense = np.zeros((0, ns))
-    ev_t = np.empty(0)
-    ev_i = np.empty((0, 3), np.int64)
-    jac = np.zeros((0, ns, ns))
     while st[1] < max_periods:
         done = st[1]
         n = min(chunk if done else 2 * chunk, max_periods - done)
@@ -160,16 +145,11 @@ def settle_chunks(tabs, kernel_sym, mirror, sub, x, wbuf, st, e_period, e_stable
         if mirror and not sub and on_sub:
             # (see CellEngine.settle: a restart that rounds onto the invariant subspace)
             x[0] = np.nextafter(x[0], np.inf)
-            on_sub = x[0] == -x[1] and x[3] == -x[4]
-        ctl = Control(n_transient=0, n_periods=n, n_dense=0, max_events=max_events,
-                      chatter=chatter, tangent=False, mirror=kernel_sym and on_sub)  # fmt: skip
         Pn = P[:n]
         Pn[:, :] = 0.0
         final[:] = 0.0
         counters[:] = 0
-        out = Outputs(poincare=Pn, dense=dense, final=final, ev_t=ev_t, ev_i=ev_i,
-                      counters=counters, jac=jac)  # fmt: skip
-        status, k, _ = kernel(tabs, ctl, out, x)
+        status, k = advance_exact(tabs, mirror, x, Pn, final, counters, max_events, chatter)
         st[1] = done + k
         ok = status == 0
         for j in range(ns):
@@ -232,9 +212,10 @@ def _guard_cache(dispatcher, modules) -> None:
 
 
 def _dependencies():
-    from ..integrate import exact
+    from ..analysis import _kernels as analysis_kernels
+    from ..integrate import exact, map
 
-    return (exact,)
+    return (exact, map, analysis_kernels)
 
 
 _guard_cache(settle_chunks, _dependencies())

@@ -432,18 +432,13 @@ def check_axis(label: str, spec, names) -> tuple[str, np.ndarray]:
 def resolve_method(system, omega, method: str) -> str:
     """"exact" or "rk" for ``method`` in {"auto", "exact", "rk"} (auto: exact where it
     applies)."""
-    from ..integrate import exact
-    from ..model.core import core_arrays
+    from ..integrate.map import StroboscopicMap
 
     if method not in ("auto", "exact", "rk"):
         raise ParameterError(f"`method` must be one of 'auto', 'exact', 'rk' (got {method!r}).")
     if method == "rk":
         return "rk"
-    problem = (exact.applicable(core_arrays(system), omega, omega)
-               if system.is_piecewise_linear else system.law_description())  # fmt: skip
-    if problem and method == "exact":
-        raise ParameterError(f"`method`='exact' does not apply: {problem}; use method='rk'.")
-    return "rk" if problem else "exact"
+    return StroboscopicMap(system, omega, method=method).method
 
 
 def check_settings(transient, max_periods, tol, max_period) -> dict:

@@ -1,10 +1,9 @@
 """Contract between :func:`geardyn.simulate` and the solver back ends.
 
-Each back end (``exact.run``, ``rk.run``) has the signature::
-
-    run(core: CoreArrays, job: Job) -> KernelOutput
-
-and never validates: :func:`geardyn.simulate` has done that.
+The back ends (``exact``, ``rk``) are driven by one caller only, the stroboscopic map
+(:class:`geardyn.integrate.map.StroboscopicMap`), which builds a :class:`Job` per chunk of
+forcing periods and gets a :class:`KernelOutput` back; they never validate (the map and
+:func:`geardyn.simulate` have done that).
 """
 
 from __future__ import annotations
@@ -17,6 +16,8 @@ from ..model.core import CoreArrays  # noqa: F401  (re-exported for back ends)
 
 # integer status codes, mirrored by result.Status
 SUCCESS, MAX_EVENTS, CHATTER, RUNAWAY, STEP_TOO_SMALL, MAX_STEPS = range(6)
+#: a floating-point exception in a back end (set by the map's guard, never by a kernel)
+NUMERICAL_ERROR = 6
 #: state magnitude treated as divergence
 RUNAWAY_LIMIT = 1e12
 

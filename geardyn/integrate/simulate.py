@@ -1,4 +1,6 @@
-"""The one verb of the simulation layer: :func:`simulate`."""
+"""The one verb of the simulation layer: :func:`simulate` (validation, then one chunk of the
+stroboscopic map, :class:`~geardyn.integrate.map.StroboscopicMap`, assembled as a
+:class:`Trajectory`)."""
 
 from __future__ import annotations
 
@@ -21,9 +23,8 @@ from .._validate import (
     check_range,
     limit,
 )
-from ..model.core import core_arrays
 from ..model.system import GearRotorSystem
-from ._common import RUNAWAY, RUNAWAY_LIMIT, Job, KernelOutput
+from ._common import Job
 from ._tables import chain, sample_times
 from .result import SaveAt, SimulationError, Status, Trajectory
 
@@ -41,7 +42,6 @@ STEPS_PER_PERIOD = 10_000
 #: 6 states are 50 MB; the Jacobians 4.7 MB)
 AUTO_PER_PERIOD = 64
 AUTO_PERIODS = 16384
-_EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("from_zone", "i8"), ("to_zone", "i8")])
 
 
 def forcing_period(system: GearRotorSystem, omega: float, omega_T: float) -> float:
@@ -161,31 +161,17 @@ def simulate(
         system, omega, periods, transient, y0, omega_T, method, save, tangent, max_events,
         chatter, rtol, atol, max_steps,
     )  # fmt: skip
-    core = core_arrays(system)
+    from .map import StroboscopicMap
+
     t_start = time.perf_counter()
-    if method == "auto" and not _exact_takes(system):
-        method = "rk"
-    if method in ("auto", "exact"):
-        from . import exact
-
-        tables = _guarded(exact.prepare, core, job.omega_h, job.omega_T)
-        problem = tables[1] if tables is not None else "the regime tables overflow"
-        if problem and method == "exact":
-            raise ParameterError(f"the exact solver does not apply: {problem}; use method='rk'.")
-        method = "rk" if problem else "exact"
-    error = None
-    if not np.all(np.abs(job.x0) <= RUNAWAY_LIMIT):
-        out = _stopped(job, system.n_dof, RUNAWAY)  # no kernel: the state has run away
-    elif method == "exact":
-        out, error = _run_kernel(exact.run, core, job, tables)
-    else:
-        from . import rk
-
-        out, error = _run_kernel(rk.run, core, job)
+    smap = StroboscopicMap._checked(system, job.omega_h, job.omega_T, method, max_events,
+                                    chatter, rtol, atol)  # fmt: skip
+    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent, dense=job.n_dense,
+                         skip=job.n_transient, events=job.max_log, max_steps=job.max_steps)
     run_s = time.perf_counter() - t_start
-    traj = _assemble(system, job, method, save, out, run_s, rtol, atol)
-    if error is not None:
-        traj.stats["error"] = error
+    traj = _assemble(system, job, smap.method, chunk, run_s, rtol, atol)
+    if chunk.error is not None:
+        traj.stats["error"] = chunk.error
     if throw and not traj.ok:
         raise SimulationError(traj)
     return traj
@@ -259,29 +245,6 @@ def _guarded(fun, *args):
             return fun(*args)
     except (*_FP_ERRORS, np.linalg.LinAlgError):
         return None
-
-
-def _run_kernel(run, *args):
-    """(KernelOutput, None), or (the empty output with NUMERICAL_ERROR, the error text): a
-    floating-point exception in a kernel becomes a status, never a traceback."""
-    try:
-        with compile_notice(run.__module__.rsplit(".", 1)[-1]):
-            return run(*args), None
-    except _FP_ERRORS as exc:
-        core, job = args[0], args[1]
-        return _stopped(job, int(core.n), 6), f"{type(exc).__name__}: {exc}"
-
-
-def _stopped(job: Job, n_dof: int, status: int) -> KernelOutput:
-    """The output of a run that stopped before its first step, at ``job.x0``."""
-    ns = 2 * n_dof
-    empty_i = np.empty(0, np.int64)
-    return KernelOutput(
-        status=status, poincare=np.zeros((0, ns)), dense=np.zeros((0, ns)),
-        final=np.array(job.x0, dtype=float), ev_t=np.empty(0), ev_el=empty_i,
-        ev_from=empty_i, ev_to=empty_i, counters=np.zeros(5, np.int64),
-        jac=np.zeros((0, ns, ns)), periods_done=0,
-    )  # fmt: skip
 
 
 def _validate(system, omega, periods, transient, y0, omega_T, method, save, tangent,
@@ -382,26 +345,22 @@ def _exact_takes(system) -> bool:
     return True
 
 
-def _assemble(system, job, method, save, out, run_s, rtol, atol) -> Trajectory:
-    k = out.periods_done
-    n_log = len(out.ev_t)
-    events = np.empty(n_log, dtype=_EVENT_DTYPE)
-    events["t"], events["element"] = out.ev_t, out.ev_el
-    events["from_zone"], events["to_zone"] = out.ev_from, out.ev_to
+def _assemble(system, job, method, chunk, run_s, rtol, atol) -> Trajectory:
+    k = chunk.periods
     n = job.n_dense
     t0 = job.n_transient * job.T
     t = sample_times(float(t0), float(job.T), int(k), int(n))
-    c = out.counters
+    c = chunk.counters
     stats = {
         "steps": int(c[0]), "rejected": int(c[1]), "events": int(c[2]),
         "grazings": int(c[3]), "events_kept": int(c[4]), "run_s": run_s,
     }  # fmt: skip
-    jac = out.jac[:k] if job.tangent else None
+    jac = chunk.jacobians
     mono = chain(np.ascontiguousarray(jac)) if job.tangent else None
     return Trajectory(
         system=system, omega=job.omega_h, omega_T=job.omega_T, period=job.T, t0=t0,
-        poincare=out.poincare[:k], t=t, dense=out.dense[: k * n], final_state=out.final,
-        events=events, stats=stats, status=Status(out.status), method=method,
+        poincare=chunk.poincare, t=t, dense=chunk.dense, final_state=chunk.final,
+        events=chunk.events, stats=stats, status=chunk.status, method=method,
         jacobians=jac, monodromy=mono,
         settings={"rtol": rtol, "atol": atol, "transient": job.n_transient,
                   "periods": job.n_periods, "max_events": job.max_events,

@@ -32,7 +32,7 @@ from ..analysis import (
     lyapunov_from_jacobians,
     measures,
 )
-from ..analysis._kernels import column_ranges, recurrence_min
+from ..analysis._kernels import column_ranges, recurrence
 from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
@@ -256,7 +256,9 @@ def recurrence_residual(tr, max_period: int = 64, enough: float = 0.0) -> float:
         return 0.0
     s = np.maximum(s, 1e-3 * top)
     nmax = max(1, min(max_period, N // 3))  # (compiled: one pass per n, no temporaries)
-    return float(recurrence_min(np.ascontiguousarray(x), s, nmax, float(enough)))
+    # (the one periodicity test, :func:`geardyn.analysis._kernels.recurrence`: every pair,
+    # the smallest residual, stopping at the first n whose residual is <= ``enough``)
+    return float(recurrence(np.ascontiguousarray(x), s, nmax, float(enough), 0, 0, True)[1])
 
 
 def _chaotic(tr) -> bool:

@@ -626,8 +626,12 @@ def _restartable(tr) -> bool:
 
 def _one_period(tr, per_period: int = 256):
     """Dense samples of one period from the last Poincare point (exact continuation)."""
-    from ..integrate import simulate
+    from .._validate import GeardynError
+    from ..integrate.map import StroboscopicMap
 
-    t = simulate(tr.system, tr.omega, periods=1, transient=0, y0=tr.poincare[-1], tangent=False,
-                 omega_T=tr.omega_T, method=tr.method, save=per_period)  # fmt: skip
-    return t.dense
+    smap = StroboscopicMap(tr.system, tr.omega, omega_T=tr.omega_T, method=tr.method)
+    c = smap.advance(tr.poincare[-1], 1, dense=per_period)
+    if not c.ok:
+        raise GeardynError(f"the one period re-simulated from the last Poincare point "
+                           f"(for its dense samples) ended with {c.status.name}")  # fmt: skip
+    return c.dense

@@ -29,6 +29,7 @@ from .._validate import (
 )
 from ..hb.aft import HBError, HBSolution, HBStatus, newton
 from ..integrate import SaveAt, simulate
+from ..integrate.map import StroboscopicMap
 from ..model.system import GearRotorSystem
 from .branch import with_sweep_names
 from .problems import _Cached, check_parameter, parameter_value, system_at
@@ -117,14 +118,30 @@ class PeriodicOrbit:
         )
 
 
+#: stroboscopic maps of the latest (system, omega, omega_T, method): Newton iterations and
+#: the corrector steps at one parameter value advance one map
+_MAPS: dict = {}
+
+
+def _map_at(system, omega, method, omega_T) -> StroboscopicMap:
+    key = (id(system), float(omega), omega_T, method)
+    hit = _MAPS.get(key)
+    if hit is None or hit[0] is not system:  # (the entry holds the system: ids not reused)
+        hit = (system, StroboscopicMap(system, omega, omega_T=omega_T, method=method))
+        if len(_MAPS) >= 16:
+            _MAPS.clear()
+        _MAPS[key] = hit
+    return hit[1]
+
+
 def _flow(system, omega, n, x, method, omega_T):
-    tr = simulate(
-        system, omega, periods=n, y0=x, tangent=True, method=method, save=_NOLOG,
-        omega_T=omega_T, throw=False, transient=0
-    )  # fmt: skip
-    if not tr.ok:
+    """(x(nT), monodromy) from x at t = 0, or (None, None) when the run failed."""
+    smap = _map_at(system, omega, method, omega_T)
+    x = check_array("y0", x, (smap.ns,), f" ({', '.join(system.state_names)})")
+    c = smap.advance(x, n, tangent=True)
+    if not c.ok:
         return None, None
-    return tr.final_state, tr.monodromy
+    return c.final, c.monodromy
 
 
 def _sorted_eig(Phi):

@@ -28,6 +28,7 @@ from ..model.core import CoreArrays, core_arrays
 from ..model.system import GearRotorSystem
 from . import exact
 from ._common import NUMERICAL_ERROR, RUNAWAY, RUNAWAY_LIMIT, Job
+from ._tables import chain
 from .result import Status
 from .simulate import (
     _FP_ERRORS,
@@ -90,6 +91,14 @@ class Chunk(NamedTuple):
     def ok(self) -> bool:
         """Whether the chunk ran all its periods."""
         return self.status == Status.SUCCESS
+
+    @property
+    def monodromy(self) -> np.ndarray | None:
+        """J_{k-1} ... J_1 J_0 over the kept periods (the identity for none; None without
+        ``tangent``)."""
+        if self.jacobians is None:
+            return None
+        return chain(np.ascontiguousarray(self.jacobians))
 
 
 def mirror_symmetric(core: CoreArrays) -> bool:

@@ -25,7 +25,7 @@ from .._validate import (
 )
 from ..model.system import GearRotorSystem
 from ._common import Job
-from ._tables import chain, sample_times
+from ._tables import sample_times
 from .result import SaveAt, SimulationError, Status, Trajectory
 
 __all__ = ["simulate", "forcing_period"]
@@ -356,7 +356,7 @@ def _assemble(system, job, method, chunk, run_s, rtol, atol) -> Trajectory:
         "grazings": int(c[3]), "events_kept": int(c[4]), "run_s": run_s,
     }  # fmt: skip
     jac = chunk.jacobians
-    mono = chain(np.ascontiguousarray(jac)) if job.tangent else None
+    mono = chunk.monodromy if job.tangent else None
     return Trajectory(
         system=system, omega=job.omega_h, omega_T=job.omega_T, period=job.T, t0=t0,
         poincare=chunk.poincare, t=t, dense=chunk.dense, final_state=chunk.final,

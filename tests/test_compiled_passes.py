@@ -146,7 +146,7 @@ def test_scales_and_distortion_match_numpy():
 
 
 def test_recurrence_residual_matches_its_numpy_definition():
-    from geardyn.analysis._kernels import recurrence_min
+    from geardyn.analysis._kernels import recurrence
 
     rng = np.random.default_rng(0)
     for trial in range(60):
@@ -161,4 +161,4 @@ def test_recurrence_residual_matches_its_numpy_definition():
             best = min(best, float(np.max(np.abs(x[n:] - x[:-n]) / s)))
             if best <= enough:
                 break
-        assert recurrence_min(x, s, nmax, enough) == best
+        assert recurrence(x, s, nmax, enough, 0, 0, True)[1] == best

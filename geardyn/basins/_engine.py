@@ -7,7 +7,7 @@ state). :func:`geardyn.simulate` would validate and assemble a Trajectory per ch
 measured at ~0.2 ms of Python per call against 12 us for the bare back end and ~0.5 us per
 forcing period of the Fig. 4 kernel, so the engine advances the map itself (validation is
 done once per study, in :func:`geardyn.basins`); with the exact solver the whole chunk loop
-runs compiled on the map's compiled entry (:func:`~geardyn.integrate.map.advance_exact`).
+runs compiled on the map's compiled entry (:func:`~geardyn.integrate.map.advance_into`).
 
 After each chunk the latest Poincare points are tested against the attractors already
 found (:class:`Registry`):
@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import threading
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -312,48 +313,26 @@ class CellEngine:
     def _chunks(self, x, wbuf, st, sub) -> tuple[int, int]:
         """Chunks from ``x`` until the window is on an attractor, recurs, fails, is due for
         classification (``st[2]`` periods) or ``max_periods`` are done (the codes of
-        :func:`~geardyn.basins._kernels.settle_chunks`, which runs this loop compiled for
-        the exact solver; ``x``, ``wbuf`` and ``st`` are updated in place)."""
-        if self._compiled is not None:
-            from ..integrate.simulate import _FP_ERRORS, compile_notice
+        :func:`~geardyn.basins._kernels.settle_chunks`, the one chunk loop: compiled for
+        the exact solver, interpreted on the map for RK; ``x``, ``wbuf`` and ``st`` are
+        updated in place)."""
+        from ..integrate.simulate import _FP_ERRORS, compile_notice
 
+        if self._compiled is not None:
+            loop, notice = _k.settle_chunks, compile_notice("basin")
             tabs, mirror = self._compiled
-            try:
-                with np.errstate(all="ignore"), compile_notice("basin"):
-                    return _k.settle_chunks(
-                        tabs, mirror, sub, x, wbuf, st, *self.registry.packed(),
-                        self.max_periods, CHUNK, self.max_period, self.tol, NEW_TOL,
-                        PERIODIC_LIKE, CLOUD_WINDOW, MAX_EVENTS, CHATTER,
-                    )  # fmt: skip
-            except _FP_ERRORS:  # (the map's guard: NUMERICAL_ERROR, a failed run)
-                return _k.FAILED_RUN, 0
-        while st[1] < self.max_periods:
-            done = int(st[1])
-            n = min(CHUNK if done else 2 * CHUNK, self.max_periods - done)
-            if self.mirror and not sub and on_mirror_subspace(x):
-                # a start off the subspace whose state rounds onto it at a chunk end: the
-                # exact solver would project the restart onto the subspace and keep it there
-                # (a single run from the start would not); one ulp off it is the round-off
-                # the single run carries on with
-                x[0] = np.nextafter(x[0], np.inf)
-            status, pts, xn, _ = self.chunk(x, n)
-            st[1] = done + len(pts)
-            x[:] = xn
-            if status != SUCCESS or not np.all(np.isfinite(x)):
-                return _k.FAILED_RUN, 0
-            window = np.concatenate([wbuf[: st[0]], pts])[-len(wbuf) :]
-            wbuf[: len(window)] = window
-            st[0] = len(window)
-            window = np.ascontiguousarray(window)
-            hit = self.registry.match(window, saddles=sub)
-            if hit is not None:
-                return _k.HIT, hit
-            n_rec, r = recurrence(window, self.max_period)
-            if r <= NEW_TOL:
-                return _k.PERIODIC, n_rec
-            if st[1] >= st[2]:
-                return _k.CLASSIFY, 0
-        return _k.END, 0
+        else:  # (the map's advance shows the notice of the rk kernels)
+            loop, notice = _k.settle_chunks.py_func, nullcontext()
+            tabs, mirror = self.map, self.mirror
+        try:
+            with np.errstate(all="ignore"), notice:
+                return loop(
+                    tabs, mirror, sub, x, wbuf, st, *self.registry.packed(),
+                    self.max_periods, CHUNK, self.max_period, self.tol, NEW_TOL,
+                    PERIODIC_LIKE, CLOUD_WINDOW, MAX_EVENTS, CHATTER,
+                )  # fmt: skip
+        except _FP_ERRORS:  # (the map's guard: NUMERICAL_ERROR, a failed run)
+            return _k.FAILED_RUN, 0
 
     # -- new attractors ---------------------------------------------------------------------
     def _new_periodic(self, pts: np.ndarray, n: int, saddle_ok: bool) -> int | None:

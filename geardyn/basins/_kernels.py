@@ -4,11 +4,13 @@ They run after every chunk of every cell: in NumPy the recurrence search alone (
 candidate periods, a few array temporaries each) cost ~0.15 ms per chunk, more than the
 chunk's integration, so they are plain loops here.
 
-:func:`settle_chunks` runs the chunk loop of :meth:`CellEngine.settle` itself (exact
-solver, on the stroboscopic map's compiled entry): integrate a chunk, keep the window,
-match it against the attractors found so far, test its recurrence, until a cell is on an attractor or needs Python (a new attractor to
-confirm by shooting or classify). In Python each chunk cost ~40 us of calls around ~25 us
-of integration (Fig. 4), with the GIL held; here a cell is one call, with the GIL released.
+:func:`settle_chunks` runs the chunk loop of :meth:`CellEngine.settle` itself, written once
+for both solvers (compiled on the stroboscopic map's compiled entry for the exact one,
+interpreted on the map for RK): integrate a chunk, keep the window, match it against the
+attractors found so far, test its recurrence, until a cell is on an attractor or needs
+Python (a new attractor to confirm by shooting or classify). In Python each chunk cost
+~40 us of calls around ~25 us of integration (Fig. 4), with the GIL held; compiled, a cell
+is one call, with the GIL released.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..analysis._kernels import recurrence as periodicity
-from ..integrate.map import advance_exact
+from ..integrate.map import advance_into
 
 __all__ = ["recurrence", "match_periodic", "match_cloud", "settle_chunks", "HIT", "FAILED_RUN",
            "PERIODIC", "CLASSIFY", "END"]  # fmt: skip
@@ -126,8 +128,13 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
                   new_tol, periodic_like, cloud_window, max_events, chatter):  # fmt: skip
     """The chunk loop of ``CellEngine.settle`` (see there), from state ``x`` (updated in
     place) with the window ``wbuf[:st[0]]``, ``st[1]`` periods done and the next
-    classification at ``st[2]`` periods (updated in place); ``tabs, mirror`` are the
-    stroboscopic map's compiled entry (:attr:`StroboscopicMap.compiled`).
+    classification at ``st[2]`` periods (updated in place).
+
+    The loop is written once for both solvers: compiled (this function) ``tabs, mirror``
+    are the stroboscopic map's compiled entry (:attr:`StroboscopicMap.compiled`, exact
+    solver); interpreted (``settle_chunks.py_func``, any solver, the RK one) ``tabs`` is the
+    :class:`~geardyn.integrate.map.StroboscopicMap` itself and ``mirror`` its
+    :attr:`mirror` (see :func:`~geardyn.integrate.map.advance_into`).
 
     Returns (code, value): (HIT, label); (FAILED_RUN, 0) for a failed or non-finite chunk;
     (PERIODIC, n) when the window recurs with period n (to refine by shooting);
@@ -149,7 +156,7 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
         Pn[:, :] = 0.0
         final[:] = 0.0
         counters[:] = 0
-        status, k = advance_exact(tabs, mirror, x, Pn, final, counters, max_events, chatter)
+        status, k = advance_into(tabs, mirror, x, Pn, final, counters, max_events, chatter)
         st[1] = done + k
         ok = status == 0
         for j in range(ns):

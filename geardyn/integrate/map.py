@@ -11,9 +11,9 @@ settling all advance states through it.
 
 :meth:`StroboscopicMap.advance` integrates a chunk of periods from a state at t = 0 and
 returns a :class:`Chunk` (status, Poincare samples, final state, per-period Jacobians,
-contact switches, dense samples); :func:`advance_exact` is the same for a caller that runs
-inside Numba (the basin engine's compiled chunk loop), on the tables of
-:attr:`StroboscopicMap.compiled`.
+contact switches, dense samples); :func:`advance_into` is the same for a chunk loop written
+once and run compiled on the tables of :attr:`StroboscopicMap.compiled` (exact solver) or
+interpreted on the map itself (any solver): the basin engine's settle loop.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba.extending import overload
 
 from .._validate import ParameterError, check_choice, check_int, check_omega, check_range
 from ..model.core import CoreArrays, core_arrays
@@ -43,7 +43,7 @@ from .simulate import (
     forcing_period,
 )
 
-__all__ = ["StroboscopicMap", "Chunk", "advance_exact", "mirror_symmetric", "EVENT_DTYPE"]
+__all__ = ["StroboscopicMap", "Chunk", "advance_into", "mirror_symmetric", "EVENT_DTYPE"]
 
 #: one contact switch: time, element, zone before and after (-1, 0, 1)
 EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("from_zone", "i8"), ("to_zone", "i8")])
@@ -255,8 +255,8 @@ class StroboscopicMap:
 
     @property
     def compiled(self) -> tuple:
-        """(tables, mirror) for :func:`advance_exact` (exact solver only; chunks without
-        dense output)."""
+        """(tables, mirror) for :func:`advance_into` in compiled code (exact solver only;
+        chunks without dense output)."""
         if self.method != "exact":
             raise ValueError(f"the compiled entry is the exact solver's (this map runs "
                              f"{self.method!r})")  # fmt: skip
@@ -292,7 +292,7 @@ class StroboscopicMap:
 
         See Also
         --------
-        advance_exact : the same from compiled code.
+        advance_into : the same for compiled loops.
 
         Examples
         --------
@@ -364,27 +364,52 @@ class StroboscopicMap:
         ns = self.ns
         return Chunk(
             status=Status(status), poincare=np.zeros((0, ns)), final=np.array(job.x0, float),
-            jacobians=np.zeros((0, ns, ns)) if job.tangent else None, events=np.empty(0, EVENT_DTYPE),
-            dense=np.zeros((0, ns)), periods=0, counters=np.zeros(5, np.int64), error=error,
+            jacobians=np.zeros((0, ns, ns)) if job.tangent else None,
+            events=np.empty(0, EVENT_DTYPE), dense=np.zeros((0, ns)), periods=0,
+            counters=np.zeros(5, np.int64), error=error,
         )  # fmt: skip
 
 
-@njit(inline="always", nogil=True)
-def advance_exact(tabs, mirror, x, P, final, counters, max_events, chatter):
-    """``StroboscopicMap.advance`` for compiled callers (exact solver, no tangent, no dense
-    output, no event log): ``len(P)`` periods from ``x`` at t = 0 on the tables of
-    :attr:`StroboscopicMap.compiled` (``mirror`` its second value), the Poincare samples
-    written to ``P``, the end state to ``final`` and the counters to ``counters``.
+def advance_into(tabs, mirror, x, P, final, counters, max_events, chatter):
+    """``StroboscopicMap.advance`` for a chunk loop written once and run compiled (exact
+    solver) or interpreted (any solver): ``len(P)`` periods from ``x`` at t = 0, without
+    tangent, dense output or event log; the Poincare samples written to ``P``, the end
+    state to ``final`` and the counters to ``counters``. Returns (status, periods done).
 
-    Returns (status, periods done). Inlined into its caller (no compile of its own).
+    Called from Python, ``tabs`` is the :class:`StroboscopicMap` itself (``mirror``,
+    ``max_events`` and ``chatter`` are then the map's own). Called from compiled code,
+    ``tabs, mirror`` are :attr:`StroboscopicMap.compiled` and the call is the exact
+    kernel's, inlined into the caller (no compile of its own).
+
+    Examples
+    --------
+    >>> import numpy as np, geardyn as gd
+    >>> from geardyn.integrate.map import StroboscopicMap, advance_into
+    >>> P = StroboscopicMap(gd.preset("fig17"), 1.58, method="rk")
+    >>> pts, final, counters = np.zeros((4, 6)), np.zeros(6), np.zeros(5, np.int64)
+    >>> advance_into(P, P.mirror, np.zeros(6), pts, final, counters, P.max_events, P.chatter)
+    (0, 4)
     """
-    ns = x.shape[0]
-    on_sub = ns == 6 and x[0] == -x[1] and x[3] == -x[4]
-    ctl = exact.Control(n_transient=0, n_periods=P.shape[0], n_dense=0, max_events=max_events,
-                        chatter=chatter, tangent=False, mirror=mirror and on_sub)  # fmt: skip
-    out = exact.Outputs(poincare=P, dense=np.zeros((0, ns)), final=final, ev_t=np.empty(0),
-                        ev_i=np.empty((0, 3), np.int64), counters=counters,
-                        jac=np.zeros((0, ns, ns)))  # fmt: skip
-    status, k, _ = exact.kernel(tabs, ctl, out, x)
-    return status, k
+    c = tabs.advance(x, P.shape[0])
+    k = c.periods
+    P[:k] = c.poincare
+    final[:] = c.final
+    counters[:] = c.counters
+    return int(c.status), k
 
+
+@overload(advance_into, inline="always")
+def _advance_into_exact(tabs, mirror, x, P, final, counters, max_events, chatter):
+    def impl(tabs, mirror, x, P, final, counters, max_events, chatter):  # pragma: no cover
+        ns = x.shape[0]
+        on_sub = ns == 6 and x[0] == -x[1] and x[3] == -x[4]
+        ctl = exact.Control(n_transient=0, n_periods=P.shape[0], n_dense=0,
+                            max_events=max_events, chatter=chatter, tangent=False,
+                            mirror=mirror and on_sub)  # fmt: skip
+        out = exact.Outputs(poincare=P, dense=np.zeros((0, ns)), final=final, ev_t=np.empty(0),
+                            ev_i=np.empty((0, 3), np.int64), counters=counters,
+                            jac=np.zeros((0, ns, ns)))  # fmt: skip
+        status, k, _ = exact.kernel(tabs, ctl, out, x)
+        return status, k
+
+    return impl

@@ -26,7 +26,7 @@ from .._validate import (
 from ..model.system import GearRotorSystem
 from ._common import Job
 from ._tables import sample_times
-from .result import SaveAt, SimulationError, Status, Trajectory
+from .result import SaveAt, SimulationError, Trajectory
 
 __all__ = ["simulate", "forcing_period"]
 

@@ -322,7 +322,7 @@ class CellEngine:
             loop, notice = _k.settle_chunks, compile_notice("basin")
             tabs, mirror = self._compiled
         else:  # (the map's advance shows the notice of the rk kernels)
-            loop, notice = _k.settle_chunks.py_func, nullcontext()
+            loop, notice = _k.settle_chunks_py, nullcontext()
             tabs, mirror = self.map, self.mirror
         try:
             with np.errstate(all="ignore"), notice:

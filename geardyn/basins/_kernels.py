@@ -18,12 +18,13 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import types
 
 import numpy as np
 from numba import njit
 
 from ..analysis._kernels import recurrence as periodicity
-from ..integrate.map import advance_into
+from ..integrate.map import advance_exact, advance_into
 
 __all__ = ["recurrence", "match_periodic", "match_cloud", "settle_chunks", "HIT", "FAILED_RUN",
            "PERIODIC", "CLASSIFY", "END"]  # fmt: skip
@@ -132,7 +133,7 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
 
     The loop is written once for both solvers: compiled (this function) ``tabs, mirror``
     are the stroboscopic map's compiled entry (:attr:`StroboscopicMap.compiled`, exact
-    solver); interpreted (``settle_chunks.py_func``, any solver, the RK one) ``tabs`` is the
+    solver); interpreted (:data:`settle_chunks_py`, any solver, the RK one) ``tabs`` is the
     :class:`~geardyn.integrate.map.StroboscopicMap` itself and ``mirror`` its
     :attr:`mirror` (see :func:`~geardyn.integrate.map.advance_into`).
 
@@ -145,6 +146,7 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
     P = np.zeros((2 * chunk, ns))
     final = np.zeros(ns)
     counters = np.zeros(5, np.int64)
+    empty = (np.zeros((0, ns)), np.empty(0), np.empty((0, 3), np.int64), np.zeros((0, ns, ns)))
     while st[1] < max_periods:
         done = st[1]
         n = min(chunk if done else 2 * chunk, max_periods - done)
@@ -156,7 +158,8 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
         Pn[:, :] = 0.0
         final[:] = 0.0
         counters[:] = 0
-        status, k = advance_into(tabs, mirror, x, Pn, final, counters, max_events, chatter)
+        status, k = advance_exact(tabs, mirror, x, Pn, final, counters, max_events, chatter,
+                                  empty)
         st[1] = done + k
         ok = status == 0
         for j in range(ns):
@@ -189,6 +192,15 @@ def settle_chunks(tabs, mirror, sub, x, wbuf, st, e_period, e_stable, e_off,
         if st[1] >= st[2]:
             return CLASSIFY, 0
     return END, 0
+
+
+#: :func:`settle_chunks` interpreted: the same code, with the map's Python entry
+#: (:func:`~geardyn.integrate.map.advance_into`, any solver) bound to ``advance_exact``
+settle_chunks_py = types.FunctionType(
+    settle_chunks.py_func.__code__,
+    {**settle_chunks.py_func.__globals__, "advance_exact": advance_into},
+    "settle_chunks_py", settle_chunks.py_func.__defaults__,
+)
 
 
 def _guard_cache(dispatcher, modules) -> None:

@@ -12,8 +12,9 @@ settling all advance states through it.
 :meth:`StroboscopicMap.advance` integrates a chunk of periods from a state at t = 0 and
 returns a :class:`Chunk` (status, Poincare samples, final state, per-period Jacobians,
 contact switches, dense samples); :func:`advance_into` is the same for a chunk loop written
-once and run compiled on the tables of :attr:`StroboscopicMap.compiled` (exact solver) or
-interpreted on the map itself (any solver): the basin engine's settle loop.
+once and run interpreted on the map itself (any solver), :func:`advance_exact` the same
+compiled, on the tables of :attr:`StroboscopicMap.compiled` (exact solver): the basin
+engine's settle loop binds one or the other.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
+from numba import njit
 
 from .._validate import ParameterError, check_choice, check_int, check_omega, check_range
 from ..model.core import CoreArrays, core_arrays
@@ -43,7 +44,8 @@ from .simulate import (
     forcing_period,
 )
 
-__all__ = ["StroboscopicMap", "Chunk", "advance_into", "mirror_symmetric", "EVENT_DTYPE"]
+__all__ = ["StroboscopicMap", "Chunk", "advance_into", "advance_exact", "mirror_symmetric",
+           "EVENT_DTYPE"]
 
 #: one contact switch: time, element, zone before and after (-1, 0, 1)
 EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("from_zone", "i8"), ("to_zone", "i8")])
@@ -370,16 +372,19 @@ class StroboscopicMap:
         )  # fmt: skip
 
 
-def advance_into(tabs, mirror, x, P, final, counters, max_events, chatter):
-    """``StroboscopicMap.advance`` for a chunk loop written once and run compiled (exact
-    solver) or interpreted (any solver): ``len(P)`` periods from ``x`` at t = 0, without
-    tangent, dense output or event log; the Poincare samples written to ``P``, the end
-    state to ``final`` and the counters to ``counters``. Returns (status, periods done).
+def advance_into(tabs, mirror, x, P, final, counters, max_events, chatter, empty=None):
+    """``StroboscopicMap.advance`` for a chunk loop written once and run interpreted (any
+    solver) or compiled (exact solver, :func:`advance_exact`): ``len(P)`` periods from
+    ``x`` at t = 0, without tangent, dense output or event log; the Poincare samples written
+    to ``P``, the end state to ``final`` and the counters to ``counters``. Returns (status,
+    periods done).
 
-    Called from Python, ``tabs`` is the :class:`StroboscopicMap` itself (``mirror``,
-    ``max_events`` and ``chatter`` are then the map's own). Called from compiled code,
-    ``tabs, mirror`` are :attr:`StroboscopicMap.compiled` and the call is the exact
-    kernel's, inlined into the caller (no compile of its own).
+    ``tabs`` is the :class:`StroboscopicMap` itself (``mirror``, ``max_events``, ``chatter``
+    and ``empty`` are then unused: the map's own settings hold).
+
+    See Also
+    --------
+    advance_exact : the same in compiled code, on :attr:`StroboscopicMap.compiled`.
 
     Examples
     --------
@@ -398,18 +403,18 @@ def advance_into(tabs, mirror, x, P, final, counters, max_events, chatter):
     return int(c.status), k
 
 
-@overload(advance_into, inline="always")
-def _advance_into_exact(tabs, mirror, x, P, final, counters, max_events, chatter):
-    def impl(tabs, mirror, x, P, final, counters, max_events, chatter):  # pragma: no cover
-        ns = x.shape[0]
-        on_sub = ns == 6 and x[0] == -x[1] and x[3] == -x[4]
-        ctl = exact.Control(n_transient=0, n_periods=P.shape[0], n_dense=0,
-                            max_events=max_events, chatter=chatter, tangent=False,
-                            mirror=mirror and on_sub)  # fmt: skip
-        out = exact.Outputs(poincare=P, dense=np.zeros((0, ns)), final=final, ev_t=np.empty(0),
-                            ev_i=np.empty((0, 3), np.int64), counters=counters,
-                            jac=np.zeros((0, ns, ns)))  # fmt: skip
-        status, k, _ = exact.kernel(tabs, ctl, out, x)
-        return status, k
-
-    return impl
+@njit(inline="always", nogil=True)
+def advance_exact(tabs, mirror, x, P, final, counters, max_events, chatter, empty):
+    """:func:`advance_into` in compiled code: the exact kernel on the tables ``tabs, mirror``
+    of :attr:`StroboscopicMap.compiled`, inlined into its caller (no compile of its own);
+    ``empty`` holds the caller's empty (dense, event times, event records, Jacobians)
+    buffers, made once outside its loop (no dense output, event log or tangent). A loop
+    written once binds this name to :func:`advance_into` to run interpreted on a map of
+    any solver (the basin engine's ``settle_chunks``)."""
+    on_sub = x.shape[0] == 6 and x[0] == -x[1] and x[3] == -x[4]
+    ctl = exact.Control(n_transient=0, n_periods=P.shape[0], n_dense=0, max_events=max_events,
+                        chatter=chatter, tangent=False, mirror=mirror and on_sub)  # fmt: skip
+    out = exact.Outputs(poincare=P, dense=empty[0], final=final, ev_t=empty[1], ev_i=empty[2],
+                        counters=counters, jac=empty[3])  # fmt: skip
+    status, k, _ = exact.kernel(tabs, ctl, out, x)
+    return status, k

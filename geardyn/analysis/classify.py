@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -582,9 +583,10 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
     switches = max(int(sum(r.switches for r in regimes.values())),
                    int(tr.stats.get("events_kept", 0)))  # fmt: skip
     dense, n = tr.dense, (tr.dense.shape[0] // tr.n_periods if tr.n_periods else 0)
-    kw = dict(tol=tol, distortion_tol=distortion_tol, lyapunov_tol=lyapunov_tol,
-              max_period=max_period, regimes=regimes, switches=switches,
-              columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
+    kw: dict[str, Any] = dict(
+        tol=tol, distortion_tol=distortion_tol, lyapunov_tol=lyapunov_tol,
+        max_period=max_period, regimes=regimes, switches=switches,
+        columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
     res = classify_samples(tr.poincare, dense=dense if n else None, per_period=n, **kw)
     if check_settled:
         res = _with_settled(res, tr)

@@ -40,8 +40,10 @@ from __future__ import annotations
 
 import math
 import threading
-from contextlib import nullcontext
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -82,11 +84,12 @@ class Entry:
     scale: np.ndarray  # (ns,) per-component size
     lyapunov: float
     radius: float = 0.0  # aperiodic: match radius in units of scale
-    orbit: object = None  # PeriodicOrbit
+    orbit: Any = None  # PeriodicOrbit
     stable: bool = True  # periodic: every Floquet multiplier inside the unit circle
-    amplitude: np.ndarray = field(default=None)  # (ns,) half peak-to-peak of the motion
-    lo: np.ndarray = field(default=None)
-    hi: np.ndarray = field(default=None)
+    # (set by __post_init__ when not given)
+    amplitude: np.ndarray = field(default=None)  # type: ignore[arg-type]  # (ns,) half p-p
+    lo: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    hi: np.ndarray = field(default=None)  # type: ignore[arg-type]
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=float)
@@ -154,7 +157,7 @@ class Registry:
         self.tol = tol
         self.entries: list[Entry] = []
         self._lock = threading.Lock()
-        self._packed = (0, None)
+        self._packed: tuple[int, tuple | None] = (0, None)
 
     def packed(self) -> tuple:
         """The entries as the arrays of :func:`~geardyn.basins._kernels.settle_chunks`
@@ -318,12 +321,12 @@ class CellEngine:
         updated in place)."""
         from ..integrate.simulate import _FP_ERRORS, compile_notice
 
+        loop: Callable[..., tuple[int, int]] = _k.settle_chunks_py
+        notice: AbstractContextManager = nullcontext()  # (the map's advance shows rk's)
+        tabs, mirror = self.map, self.mirror
         if self._compiled is not None:
-            loop, notice = _k.settle_chunks, compile_notice("basin")
+            loop, notice = _k.settle_chunks.__call__, compile_notice("basin")
             tabs, mirror = self._compiled
-        else:  # (the map's advance shows the notice of the rk kernels)
-            loop, notice = _k.settle_chunks_py, nullcontext()
-            tabs, mirror = self.map, self.mirror
         try:
             with np.errstate(all="ignore"), notice:
                 return loop(

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -51,8 +52,8 @@ from .._validate import ParameterError, check_array, check_int, check_positive, 
 from ._kernels import (
     column_ranges,
     distortion_of,
-    first_period,
     greedy_clusters,
+    recurrence,
     scales,
     select_columns,
     twiddles,
@@ -222,7 +223,8 @@ def poincare_period(poincare, *, tol: float = 1e-5, scale=None, max_period: int 
     N = x.shape[0]
     s = _scales(x, None) if scale is None else np.asarray(scale, dtype=float)
     nmax = N // 3 if max_period is None else min(max_period, N - 1)
-    n = first_period(np.ascontiguousarray(x), np.ascontiguousarray(tol * s), int(nmax))
+    n, _ = recurrence(np.ascontiguousarray(x), np.ascontiguousarray(s), int(nmax), float(tol),
+                      0, 0, False)  # (the one periodicity test; the verdict only)
     return n or None
 
 
@@ -581,9 +583,10 @@ def classify(trajectory, *, tol: float = 1e-5, distortion_tol: float = 0.05,
     switches = max(int(sum(r.switches for r in regimes.values())),
                    int(tr.stats.get("events_kept", 0)))  # fmt: skip
     dense, n = tr.dense, (tr.dense.shape[0] // tr.n_periods if tr.n_periods else 0)
-    kw = dict(tol=tol, distortion_tol=distortion_tol, lyapunov_tol=lyapunov_tol,
-              max_period=max_period, regimes=regimes, switches=switches,
-              columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
+    kw: dict[str, Any] = dict(
+        tol=tol, distortion_tol=distortion_tol, lyapunov_tol=lyapunov_tol,
+        max_period=max_period, regimes=regimes, switches=switches,
+        columns=range(tr.system.n_dof), jacobians=tr.jacobians)  # fmt: skip
     res = classify_samples(tr.poincare, dense=dense if n else None, per_period=n, **kw)
     if check_settled:
         res = _with_settled(res, tr)
@@ -625,8 +628,12 @@ def _restartable(tr) -> bool:
 
 def _one_period(tr, per_period: int = 256):
     """Dense samples of one period from the last Poincare point (exact continuation)."""
-    from ..integrate import simulate
+    from .._validate import GeardynError
+    from ..integrate.map import StroboscopicMap
 
-    t = simulate(tr.system, tr.omega, periods=1, transient=0, y0=tr.poincare[-1], tangent=False,
-                 omega_T=tr.omega_T, method=tr.method, save=per_period)  # fmt: skip
-    return t.dense
+    smap = StroboscopicMap(tr.system, tr.omega, omega_T=tr.omega_T, method=tr.method)
+    c = smap.advance(tr.poincare[-1], 1, dense=per_period)
+    if not c.ok:
+        raise GeardynError(f"the one period re-simulated from the last Poincare point "
+                           f"(for its dense samples) ended with {c.status.name}")  # fmt: skip
+    return c.dense

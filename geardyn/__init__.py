@@ -91,3 +91,8 @@ __all__ = [
 __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
 __all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]
 __all__ += ["GearPair"]  # issue 25 (geardyn.geometry)
+from .model import Clearance as Clearance  # issue 24 (geardyn.LumpedSystem)
+from .model import Harmonic as Harmonic
+from .model import LumpedSystem as LumpedSystem
+
+__all__ += ["Clearance", "Harmonic", "LumpedSystem"]  # issue 24

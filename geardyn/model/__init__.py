@@ -12,3 +12,6 @@ __all__ = [
     "GearRotorSystem", "MeshStiffness", "MissingScaleError", "PhysicalScale", "RollingBearing",
     "core_arrays",
 ]  # fmt: skip
+from .lumped import Clearance, Harmonic, LumpedArrays, LumpedSystem  # issue 24
+
+__all__ += ["Clearance", "Harmonic", "LumpedArrays", "LumpedSystem"]

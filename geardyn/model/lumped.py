@@ -159,7 +159,7 @@ class Harmonic:
 # -- clearance elements ----------------------------------------------------------------------
 def _te(value) -> tuple:
     """``te`` as ((a_1, phi_1), (a_2, phi_2), ...): amplitudes, or (amplitude, phase) pairs."""
-    if value is None:
+    if value is None or (isinstance(value, (tuple, list)) and not value):
         return ()
     arr = check_array("te", value, None, " (amplitudes, or (amplitude, phase) pairs)")
     if arr.ndim == 1:

@@ -261,3 +261,17 @@ def random_system(seed: int, *, n=None, m=None, symmetric=None, meshes=None, n_r
                        phase=float(rng.uniform(0, 2 * math.pi))) for j in ratios]
     return gd.LumpedSystem(M, C, K, elements=elements, loads=0.05 * rng.normal(size=n),
                            excitations=exc, name=f"random{seed}")  # fmt: skip
+
+
+def transformed(system, P):
+    """The same motion in coordinates z, q = P z, with non-symmetric element directions:
+    the equations premultiplied by Q = P^T M^-1 (mass P^T P; rows b P, directions Q d)."""
+    M, C, K = system.matrices()
+    Q = P.T @ np.linalg.inv(M)
+    els = [gd.Clearance(np.asarray(c.row) @ P, c.stiffness, c.gap, direction=Q @ c.direction,
+                        law=c.law, mesh_stiffness=c.mesh_stiffness, ratio=c.ratio, te=c.te,
+                        name=c.name) for c in system.elements]  # fmt: skip
+    exc = [gd.Harmonic(Q @ h.vector, ratio=h.ratio, phase=h.phase, power=h.power, name=h.name)
+           for h in system.excitations]  # fmt: skip
+    return gd.LumpedSystem(P.T @ P, Q @ C @ P, Q @ K @ P, elements=els, loads=Q @ system.loads,
+                           excitations=exc)  # fmt: skip

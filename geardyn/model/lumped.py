@@ -158,16 +158,24 @@ class Harmonic:
 
 # -- clearance elements ----------------------------------------------------------------------
 def _te(value) -> tuple:
-    """``te`` as ((a_1, phi_1), (a_2, phi_2), ...): amplitudes, or (amplitude, phase) pairs."""
+    """``te`` as ((a_1, phi_1), (a_2, phi_2), ...): each entry an amplitude (phase 0) or an
+    (amplitude, phase) pair."""
     if value is None or (isinstance(value, (tuple, list)) and not value):
         return ()
-    arr = check_array("te", value, None, " (amplitudes, or (amplitude, phase) pairs)")
-    if arr.ndim == 1:
-        arr = np.stack([arr, np.zeros_like(arr)], axis=1)
-    if arr.ndim != 2 or arr.shape[1] != 2 or not 1 <= arr.shape[0] <= MAX_TE:
-        raise ParameterError(f"`te` must hold 1 to {MAX_TE} harmonics, amplitudes or "
-                             f"(amplitude, phase) pairs (got shape {arr.shape}).")  # fmt: skip
-    return tuple((float(a), float(p)) for a, p in arr)
+    what = " (amplitudes, or (amplitude, phase) pairs)"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ParameterError(f"`te` must be a sequence{what} (got {_brief(value)}).")
+    if not 1 <= len(value) <= MAX_TE:
+        raise ParameterError(f"`te` must hold 1 to {MAX_TE} harmonics{what} (got "
+                             f"{len(value)}).")  # fmt: skip
+    out = []
+    for ell, item in enumerate(value, start=1):
+        pair = check_array(f"te[{ell - 1}]", item, None, what).reshape(-1)
+        if pair.size not in (1, 2):
+            raise ParameterError(f"`te[{ell - 1}]` must be an amplitude or an (amplitude, "
+                                 f"phase) pair (got {_brief(item)}).")  # fmt: skip
+        out.append((float(pair[0]), float(pair[1]) if pair.size == 2 else 0.0))
+    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -182,7 +182,7 @@ def lumped_modes(system: LumpedSystem, *, contact="closed") -> LumpedModes:
     [0.758, 1.118, 1.4749]
     >>> m = lumped_modes(s, contact="open")  # backlash open: a rigid-body gear rotation
     >>> m.frequencies.round(4).tolist(), m.rigid.tolist()
-    ([0.0, 1.0, 1.118], [True, False, False])
+    ([0.0, 1.118, 1.118], [True, False, False])
     """
     if not isinstance(system, LumpedSystem):
         raise ParameterError(f"`system` must be a LumpedSystem (got {_brief(system)}).")

@@ -722,8 +722,8 @@ class LumpedSystem:
         >>> import numpy as np
         >>> import geardyn as gd
         >>> s = gd.LumpedSystem.from_system(gd.preset("fig17"))
-        >>> s.rhs(0.0, np.zeros(6), 1.5).round(4).tolist()
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.1]
+        >>> s.rhs(0.0, [0.0, 0.0, 1.5, 0.0, 0.0, 0.0], 1.5).round(4).tolist()  # p past the gap
+        [0.0, 0.0, 0.0, -0.125, 0.125, -0.65]
         """
         y = np.asarray(y, dtype=float)
         n = self.n_dof

@@ -91,8 +91,9 @@ __all__ = [
 __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
 __all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]
 __all__ += ["GearPair"]  # issue 25 (geardyn.geometry)
-from .model import Clearance as Clearance  # issue 24 (geardyn.LumpedSystem)
-from .model import Harmonic as Harmonic
-from .model import LumpedSystem as LumpedSystem
+# issue 24 (geardyn.LumpedSystem), appended apart from the block above to keep merges simple
+from .model import Clearance as Clearance  # noqa: E402
+from .model import Harmonic as Harmonic  # noqa: E402
+from .model import LumpedSystem as LumpedSystem  # noqa: E402
 
 __all__ += ["Clearance", "Harmonic", "LumpedSystem"]  # issue 24

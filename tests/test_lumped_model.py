@@ -301,7 +301,9 @@ def test_frozen_hashable_and_replace():
     with pytest.raises(ParameterError, match=r"unknown field `mass` of LumpedSystem; accepted: "):
         a.replace(mass=1.0)
     import pickle
-    assert pickle.loads(pickle.dumps(a)) == a
+    a.tables()
+    b = pickle.loads(pickle.dumps(a))
+    assert b == a and not b.M.flags.writeable and not b.tables().B.flags.writeable
 
 
 def test_tables_layout():

@@ -100,7 +100,7 @@ def _contact(system: LumpedSystem, contact) -> tuple:
                                  f"mapping of element names to bools (got {contact!r}).")
         return tuple(contact == "closed" or not o for o in can_open)
     if isinstance(contact, dict):
-        for key, v in contact.items():
+        for key in contact:
             if key not in names:
                 raise ParameterError(f"`contact` names an unknown element {key!r}; the "
                                      f"elements are {', '.join(names)}.")  # fmt: skip
@@ -114,8 +114,9 @@ def _contact(system: LumpedSystem, contact) -> tuple:
         if not isinstance(v, (bool, np.bool_)):
             raise ParameterError(f"`contact[{nm!r}]` must be True or False (got {_brief(v)}).")
         if not v and not o:
+            law = system.elements[names.index(nm)].law_name()
             raise ParameterError(f"element {nm!r} has no clearance and cannot be open "
-                                 f"(contact[{nm!r}] = False); its law is {system.elements[names.index(nm)].law_name()}.")  # noqa: E501
+                                 f"(contact[{nm!r}] = False); its law is {law}.")
     return tuple(bool(v) for v in flags)
 
 

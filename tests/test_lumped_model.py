@@ -159,9 +159,9 @@ def test_period_counts_time_varying_elements_only():
     rect = gd.MeshStiffness.rectangular(1.6, 0.2)
     el = gd.Clearance([1.0, -1.0], 1.0, 0.5, name="mesh", mesh_stiffness=rect, ratio=(1, 3))
     assert _simple(elements=[el]).period_ratio == 3
-    flat = dataclasses.replace(el, mesh_stiffness=gd.MeshStiffness.rectangular(1.6, 0.0))
+    flat = el.replace(mesh_stiffness=gd.MeshStiffness.rectangular(1.6, 0.0))
     assert _simple(elements=[flat]).period_ratio == 1  # a constant stiffness: no period
-    te = dataclasses.replace(flat, te=[0.01, (0.002, 0.5)])
+    te = flat.replace(te=[0.01, (0.002, 0.5)])
     assert te.te == ((0.01, 0.0), (0.002, 0.5)) and _simple(elements=[te]).period_ratio == 3
     both = _simple(elements=[te], excitations=[gd.Harmonic([1.0, 0.0], ratio=(1, 2))])
     assert both.period_ratio == 6
@@ -197,6 +197,19 @@ def test_regime_counts():
     assert gd.Clearance(row, 1.0, 0.0, law="one-sided").zones == 2
     assert gd.Clearance(row, 1.0, 0.2, law=gd.ROLLER).zones == 3
     assert gd.Clearance(row, 1.0, 0.0, law="ball").zones == 1
+
+
+def test_clearance_replace_keeps_symmetry():
+    c = gd.Clearance([1.0, 0.0], 1.0, 0.1)
+    assert c.replace(row=[0.0, 2.0]).direction == (0.0, 2.0)
+    d = gd.Clearance([1.0, 0.0], 1.0, 0.1, direction=[1.0, 0.5])
+    assert d.replace(row=[0.0, 2.0]).direction == (1.0, 0.5) and not d.symmetric
+    assert c.replace(row=[0.0, 2.0], direction=[1.0, 1.0]).direction == (1.0, 1.0)
+    assert c.replace(gap=0.3).gap == 0.3 and c.replace(gap=0.3) != c
+    with pytest.raises(ParameterError, match=r"unknown field `width` of Clearance; accepted: "):
+        c.replace(width=1.0)
+    with pytest.raises(ParameterError, match=r"`gap` must be >= 0 \(got -1.0\)"):
+        c.replace(gap=-1.0)
 
 
 def test_law_forces():
@@ -532,7 +545,7 @@ def test_reference_against_the_closed_form_of_linear_systems(seed):
     motion is expm(A t) (x0 - x_p(0)) + x_p(t) (a check of the excitation, direction, row
     and transmission-error terms of the general equation)."""
     base = random_system(seed, meshes=0)
-    els = [dataclasses.replace(c, law="linear", gap=0.0, te=[(0.05, 0.3), 0.02], ratio=(1, 2))
+    els = [c.replace(law="linear", gap=0.0, te=[(0.05, 0.3), 0.02], ratio=(1, 2))
            for c in base.elements]  # fmt: skip
     exc = list(base.excitations) + [gd.Harmonic(0.1 * np.ones(base.n_dof), ratio=2, power=2)]
     s = base.replace(elements=els, excitations=exc)

@@ -12,6 +12,7 @@ law, eq. (6)).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -124,6 +125,7 @@ class Harmonic:
     """
 
     vector: Any
+    _: dataclasses.KW_ONLY
     ratio: Any = 1
     phase: float = 0.0
     power: int = 0
@@ -218,6 +220,7 @@ class Clearance:
     row: Any
     stiffness: float
     gap: float
+    _: dataclasses.KW_ONLY
     direction: Any = None
     law: Any = "deadzone"
     mesh_stiffness: MeshStiffness | None = None
@@ -267,6 +270,30 @@ class Clearance:
         if law == "linear" and self.gap != 0:
             raise ParameterError(f"`gap` must be 0 with law 'linear' (got {self.gap}); use "
                                  "'deadzone' or 'one-sided' for a clearance.")  # fmt: skip
+
+    def replace(self, **changes) -> Clearance:
+        """A copy with some fields changed (validated again); a symmetric element given a
+        new ``row`` stays symmetric unless ``direction`` is given too.
+
+        See Also
+        --------
+        LumpedSystem.replace : the same for a system.
+
+        Examples
+        --------
+        >>> import geardyn as gd
+        >>> c = gd.Clearance([1.0, 0.0], 1.0, 0.1).replace(row=[1.0, -1.0])
+        >>> c.direction, c.symmetric
+        ((1.0, -1.0), True)
+        """
+        allowed = {f.name for f in dataclasses.fields(self) if f.name != "_"}
+        for key in changes:
+            if key not in allowed:
+                raise ParameterError(f"unknown field `{key}` of Clearance; accepted: "
+                                     f"{', '.join(sorted(allowed))}.")  # fmt: skip
+        if "row" in changes and "direction" not in changes and self.symmetric:
+            changes["direction"] = None
+        return dataclasses.replace(self, **changes)
 
     # -- the law -------------------------------------------------------------------------
     @functools.cached_property

@@ -248,7 +248,7 @@ class LumpedSystem:
                 if len(getattr(c, what)) != n:
                     raise ParameterError(f"`elements[{i}].{what}` must have {n} entries, one "
                                          f"per coordinate (got {len(getattr(c, what))}).")
-            out.append(c if c.name else dataclasses.replace(c, name=f"e{i + 1}"))
+            out.append(c if c.name else c.replace(name=f"e{i + 1}"))
         _unique("element names", [c.name for c in out])
         return tuple(out)
 

@@ -354,12 +354,34 @@ def test_tables_layout():
         assert _close(s.rhs(tt, y, w)[3:], acc) <= 1e-13
 
 
+def test_contact_zones_are_the_regime():
+    els = [gd.Clearance([1.0, 0.0], 1.0, 0.5), gd.Clearance([0.0, 1.0], 1.0, 0.2, law="one-sided"),
+           gd.Clearance([1.0, 1.0], 1.0, 0.0, law="linear"),
+           gd.Clearance([1.0, -1.0], 1.0, 0.1, te=[0.3])]  # fmt: skip
+    s = gd.LumpedSystem(np.eye(2), np.zeros((2, 2)), np.eye(2), elements=els)
+    assert s.contact_zones(0.0, [0.7, 0.1], 1.0) == (1, 0, 0, 1)
+    assert s.contact_zones(0.0, [-0.7, 0.3], 1.0) == (-1, 1, 0, -1)
+    assert s.contact_zones(0.0, [0.0, 0.0], 1.0) == (0, 0, 0, 0)
+    # the transmission error shifts the deflection: u = q1 - q2 - 0.3 sin(t)
+    t = math.pi / 2
+    assert s.contact_zones(t, [0.0, 0.0], 1.0)[3] == -1
+    assert s.deflections(t, [0.0, 0.0], 1.0)[3] == pytest.approx(-0.3, abs=1e-15)
+
+
 def test_str_and_units():
     s = gd.LumpedSystem.from_system(gd.preset("fig17"))
     assert str(s) == ("fig17 (3 coordinates, 3 elements: bearing1 (linear), bearing2 (linear), "
                       "mesh (deadzone))")  # fmt: skip
     assert s.units == "dimensionless" and s.scale is gd.preset("fig17").scale
     assert _simple(units="SI").units == "SI"
+    assert lumped_modes(_simple(units="SI")).frequencies_hz == pytest.approx(
+        lumped_modes(_simple()).frequencies / (2 * math.pi), rel=1e-15)
+    paper = lumped_modes(gd.LumpedSystem.from_system(gd.preset("fig17")))
+    assert paper.frequencies_hz == pytest.approx(
+        paper.frequencies * gd.preset("fig17").scale.omega_n / (2 * math.pi), rel=1e-15)
+    with pytest.raises(ParameterError, match=r"the frequencies in Hz need a system in SI"):
+        _ = lumped_modes(_simple()).frequencies_hz
+    assert lumped_modes(_simple()).to_dict()["energy_names"] == ["mesh", "K"]
 
 
 # -- linear modes ----------------------------------------------------------------------------------

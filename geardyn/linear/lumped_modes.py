@@ -13,6 +13,7 @@ and the left vectors the asymmetry requires (as :func:`geardyn.linear_modes`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +51,12 @@ class LumpedModes:
     rigid : ndarray of bool, shape (n,)
         The rigid-body modes (omega^2 <= RIGID_TOL max |omega^2|).
     dofs : tuple of str
+    units : {"dimensionless", "SI"}
+        The system's units: frequencies in units of its time scale (omega_n for the
+        paper's dimensionless systems), or rad/s for "SI".
+    hz_per_unit : float or None
+        Hz of a unit frequency: 1 / (2 pi) for "SI", omega_n / (2 pi) for a dimensionless
+        system with a physical scale, None otherwise.
 
     See Also
     --------
@@ -81,6 +88,24 @@ class LumpedModes:
     contact: tuple
     rigid: np.ndarray
     dofs: tuple
+    units: str = "dimensionless"
+    hz_per_unit: float | None = None
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """The natural frequencies in Hz (needs ``hz_per_unit``: an SI system, or a
+        dimensionless one with a physical scale)."""
+        if self.hz_per_unit is None:
+            raise ParameterError("the frequencies in Hz need a system in SI units "
+                                 "(units='SI') or a physical scale (scale=PhysicalScale(...)).")
+        return self.frequencies * self.hz_per_unit
+
+    def to_dict(self) -> dict:
+        """Plain lists: coordinates, frequencies, shapes (one list per mode), energy shares."""
+        return {"dofs": list(self.dofs), "frequencies": self.frequencies.tolist(),
+                "shapes": self.shapes.T.tolist(), "energy_names": list(self.energy_names),
+                "energy": self.energy.tolist(), "contact": list(self.contact),
+                "units": self.units}  # fmt: skip
 
     def energy_of(self, name: str) -> np.ndarray:
         """The energy share of element ``name`` (or ``"K"``) in every mode, shape (n,)."""
@@ -205,8 +230,15 @@ def lumped_modes(system: LumpedSystem, *, contact="closed") -> LumpedModes:
     return LumpedModes(
         frequencies=np.sqrt(w2), shapes=vr, left=vl, energy=energy,
         energy_names=system.element_names + ("K",), contact=flags, rigid=rigid,
-        dofs=system.dof_names,
+        dofs=system.dof_names, units=system.units, hz_per_unit=_hz_per_unit(system),
     )  # fmt: skip
+
+
+def _hz_per_unit(system: LumpedSystem) -> float | None:
+    if system.units == "SI":
+        return 1.0 / (2.0 * math.pi)
+    w_n = None if system.scale is None else system.scale.omega_n
+    return None if w_n is None else float(w_n) / (2.0 * math.pi)
 
 
 def _eig(K: np.ndarray, M: np.ndarray):

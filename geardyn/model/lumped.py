@@ -403,6 +403,14 @@ class LumpedSystem:
         tab = self.tables()
         return tab.B @ q - np.array([c.deflection_offset(t, omega) for c in self.elements])
 
+    def contact_zones(self, t, q, omega) -> tuple:
+        """The zone of every element at (t, q): -1, 0, +1 for a dead zone (and a rolling or
+        compiled law with a gap: beyond -gap, within, beyond +gap), 0 open / 1 in contact
+        for one-sided contact, 0 for a law without a switch. The tuple is the contact
+        regime."""
+        u = self.deflections(t, q, omega)
+        return tuple(_zone(c, float(u[e])) for e, c in enumerate(self.elements))
+
     def element_forces(self, t, q, omega) -> np.ndarray:
         """k_e(t) f_e(u_e) of every element, shape (m,)."""
         u = self.deflections(t, q, omega)
@@ -515,6 +523,15 @@ class LumpedSystem:
         if not isinstance(system, GearRotorSystem):
             raise ParameterError(f"`system` must be a GearRotorSystem (got {_brief(system)}).")
         return _from_system(system, as_ratio("ratio_T", ratio_T))
+
+
+def _zone(c: Clearance, u: float) -> int:
+    if c.zones == 1:
+        return 0
+    g = c.element.gap
+    if c.code == ONESIDED:
+        return 1 if u > g else 0
+    return 1 if u > g else (-1 if u < -g else 0)
 
 
 def _unique(what: str, names) -> None:

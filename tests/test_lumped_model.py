@@ -61,6 +61,15 @@ def _cubic_slope(u):
     return 1.0 + 0.3 * u**2
 
 
+@numba.njit
+def _stiff_gap(u):  # a dead zone of half-width 0.3 hardening beyond it
+    if u > 0.3:
+        return (u - 0.3) + 0.1 * (u - 0.3) ** 3
+    if u < -0.3:
+        return (u + 0.3) + 0.1 * (u + 0.3) ** 3
+    return 0.0
+
+
 EXTRA = {  # beyond the presets: every feature of GearRotorSystem
     "three-harmonic-te": dict(Fm=0.1, bh=1.0, bb1=0.5, bb2=0.3, Fb1=0.02,
                               Fah=(0.1, 0.03, 0.01), phi_h=(0.0, 0.4, 1.1)),
@@ -69,6 +78,10 @@ EXTRA = {  # beyond the presets: every feature of GearRotorSystem
     "torque-only": dict(Fm=0.2, bh=0.5, FaT=0.3),
     "ball": dict(Fm=0.2, bb1=0.5, bb2=0.5, Fah=0.1, bearing="ball"),
     "custom-mesh": dict(Fm=0.1, Fah=0.1, mesh=gd.CompiledLaw(_cubic, _cubic_slope)),
+    "custom-bearing": dict(Fm=0.1, Fah=0.1, bh=0.5,
+                           bearing=gd.CompiledLaw(_stiff_gap, gap=0.3, name="hard")),
+    "rolling-8": dict(Fm=0.1, Fah=0.2, bb1=0.3, bb2=0.4, Fb2=0.05,
+                      bearing=gd.RollingBearing(1.5, 8, "b8")),
     "rect-phase": dict(Fm=0.1, bh=1.0, Fah=0.1, clamp=("y_g1",),
                        mesh_stiffness=gd.MeshStiffness.rectangular(1.35, 0.5, phase=0.3)),
     "fourier-2": dict(Fm=0.1, bh=1.0, Fah=0.1,
@@ -102,6 +115,23 @@ def test_from_system_has_the_equations_beyond_the_presets(case):
                 y, t = rng.normal(scale=2.0, size=2 * p.n_dof), rng.uniform(0.0, 60.0)
                 want = paper_rhs(p, t, y, w, float(ratio_T) * w)
                 assert _close(s.rhs(t, y, w), want) <= 1e-13
+
+
+def test_from_system_of_a_physical_system_is_symmetric():
+    """Built from SI quantities, the damping of eq. (3a) is consistent (zeta13 / kappa13 =
+    zeta33): the Lagrangian form has symmetric M, C and element stiffnesses on the
+    identity rows."""
+    p = gd.GearRotorSystem.from_physical(
+        m_g1=1.2, m_g2=0.8, I_g1=0.001, I_g2=0.0006, d_g1=0.09, d_g2=0.07, k_h=2e8,
+        k_b1=6e8, k_b2=9e8, zeta_h=0.05, zeta_b1=0.01, zeta_b2=0.02, backlash=2e-4,
+        clearance1=1e-4, T_mean=50.0, e_amp=2e-5)  # fmt: skip
+    s = gd.LumpedSystem.from_system(p)
+    assert np.array_equal(s.M, s.M.T)
+    assert np.abs(s.C - s.C.T).max() <= 1e-15 * np.abs(s.C).max()
+    assert all(c.symmetric and c.row == tuple(np.eye(3)[i]) for i, c in enumerate(s.elements))
+    m_c1 = p.scale.m_c1  # element stiffnesses k_bi / k_h and 1, masses m_gi / m_c1 (+ w w^T)
+    assert [c.stiffness for c in s.elements] == pytest.approx([3.0, 4.5, 1.0], rel=1e-14)
+    assert np.diag(s.M)[:2] == pytest.approx([1.2 / m_c1 + 1, 0.8 / m_c1 + 1], rel=1e-14)
 
 
 def test_from_system_elements_excitations_and_period():

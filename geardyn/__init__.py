@@ -50,8 +50,11 @@ from .linear import linear_response as linear_response
 from .linear import parametric_stability as parametric_stability
 from .model import BALL as BALL
 from .model import ROLLER as ROLLER
+from .model import Clearance as Clearance
 from .model import CompiledLaw as CompiledLaw
 from .model import GearRotorSystem as GearRotorSystem
+from .model import Harmonic as Harmonic
+from .model import LumpedSystem as LumpedSystem
 from .model import MeshStiffness as MeshStiffness
 from .model import MissingScaleError as MissingScaleError
 from .model import PhysicalScale as PhysicalScale
@@ -93,3 +96,4 @@ __all__ += ["Basins", "attractors", "basins"]  # issue 16 (geardyn.basins)
 __all__ += ["GeardynWarning", "UnsettledWarning", "window_settled"]
 __all__ += ["GearPair"]  # issue 25 (geardyn.geometry)
 __all__ += ["system_from_spec"]  # issue 23 (the one reader of a system specification)
+__all__ += ["Clearance", "Harmonic", "LumpedSystem"]  # issue 24

@@ -14,3 +14,6 @@ __all__ = [
     "GearRotorSystem", "MeshStiffness", "MissingScaleError", "PARAMETERS", "Parameter",
     "PhysicalScale", "RollingBearing", "core_arrays", "system_from_spec",
 ]  # fmt: skip
+from .lumped import Clearance, Harmonic, LumpedArrays, LumpedSystem  # issue 24
+
+__all__ += ["Clearance", "Harmonic", "LumpedArrays", "LumpedSystem"]

@@ -70,7 +70,7 @@ from .study import regime_map as regime_map
 from .study import run_study as run_study
 from .study import sweep as sweep
 
-__version__ = "0.1.0"
+from ._version import __version__ as __version__
 
 __all__ = [
     "BALL", "CLASSES", "MEASURE_NAMES", "ROLLER", "Bifurcation", "BifurcationDiagram",

@@ -22,6 +22,7 @@ import os
 import click
 
 from .._validate import GeardynError
+from .._version import __version__
 
 __all__ = ["CliError", "GeardynGroup", "InternalError", "main"]
 
@@ -124,14 +125,8 @@ def _environment_error(e: OSError):
     return write_error(e)
 
 
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
-
-
 @click.group(cls=GeardynGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(_version(), "--version", prog_name="geardyn")
+@click.version_option(__version__, "--version", prog_name="geardyn")
 def main() -> None:
     """geardyn: non-linear dynamics of geared rotor-bearing systems with clearances.
 

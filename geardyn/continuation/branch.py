@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._enum import StatusCode
+from .._version import __version__
 
 __all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
 
@@ -180,8 +181,6 @@ class Branch:
     def to_xarray(self):
         """``xarray.Dataset`` with dimensions ``point``, ``multiplier``, ``bifurcation``."""
         import xarray as xr
-
-        from .. import __version__
 
         data = {
             "stable": ("point", self.stable.astype(bool)),

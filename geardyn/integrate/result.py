@@ -9,6 +9,7 @@ import numpy as np
 from .._enum import StatusCode
 from .._io import clean_attr
 from .._validate import GeardynError, check_bool, check_int, limit
+from .._version import __version__
 from ..model.system import GearRotorSystem
 
 __all__ = ["Status", "SaveAt", "Trajectory", "SimulationError", "ZONE_NAMES"]
@@ -247,8 +248,6 @@ class Trajectory:
         version, and ``attrs``.
         """
         import xarray as xr
-
-        from .. import __version__
 
         names = list(self.state_names)
         k = np.arange(self.n_periods)

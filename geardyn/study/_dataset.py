@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from .._io import clean_attr
+from .._version import __version__
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.si import SI_UNITS
 from ..model.system import COORDINATES
@@ -131,8 +132,6 @@ def scale_attrs(system) -> dict:
 def attrs_for(system, settings, extra: dict) -> dict:
     """Every system parameter, its physical scale (``scale_*``), the solver settings, the
     package version, and ``extra``."""
-    from .. import __version__
-
     a = {f"param_{k}": clean_attr(v) for k, v in system.parameters().items()}
     a.update(scale_attrs(system))
     a.update({f"setting_{k}": clean_attr(v) for k, v in settings.to_dict().items()})

@@ -71,6 +71,7 @@ from pathlib import Path
 import numpy as np
 
 from .._validate import GeardynError, ParameterError
+from .._version import __version__
 from ._task import TaskResult, system_identity
 
 try:  # POSIX; elsewhere the lock is advisory only (see DirLock)
@@ -473,8 +474,6 @@ def read_marker(path) -> dict | None:
 
 def write_marker(path, role: str, fingerprint: str | None, **info) -> dict:
     """Write (atomically) the marker of directory ``path``; returns what was written."""
-    from .. import __version__
-
     doc = {"role": role, "fingerprint": fingerprint, "geardyn_version": __version__,
            "updated": _now(), **info}  # fmt: skip
     with writing(Path(path) / MARKER):

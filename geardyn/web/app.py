@@ -58,6 +58,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from .._validate import GeardynError
+from .._version import __version__
 from . import api
 from .jobs import JobRegistry, TooManyJobs
 
@@ -285,7 +286,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         return FileResponse(p, media_type="text/javascript")
 
     async def api_index(request):
-        return JSONResponse({"geardyn": __import__("geardyn").__version__, "routes": _routes(),
+        return JSONResponse({"geardyn": __version__, "routes": _routes(),
                              "caps": api.CAPS,
                              "physical_fields": api.physical_fields()})  # fmt: skip
 

@@ -68,7 +68,7 @@ def test_hb_and_shooting_branches_agree(hb_branch, shooting_branch):
         mid = br.stable[min(i0, i1) + 2 : max(i0, i1)]
         assert mid.size > 5 and not mid.any()
         assert br.stable[max(i0, i1) + 2 :].all()
-        assert br.status.name == "REACHED_STOP" and br.values[-1] == pytest.approx(0.44, abs=1e-14)
+        assert br.status.name == "SUCCESS" and br.values[-1] == pytest.approx(0.44, abs=1e-14)
     # a multiplier through +1 at the folds (shooting: exactly)
     for b in shooting_branch.folds:
         assert np.min(np.abs(b.multipliers - 1)) < 1e-5
@@ -115,7 +115,7 @@ def test_every_bifurcation_kind_is_located_exactly():
                      "period-doubling"]  # fmt: skip
     ref = [0.7, 0.5, 0.3, 0.5, 0.7]
     assert np.abs(np.array([b.value for b in br.bifurcations]) - ref).max() < 1e-10
-    assert br.status.name == "REACHED_STOP"
+    assert br.status.name == "SUCCESS"
     # stable only where all multipliers are inside: lam < 0.5 and the PD multiplier > -1
     assert np.array_equal(br.stable, (br.values < 0.5) & (br.values + 0.3 < 1))
 

@@ -3,7 +3,7 @@
 Every call must end in one of three ways (issue 12):
 
 * finite results with an ok status;
-* a documented failure status (``Status``, ``HBStatus``, ``BranchStatus``);
+* a documented failure status (``Status``, the one family);
 * a :class:`geardyn.GeardynError` whose message names one of the arguments given.
 
 Anything else (another exception, a non-finite "ok" result) fails the test. The default tier
@@ -21,8 +21,6 @@ from hypothesis import strategies as st
 
 import geardyn as gd
 from geardyn import GeardynError, GearRotorSystem, Status
-from geardyn.continuation.branch import BranchStatus
-from geardyn.hb.aft import HBStatus
 from geardyn.model.system import DIMENSIONLESS_PARAMETERS
 
 # -- values ----------------------------------------------------------------------------------
@@ -250,7 +248,7 @@ def _shoot(data):
     orbit = expect(lambda: gd.shoot(system, omega, throw=False, **kw),
                    ("system", "omega", *kw))  # fmt: skip
     if orbit is not None:
-        assert orbit.status in HBStatus
+        assert orbit.status in Status
         if orbit.ok:
             assert finite(orbit.state, orbit.multipliers)
             assert orbit.residual_norm <= kw.get("tol", 1e-10) * 10
@@ -271,7 +269,7 @@ def _solve_hb(data):
     sol = expect(lambda: gd.solve_hb(system, omega, throw=False, **kw),
                  ("system", "omega", *kw))  # fmt: skip
     if sol is not None:
-        assert sol.status in HBStatus
+        assert sol.status in Status
         if sol.ok:
             assert finite(sol.coefficients) and sol.residual_norm <= kw.get("tol", 1e-10) * 10
 
@@ -301,7 +299,7 @@ def _continue(data):
     br = expect(lambda: gd.continue_branch(start, parameter, stop, **kw),
                 ("start", "parameter", "stop", "min_step", "start point", *kw))  # fmt: skip
     if br is not None:
-        assert br.status in BranchStatus and finite(br.values, br.states)
+        assert br.status in Status and finite(br.values, br.states)
         assert len(br) <= kw["max_points"] if isinstance(kw["max_points"], int) else True
 
 

@@ -180,7 +180,7 @@ def test_describing_function_refuses():
 def test_continue_branch_refuses(fig17):
     sol = gd.solve_hb(G(Fah=0.1, Fm=0.5, bh=1.0), 0.9, harmonics=3)
     with pytest.raises(ParameterError, match=r"`stop` must be finite"):
-        gd.continue_branch(sol, "omega", float("nan"))  # was REACHED_STOP
+        gd.continue_branch(sol, "omega", float("nan"))  # was SUCCESS (reached the stop)
     with pytest.raises(ParameterError, match=r"`start` must be"):
         gd.continue_branch(None, "omega", 1.0)
     with pytest.raises(ParameterError, match=r"`max_iter` must be an integer"):
@@ -207,10 +207,7 @@ def test_check_array_formats_its_value_only_for_a_message():
 
 
 def test_statuses_print_as_their_names_and_compare_as_codes():
-    from geardyn.continuation.branch import BranchStatus
-    from geardyn.hb import HBStatus
-
     tr = gd.simulate(gd.preset("fig17"), 1.5, periods=2, save=None, tangent=False, transient=0)
     assert str(tr.status) == "SUCCESS" and f"{tr.status}" == "SUCCESS" and tr.status == 0
     assert f"{tr.status:d}" == "0" and f"[{tr.status:>8}]" == "[ SUCCESS]"
-    assert str(HBStatus(0)) == "SUCCESS" and str(BranchStatus(0)) == BranchStatus(0).name
+    assert str(gd.Status.MAX_ITER) == "MAX_ITER" and str(gd.Status(10)) == "MAX_POINTS"

@@ -195,11 +195,11 @@ class Basins:
         return {**out, "escape / failed": failed} if failed else out
 
     def status_counts(self) -> dict:
-        """{"SUCCESS": cells on an attractor, "ESCAPED_OR_FAILED": the others} (the
+        """{"SUCCESS": cells on an attractor, "NO_ATTRACTOR": the others} (the
         ``points:`` line of ``geardyn run``; exit status 3 when the second is not 0)."""
         failed = int((self.labels == FAILED).sum())
         out = {"SUCCESS": self.labels.size - failed}
-        return {**out, "ESCAPED_OR_FAILED": failed} if failed else out
+        return {**out, "NO_ATTRACTOR": failed} if failed else out
 
     def start(self, ix: int, iy: int) -> np.ndarray:
         """The start state of cell (iy, ix) (``system.state_names`` order)."""

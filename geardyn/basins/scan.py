@@ -107,10 +107,10 @@ class AttractorScan:
         return {f"{int(k)} coexisting": int(n) for k, n in zip(u, c)}
 
     def status_counts(self) -> dict:
-        """{"SUCCESS": starts on an attractor, "ESCAPED_OR_FAILED": the others}."""
+        """{"SUCCESS": starts on an attractor, "NO_ATTRACTOR": the others}."""
         failed = int(round(float(np.sum(self.failed)) * self.samples))
         out = {"SUCCESS": len(self.omega) * self.samples - failed}
-        return {**out, "ESCAPED_OR_FAILED": failed} if failed else out
+        return {**out, "NO_ATTRACTOR": failed} if failed else out
 
     def plot(self, observable: str | None = None, axes=None):
         """Amplitude of each attractor over Omega, with the attractor count and the basin

@@ -2,7 +2,7 @@
 Floquet stability, fold / period-doubling / Neimark-Sacker location, branch switching."""
 
 from .arclength import continue_branch
-from .branch import BIFURCATION_KINDS, Bifurcation, Branch, BranchStatus
+from .branch import BIFURCATION_KINDS, Bifurcation, Branch
 from .problems import HBProblem
 from .shooting import PeriodicOrbit, ShootingProblem, shoot
 
@@ -10,7 +10,6 @@ __all__ = [
     "BIFURCATION_KINDS",
     "Bifurcation",
     "Branch",
-    "BranchStatus",
     "HBProblem",
     "PeriodicOrbit",
     "ShootingProblem",

@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from .._enum import Status
 from .._validate import (
     ParameterError,
     check_bool,
@@ -37,7 +38,7 @@ from .._validate import (
     check_tol,
 )
 from ..hb.aft import HBSolution
-from .branch import Bifurcation, Branch, BranchStatus
+from .branch import Bifurcation, Branch
 from .problems import HBProblem, check_parameter
 from .shooting import PeriodicOrbit, ShootingProblem
 
@@ -186,7 +187,7 @@ def continue_branch(
     >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
     >>> br = gd.continue_branch(orb, "omega", 1.6, max_points=20)
     >>> br.kind, br.status.name, round(float(br.values[-1]), 4)
-    ('shooting', 'REACHED_STOP', 1.6)
+    ('shooting', 'SUCCESS', 1.6)
     """
     if not isinstance(start, (HBSolution, PeriodicOrbit, Bifurcation)):
         raise ParameterError(
@@ -310,7 +311,7 @@ def _run(problem, z, t, lo, hi, h, min_step, max_step, max_points, tol, max_iter
          stability, detect, locate_tol, want_measures):  # fmt: skip
     pts, tans, mus, meas, tests, steps = [], [], [], [], [], []
     bifs = []
-    status = BranchStatus.MAX_POINTS
+    status = Status.MAX_POINTS
     stats = {"rejected": 0, "corrector_iterations": 0}
 
     def accept(z, t, A_sign):
@@ -326,7 +327,7 @@ def _run(problem, z, t, lo, hi, h, min_step, max_step, max_points, tol, max_iter
         accept(z, t, 0.0)
         got = _first_step(problem, z, t, min(h, 1e-3), tol, max_iter, min_step)
         if got is None:
-            return _result(problem, pts, mus, meas, bifs, BranchStatus.START_FAILED, stats)
+            return _result(problem, pts, mus, meas, bifs, Status.START_FAILED, stats)
         zn, tn, sgn, its = got
         steps.append(float(t @ (zn - z)))
         accept(zn, tn, sgn)
@@ -349,7 +350,7 @@ def _run(problem, z, t, lo, hi, h, min_step, max_step, max_points, tol, max_iter
             stats["rejected"] += 1
             h *= 0.5
             if h < min_step:
-                status = BranchStatus.STEP_TOO_SMALL
+                status = Status.STEP_TOO_SMALL
                 break
             continue
         stats["corrector_iterations"] += its
@@ -357,7 +358,7 @@ def _run(problem, z, t, lo, hi, h, min_step, max_step, max_points, tol, max_iter
         if crossed:
             zn, tn, sgn = _clip(problem, z, t, zn, lo, hi, tol, max_iter)
             if zn is None:
-                status = BranchStatus.STEP_TOO_SMALL
+                status = Status.STEP_TOO_SMALL
                 break
         steps.append(float(t @ (zn - z)))
         accept(zn, tn, sgn)
@@ -365,7 +366,7 @@ def _run(problem, z, t, lo, hi, h, min_step, max_step, max_points, tol, max_iter
             bifs += _detect(problem, pts, tans, tests, steps, mus, tol, max_iter, locate_tol)
         z, t = zn, tn
         if crossed:
-            status = BranchStatus.REACHED_STOP
+            status = Status.SUCCESS
             break
         h = min(max_step, h * min(2.0, max(0.5, math.sqrt(4.0 / max(its, 1)))))
     return _result(problem, pts, mus, meas, bifs, status, stats)

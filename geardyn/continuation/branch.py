@@ -6,32 +6,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status
 from .._version import __version__
 
-__all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
+__all__ = ["Branch", "Bifurcation", "BIFURCATION_KINDS"]
 
 #: kinds of detected points; "branch-point" is a simple branch point (pitchfork, mu = +1
 #: without a fold), reported besides the three the issue names
 BIFURCATION_KINDS = ("fold", "period-doubling", "neimark-sacker", "branch-point")
-
-
-class BranchStatus(StatusCode):
-    """Why a continuation run stopped."""
-
-    REACHED_STOP = 0
-    MAX_POINTS = 1
-    STEP_TOO_SMALL = 2
-    START_FAILED = 3
-
-    @property
-    def message(self) -> str:
-        return {
-            0: "The branch reached the stop value of the parameter.",
-            1: "Stopped: `max_points` points computed before the stop value.",
-            2: "Stopped: the step size fell below `min_step` (the corrector failed repeatedly).",
-            3: "The start point did not converge.",
-        }[int(self)]
 
 
 @dataclass
@@ -111,7 +93,7 @@ class Branch:
     bifurcations : list of Bifurcation
     kind : str
         "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
-    status : BranchStatus
+    status : Status
 
     See Also
     --------
@@ -137,7 +119,7 @@ class Branch:
     period: int
     system: object
     omega: np.ndarray
-    status: BranchStatus
+    status: Status
     stats: dict = field(default_factory=dict)
     problem: object = field(default=None, repr=False)
 

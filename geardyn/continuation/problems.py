@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._enum import Status
 from .._validate import ParameterError
-from ..hb.aft import HBModel, HBSolution, HBStatus
+from ..hb.aft import HBModel, HBSolution
 from ..hb.floquet import hb_monodromy
 from ..model.system import DIMENSIONLESS_PARAMETERS, field_change, scalar_value
 from .branch import with_sweep_names
@@ -156,7 +157,7 @@ class HBProblem(_Cached):
             system=m.system, omega=w, harmonics=self.H, subharmonic=self.nu,
             coefficients=np.asarray(u, dtype=float).reshape(m.n, m.m).copy(),
             residual_norm=float(np.linalg.norm(self.residual_only(u, lam))), iterations=0,
-            status=HBStatus.SUCCESS, omega_T=w * self.ratio_T,
+            status=Status.SUCCESS, omega_T=w * self.ratio_T,
             settings={"aft": m.aft, "n_time": m.n_time},
         )  # fmt: skip
         sol.multipliers = np.linalg.eigvals(self.monodromy(u, lam))

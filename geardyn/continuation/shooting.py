@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status
 from .._validate import (
     ParameterError,
     check_array,
@@ -27,7 +28,7 @@ from .._validate import (
     check_omega,
     check_tol,
 )
-from ..hb.aft import HBError, HBSolution, HBStatus, newton
+from ..hb.aft import HBError, HBSolution, newton
 from ..integrate import SaveAt, simulate
 from ..model.system import GearRotorSystem
 from .branch import with_sweep_names
@@ -80,14 +81,14 @@ class PeriodicOrbit:
     multipliers: np.ndarray
     residual_norm: float
     iterations: int
-    status: HBStatus
+    status: Status
     method: str = "auto"
     omega_T: float | None = None
     settings: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
-        return self.status == HBStatus.SUCCESS
+        return self.status == Status.SUCCESS
 
     @property
     def stable(self) -> bool:
@@ -233,7 +234,7 @@ def _failed(system, omega, period, x, method, omega_T, throw, why):
     return PeriodicOrbit(
         system=system, omega=omega, period=period, state=np.asarray(x, dtype=float).copy(),
         monodromy=np.full((n, n), np.nan), multipliers=np.full(n, np.nan + 0j),
-        residual_norm=math.inf, iterations=0, status=HBStatus.DIVERGED, method=method,
+        residual_norm=math.inf, iterations=0, status=Status.DIVERGED, method=method,
         omega_T=omega_T,
     )  # fmt: skip
 
@@ -315,7 +316,7 @@ class ShootingProblem(_Cached):
             monodromy=Phi if ok else np.full((u.size, u.size), np.nan),
             multipliers=_sorted_eig(Phi) if ok else np.full(u.size, np.nan + 0j),
             residual_norm=float(np.linalg.norm(xe - u)) if ok else math.inf, iterations=0,
-            status=HBStatus.SUCCESS if ok else HBStatus.DIVERGED, method=self.method,
+            status=Status.SUCCESS if ok else Status.DIVERGED, method=self.method,
             omega_T=self._omega_T(lam),
         )  # fmt: skip
 

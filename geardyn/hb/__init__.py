@@ -1,6 +1,6 @@
 """Harmonic balance: the paper's describing-function HBM (section 4.2) and multi-harmonic AFT."""
 
-from .aft import HBError, HBModel, HBSolution, HBStatus, solve_hb
+from .aft import HBError, HBModel, HBSolution, solve_hb
 from .describing import (
     DescribingFunctionResult,
     DFSolution,
@@ -16,7 +16,6 @@ __all__ = [
     "HBError",
     "HBModel",
     "HBSolution",
-    "HBStatus",
     "deadzone_df",
     "describing_function",
     "hb_monodromy",

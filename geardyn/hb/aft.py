@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status
 from .._validate import (
     GeardynError,
     ParameterError,
@@ -60,42 +60,9 @@ from ._fourier import (
     weighted_hb,
 )
 
-__all__ = ["HBModel", "HBSolution", "HBStatus", "HBError", "solve_hb"]
+__all__ = ["HBModel", "HBSolution", "HBError", "solve_hb"]
 
 MEASURES = ("half-pp", "rms", "first-harmonic", "mean")
-
-
-class HBStatus(StatusCode):
-    """Outcome of a harmonic-balance solve.
-
-    See Also
-    --------
-    geardyn.HBSolution : carries it as ``status``.
-    HBError : raised for any other status when ``throw=True``.
-
-    Examples
-    --------
-    >>> import geardyn as gd
-    >>> from geardyn.hb import HBStatus
-    >>> [s.name for s in HBStatus]
-    ['SUCCESS', 'MAX_ITER', 'SINGULAR', 'DIVERGED']
-    >>> gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5).status is HBStatus.SUCCESS
-    True
-    """
-
-    SUCCESS = 0
-    MAX_ITER = 1
-    SINGULAR = 2
-    DIVERGED = 3
-
-    @property
-    def message(self) -> str:
-        return {
-            0: "Harmonic balance converged.",
-            1: "Harmonic balance: Newton did not converge within `max_iter` iterations.",
-            2: "Harmonic balance: singular Jacobian.",
-            3: "Harmonic balance: Newton diverged (non-finite residual).",
-        }[int(self)]
 
 
 class HBError(GeardynError, RuntimeError):
@@ -103,7 +70,7 @@ class HBError(GeardynError, RuntimeError):
 
     See Also
     --------
-    HBStatus : the outcomes of a solve.
+    Status : the outcomes of a solve.
     geardyn.solve_hb : raises it.
 
     Examples
@@ -354,11 +321,11 @@ def newton(fun, u0, *, tol=1e-10, max_iter=50):
     nr = float(np.linalg.norm(R))
     for it in range(1, max_iter + 1):
         if not np.isfinite(nr):
-            return u, nr, it, HBStatus.DIVERGED
+            return u, nr, it, Status.DIVERGED
         try:
             du = np.linalg.solve(J, -R)
         except np.linalg.LinAlgError:
-            return u, nr, it, HBStatus.SINGULAR
+            return u, nr, it, Status.SINGULAR
         lam = 1.0
         for _ in range(12):
             un = u + lam * du
@@ -369,10 +336,10 @@ def newton(fun, u0, *, tol=1e-10, max_iter=50):
             lam *= 0.5
         u, R, J, nr = un, Rn, Jn, nn
         if nr <= tol and lam * float(np.linalg.norm(du)) <= 1e-6 * (1 + np.linalg.norm(u)):
-            return u, nr, it, HBStatus.SUCCESS
+            return u, nr, it, Status.SUCCESS
         if nr <= tol * 1e-3:
-            return u, nr, it, HBStatus.SUCCESS
-    return u, nr, max_iter, HBStatus.SUCCESS if nr <= tol else HBStatus.MAX_ITER
+            return u, nr, it, Status.SUCCESS
+    return u, nr, max_iter, Status.SUCCESS if nr <= tol else Status.MAX_ITER
 
 
 @dataclass
@@ -390,7 +357,7 @@ class HBSolution:
         Per coordinate: mean, then (cos, sin) of each harmonic k w, w = omega / nu.
     residual_norm : float
     iterations : int
-    status : HBStatus
+    status : Status
     multipliers : ndarray (2 n_dof,) complex or None
         Floquet multipliers of the linearisation along the HB orbit over its period
         (see :func:`geardyn.hb.floquet.hb_monodromy`).
@@ -415,14 +382,14 @@ class HBSolution:
     coefficients: np.ndarray
     residual_norm: float
     iterations: int
-    status: HBStatus
+    status: Status
     omega_T: float
     multipliers: np.ndarray | None = None
     settings: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
-        return self.status == HBStatus.SUCCESS
+        return self.status == Status.SUCCESS
 
     @property
     def message(self) -> str:
@@ -624,7 +591,7 @@ def solve_hb(
     >>> import geardyn as gd
     >>> sol = gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5)
     >>> sol.status, sol.stable
-    (<HBStatus.SUCCESS: 0>, True)
+    (<Status.SUCCESS: 0>, True)
     >>> round(float(sol.amplitude("p")), 3)
     0.147
     """

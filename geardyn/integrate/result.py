@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status, status_flags
 from .._io import clean_attr
 from .._validate import GeardynError, check_bool, check_int, limit
 from .._version import __version__
@@ -36,51 +36,6 @@ _TRAJECTORY_CF = {
 }
 
 
-
-
-class Status(StatusCode):
-    """Outcome of a simulation; the value is the kernels' integer status code.
-
-    See Also
-    --------
-    Trajectory : carries it as ``status``.
-    SimulationError : raised for any other status when ``throw=True``.
-
-    Examples
-    --------
-    >>> import geardyn as gd
-    >>> gd.Status.SUCCESS.value, gd.Status(1).name
-    (0, 'MAX_EVENTS')
-    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50)
-    >>> tr.status is gd.Status.SUCCESS
-    True
-    """
-
-    SUCCESS = 0
-    MAX_EVENTS = 1  # more contact switches than `max_events`
-    CHATTER = 2  # switches accumulate (Zeno): too many events in one forcing period
-    RUNAWAY = 3  # the state left any physical range (|x| > 1e12 or NaN)
-    STEP_TOO_SMALL = 4  # adaptive step size underflow (RK)
-    MAX_STEPS = 5  # step budget exhausted (RK)
-    NUMERICAL_ERROR = 6  # a floating-point exception in a solver (set by simulate, not a kernel)
-
-    @property
-    def message(self) -> str:
-        return _MESSAGES[self]
-
-
-_MESSAGES = {
-    Status.SUCCESS: "The simulation finished.",
-    Status.MAX_EVENTS: "Stopped: the number of contact switches reached `max_events`.",
-    Status.CHATTER: "Stopped: contact switches accumulate (chatter) within one forcing period.",
-    Status.RUNAWAY: "Stopped: the state diverged (non-finite or larger than 1e12).",
-    Status.STEP_TOO_SMALL: "Stopped: the step size fell below round-off (RK).",
-    Status.MAX_STEPS: "Stopped: the step budget `max_steps` was exhausted (RK).",
-    Status.NUMERICAL_ERROR: (
-        "Stopped: a floating-point exception (division by zero or overflow) in the solver; "
-        "the parameters or the initial state are outside the range the solver handles."
-    ),
-}
 
 
 class SimulationError(GeardynError, RuntimeError):

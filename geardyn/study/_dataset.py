@@ -1,7 +1,7 @@
 """Per-point study arrays -> labelled :class:`xarray.Dataset` (shared by sweeps and maps).
 
 Codes are CF-style: an integer variable with ``flag_values`` and ``flag_meanings``
-attributes (``class``: the analysis classes; ``status``: the simulation statuses, -1 ERROR;
+attributes (``class``: the analysis classes; ``status``: :class:`geardyn.Status` codes, -1 ERROR;
 ``regime_<element>``: the contact regimes, -1 for an element without clearance or a point
 without result). Text is the ``reason`` variable (why the class was chosen).
 """
@@ -12,12 +12,13 @@ import math
 
 import numpy as np
 
+from .._enum import status_flags
 from .._io import clean_attr
 from .._version import __version__
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.si import SI_UNITS
 from ..model.system import COORDINATES
-from ._task import STATE_NAMES, STATUS_NAMES
+from ._task import STATE_NAMES
 
 __all__ = ["point_dataset", "attrs_for", "clean_attr", "trajectory_dataset"]
 
@@ -38,7 +39,7 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
         v[name] = (d, data["measures"][..., j])
     v["class"] = (d, data["kind"], {**_flags(dict(enumerate(CLASSES))),
                                     "long_name": "steady-state class (section 5.1)"})  # fmt: skip
-    v["status"] = (d, data["status"], {**_flags(STATUS_NAMES), "long_name": "simulation status"})
+    v["status"] = (d, data["status"], status_flags("simulation status"))
     for name in ("period", "lyapunov", "lyapunov_stderr", "stable", "poincare_points",
                  "distortion", "broadband", "switches", "events", "settle_periods"):  # fmt: skip
         if name in data:

@@ -37,13 +37,10 @@ from ..integrate import SaveAt, Status, simulate
 from ..model.system import COORDINATES, GearRotorSystem
 
 __all__ = ["Settings", "Task", "TaskResult", "Cancelled", "run_task", "settle_simulate",
-           "STATE_NAMES", "STATUS_NAMES", "ERROR", "system_identity"]  # fmt: skip
+           "STATE_NAMES", "system_identity"]  # fmt: skip
 
 #: full 3-DOF state (clamped coordinates are stored as zeros)
 STATE_NAMES = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
-#: status code of a point whose computation raised (message in ``reason``)
-ERROR = -1
-STATUS_NAMES = {ERROR: "ERROR", **{int(s): s.name for s in Status}}
 
 
 @dataclass(frozen=True)
@@ -166,7 +163,7 @@ class Task:
 
 #: scalar per-point fields of a TaskResult (name -> dtype, fill)
 _SCALARS = {
-    "status": (np.int64, ERROR), "kind": (np.int64, CLASSES.index("undetermined")),
+    "status": (np.int64, int(Status.ERROR)), "kind": (np.int64, CLASSES.index("undetermined")),
     "period": (np.int64, -1), "lyapunov": (np.float64, math.nan),
     "lyapunov_stderr": (np.float64, math.nan), "stable": (np.int64, -1),
     "poincare_points": (np.int64, 0), "distortion": (np.float64, math.nan),
@@ -394,7 +391,7 @@ def run_task(task: Task, callback=None, cancel=None, on_row=None) -> TaskResult:
             if task.warm and tr.ok:
                 y_warm = np.asarray(tr.final_state, dtype=float)
         except Exception as e:  # noqa: BLE001 -- one bad point must not abort a study
-            a["status"][i] = ERROR
+            a["status"][i] = Status.ERROR
             reasons.append(f"error: {type(e).__name__}: {e}")
         if callback is not None:
             callback()

@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .._enum import Status
 from .._io import write_netcdf
 from .._validate import ParameterError
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, trajectory_dataset
-from ._task import STATUS_NAMES
 from .maps import regime_map
 from .storage import STORE_DIR, Store, check_results_dir, claim_results_dir, safe_output_path
 from .studyfile import Study
@@ -100,7 +100,7 @@ class StudyResult:
             return self.result.status_counts()
         sw = self.result.sweep if hasattr(self.result, "sweep") else self.result
         codes, n = np.unique(np.asarray(sw.data["status"]).ravel(), return_counts=True)
-        counts = {STATUS_NAMES.get(int(c), f"status {int(c)}"): int(k) for c, k in zip(codes, n)}
+        counts = {Status(int(c)).name: int(k) for c, k in zip(codes, n)}
         return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
     @property

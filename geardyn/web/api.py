@@ -20,13 +20,14 @@ from dataclasses import fields
 import numpy as np
 
 from .._defaults import POINT_PERIODS, STEADY_TRANSIENT, SWEEP_PERIODS
+from .._enum import Status
 from .._validate import ParameterError, check_bool, check_choice, check_finite, check_int
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES, classify, measures, spectrum
 from ..integrate import SaveAt, simulate
 from ..linear import linear_modes, linear_response
 from ..model.presets import preset, presets
 from ..model.system import COORDINATES, GearRotorSystem
-from ..study._task import STATE_NAMES, STATUS_NAMES
+from ..study._task import STATE_NAMES
 from ..study.sweep import OBSERVABLES
 from .jobs import Job, JobRegistry
 
@@ -475,7 +476,7 @@ def simulate_point(body: dict) -> dict:
     t0 = time.perf_counter()
     s, w, st, tr = run_point(body)
     obs = check_choice("observable", body.get("observable", "p"), COORDINATES)
-    out = {"omega": w, "ok": bool(tr.ok), "status": STATUS_NAMES.get(int(tr.status), "?"),
+    out = {"omega": w, "ok": bool(tr.ok), "status": Status(int(tr.status)).name,
            "message": tr.message, "state_names": list(tr.state_names),
            "settings": st, "final_state": np.asarray(tr.final_state).tolist(),
            "y0": body.get("y0")}  # fmt: skip
@@ -534,7 +535,7 @@ def _point_json(values, parameter, observable=None, static_te=None):
         p = {
             "direction": direction, "index": int(index), "value": float(values[index]),
             "kind": CLASSES[int(row["kind"])], "period": int(row["period"]),
-            "lyapunov": row["lyapunov"], "status": STATUS_NAMES.get(int(row["status"]), "?"),
+            "lyapunov": row["lyapunov"], "status": Status(int(row["status"])).name,
             "ok": int(row["status"]) == 0, "reason": reason,
             "measures": {k: row["measures"][j] for k, j in zip(PLOT_MEASURES, names)},
             "regime": {c: (REGIMES[int(reg[j])] if reg[j] >= 0 else "n/a")

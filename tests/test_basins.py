@@ -55,7 +55,7 @@ def test_periodic_attractors_agree_with_shoot(fig4):
                               y0=fig4.start(ix, iy))  # fmt: skip
         orbit = geardyn.shoot(sys_, fig4.omega, period=a.period, y0=tr.final_state, tol=1e-12)
         assert orbit.ok
-        assert _cyclic_distance(a.points, orbit.state) < 1e-8
+        assert _cyclic_distance(a.points, orbit.y0) < 1e-8
 
 
 def test_linear_system_has_one_basin():

@@ -71,7 +71,7 @@ def test_fused_contact_regimes_equal_the_per_element_path(name, omega):
     fused = contact_regimes(tr)
     s = tr.system
     pc = tr.poincare
-    t0, t1 = tr.t0, tr.t0 + tr.n_periods * tr.period
+    t0, t1 = tr.t0, tr.t0 + tr.n_periods * tr.T
     drive = drive_sides(s, pc)
     shuffled = regimes_from_events(
         tr.events[::-1],  # any order: sorted inside

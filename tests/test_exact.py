@@ -163,7 +163,7 @@ def test_dense_samples_contain_the_poincare_samples():
     tr = g.simulate(g.preset("fig17"), 1.44, periods=5, transient=50, save=32)
     assert tr.dense.shape == (5 * 32, 6)
     assert np.array_equal(tr.dense[::32], tr.poincare)
-    assert np.allclose(np.diff(tr.t), tr.period / 32)
+    assert np.allclose(np.diff(tr.t), tr.T / 32)
 
 
 def test_event_budget_and_chatter_statuses():

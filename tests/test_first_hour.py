@@ -115,7 +115,7 @@ def test_one_steady_state_default_everywhere():
     assert _settings({})["transient"] == STEADY_TRANSIENT
     assert _settings({})["periods"] == POINT_PERIODS
     tr = gd.simulate(FIG17, 1.30)  # no TypeError: periods has a default
-    assert tr.n_periods == POINT_PERIODS and tr.t0 == pytest.approx(STEADY_TRANSIENT * tr.period)
+    assert tr.n_periods == POINT_PERIODS and tr.t0 == pytest.approx(STEADY_TRANSIENT * tr.T)
 
 
 def test_unsettled_window_is_said_not_silent():

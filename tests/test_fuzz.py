@@ -250,7 +250,7 @@ def _shoot(data):
     if orbit is not None:
         assert orbit.status in Status
         if orbit.ok:
-            assert finite(orbit.state, orbit.multipliers)
+            assert finite(orbit.y0, orbit.multipliers)
             assert orbit.residual_norm <= kw.get("tol", 1e-10) * 10
 
 

@@ -165,8 +165,8 @@ def test_solve_hb_refuses(fig17):
         gd.solve_hb(fig17, 1.48, harmonics=3000)  # hung
     with pytest.raises(ParameterError, match=r"`tol` must be finite"):
         gd.solve_hb(fig17, 1.48, tol=float("inf"))  # was SUCCESS with residual 0.045
-    with pytest.raises(ParameterError, match=r"`x0` must be an array of numbers"):
-        gd.solve_hb(fig17, 1.48, x0="abc")
+    with pytest.raises(ParameterError, match=r"`y0` must be an array of numbers"):
+        gd.solve_hb(fig17, 1.48, y0="abc")
 
 
 def test_describing_function_refuses():

@@ -88,7 +88,7 @@ def test_describing_function_equals_multiharmonic_h1():
         for d in sols:
             # q = q_m + Im(X e^{j theta}) = q_m + Im(X) cos + Re(X) sin
             C = np.array([[d.ym, d.Y.imag, d.Y.real], [d.pm, d.P.imag, d.P.real]])
-            h = solve_hb(FIG4, d.omega, harmonics=1, x0=C, tol=1e-13, stability=False)
+            h = solve_hb(FIG4, d.omega, harmonics=1, y0=C, tol=1e-13, stability=False)
             assert np.abs(h.coefficients - C).max() <= 1e-12 * (1 + np.abs(C).max())
             assert h.iterations <= 2  # already a solution
 
@@ -124,7 +124,7 @@ def test_describing_function_rejects_other_models():
 
 # -- multi-harmonic AFT -------------------------------------------------------------------------
 def _orbit_error(system, h, periods=1):
-    tr = simulate(system, h.omega, periods=periods, y0=h.state0, save=64, method="exact",
+    tr = simulate(system, h.omega, periods=periods, y0=h.y0, save=64, method="exact",
                   transient=0)
     return np.abs(tr.dense - h.evaluate(tr.t - tr.t0)).max() / np.abs(tr.dense).max()
 
@@ -152,7 +152,7 @@ def test_convergence_in_H_of_the_response_measure():
     ry, rp = ref.amplitude("y_g2"), ref.amplitude("p")
     ey, ep = [], []
     for H in (1, 3, 5, 9, 15):
-        h = solve_hb(FIG4, 0.44, harmonics=H, x0=ref, stability=False)
+        h = solve_hb(FIG4, 0.44, harmonics=H, y0=ref, stability=False)
         ey.append(abs(h.amplitude("y_g2") / ry - 1))
         ep.append(abs(h.amplitude("p") / rp - 1))
     assert ep[0] > 0.1  # one harmonic misses the impact-generated harmonics in p
@@ -164,9 +164,9 @@ def test_convergence_in_H_of_the_response_measure():
 def test_hb_3dof_backlash_equals_shooting():
     s = preset("fig17")
     orb = shoot(s, 1.5)
-    h = solve_hb(s, 1.5, harmonics=40, x0=None)
+    h = solve_hb(s, 1.5, harmonics=40, y0=None)
     assert h.stable and orb.stable
-    assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()
+    assert np.abs(h.y0 - orb.y0).max() < 1e-4 * np.abs(orb.y0).max()
     # multipliers of the HB orbit converge to the shooting multipliers
     mu_h = np.sort(np.abs(h.multipliers))
     mu_s = np.sort(np.abs(orb.multipliers))
@@ -197,9 +197,9 @@ def test_fig4_period_three_subharmonic_coexists_with_harmonic_solution():
     assert p1.stable and p3.stable
     assert p1.amplitude("y_g2") == pytest.approx(d.ya, rel=1e-4)
     assert p3.amplitude("y_g2") == pytest.approx(2.3126, abs=1e-3)
-    h3 = solve_hb(FIG4, 1.14, harmonics=45, subharmonic=3, x0=_coefficients_of(p3, 45))
+    h3 = solve_hb(FIG4, 1.14, harmonics=45, subharmonic=3, y0=_coefficients_of(p3, 45))
     assert h3.stable
-    assert np.abs(h3.state0 - p3.state).max() < 1e-3 * np.abs(p3.state).max()
+    assert np.abs(h3.y0 - p3.y0).max() < 1e-3 * np.abs(p3.y0).max()
 
 
 def test_subharmonic_ansatz_period_two():
@@ -207,9 +207,9 @@ def test_subharmonic_ansatz_period_two():
     orb = shoot(s, 1.48, period=2)
     assert orb.stable
     # coefficients of the period-2 orbit as the initial guess: FFT of one orbit
-    h = solve_hb(s, 1.48, harmonics=40, subharmonic=2, x0=_coefficients_of(orb, 40))
+    h = solve_hb(s, 1.48, harmonics=40, subharmonic=2, y0=_coefficients_of(orb, 40))
     assert h.period == pytest.approx(2 * 2 * np.pi / 1.48)
-    assert np.abs(h.state0 - orb.state).max() < 1e-3 * np.abs(orb.state).max()
+    assert np.abs(h.y0 - orb.y0).max() < 1e-3 * np.abs(orb.y0).max()
     # the period-2 content is real: the harmonic at Omega/2 is not small
     assert h.amplitude("p", "first-harmonic") > 0 and np.abs(h.coefficients[2, 1:3]).max() > 1e-2
 
@@ -232,7 +232,7 @@ def test_linear_hb_floquet_equals_exp_eigenvalues():
 
 def test_sampled_aft_agrees_with_exact_integrals():
     e = solve_hb(FIG4, 0.44, harmonics=9, aft="exact", stability=False)
-    s = solve_hb(FIG4, 0.44, harmonics=9, aft="sampled", n_time=2**14, x0=e, stability=False)
+    s = solve_hb(FIG4, 0.44, harmonics=9, aft="sampled", n_time=2**14, y0=e, stability=False)
     # trapezoid on the kinked force: O(N^-2) aliasing
     assert np.abs(s.coefficients - e.coefficients).max() < 1e-6
 
@@ -242,7 +242,7 @@ def test_exact_bearing_law_against_rk():
     s = FIG4.replace(bearing="roller")
     h = solve_hb(s, 0.44, harmonics=24)
     assert h.settings["aft"] == "sampled" and h.stable
-    tr = simulate(s, 0.44, periods=1, y0=h.state0, save=64, method="rk", rtol=1e-11, atol=1e-13,
+    tr = simulate(s, 0.44, periods=1, y0=h.y0, save=64, method="rk", rtol=1e-11, atol=1e-13,
                   transient=0)
     err = np.abs(tr.dense - h.evaluate(tr.t - tr.t0)).max() / np.abs(tr.dense).max()
     assert err < 1e-5  # measured 3.5e-6 (truncation of the HB at H = 24)
@@ -255,8 +255,8 @@ def test_solve_hb_errors():
         solve_hb(FIG4.replace(FaT=0.1), 0.4, omega_T=0.5)
     with pytest.raises(ParameterError, match="`aft`='exact' needs piecewise-linear"):
         solve_hb(FIG4.replace(bearing="roller"), 0.4, aft="exact")
-    with pytest.raises(ParameterError, match=r"`x0` must have shape \(2, 7\)"):
-        solve_hb(FIG4, 0.4, harmonics=3, x0=np.zeros(5))
+    with pytest.raises(ParameterError, match=r"`y0` must have shape \(2, 7\)"):
+        solve_hb(FIG4, 0.4, harmonics=3, y0=np.zeros(5))
     with pytest.raises(HBError, match="did not converge"):
         solve_hb(FIG4, 0.38, harmonics=5, max_iter=1, tol=1e-300)
 
@@ -266,13 +266,13 @@ def test_external_torque_excitation_at_a_multiple_frequency():
     s = FIG4.replace(FaT=0.1, phi_T=0.3)
     h = solve_hb(s, 0.5, harmonics=30, omega_T=1.0)
     orb = shoot(s, 0.5, y0=h, omega_T=1.0)
-    assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()
+    assert np.abs(h.y0 - orb.y0).max() < 1e-4 * np.abs(orb.y0).max()
     assert np.abs(h.coefficients[:, 3:5]).max() > 1e-3  # the 2 Omega_h harmonic is driven
     # torque excitation alone: the period is that of Omega_T
     s = FIG4.replace(Fah=0.0, FaT=0.1)
     h = solve_hb(s, 0.7, harmonics=20)
     orb = shoot(s, 0.7, y0=h)
-    assert np.abs(h.state0 - orb.state).max() < 1e-4 * np.abs(orb.state).max()
+    assert np.abs(h.y0 - orb.y0).max() < 1e-4 * np.abs(orb.y0).max()
 
 
 @pytest.mark.slow

@@ -59,7 +59,7 @@ def test_linear_map_exponents_are_the_eigenvalue_real_parts():
     lam, V = np.linalg.eig(A)
     N = 5000
     J = np.broadcast_to(sla.expm(A * T), (N, 6, 6))
-    res = lyapunov_from_jacobians(J, period=T, spectrum=True)
+    res = lyapunov_from_jacobians(J, T=T, spectrum=True)
     assert res.exponents.sum() == pytest.approx(np.trace(A) * T, abs=1e-10)
     # finite-N bias of a constant non-normal map: |error| <= (ln cond(V) + ln of the
     # initial-vector projection) / N; cond(V) = 2.6 here
@@ -91,7 +91,7 @@ def _duffing_period_jacobians(n_periods, k=0.05, B=7.5):
 
 def test_ueda_duffing_is_chaotic_and_contracts_at_rate_k():
     J, T = _duffing_period_jacobians(100)
-    res = lyapunov_from_jacobians(J, period=T, spectrum=True)
+    res = lyapunov_from_jacobians(J, T=T, spectrum=True)
     # Liouville: the flow contracts areas at rate k, so lambda1 + lambda2 = -k per unit time
     assert res.exponents_per_time.sum() == pytest.approx(-0.05, abs=1e-7)
     assert res.exponent > 0.2 and res.exponent > 5 * res.stderr  # chaotic (~0.1 per time)

@@ -101,7 +101,7 @@ def test_stiffness_not_commensurate_with_the_forcing_period_matches_rk():
     kw = dict(periods=15, save=8, omega_T=0.55)
     ex = gd.simulate(s, OMEGA, method="exact", **kw, transient=0)
     rk = gd.simulate(s, OMEGA, method="rk", rtol=1e-12, atol=1e-14, **kw, transient=0)
-    assert ex.period == pytest.approx(2 * np.pi / 0.55)
+    assert ex.T == pytest.approx(2 * np.pi / 0.55)
     assert ex.stats["events"] == rk.stats["events"] > 0
     assert np.abs(ex.dense - rk.dense).max() <= 1e-8
     const = gd.simulate(s.replace(mesh_stiffness=None), OMEGA, method="exact", **kw, transient=0)

@@ -33,14 +33,14 @@ def test_hb_shooting_and_simulation_agree(form, fah):
     tr, orb = _orbit(s)
     assert orb.ok and tr.stats["events_kept"] > 0  # an impacting period-one orbit
     # simulation settles onto the shooting orbit
-    assert np.abs(tr.poincare[-1] - orb.state).max() <= 1e-8
+    assert np.abs(tr.poincare[-1] - orb.y0).max() <= 1e-8
     # the stiffness variation moves the orbit well beyond the tolerances below
     _, orb0 = _orbit(s.replace(mesh_stiffness=None))
-    assert np.abs(orb0.state - orb.state).max() > 1e-3
+    assert np.abs(orb0.y0 - orb.y0).max() > 1e-3
     hb = gd.solve_hb(s, OMEGA, harmonics=40)
     assert hb.ok
     # truncation of an impacting orbit at H = 40: a few 1e-6 (1e-5 at most)
-    assert np.abs(hb.state0 - orb.state).max() <= 2e-5
+    assert np.abs(hb.y0 - orb.y0).max() <= 2e-5
     assert np.allclose(_sorted(hb.multipliers), _sorted(orb.multipliers), atol=1e-4)
     assert hb.stable == orb.stable
 
@@ -55,7 +55,7 @@ def test_hb_of_the_linear_time_periodic_system_is_spectrally_exact(form):
     orb = gd.shoot(s, 0.8, method="rk")
     hb = gd.solve_hb(s, 0.8, harmonics=60)
     tol = 1e-9 if form == "fourier" else 1e-5
-    assert np.abs(hb.state0 - orb.state).max() <= tol
+    assert np.abs(hb.y0 - orb.y0).max() <= tol
     assert np.allclose(_sorted(hb.multipliers), _sorted(orb.multipliers), atol=10 * tol)
 
 
@@ -86,14 +86,14 @@ def test_shooting_continuation_in_the_stiffness_amplitude():
     assert br.values[-1] == pytest.approx(0.4)
     end = gd.shoot(s.replace(mesh_stiffness=MeshStiffness.rectangular(1.6, 0.4)), OMEGA,
                    y0=br.states[-1])  # fmt: skip
-    assert np.abs(br.states[-1] - end.state).max() <= 1e-9
+    assert np.abs(br.states[-1] - end.y0).max() <= 1e-9
     (pd,) = [b for b in br.bifurcations if b.kind == "period-doubling"]
     assert 0.2 < pd.value < 0.4
     at = gd.shoot(s.replace(mesh_stiffness=MeshStiffness.rectangular(1.6, pd.value)), OMEGA,
-                  y0=pd.state)  # fmt: skip
+                  y0=pd.y0)  # fmt: skip
     assert np.min(np.abs(at.multipliers + 1.0)) <= 1e-5
     with pytest.raises(ParameterError, match="needs a system with a `mesh_stiffness`"):
-        gd.continue_branch(gd.shoot(s.replace(mesh_stiffness=None), OMEGA, y0=orb.state),
+        gd.continue_branch(gd.shoot(s.replace(mesh_stiffness=None), OMEGA, y0=orb.y0),
                            "stiffness_amplitude", stop=0.4)  # fmt: skip
 
 

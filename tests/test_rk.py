@@ -50,7 +50,7 @@ def test_linear_matches_expm(rtol):
     assert np.abs(tr.dense - ref).max() <= 5 * rtol * scale
     # Poincare samples are the dense samples j = 0, at exactly t = k T
     assert np.array_equal(tr.poincare, tr.dense[::8])
-    end = closed_form(LINEAR, 0.8, 1.3, Y0, 6 * tr.period)[0]
+    end = closed_form(LINEAR, 0.8, 1.3, Y0, 6 * tr.T)[0]
     assert np.abs(tr.final_state - end).max() <= 5 * rtol * scale
 
 
@@ -60,7 +60,7 @@ def test_error_proportional_to_tolerance_and_order_8():
     for rtol in tols:
         tr = simulate(LINEAR, 0.8, omega_T=1.3, periods=4, y0=Y0, method="rk", rtol=rtol,
                       atol=1e-3 * rtol, transient=0)  # fmt: skip
-        end = closed_form(LINEAR, 0.8, 1.3, Y0, 4 * tr.period)[0]
+        end = closed_form(LINEAR, 0.8, 1.3, Y0, 4 * tr.T)[0]
         errs.append(np.abs(tr.final_state - end).max())
         steps.append(tr.stats["steps"])
     ratio = np.array(errs) / np.array(tols)
@@ -84,7 +84,7 @@ def test_period_boundaries_keep_phase_over_long_runs():
     A[n : 2 * n, :n], A[n : 2 * n, n : 2 * n] = -c.Ki, -c.Ci
     A[n : 2 * n, 2 * n], A[n : 2 * n, 2 * n + 1] = c.F0i, c.Fhi * 0.8**2
     A[2 * n + 1, 2 * n + 2], A[2 * n + 2, 2 * n + 1] = 0.8, -0.8
-    E = sla.expm(A * tr.period)
+    E = sla.expm(A * tr.T)
     Phi, g = E[: 2 * n, : 2 * n], E[: 2 * n, 2 * n :] @ np.array([1.0, 0.0, 1.0])
     x_per = np.linalg.solve(np.eye(2 * n) - Phi, g)
     assert np.abs(tr.poincare - x_per).max() < 1e-9
@@ -127,7 +127,7 @@ def test_crossing_and_return_inside_one_step_is_found(depth, rtol, t_tol):
     # the exit speed is only sqrt(2 Fm depth): the times are conditioned by 1 / v
     assert abs(ev["t"][0] - t1) < t_tol and abs(ev["t"][1] - t2) < t_tol
     assert abs(ev["t"][2] - (2 * math.pi + t1)) < 20 * t_tol  # after a further contact arc
-    mean_step = tr.period / tr.stats["steps"]
+    mean_step = tr.T / tr.stats["steps"]
     assert t2 - t1 < 0.1 * mean_step
 
 
@@ -174,7 +174,7 @@ def test_tangent_of_linear_system_is_expm():
     c = core_arrays(s)
     n = c.n
     Asys = np.block([[np.zeros((n, n)), np.eye(n)], [-c.Ki, -c.Ci]])
-    Phi = sla.expm(Asys * tr.period)
+    Phi = sla.expm(Asys * tr.T)
     for J in tr.jacobians:
         assert np.abs(J - Phi).max() < 1e-9
 

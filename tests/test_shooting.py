@@ -29,13 +29,13 @@ def test_orbit_equals_simulated_steady_state(system, omega, n):
     # the paper's way: zero initial conditions and a long transient; the attractor is the
     # orbit (one of its n Poincare points, depending on the phase reached)
     tr = simulate(system, omega, periods=n, transient=1000)
-    dist = np.abs(tr.poincare - orb.state).max(axis=1)
+    dist = np.abs(tr.poincare - orb.y0).max(axis=1)
     assert dist.min() < 1e-9
     # an orbit is not of a lower period: x(kT) != x(0) for k < n
     if n > 1:
         assert np.sort(dist)[1] > 1e-3
     # the multipliers are those of the simulated monodromy
-    tr = simulate(system, omega, periods=n, y0=orb.state, tangent=True, transient=0)
+    tr = simulate(system, omega, periods=n, y0=orb.y0, tangent=True, transient=0)
     mu = np.linalg.eigvals(tr.monodromy)
     assert np.abs(np.sort_complex(mu) - np.sort_complex(orb.multipliers)).max() < 1e-10
 
@@ -56,7 +56,7 @@ def _check_pd(orb_branch_pd, n, delta=1e-6):
     s, w = preset("fig17"), pd.value
     mods = []
     for side in (-delta, delta):
-        o = shoot(s, w + side, period=n, y0=pd.state)
+        o = shoot(s, w + side, period=n, y0=pd.y0)
         k = np.argmin(np.abs(o.multipliers + 1))
         mods.append(abs(o.multipliers[k]))
     assert (mods[0] - 1) * (mods[1] - 1) < 0  # one side stable in that multiplier, other not

@@ -44,8 +44,8 @@ class LyapunovResult:
     exponents : ndarray, shape (k,)
         The ``k`` leading exponents per forcing period, descending (k = 1 unless the spectrum
         was requested).
-    period : float
-        Forcing period T (dimensionless time); NaN for a map given without a period.
+    T : float
+        Forcing period (dimensionless time); NaN for a map given without a period.
     stderr : float
         Convergence estimate of ``exponent``: standard error of the mean over 10 consecutive
         blocks of the window (NaN for fewer than 10 renormalisations).
@@ -73,7 +73,7 @@ class LyapunovResult:
 
     exponent: float
     exponents: np.ndarray
-    period: float
+    T: float
     stderr: float
     running: np.ndarray
     periods: int
@@ -82,13 +82,13 @@ class LyapunovResult:
 
     @property
     def per_time(self) -> float:
-        """Largest exponent per unit of dimensionless time (``exponent / period``)."""
-        return self.exponent / self.period
+        """Largest exponent per unit of dimensionless time (``exponent / T``)."""
+        return self.exponent / self.T
 
     @property
     def exponents_per_time(self) -> np.ndarray:
         """All computed exponents per unit of dimensionless time."""
-        return self.exponents / self.period
+        return self.exponents / self.T
 
     @property
     def drift(self) -> float:
@@ -101,7 +101,7 @@ class LyapunovResult:
     def __repr__(self):
         return (
             f"LyapunovResult(exponent={self.exponent:.6g}/period "
-            f"({self.exponent / self.period:.6g}/time), stderr={self.stderr:.2g}, "
+            f"({self.exponent / self.T:.6g}/time), stderr={self.stderr:.2g}, "
             f"periods={self.periods})"
         )
 
@@ -163,7 +163,7 @@ def _benettin(jac, Q0, r, logs):
 def lyapunov_from_jacobians(
     jacobians,
     *,
-    period: float = math.nan,
+    T: float = math.nan,
     renormalize: int = 1,
     spectrum: bool = False,
     k: int | None = None,
@@ -176,7 +176,7 @@ def lyapunov_from_jacobians(
     jacobians : array_like, shape (N, d, d)
         Jacobians J_k of the map at the successive points of the orbit (for a flow sampled
         every forcing period: ``trajectory.jacobians``).
-    period : float
+    T : float
         Time per map iteration (the forcing period T), used only for the per-time values.
     renormalize : int
         Iterations between QR re-orthonormalisations (>= 1).
@@ -191,7 +191,7 @@ def lyapunov_from_jacobians(
     Returns
     -------
     LyapunovResult
-        Exponents per iteration; ``per_time`` divides by ``period``.
+        Exponents per iteration; ``per_time`` divides by ``T``.
 
     Raises
     ------
@@ -235,7 +235,7 @@ def lyapunov_from_jacobians(
     iters = np.minimum(np.arange(1, n_blocks + 1) * r, N)
     running = np.cumsum(logs[:, 0]) / iters
     return LyapunovResult(
-        exponent=float(exps[0]), exponents=exps, period=float(period),
+        exponent=float(exps[0]), exponents=exps, T=float(T),
         stderr=_block_stderr(logs[:, 0], iters), running=running, periods=N, renormalize=r,
     )  # fmt: skip
 
@@ -358,6 +358,6 @@ def lyapunov(
     if traj.jacobians is None or len(traj.jacobians) == 0:
         raise GeardynError("the simulation returned no Jacobians; cannot compute exponents.")
     res = lyapunov_from_jacobians(
-        traj.jacobians, period=traj.period, renormalize=renormalize, spectrum=spectrum
+        traj.jacobians, T=traj.T, renormalize=renormalize, spectrum=spectrum
     )
     return LyapunovResult(**{**res.__dict__, "trajectory": traj})

@@ -76,7 +76,7 @@ def window_settled(trajectory, tol: float = SETTLED_TOL) -> tuple[bool, str]:
         return True, ""
     c = int(np.argmax(diff))
     name = tr.system.state_names[c]
-    transient = tr.settings.get("transient", round(tr.t0 / tr.period) if tr.period else 0)
+    transient = tr.settings.get("transient", round(tr.t0 / tr.T) if tr.T else 0)
     return False, (f"the window has not settled: the range of {name} over its first and last "
                    f"quarters differs by {worst:.0%} (> {tol:.0%}) after `transient` = "
                    f"{transient} periods; increase `transient`")

@@ -231,7 +231,7 @@ def contact_regimes(trajectory) -> dict[str, ContactRegime]:
     sys_ = trajectory.system
     els = sys_.elements
     t0 = trajectory.t0
-    t1 = t0 + trajectory.n_periods * trajectory.period
+    t1 = t0 + trajectory.n_periods * trajectory.T
     pc = trajectory.poincare
     zone0 = [zone_of(pc[0, i], els[i].gap) if len(pc) else 0 for i in range(sys_.n_dof)]
     regs = regimes_from_events(

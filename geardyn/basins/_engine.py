@@ -401,7 +401,7 @@ class CellEngine:
                       tol=1e-10, throw=False)  # fmt: skip
         if not orbit.ok:
             return None
-        status, P, _, _ = self.chunk(orbit.state, n)
+        status, P, _, _ = self.chunk(orbit.y0, n)
         if status != SUCCESS or len(P) < n:
             return None
         # P holds x(0), x(T), ..., x((n-1)T); a shorter true period (a harmonic orbit found
@@ -419,7 +419,7 @@ class CellEngine:
             return None
         if not (orbit.stable or saddle_ok):
             return None
-        kind, lyap, scale, amp = self._classify_orbit(orbit.state, n)
+        kind, lyap, scale, amp = self._classify_orbit(orbit.y0, n)
         if kind not in _PERIODIC:
             return None
         mu = float(np.max(np.abs(orbit.multipliers)))
@@ -438,7 +438,7 @@ class CellEngine:
                       tol=1e-10, throw=False)  # fmt: skip
         if not orbit.ok:
             return None, None
-        status, Q, _, _ = self.chunk(orbit.state, n)
+        status, Q, _, _ = self.chunk(orbit.y0, n)
         if status != SUCCESS or len(Q) < n:
             return None, None
         return orbit, Q

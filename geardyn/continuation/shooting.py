@@ -49,7 +49,7 @@ class PeriodicOrbit:
     omega : float
     period : int
         n: the orbit repeats after n forcing periods (a period-n, "n t_p", response).
-    state : ndarray (2 n_dof,)
+    y0 : ndarray (2 n_dof,)
         x(0) at the Poincare phase (t = 0 mod T), ``system.state_names``.
     monodromy : ndarray (2 n_dof, 2 n_dof)
         Phi = d x(nT) / d x(0).
@@ -67,7 +67,7 @@ class PeriodicOrbit:
     --------
     >>> import geardyn as gd
     >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
-    >>> orb.state.shape, orb.monodromy.shape
+    >>> orb.y0.shape, orb.monodromy.shape
     ((6,), (6, 6))
     >>> bool(abs(orb.multipliers).max() < 1)
     True
@@ -76,7 +76,7 @@ class PeriodicOrbit:
     system: GearRotorSystem
     omega: float
     period: int
-    state: np.ndarray
+    y0: np.ndarray
     monodromy: np.ndarray
     multipliers: np.ndarray
     residual_norm: float
@@ -95,9 +95,9 @@ class PeriodicOrbit:
         return bool(np.max(np.abs(self.multipliers)) < 1.0)
 
     def trajectory(self, per_period: int = 128):
-        """One orbit (n forcing periods) simulated from ``state``, dense samples."""
+        """One orbit (n forcing periods) simulated from ``y0``, dense samples."""
         return simulate(
-            self.system, self.omega, periods=self.period, y0=self.state, method=self.method,
+            self.system, self.omega, periods=self.period, y0=self.y0, method=self.method,
             save=per_period, omega_T=self.omega_T, transient=0
         )  # fmt: skip
 
@@ -199,7 +199,7 @@ def shoot(
     throw = check_bool("throw", throw)
     ns = 2 * system.n_dof
     if isinstance(y0, (HBSolution, PeriodicOrbit)):
-        x0 = y0.state0 if isinstance(y0, HBSolution) else y0.state
+        x0 = y0.y0
         if np.shape(x0) != (ns,):
             raise ParameterError(
                 f"`y0` is a solution of a system with {np.size(x0)} states; this one has {ns}."
@@ -232,7 +232,7 @@ def _failed(system, omega, period, x, method, omega_T, throw, why):
         raise HBError(f"shooting: {why} (omega={omega:g}, period={period})")
     n = len(x)
     return PeriodicOrbit(
-        system=system, omega=omega, period=period, state=np.asarray(x, dtype=float).copy(),
+        system=system, omega=omega, period=period, y0=np.asarray(x, dtype=float).copy(),
         monodromy=np.full((n, n), np.nan), multipliers=np.full(n, np.nan + 0j),
         residual_norm=math.inf, iterations=0, status=Status.DIVERGED, method=method,
         omega_T=omega_T,
@@ -245,7 +245,7 @@ class ShootingProblem(_Cached):
     kind = "shooting"
 
     def __init__(self, system, omega, period, parameter, *, method="auto", omega_T=None,
-                 x0=None):  # fmt: skip
+                 y0=None):  # fmt: skip
         super().__init__()
         self.parameter = check_parameter(parameter, system)
         self.base = system
@@ -253,14 +253,14 @@ class ShootingProblem(_Cached):
         self.period = int(period)
         self.method = method
         self.ratio_T = None if omega_T is None else float(omega_T) / float(omega)
-        self.u0 = None if x0 is None else np.asarray(x0, dtype=float).copy()
+        self.u0 = None if y0 is None else np.asarray(y0, dtype=float).copy()
         self.lam0 = parameter_value(system, parameter, self.omega0)
 
     @classmethod
     def from_orbit(cls, orbit: PeriodicOrbit, parameter: str, period: int | None = None):
         return cls(
             orbit.system, orbit.omega, period or orbit.period, parameter, method=orbit.method,
-            omega_T=orbit.omega_T, x0=orbit.state,
+            omega_T=orbit.omega_T, y0=orbit.y0,
         )  # fmt: skip
 
     def omega(self, lam):
@@ -312,7 +312,7 @@ class ShootingProblem(_Cached):
         xe, Phi = self.flow(u, lam)
         ok = xe is not None
         return PeriodicOrbit(
-            system=self.system(lam), omega=self.omega(lam), period=self.period, state=u.copy(),
+            system=self.system(lam), omega=self.omega(lam), period=self.period, y0=u.copy(),
             monodromy=Phi if ok else np.full((u.size, u.size), np.nan),
             multipliers=_sorted_eig(Phi) if ok else np.full(u.size, np.nan + 0j),
             residual_norm=float(np.linalg.norm(xe - u)) if ok else math.inf, iterations=0,

@@ -396,7 +396,13 @@ class HBSolution:
         return self.status.message
 
     @property
-    def period(self) -> float:
+    def period(self) -> int:
+        """Forcing periods per period of the orbit (= ``subharmonic``)."""
+        return int(self.subharmonic)
+
+    @property
+    def T(self) -> float:
+        """Period of the orbit in dimensionless time, 2 pi nu / omega."""
         return 2.0 * math.pi * self.subharmonic / self.omega
 
     @property
@@ -419,14 +425,14 @@ class HBSolution:
         return np.hstack([B @ self.coefficients.T, b.dmatrix(t) @ self.coefficients.T])
 
     @property
-    def state0(self) -> np.ndarray:
+    def y0(self) -> np.ndarray:
         """State at t = 0 (the Poincare phase of :func:`geardyn.simulate`)."""
         return self.evaluate([0.0])[0]
 
     def samples(self, per_period: int = 512) -> tuple[np.ndarray, np.ndarray]:
         """(t, states) at ``per_period`` points per forcing period over one HB period."""
         n = per_period * self.subharmonic
-        t = np.arange(n) * (self.period / n)
+        t = np.arange(n) * (self.T / n)
         return t, self.evaluate(t)
 
     def coordinate(self, name: str, t) -> np.ndarray:
@@ -480,7 +486,7 @@ class HBSolution:
             nu = self.subharmonic
             return float(math.hypot(Q[2 * nu - 1], Q[2 * nu]))
         n_t = per_period * self.subharmonic
-        t = np.arange(n_t) * (self.period / n_t)
+        t = np.arange(n_t) * (self.T / n_t)
         if measure == "half-pp":
             lo, hi = self.extremes(name)
             return 0.5 * (hi - lo)
@@ -500,27 +506,27 @@ class HBSolution:
         )
 
 
-def _initial(model, omega, x0):
-    if x0 is None:
+def _initial(model, omega, y0):
+    if y0 is None:
         return model.linear_guess(omega)
-    if isinstance(x0, HBSolution):
-        C = x0.coefficients
+    if isinstance(y0, HBSolution):
+        C = y0.coefficients
     else:
-        C = check_array("x0", x0).copy()  # (never the caller's array)
+        C = check_array("y0", y0).copy()  # (never the caller's array)
         if C.ndim not in (1, 2):
             raise ParameterError(
-                f"`x0` must have shape ({model.n}, 2H' + 1) or size {model.size} "
+                f"`y0` must have shape ({model.n}, 2H' + 1) or size {model.size} "
                 f"(got shape {C.shape})."
             )
         if C.ndim == 1:
             if C.size != model.size:
                 raise ParameterError(
-                    f"`x0` must have shape ({model.n}, {model.m}) or size {model.size} "
+                    f"`y0` must have shape ({model.n}, {model.m}) or size {model.size} "
                     f"(got shape {C.shape})."
                 )
             C = C.reshape(model.n, model.m)
     if C.shape[0] != model.n:
-        raise ParameterError(f"`x0` has {C.shape[0]} coordinates; the system has {model.n}.")
+        raise ParameterError(f"`y0` has {C.shape[0]} coordinates; the system has {model.n}.")
     out = np.zeros((model.n, model.m))
     k = min(out.shape[1], C.shape[1])
     out[:, :k] = C[:, :k]
@@ -533,7 +539,7 @@ def solve_hb(
     *,
     harmonics: int = 9,
     subharmonic: int = 1,
-    x0=None,
+    y0=None,
     omega_T: float | None = None,
     n_time: int | None = None,
     aft: str = "auto",
@@ -559,7 +565,7 @@ def solve_hb(
         (``tests/test_hb.py``, ``tests/test_continuation.py``).
     subharmonic : int
         nu: the ansatz has period nu 2 pi / omega (1 = period-one).
-    x0 : HBSolution or array_like (n_dof, 2H' + 1), optional
+    y0 : HBSolution or array_like (n_dof, 2H' + 1), optional
         Initial coefficients (truncated or padded to H); default the linear solution with
         its mean pushed beyond the clearances.
     omega_T : float, optional
@@ -601,7 +607,7 @@ def solve_hb(
     max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
     stability, throw = check_bool("stability", stability), check_bool("throw", throw)
     model = HBModel(system, harmonics, subharmonic, ratio, n_time, aft)
-    u0 = _initial(model, omega, x0)
+    u0 = _initial(model, omega, y0)
     u, nr, it, status = newton(lambda v: model.residual(v, omega), u0, tol=tol, max_iter=max_iter)
     sol = HBSolution(
         system=system, omega=omega, harmonics=model.H, subharmonic=model.nu,

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import Status, status_flags
+from .._enum import Status
 from .._io import clean_attr
 from .._validate import GeardynError, check_bool, check_int, limit
 from .._version import __version__
@@ -122,11 +122,11 @@ class Trajectory:
     system : GearRotorSystem
     omega, omega_T : float
         Internal and external excitation frequencies (dimensionless).
-    period : float
-        Forcing period T used for sampling (2 pi / omega, or 2 pi / omega_T with torque
-        excitation only).
+    T : float
+        Forcing period used for sampling (2 pi / omega, or 2 pi / omega_T with torque
+        excitation only), a dimensionless time.
     t0 : float
-        Time of the first kept sample, ``transient * period``.
+        Time of the first kept sample, ``transient * T``.
     poincare : ndarray, shape (periods, n_state)
         State once per forcing period at t = t0 + k T (phase 0 of the internal excitation),
         columns named by ``system.state_names``.
@@ -168,7 +168,7 @@ class Trajectory:
     system: GearRotorSystem
     omega: float
     omega_T: float
-    period: float
+    T: float
     t0: float
     poincare: np.ndarray
     t: np.ndarray
@@ -212,7 +212,7 @@ class Trajectory:
             "static_te": (("time",), self.system.static_te(self.t, self.omega) if len(self.t)
                           else np.empty(0)),
             "poincare": (("period", "state"), self.poincare),
-            "poincare_time": (("period",), self.t0 + k * self.period),
+            "poincare_time": (("period",), self.t0 + k * self.T),
             "final_state": (("state",), np.asarray(self.final_state, dtype=float)),
             "event_time": (("event",), self.events["t"]),
             "event_element": (("event",), self.events["element"]),
@@ -239,7 +239,7 @@ class Trajectory:
         out.update({f"setting_{k}": clean_attr(v) for k, v in self.settings.items()})
         out.update(
             system=self.system.name, omega=self.omega, omega_T=self.omega_T,
-            forcing_period=self.period, t0=self.t0, method=self.method,
+            T=self.T, t0=self.t0, method=self.method,
             status=self.status.name, geardyn_version=__version__,
             elements=",".join(self.system.dofs),
             Conventions="CF-1.8", title=f"geardyn trajectory of {self.system.name or 'a system'}",

@@ -399,7 +399,7 @@ def _assemble(system, job, method, save, out, run_s, rtol, atol) -> Trajectory:
     jac = out.jac[:k] if job.tangent else None
     mono = chain(np.ascontiguousarray(jac)) if job.tangent else None
     return Trajectory(
-        system=system, omega=job.omega_h, omega_T=job.omega_T, period=job.T, t0=t0,
+        system=system, omega=job.omega_h, omega_T=job.omega_T, T=job.T, t0=t0,
         poincare=out.poincare[:k], t=t, dense=out.dense[: k * n], final_state=out.final,
         events=events, stats=stats, status=Status(out.status), method=method,
         jacobians=jac, monodromy=mono,

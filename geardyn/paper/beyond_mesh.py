@@ -196,8 +196,8 @@ def _orbit(D):
     hb = gd.solve_hb(s, w, harmonics=40, throw=False)
     if not (orb.ok and hb.ok):
         return CheckResult(INCONCLUSIVE, f"shooting {orb.status.name}, HB {hb.status.name}", "")
-    d_sim = float(np.abs(tr.final_state - orb.state).max())
-    d_hb = float(np.abs(hb.state0 - orb.state).max())
+    d_sim = float(np.abs(tr.final_state - orb.y0).max())
+    d_hb = float(np.abs(hb.y0 - orb.y0).max())
     mu_s, mu_h = np.abs(orb.multipliers).max(), np.abs(hb.multipliers).max()
     ok = st.period == 1 and d_sim <= 1e-6 and d_hb <= 1e-4 and orb.stable == hb.stable
     return CheckResult(

@@ -84,7 +84,7 @@ def plot_trajectory(
     axes = fig.subplots(rows, 4, squeeze=False)
     show = _window(K, steady.period, show_periods)
     phase_k = min(K, 200)
-    tau = (tr.t - tr.t0) / tr.period
+    tau = (tr.t - tr.t0) / tr.T
     for row, name in enumerate(observables):
         x, v = tr.coordinate(name), tr.coordinate(f"{name}_dot")
         i = tr.state_names.index(name)

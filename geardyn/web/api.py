@@ -488,7 +488,7 @@ def simulate_point(body: dict) -> dict:
         step = max(1, st["per_period"] // 64)  # at most 64 plotted samples per period
         dense = {name: _plot_array(tr.coordinate(name)[::-1][:n_ph:step][::-1])
                  for name in tr.state_names}
-        t = _plot_array(tr.t[::-1][:n_ph:step][::-1] / tr.period)
+        t = _plot_array(tr.t[::-1][:n_ph:step][::-1] / tr.T)
         n_th, n_ph = n_th // step, n_ph // step
         keep = sp.frequency <= 6.0
         out.update({

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._enum import Status
-from .._version import __version__
+from .._result import Result, result_attrs
 
 __all__ = ["Branch", "Bifurcation", "BIFURCATION_KINDS"]
 
@@ -71,7 +71,7 @@ class Bifurcation:
 
 
 @dataclass
-class Branch:
+class Branch(Result):
     """A continued branch of periodic solutions (harmonic balance or shooting).
 
     Attributes
@@ -94,6 +94,9 @@ class Branch:
     kind : str
         "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
     status : Status
+        ``SUCCESS`` when the branch reached the stop value (``ok``), else why it stopped.
+    stats : dict
+        Counters of the run (points, corrector iterations, ...).
 
     See Also
     --------
@@ -126,9 +129,12 @@ class Branch:
     def __len__(self):
         return len(self.values)
 
-    @property
-    def message(self) -> str:
-        return self.status.message
+    def plot(self, measure: str = "p_a", ax=None, **kwargs):
+        """The branch: stable segments solid, unstable dashed, bifurcations marked
+        (:func:`geardyn.plot.plot_branches`). Returns the Figure."""
+        from ..plot import plot_branches
+
+        return plot_branches(self, measure, ax=ax, **kwargs)
 
     def of(self, kind: str) -> list:
         """The bifurcations of one kind, in branch order."""
@@ -183,12 +189,8 @@ class Branch:
                 data[k] = ("point", np.asarray(v, dtype=float))
         name = self.parameter if self.parameter != "omega" else "parameter_omega"
         ds = xr.Dataset(data, coords={name: ("point", self.values)})
-        attrs = {f"system_{k}": str(v) for k, v in self.system.parameters().items()}
-        attrs.update(
-            parameter=self.parameter, kind=self.kind, period=int(self.period),
-            status=self.status.name, geardyn_version=__version__,
-        )  # fmt: skip
-        ds.attrs.update(attrs)
+        ds.attrs.update(result_attrs("Branch", self.system, self.status, extra={
+            "parameter": self.parameter, "kind": self.kind, "period": int(self.period)}))
         from .._io import label_cf
 
         return label_cf(ds, {

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._enum import Status
+from .._result import Result, orbit_dataset, plot_orbit
 from .._validate import (
     ParameterError,
     check_array,
@@ -29,7 +30,7 @@ from .._validate import (
     check_tol,
 )
 from ..hb.aft import HBError, HBSolution, newton
-from ..integrate import SaveAt, simulate
+from ..integrate import SaveAt, forcing_period, simulate
 from ..model.system import GearRotorSystem
 from .branch import with_sweep_names
 from .problems import _Cached, check_parameter, parameter_value, system_at
@@ -40,7 +41,7 @@ _NOLOG = SaveAt(events=False)
 
 
 @dataclass
-class PeriodicOrbit:
+class PeriodicOrbit(Result):
     """A periodic orbit found by shooting.
 
     Attributes
@@ -57,6 +58,10 @@ class PeriodicOrbit:
         Floquet multipliers (eigenvalues of Phi), sorted by decreasing modulus.
     residual_norm : float
         ||x(nT) - x(0)||.
+    T : float
+        The orbit's period as a dimensionless time, ``period`` forcing periods.
+    stats : dict
+        ``iterations`` and ``residual_norm`` of Newton.
 
     See Also
     --------
@@ -87,8 +92,36 @@ class PeriodicOrbit:
     settings: dict = field(default_factory=dict)
 
     @property
-    def ok(self) -> bool:
-        return self.status == Status.SUCCESS
+    def T(self) -> float:
+        """The orbit's period in dimensionless time (``period`` forcing periods)."""
+        wT = self.omega if self.omega_T is None else self.omega_T
+        return self.period * forcing_period(self.system, self.omega, wT)
+
+    @property
+    def stats(self) -> dict:
+        """Counters of the solve: Newton ``iterations`` and the final ``residual_norm``."""
+        return {"iterations": int(self.iterations), "residual_norm": float(self.residual_norm)}
+
+    def to_xarray(self, per_period: int = 64):
+        """The orbit as an :class:`xarray.Dataset`: ``orbit`` (time, state) over one period
+        (``per_period`` samples per forcing period), ``y0`` (state), ``monodromy`` (state,
+        state_in), ``multiplier_abs`` / ``multiplier_angle`` (multiplier), and the common
+        attributes (:func:`geardyn._result.result_attrs`)."""
+        tr = self.trajectory(per_period)
+        data = {"monodromy": (("state", "state_in"), np.asarray(self.monodromy, dtype=float),
+                              {"units": "1", "long_name": "monodromy d x(nT) / d x(0)"})}
+        ds = orbit_dataset("PeriodicOrbit", self.system, self.status, tr.t, tr.dense, self.y0,
+                           self.multipliers, settings=self.settings, data=data,
+                           extra={"omega": self.omega, "omega_T": self.omega_T or self.omega,
+                                  "method": self.method, "period": self.period, "T": self.T,
+                                  **self.stats})  # fmt: skip
+        return ds.assign_coords(state_in=list(self.system.state_names))
+
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over one period; the Figure."""
+        tr = self.trajectory(128)
+        return plot_orbit(tr.t, tr.dense, self.system.state_names, f"shooting, omega = "
+                          f"{self.omega:.6g}, period {self.period}", ax, coordinate)  # fmt: skip
 
     @property
     def stable(self) -> bool:

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._enum import Status
+from .._result import Result, orbit_dataset, plot_orbit
 from .._validate import (
     GeardynError,
     ParameterError,
@@ -343,7 +344,7 @@ def newton(fun, u0, *, tol=1e-10, max_iter=50):
 
 
 @dataclass
-class HBSolution:
+class HBSolution(Result):
     """A harmonic-balance periodic solution of eq. (3a).
 
     Attributes
@@ -361,6 +362,12 @@ class HBSolution:
     multipliers : ndarray (2 n_dof,) complex or None
         Floquet multipliers of the linearisation along the HB orbit over its period
         (see :func:`geardyn.hb.floquet.hb_monodromy`).
+    period : int
+        Forcing periods per period of the orbit (nu); ``T`` is that period as a time.
+    y0 : ndarray (2 n_dof,)
+        The state at t = 0 (the Poincare phase).
+    stats : dict
+        ``iterations`` and ``residual_norm`` of Newton.
 
     See Also
     --------
@@ -388,12 +395,33 @@ class HBSolution:
     settings: dict = field(default_factory=dict)
 
     @property
-    def ok(self) -> bool:
-        return self.status == Status.SUCCESS
+    def stats(self) -> dict:
+        """Counters of the solve: Newton ``iterations`` and the final ``residual_norm``."""
+        return {"iterations": int(self.iterations), "residual_norm": float(self.residual_norm)}
 
-    @property
-    def message(self) -> str:
-        return self.status.message
+    def to_xarray(self, per_period: int = 64):
+        """The solution as an :class:`xarray.Dataset`: ``coefficients`` (dof, coefficient),
+        ``orbit`` (time, state) at ``per_period`` samples per forcing period over one period
+        of the orbit, ``y0`` (state), ``multiplier_abs`` / ``multiplier_angle``
+        (multiplier), and the common attributes (:func:`geardyn._result.result_attrs`)."""
+        t, x = self.samples(per_period)
+        data = {"coefficients": (("dof", "coefficient"), self.coefficients,
+                                 {"units": "1", "long_name": "Fourier coefficients (mean, "
+                                  "then cos, sin of each harmonic of omega / nu)"})}  # fmt: skip
+        ds = orbit_dataset("HBSolution", self.system, self.status, t, x, self.y0,
+                           self.multipliers, settings=self.settings, data=data,
+                           extra={"omega": self.omega, "omega_T": self.omega_T,
+                                  "harmonics": self.harmonics, "subharmonic": self.subharmonic,
+                                  "period": self.period, "T": self.T, **self.stats})  # fmt: skip
+        return ds.assign_coords(dof=list(self.system.dofs),
+                                coefficient=np.arange(self.coefficients.shape[1]))
+
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over one period; the Figure."""
+        t, x = self.samples(256)
+        return plot_orbit(t, x, self.system.state_names, f"harmonic balance, omega = "
+                          f"{self.omega:.6g}, H = {self.harmonics}, nu = {self.subharmonic}",
+                          ax, coordinate)  # fmt: skip
 
     @property
     def period(self) -> int:

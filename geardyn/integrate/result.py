@@ -8,8 +8,8 @@ import numpy as np
 
 from .._enum import Status
 from .._io import clean_attr
+from .._result import Result, result_attrs
 from .._validate import GeardynError, check_bool, check_int, limit
-from .._version import __version__
 from ..model.system import GearRotorSystem
 
 __all__ = ["Status", "SaveAt", "Trajectory", "SimulationError", "ZONE_NAMES"]
@@ -114,7 +114,7 @@ class SaveAt:
 
 
 @dataclass
-class Trajectory:
+class Trajectory(Result):
     """Result of :func:`geardyn.simulate` over the kept window.
 
     Attributes
@@ -182,10 +182,6 @@ class Trajectory:
     monodromy: np.ndarray | None = None
     settings: dict = field(default_factory=dict)
 
-    @property
-    def ok(self) -> bool:
-        return self.status == Status.SUCCESS
-
     def to_xarray(self, attrs: dict | None = None):
         """The trajectory as an :class:`xarray.Dataset`: the one trajectory schema of
         geardyn (``geardyn simulate --out``, ``geardyn run``, ``geardyn paper``).
@@ -198,9 +194,10 @@ class Trajectory:
         event log ``event_time``, ``event_element``, ``event_from_zone``, ``event_to_zone``.
         Every variable and coordinate has CF ``units`` and ``long_name`` (dimensionless
         quantities: units "1", lengths in units of b_c, time in units of 1 / omega_n).
-        Attributes: every system parameter (``param_*``), its physical scale (``scale_*``),
-        the solver settings (``setting_*``), frequencies, status, method, the geardyn
-        version, and ``attrs``.
+        Attributes: the common schema of :func:`geardyn._result.result_attrs` (every system
+        parameter ``param_*``, its physical scale ``scale_*``, the solver settings
+        ``setting_*``, ``result``, ``status``, ``geardyn_version``, ...), the frequencies,
+        ``T``, ``t0``, the method, and ``attrs``.
         """
         import xarray as xr
 
@@ -233,24 +230,22 @@ class Trajectory:
             ds[v].attrs["flag_meanings"] = zones
         ds["event_element"].attrs["flag_values"] = np.arange(len(self.system.dofs))
         ds["event_element"].attrs["flag_meanings"] = " ".join(self.system.dofs)
-        out = {f"param_{k}": clean_attr(v) for k, v in self.system.parameters().items()}
-        if self.system.scale is not None:  # (PhysicalScale.from_attrs rebuilds it)
-            out.update({k: clean_attr(v) for k, v in self.system.scale.to_attrs().items()})
-        out.update({f"setting_{k}": clean_attr(v) for k, v in self.settings.items()})
-        out.update(
-            system=self.system.name, omega=self.omega, omega_T=self.omega_T,
-            T=self.T, t0=self.t0, method=self.method,
-            status=self.status.name, geardyn_version=__version__,
-            elements=",".join(self.system.dofs),
-            Conventions="CF-1.8", title=f"geardyn trajectory of {self.system.name or 'a system'}",
-        )  # fmt: skip
+        out = result_attrs("Trajectory", self.system, self.status, settings=self.settings,
+                           extra=dict(omega=self.omega, omega_T=self.omega_T, T=self.T,
+                                      t0=self.t0, method=self.method,
+                                      elements=",".join(self.system.dofs),
+                                      title=f"geardyn trajectory of {self.system.name or 'a system'}"))
+        out["system"] = self.system.name
         out.update({k: clean_attr(v) for k, v in (attrs or {}).items()})
         ds.attrs.update(out)
         return ds
 
-    @property
-    def message(self) -> str:
-        return self.status.message
+    def plot(self, steady=None, **kwargs):
+        """Time history, phase plane, Poincare map and spectrum of each observable
+        (:func:`geardyn.plot.plot_trajectory`; needs dense samples). Returns the Figure."""
+        from ..plot import plot_trajectory
+
+        return plot_trajectory(self, steady, **kwargs)
 
     @property
     def state_names(self) -> tuple[str, ...]:

@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 from .._validate import ParameterError, check_array, check_int, check_positive, check_range
 from ._kernels import (
     column_ranges,
@@ -79,7 +81,7 @@ BROADBAND_CHAOTIC, BROADBAND_DISCRETE = 0.02, 0.002
 
 
 @dataclass(frozen=True)
-class SteadyState:
+class SteadyState(Result):
     """Class of a steady state with its evidence.
 
     Attributes
@@ -115,6 +117,11 @@ class SteadyState:
         False when the kept window has not settled (:func:`geardyn.window_settled`: its
         first and last quarters differ; the reason then says so and names ``transient``),
         None when not tested (:func:`classify_samples`).
+    status : Status
+        Always ``SUCCESS``: a classification that runs ends with a class ("undetermined"
+        is a class with its reason, not a failure); a failed simulation is refused first.
+    stats : dict
+        ``n_periods``, ``poincare_points``, ``spectral_lines``, ``switches``.
 
     See Also
     --------
@@ -147,6 +154,51 @@ class SteadyState:
     tol: float = math.nan
     stable: bool | None = None
     settled: bool | None = None
+
+    #: a classification that runs ends with a class; a failed simulation is refused first
+    status = Status.SUCCESS
+
+    @property
+    def stats(self) -> dict:
+        """Counters of the evidence: ``n_periods``, ``poincare_points``, ``spectral_lines``,
+        ``switches`` (-1 when unknown)."""
+        return {"n_periods": int(self.n_periods), "poincare_points": int(self.poincare_points),
+                "spectral_lines": int(self.spectral_lines),
+                "switches": -1 if self.switches is None else int(self.switches)}  # fmt: skip
+
+    def to_xarray(self):
+        """The class and its evidence as a Dataset of scalars (:meth:`to_dict`; ``class``
+        CF-flagged with the class names, ``reason`` text), with the common attributes."""
+        import xarray as xr
+
+        from .._io import label_cf
+
+        d = self.to_dict()
+        v = {k: ((), np.asarray(float(x) if isinstance(x, bool) else x))
+             for k, x in d.items() if k not in ("kind", "reason") and x is not None}  # fmt: skip
+        v["class"] = ((), np.int64(CLASSES.index(self.kind)), {
+            "flag_values": np.arange(len(CLASSES), dtype=np.int64),
+            "flag_meanings": " ".join(c.replace(" ", "_") for c in CLASSES),
+            "long_name": "steady-state class (section 5.1)"})
+        v["reason"] = ((), np.asarray(self.reason, dtype=str))
+        ds = xr.Dataset(v)
+        ds.attrs.update(result_attrs("SteadyState", None, self.status,
+                                     extra={"label": self.label, **self.stats}))
+        return label_cf(ds)
+
+    def plot(self, ax=None):
+        """Impacts per forcing period of each clearance element (the contact-regime
+        evidence), titled with the class and its evidence; the Figure."""
+        ax = new_axes(ax)
+        names = list(self.regimes)
+        fwd = [self.regimes[n].impacts_per_period for n in names]
+        ax.bar(names, fwd, color="tab:blue")
+        for k, n in enumerate(names):
+            ax.annotate(self.regimes[n].regime, (k, fwd[k]), ha="center", va="bottom",
+                        fontsize=7)
+        ax.set_ylabel("impacts per forcing period")
+        ax.set_title(f"{self.label}\n{self.evidence()}", fontsize=8)
+        return ax.figure
 
     @property
     def label(self) -> str:

@@ -28,13 +28,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 from .._validate import GeardynError, ParameterError, check_int
 
 __all__ = ["LyapunovResult", "lyapunov", "lyapunov_from_jacobians"]
 
 
 @dataclass(frozen=True)
-class LyapunovResult:
+class LyapunovResult(Result):
     """Lyapunov exponents of the stroboscopic map.
 
     Attributes
@@ -57,6 +59,10 @@ class LyapunovResult:
         Periods between re-orthonormalisations.
     trajectory : Trajectory or None
         The simulation behind it (from :func:`lyapunov`), for reuse by :func:`classify`.
+    status : Status
+        The simulation's status (``SUCCESS`` for exponents of given Jacobians).
+    stats : dict
+        ``periods``, ``renormalize``, ``renormalisations``.
 
     See Also
     --------
@@ -79,6 +85,56 @@ class LyapunovResult:
     periods: int
     renormalize: int
     trajectory: object = None
+
+    @property
+    def status(self) -> Status:
+        """The status of the simulation behind it; ``SUCCESS`` for given Jacobians."""
+        tr = self.trajectory
+        return Status.SUCCESS if tr is None else Status(int(tr.status))
+
+    @property
+    def stats(self) -> dict:
+        """``periods`` (map iterations), ``renormalize`` and ``renormalisations``."""
+        return {"periods": int(self.periods), "renormalize": int(self.renormalize),
+                "renormalisations": len(self.running)}  # fmt: skip
+
+    def to_xarray(self):
+        """``exponents`` (exponent) and the ``running`` estimate (renormalisation, with
+        coordinate ``iteration``), attributes ``exponent``, ``stderr``, ``T`` and the common
+        schema (:func:`geardyn._result.result_attrs`)."""
+        import xarray as xr
+
+        n = len(self.running)
+        it = np.minimum(np.arange(1, n + 1) * self.renormalize, self.periods)
+        ds = xr.Dataset(
+            {"exponents": ("exponent", np.asarray(self.exponents, dtype=float),
+                           {"units": "1 (per forcing period)",
+                            "long_name": "Lyapunov exponents of the stroboscopic map"}),
+             "running": ("renormalisation", np.asarray(self.running, dtype=float),
+                         {"units": "1 (per forcing period)",
+                          "long_name": "running estimate of the largest exponent"})},
+            coords={"exponent": np.arange(len(self.exponents)),
+                    "iteration": ("renormalisation", it, {"units": "1",
+                                  "long_name": "map iterations (forcing periods)"})},
+        )  # fmt: skip
+        system = None if self.trajectory is None else self.trajectory.system
+        ds.attrs.update(result_attrs("LyapunovResult", system, self.status, extra={
+            "exponent": self.exponent, "stderr": self.stderr, "T": self.T, **self.stats}))
+        return ds
+
+    def plot(self, ax=None):
+        """Running estimate of the largest exponent against the map iterations; the Figure."""
+        ax = new_axes(ax)
+        n = len(self.running)
+        it = np.minimum(np.arange(1, n + 1) * self.renormalize, self.periods)
+        ax.plot(it, self.running, lw=1.0)
+        ax.axhline(self.exponent, color="k", lw=0.7, ls="--",
+                   label=f"lambda = {self.exponent:+.4g} +- {self.stderr:.2g}")
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.set_xlabel("forcing periods")
+        ax.set_ylabel("largest exponent (per period)")
+        ax.legend(fontsize=8)
+        return ax.figure
 
     @property
     def per_time(self) -> float:

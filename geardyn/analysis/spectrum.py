@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 from .._validate import GeardynError, ParameterError, check_int
 from ._kernels import hann, hann_detrend, line_pass, signal_stats
 
@@ -29,7 +31,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Spectrum:
+class Spectrum(Result):
     """Single-sided amplitude spectrum.
 
     Attributes
@@ -41,6 +43,10 @@ class Spectrum:
     observable : str
     periods : int
         Forcing periods in the window (frequency resolution 1 / periods).
+    status : Status
+        Always ``SUCCESS`` (a bad signal is refused before the transform).
+    stats : dict
+        ``periods`` and ``bins``.
 
     See Also
     --------
@@ -59,6 +65,37 @@ class Spectrum:
     amplitude: np.ndarray
     observable: str
     periods: int
+
+    #: a bad signal is refused (ParameterError) before the transform: a spectrum succeeded
+    status = Status.SUCCESS
+
+    @property
+    def stats(self) -> dict:
+        """``periods`` in the window and frequency ``bins``."""
+        return {"periods": int(self.periods), "bins": int(self.frequency.size)}
+
+    def to_xarray(self):
+        """``amplitude`` over ``frequency`` (units of Omega_h), the common attributes."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {"amplitude": ("frequency", np.asarray(self.amplitude, dtype=float),
+                           {"units": "1", "long_name": f"amplitude spectrum of {self.observable}"})},
+            coords={"frequency": ("frequency", np.asarray(self.frequency, dtype=float),
+                                  {"units": "1", "long_name": "frequency / Omega_h"})},
+        )  # fmt: skip
+        ds.attrs.update(result_attrs("Spectrum", None, self.status, extra={
+            "observable": self.observable, **self.stats}))
+        return ds
+
+    def plot(self, ax=None):
+        """Amplitude (log scale) against frequency / Omega_h; the Figure."""
+        ax = new_axes(ax)
+        a = np.asarray(self.amplitude, dtype=float)
+        ax.semilogy(self.frequency, np.maximum(a, np.finfo(float).tiny), lw=0.9)
+        ax.set_xlabel(r"frequency / $\Omega_h$")
+        ax.set_ylabel(f"amplitude of {self.observable}")
+        return ax.figure
 
 
 def _as_signal(x, per_period):

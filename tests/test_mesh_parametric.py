@@ -96,7 +96,7 @@ def test_dataset_chart_and_validation(tmp_path):
     ks = MeshStiffness.rectangular(1.5, 0.1)
     s = gd.GearRotorSystem.from_dimensionless(**SDOF, zeta33=0.02, mesh_stiffness=ks)
     r = gd.parametric_stability(s, np.linspace(1.5, 2.5, 21), [0.0, 0.2, 0.4])
-    ds = r.to_dataset()
+    ds = r.to_xarray()
     for name in ds.variables:
         assert ds[name].attrs["long_name"] and "units" in ds[name].attrs
     assert not r.unstable[:, 0].any()  # zero amplitude: the damped LTI system

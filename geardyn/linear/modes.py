@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 from .._validate import GeardynError, ParameterError, check_choice
 from ..model.system import GearRotorSystem
 
@@ -19,7 +21,7 @@ __all__ = ["LinearModes", "LinearResponse", "linear_modes", "linear_response"]
 
 
 @dataclass(frozen=True)
-class LinearModes:
+class LinearModes(Result):
     """Undamped modes of the corresponding linear system (eq. 9).
 
     Attributes
@@ -35,6 +37,10 @@ class LinearModes:
     damped : ndarray, shape (2n,)
         Eigenvalues of the damped first-order system (complex, decay rate = -real part).
     dofs : tuple of str
+    status : Status
+        Always ``SUCCESS`` (a model without real positive eigenvalues is refused).
+    stats : dict
+        ``modes``.
 
     See Also
     --------
@@ -57,6 +63,46 @@ class LinearModes:
     modal_damping: np.ndarray
     damped: np.ndarray
     dofs: tuple
+
+    #: a linear model without real positive eigenvalues is refused: the modes exist
+    status = Status.SUCCESS
+
+    @property
+    def stats(self) -> dict:
+        """``modes``: the number of modes."""
+        return {"modes": int(self.frequencies.size)}
+
+    def to_xarray(self):
+        """``frequency``, ``damping_ratio`` (mode) and ``shape`` (mode, dof), with the
+        common attributes (:func:`geardyn._result.result_attrs`)."""
+        import xarray as xr
+
+        from .._io import label_cf
+
+        ds = xr.Dataset(
+            {"frequency": ("mode", self.frequencies), "damping_ratio": ("mode", self.damping_ratios),
+             "shape": (("mode", "dof"), self.shapes.T)},
+            coords={"mode": np.arange(1, self.frequencies.size + 1), "dof": list(self.dofs)},
+        )  # fmt: skip
+        ds.attrs.update(result_attrs("LinearModes", None, self.status, extra=self.stats))
+        return label_cf(ds, {"frequency": "natural frequency omega_r / omega_n",
+                             "damping_ratio": "modal damping ratio c_r / (2 omega_r)",
+                             "shape": "mode shape (largest component +1)"})  # fmt: skip
+
+    def plot(self, ax=None):
+        """Mode shapes as grouped bars over the coordinates, one group per mode; the Figure."""
+        ax = new_axes(ax)
+        n = self.frequencies.size
+        x = np.arange(len(self.dofs))
+        w = 0.8 / n
+        for r in range(n):
+            ax.bar(x + (r - (n - 1) / 2) * w, self.shapes[:, r], w,
+                   label=f"mode {r + 1}: {self.frequencies[r]:.4g}")
+        ax.set_xticks(x, list(self.dofs))
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel("mode shape")
+        ax.legend(fontsize=8)
+        return ax.figure
 
     @property
     def damping_ratios(self) -> np.ndarray:
@@ -126,7 +172,7 @@ def linear_modes(system: GearRotorSystem) -> LinearModes:
 
 
 @dataclass(frozen=True)
-class LinearResponse:
+class LinearResponse(Result):
     """Steady forced response of the linear model at each frequency.
 
     ``complex[k, i]`` is X_i with q_i(t) = q_mean_i + Im(X_i exp(j (Omega t + phi))), so
@@ -153,6 +199,45 @@ class LinearResponse:
     excitation: str
     method: str
     dte_complex: np.ndarray  # (n_omega,) complex amplitude of p + e
+
+    #: a direct or modal linear solve has no failure mode left once the inputs are valid
+    status = Status.SUCCESS
+
+    @property
+    def stats(self) -> dict:
+        """``points``: the number of frequencies."""
+        return {"points": int(np.size(self.omega))}
+
+    def to_xarray(self):
+        """``amplitude`` and ``phase`` (omega, dof), ``mean`` (dof), ``dte_amplitude``
+        (omega), with the common attributes (:func:`geardyn._result.result_attrs`)."""
+        import xarray as xr
+
+        from .._io import label_cf
+
+        ds = xr.Dataset(
+            {"amplitude": (("omega", "dof"), self.amplitude),
+             "phase": (("omega", "dof"), self.phase), "mean": ("dof", np.asarray(self.mean)),
+             "dte_amplitude": ("omega", np.abs(self.dte_complex))},
+            coords={"omega": np.asarray(self.omega, dtype=float), "dof": list(self.dofs)},
+        )  # fmt: skip
+        ds.attrs.update(result_attrs("LinearResponse", None, self.status, extra={
+            "excitation": self.excitation, "method": self.method, **self.stats}))
+        return label_cf(ds, {"amplitude": "alternating amplitude |X|", "phase": "phase of X",
+                             "mean": "static deflection K^-1 F0",
+                             "dte_amplitude": "amplitude of the dynamic transmission error",
+                             "omega": "dimensionless excitation frequency Omega_h"},
+                        {"phase": "rad"})  # fmt: skip
+
+    def plot(self, ax=None):
+        """Amplitude of each coordinate against Omega_h (log scale); the Figure."""
+        ax = new_axes(ax)
+        for i, d in enumerate(self.dofs):
+            ax.semilogy(self.omega, np.maximum(self.amplitude[:, i], 1e-300), label=d)
+        ax.set_xlabel(r"$\Omega_h$")
+        ax.set_ylabel("amplitude (linear model)")
+        ax.legend(fontsize=8)
+        return ax.figure
 
     @property
     def amplitude(self) -> np.ndarray:

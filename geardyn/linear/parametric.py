@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status, status_flags
+from .._result import Result, multiplier_vars, result_attrs
 from .._validate import OMEGA_RANGE, ParameterError, check_choice, check_int
 from ..model.stiffness import MeshStiffness
 from ..model.system import GearRotorSystem
@@ -53,7 +55,7 @@ MAGNUS_STEP = 0.2
 
 
 @dataclass
-class ParametricStability:
+class ParametricStability(Result):
     """Floquet multipliers of the clearance-free system over (Omega_h, parameter).
 
     Attributes
@@ -71,6 +73,11 @@ class ParametricStability:
     natural_frequencies : ndarray (n_dof,)
         Undamped natural frequencies of the mean-stiffness linear model (for the resonance
         lines of the chart).
+    status : ndarray of int (n_omega, n_values)
+        :class:`geardyn.Status` per grid point: ``SUCCESS``, or ``NUMERICAL_ERROR`` where
+        a multiplier is not finite; ``ok`` is the boolean array of ``SUCCESS``.
+    stats : dict
+        ``points`` of the grid and ``steps`` per mesh period.
 
     See Also
     --------
@@ -97,6 +104,19 @@ class ParametricStability:
     settings: dict = field(default_factory=dict)
 
     @property
+    def status(self) -> np.ndarray:
+        """``Status`` code per (omega, value): SUCCESS, or NUMERICAL_ERROR where a multiplier
+        is not finite."""
+        bad = ~np.isfinite(self.multipliers).all(axis=-1)
+        return np.where(bad, int(Status.NUMERICAL_ERROR), int(Status.SUCCESS)).astype(np.int64)
+
+    @property
+    def stats(self) -> dict:
+        """``points`` (omega x values) and the integration ``steps`` per mesh period."""
+        return {"points": int(self.omega.size * self.values.size),
+                "steps": self.settings.get("steps", 0)}  # fmt: skip
+
+    @property
     def spectral_radius(self) -> np.ndarray:
         """``max |mu|``, shape (n_omega, n_values)."""
         return np.abs(self.multipliers).max(axis=-1)
@@ -117,12 +137,14 @@ class ParametricStability:
         u = self.unstable[omega_index]
         return float(self.values[np.argmax(u)]) if u.any() else math.nan
 
-    def to_dataset(self):
+    def to_xarray(self):
         """An ``xarray.Dataset`` with CF ``units`` / ``long_name``: spectral_radius,
-        growth_rate, unstable, multiplier_abs, multiplier_arg over (omega, value[, k])."""
+        growth_rate, unstable, ``status`` (CF-flagged) over (omega, value), and
+        multiplier_abs, multiplier_angle over (omega, value, multiplier); the common
+        attributes (:func:`geardyn._result.result_attrs`)."""
         import xarray as xr
 
-        from .._io import clean_attr, label_cf
+        from .._io import label_cf
 
         mu = self.multipliers
         ds = xr.Dataset(
@@ -130,28 +152,27 @@ class ParametricStability:
                 "spectral_radius": (("omega", "value"), self.spectral_radius),
                 "growth_rate": (("omega", "value"), self.growth_rate),
                 "unstable": (("omega", "value"), self.unstable.astype(np.int8)),
-                "multiplier_abs": (("omega", "value", "k"), np.abs(mu)),
-                "multiplier_arg": (("omega", "value", "k"), np.angle(mu)),
+                "status": (("omega", "value"), self.status, status_flags()),
+                **multiplier_vars(mu, ("omega", "value")),
             },
-            coords={"omega": self.omega, "value": self.values, "k": np.arange(mu.shape[-1])},
-        )
-        ds.attrs.update({f"system_{k}": clean_attr(v)
-                         for k, v in self.system.parameters().items()})  # fmt: skip
-        ds.attrs.update({"parameter": self.parameter, "form": self.settings["form"],
-                         "method": self.settings["method"],
-                         "beyond_the_paper": "issue 15: time-varying mesh stiffness",
-                         "natural_frequencies": self.natural_frequencies.tolist()})  # fmt: skip
+            coords={"omega": self.omega, "value": self.values,
+                    "multiplier": np.arange(mu.shape[-1])},
+        )  # fmt: skip
+        ds.attrs.update(result_attrs("ParametricStability", self.system, self.status, extra={
+            "parameter": self.parameter, "form": self.settings["form"],
+            "method": self.settings["method"],
+            "beyond_the_paper": "issue 15: time-varying mesh stiffness"}))
+        ds.attrs["natural_frequencies"] = self.natural_frequencies.tolist()
         label_cf(
             ds,
             {"omega": "mesh frequency Omega_h / omega_n",
              "value": f"mesh stiffness {self.parameter}",
-             "k": "multiplier index (by decreasing modulus)",
+             "multiplier": "multiplier index (by decreasing modulus)",
              "spectral_radius": "largest Floquet multiplier modulus over one mesh period",
              "growth_rate": "largest Floquet exponent ln|mu| Omega_h / (2 pi)",
              "unstable": "parametric instability (1: a multiplier outside the unit circle)",
-             "multiplier_abs": "Floquet multiplier modulus",
-             "multiplier_arg": "Floquet multiplier argument"},
-            {"multiplier_arg": "rad", "growth_rate": "1 (per dimensionless time)"},
+            },
+            {"growth_rate": "1 (per dimensionless time)"},
         )  # fmt: skip
         return ds
 

@@ -97,7 +97,7 @@ def _datasets(D):
     sets = {lab: D.resp(lab).to_xarray() for lab in ("route-rectangular",
                                                      "response-constant",
                                                      "response-rectangular")}  # fmt: skip
-    sets["parametric"] = _parametric(D.cfg.quick).to_dataset()
+    sets["parametric"] = _parametric(D.cfg.quick).to_xarray()
     return sets
 
 

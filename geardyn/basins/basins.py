@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status, status_flags
+from .._result import Result, multiplier_vars
 from .._validate import ParameterError, check_bool, check_finite, check_int, check_omega, limit
 from ..model.system import GearRotorSystem
 from ._engine import FAILED, CellEngine, Entry, Registry
@@ -116,7 +118,7 @@ class _Settings:
 
 
 @dataclass
-class Basins:
+class Basins(Result):
     """Result of :func:`basins`: the label of every cell and the attractors.
 
     Attributes
@@ -131,6 +133,9 @@ class Basins:
         In order of their first cell (row by row from the low y, low x corner).
     periods : ndarray of int, shape (ny, nx)
         Forcing periods integrated per cell (the early stop's saving).
+    status : ndarray of int, shape (ny, nx)
+        :class:`geardyn.Status` per cell: ``SUCCESS`` on an attractor, ``NO_ATTRACTOR`` for
+        label -1; ``ok`` is the boolean array of ``SUCCESS``.
 
     See Also
     --------
@@ -161,6 +166,12 @@ class Basins:
 
     def __getstate__(self):  # (the cached registry holds a lock; it is rebuilt on demand)
         return {k: v for k, v in self.__dict__.items() if k != "_reg"}
+
+    @property
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code per cell (SUCCESS, or NO_ATTRACTOR for label -1)."""
+        return np.where(self.labels == FAILED, int(Status.NO_ATTRACTOR),
+                        int(Status.SUCCESS)).astype(np.int64)  # fmt: skip
 
     # -- measures ---------------------------------------------------------------------------
     @property
@@ -197,7 +208,7 @@ class Basins:
     def status_counts(self) -> dict:
         """{"SUCCESS": cells on an attractor, "NO_ATTRACTOR": the others} (the
         ``points:`` line of ``geardyn run``; exit status 3 when the second is not 0)."""
-        failed = int((self.labels == FAILED).sum())
+        failed = int((self.labels == FAILED).sum())  # (= status NO_ATTRACTOR)
         out = {"SUCCESS": self.labels.size - failed}
         return {**out, "NO_ATTRACTOR": failed} if failed else out
 
@@ -304,12 +315,13 @@ class Basins:
         """Dataset: ``label`` over (y name, x name), the attractors over ``attractor``.
 
         Variables: ``label`` (CF flags: -1 escape_or_failed, then one per attractor),
-        ``periods`` (integrated per cell); per attractor ``kind``, ``period`` (0:
-        aperiodic), ``fraction``, ``lyapunov``, ``stable`` (1, 0, -1 unknown),
-        ``multiplier_modulus`` (sorted, NaN for aperiodic), ``amplitude`` (attractor,
-        state) and ``points`` (attractor, point, state, NaN padded). Attributes: every
-        system parameter, the settings, ``omega``, the fixed coordinates, the basin
-        entropies, the package version.
+        ``status`` (CF-flagged :class:`geardyn.Status` per cell), ``periods`` (integrated
+        per cell); per attractor ``kind``, ``period`` (0: aperiodic), ``fraction``,
+        ``lyapunov``, ``stable`` (1, 0, -1 unknown), ``multiplier_abs`` (attractor,
+        multiplier; sorted, NaN for aperiodic), ``amplitude`` (attractor, state) and
+        ``points`` (attractor, point, state, NaN padded). Attributes: the common schema
+        (:func:`geardyn._result.result_attrs`), ``omega``, the fixed coordinates, the basin
+        entropies.
         """
         import xarray as xr
 
@@ -347,9 +359,8 @@ class Basins:
                                                  for a in self.attractors], dtype=np.int64),
                        {"long_name": "1 stable, 0 unstable, -1 unknown (aperiodic)",
                         "units": "1"}),
-            "multiplier_modulus": (("attractor", "multiplier"), mult,
-                                   {"long_name": "Floquet multiplier moduli, decreasing",
-                                    "units": "1"}),
+            "multiplier_abs": multiplier_vars(mult, ("attractor",))["multiplier_abs"],
+            "status": (d, self.status, status_flags("outcome of the start")),
             "amplitude": (("attractor", "state"), np.array(
                 [a.amplitude for a in self.attractors]).reshape(K, ns),
                 {"long_name": "half peak-to-peak of the state along the motion",
@@ -368,7 +379,8 @@ class Basins:
         extra = {"study_kind": "basins", "omega": self.omega, "x": self.x_name, "y": self.y_name,
                  "basin_entropy": sb, "boundary_basin_entropy": sbb,
                  **{f"fixed_{k}": v for k, v in self.fixed.items()}}  # fmt: skip
-        ds.attrs.update(attrs_for(self.system, _Settings(**self.settings), extra))
+        ds.attrs.update(attrs_for(self.system, _Settings(**self.settings), extra,
+                                  result="Basins", status=self.status))
         return ds
 
     def plot(self, ax=None, *, points: bool = True):

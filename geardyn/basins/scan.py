@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status, status_flags
+from .._result import Result
 from .._validate import ParameterError, check_bool, check_finite, check_int, check_omega
 from ..model.system import GearRotorSystem
 from ._engine import FAILED, CellEngine
@@ -28,7 +30,7 @@ DEFAULT_SPAN = 3.0
 
 
 @dataclass
-class AttractorScan:
+class AttractorScan(Result):
     """Result of :func:`attractors`.
 
     Attributes
@@ -43,6 +45,17 @@ class AttractorScan:
     samples : int
     box : dict
         The start box, {coordinate: (low, high)}.
+    status : ndarray of int (n,)
+        :class:`geardyn.Status` per frequency: ``SUCCESS`` where an attractor was found,
+        ``NO_ATTRACTOR`` where no start reached one (``failed`` has the fraction of starts);
+        ``ok`` is the boolean array of ``SUCCESS``.
+    stats : dict
+        Counters of the run.
+
+    See Also
+    --------
+    attractors : makes it.
+    Basins : the basins at one frequency.
     """
 
     system: GearRotorSystem
@@ -55,8 +68,16 @@ class AttractorScan:
     settings: dict
     stats: dict = field(default_factory=dict)
 
+    @property
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code per frequency (SUCCESS, or NO_ATTRACTOR where no
+        start reached an attractor)."""
+        return np.where(np.asarray(self.count) > 0, int(Status.SUCCESS),
+                        int(Status.NO_ATTRACTOR)).astype(np.int64)  # fmt: skip
+
     def to_xarray(self):
-        """Dataset over (omega, attractor slot): ``count``, ``failed_fraction``; per slot
+        """Dataset over (omega, attractor slot): ``count``, ``failed_fraction``, ``status``
+        (CF-flagged per frequency); per slot
         ``kind`` ("" where empty), ``period`` (0: aperiodic, -1: empty), ``fraction``,
         ``lyapunov``, ``stable`` and ``amplitude`` (omega, slot, state)."""
         import xarray as xr
@@ -79,6 +100,7 @@ class AttractorScan:
         one = {"units": "1"}
         v = {
             "count": (("omega",), self.count, {"long_name": "coexisting attractors", **one}),
+            "status": (("omega",), self.status, status_flags("outcome per frequency")),
             "failed_fraction": (("omega",), self.failed,
                                 {"long_name": "fraction of starts that escaped or failed", **one}),
             "kind": (("omega", "slot"), kind, {"long_name": "class of the attractor"}),
@@ -98,7 +120,8 @@ class AttractorScan:
             "slot": np.arange(K), "state": list(self.system.state_names)})  # fmt: skip
         extra = {"study_kind": "attractors", "samples": self.samples,
                  **{f"box_{k}": f"{lo:g} {hi:g}" for k, (lo, hi) in self.box.items()}}
-        ds.attrs.update(attrs_for(self.system, _Settings(**self.settings), extra))
+        ds.attrs.update(attrs_for(self.system, _Settings(**self.settings), extra,
+                                  result="AttractorScan", status=self.status))
         return ds
 
     def counts(self) -> dict:

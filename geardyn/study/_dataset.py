@@ -14,7 +14,7 @@ import numpy as np
 
 from .._enum import status_flags
 from .._io import clean_attr
-from .._version import __version__
+from .._result import result_attrs
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.si import SI_UNITS
 from ..model.system import COORDINATES
@@ -130,20 +130,11 @@ def scale_attrs(system) -> dict:
     return {} if scale is None else {k: clean_attr(v) for k, v in scale.to_attrs().items()}
 
 
-def attrs_for(system, settings, extra: dict) -> dict:
-    """Every system parameter, its physical scale (``scale_*``), the solver settings, the
-    package version, and ``extra``."""
-    a = {f"param_{k}": clean_attr(v) for k, v in system.parameters().items()}
-    a.update(scale_attrs(system))
-    a.update({f"setting_{k}": clean_attr(v) for k, v in settings.to_dict().items()})
-    a.update({k: clean_attr(v) for k, v in extra.items()})
-    a["system"] = system.name or str(system)
-    a["geardyn_version"] = __version__
-    a["reference"] = (
-        "A. Kahraman, R. Singh, Non-linear dynamics of a geared rotor-bearing "
-        "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506"
-    )
-    return a
+def attrs_for(system, settings, extra: dict, *, result: str, status) -> dict:
+    """The common attribute schema (:func:`geardyn._result.result_attrs`: every system
+    parameter ``param_*``, its physical scale ``scale_*``, the solver settings ``setting_*``,
+    ``result``, ``status``, ``system``, the package version, ...) and ``extra``."""
+    return result_attrs(result, system, status, settings=settings.to_dict(), extra=extra)
 
 
 def trajectory_dataset(tr, steady=None, meas=None, extra: dict | None = None):

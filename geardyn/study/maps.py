@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
+from .._result import Result
 from .._validate import ParameterError
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES, GearRotorSystem
@@ -32,7 +33,7 @@ __all__ = ["RegimeMap", "regime_map"]
 
 
 @dataclass
-class RegimeMap:
+class RegimeMap(Result):
     """Result of :func:`regime_map`; arrays have leading axes (y, x).
 
     Attributes
@@ -76,8 +77,16 @@ class RegimeMap:
         return self.data["lyapunov"]
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.data["status"] == 0
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code of every cell, shape (ny, nx); ``ok`` is the boolean
+        array of ``SUCCESS``."""
+        return np.asarray(self.data["status"])
+
+    def plot(self, layer: str = "class", ax=None, **kwargs):
+        """The map coloured by ``layer`` (:func:`geardyn.plot.plot_regime_map`); the Figure."""
+        from ..plot import plot_regime_map
+
+        return plot_regime_map(self, layer, ax=ax, **kwargs)
 
     def regime(self, element: str = "p") -> np.ndarray:
         """Contact regime names of one element ("p", "y_g1", "y_g2"), "n/a" where none."""
@@ -105,7 +114,8 @@ class RegimeMap:
         ds = point_dataset(self.data, self.reason, (yn, xn), {yn: yv, xn: xv})
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "map", "x": xn, "y": yn, "warm_start": self.warm_start or "none",
-            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}, result="RegimeMap",
+            status=self.status))  # fmt: skip
         return ds
 
     def __repr__(self):

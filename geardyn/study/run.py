@@ -32,6 +32,7 @@ import numpy as np
 
 from .._enum import Status
 from .._io import write_netcdf
+from .._result import Result
 from .._validate import ParameterError
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
@@ -52,8 +53,13 @@ RUNNERS: dict = {}
 
 
 @dataclass
-class StudyResult:
+class StudyResult(Result):
     """What :func:`run_study` made: the result object, run statistics and files written.
+
+    ``status``, ``ok``, ``to_xarray()`` and ``plot()`` are those of ``result`` (a
+    :class:`~geardyn.Trajectory`, :class:`~geardyn.Sweep`, :class:`~geardyn.RegimeMap`,
+    :class:`~geardyn.BifurcationDiagram` or :class:`~geardyn.Basins`); ``stats`` the run's
+    counters.
 
     See Also
     --------
@@ -90,6 +96,21 @@ class StudyResult:
     files: dict = field(default_factory=dict)
     steady: object = None  # SteadyState of a "simulate" study
     dataset: object = None  # the xarray Dataset written to the NetCDF file
+
+    @property
+    def status(self):
+        """The result's status (a :class:`geardyn.Status`, or an array of codes)."""
+        return self.result.status
+
+    def to_xarray(self):
+        """The dataset written to the NetCDF file (the result's :meth:`to_xarray`)."""
+        return self.dataset if self.dataset is not None else self.result.to_xarray()
+
+    def plot(self, **kwargs):
+        """The result's figure (its ``plot``); a simulate study adds its class."""
+        if self.study.kind == "simulate":
+            return self.result.plot(self.steady, **kwargs)
+        return self.result.plot(**kwargs)
 
     def status_counts(self) -> dict:
         """``{status name: points}`` over every point (``SUCCESS``, ``CHATTER``, ``ERROR``,
@@ -154,7 +175,8 @@ def _simulate(study: Study, progress):
 def _trajectory_dataset(tr, steady, settings):
     """A simulate study's dataset: the trajectory schema (:meth:`Trajectory.to_xarray`)
     with the class, the measures and the study's settings."""
-    extra = attrs_for(tr.system, settings, {"study_kind": "simulate"})
+    extra = attrs_for(tr.system, settings, {"study_kind": "simulate"}, result="Trajectory",
+                      status=tr.status)
     meas = measures(tr, check_settled=False) if tr.ok else None  # (steady says if it settled)
     return trajectory_dataset(tr, steady, meas, extra)
 

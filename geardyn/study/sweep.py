@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
+from .._result import Result
 from .._validate import ParameterError, check_choice
 from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
@@ -102,7 +103,7 @@ class Jump:
 
 
 @dataclass
-class Sweep:
+class Sweep(Result):
     """Result of :func:`sweep`: every point's measures, class, regimes and status per branch.
 
     Attributes
@@ -186,9 +187,17 @@ class Sweep:
         return pc[:, :, STATE_NAMES.index(observable)]
 
     @property
-    def ok(self) -> np.ndarray:
-        """Points that finished (status SUCCESS), shape (n_dir, n)."""
-        return self.data["status"] == 0
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code of every point, shape (n_dir, n); ``ok`` is the
+        boolean array of ``SUCCESS`` (points that finished)."""
+        return np.asarray(self.data["status"])
+
+    def plot(self, measure: str = "p_a", ax=None, **kwargs):
+        """Frequency-response curve, one marker per class (:func:`geardyn.plot.plot_response`);
+        the Figure."""
+        from ..plot import plot_response
+
+        return plot_response(self, measure, ax=ax, **kwargs)
 
     def counts(self) -> dict:
         """``{direction: {class: count}}``; failed points counted as ``"failed"``."""
@@ -278,7 +287,8 @@ class Sweep:
             ds["omega"].attrs.update(units="1", long_name=_OMEGA_LONG)
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "sweep", "swept": self.parameter, "warm_start": self.warm_start,
-            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}, result="Sweep",
+            status=self.status))  # fmt: skip
         return ds
 
     def __repr__(self):
@@ -518,7 +528,7 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
 
 # -- bifurcation diagrams --------------------------------------------------------------------
 @dataclass
-class BifurcationDiagram:
+class BifurcationDiagram(Result):
     """Poincare points of one observable against a parameter, per direction.
 
     Attributes
@@ -526,6 +536,10 @@ class BifurcationDiagram:
     sweep : Sweep
         The underlying sweep (every point's class and measures).
     observable : str
+    status : ndarray of int
+        The sweep's status per point (``ok``: the boolean array of ``SUCCESS``).
+    stats : dict
+        The sweep's counters.
 
     See Also
     --------
@@ -548,6 +562,23 @@ class BifurcationDiagram:
     def parameter(self) -> str:
         return self.sweep.parameter
 
+    @property
+    def status(self) -> np.ndarray:
+        """The sweep's :class:`geardyn.Status` code per point, shape (n_dir, n)."""
+        return self.sweep.status
+
+    @property
+    def stats(self) -> dict:
+        """The sweep's counters."""
+        return self.sweep.stats
+
+    def plot(self, ax=None, **kwargs):
+        """Poincare points against the parameter (:func:`geardyn.plot.plot_bifurcation`);
+        the Figure."""
+        from ..plot import plot_bifurcation
+
+        return plot_bifurcation(self, ax=ax, **kwargs)
+
     def points(self, direction: str | None = None):
         """``(x, y)`` flattened: every kept Poincare sample of every finished point."""
         sw = self.sweep
@@ -564,7 +595,8 @@ class BifurcationDiagram:
                                    for d in self.sweep.directions]))  # fmt: skip
         ds["section"].attrs.update(long_name=f"Poincare samples of {self.observable}",
                                    units="1")  # fmt: skip
-        ds.attrs.update(study_kind="bifurcation", observable=self.observable)
+        ds.attrs.update(study_kind="bifurcation", observable=self.observable,
+                        result="BifurcationDiagram")
         return ds
 
 

@@ -94,7 +94,7 @@ def record(path, quick=False):
         b = gd.basins(s17, 1.40, x=("p", -3, 3, 6), y=("p_dot", -3, 3, 5), transient=100,
                       max_periods=600, method=method, workers=1, progress=False)
         snap[f"basins/fig17/{method}"] = {"labels": np.array(b.labels),
-                                          "xarray": _ds(b.to_xarray())}
+                                          "xarray": _ds(b.to_xarray(), "basins")}
         sw = gd.sweep(gd.preset("fig6a"), omega=np.linspace(0.3, 0.6, 7), direction="both",
                       transient=60, periods=16, method=method, workers=1, progress=False)
         snap[f"sweep/fig6a/{method}"] = _ds(sw.to_xarray())
@@ -103,7 +103,7 @@ def record(path, quick=False):
                       progress=False)
         snap[f"sweep-settle/fig17/{method}"] = _ds(sw.to_xarray())
     orb = gd.shoot(s17, 1.30, period=1)
-    snap["shoot/fig17/1.30"] = {"y0": np.array(getattr(orb, "y0", None) if hasattr(orb, "y0") else orb.state),
+    snap["shoot/fig17/1.30"] = {"y0": np.array(orb.y0 if hasattr(orb, "y0") else orb.state),
                                 "multipliers": np.array(orb.multipliers)}
     ly = gd.lyapunov(s17, 1.45, periods=100, transient=100)
     snap["lyapunov/fig17/1.45"] = np.array(ly.exponents if hasattr(ly, "exponents") else ly.exponent)
@@ -118,17 +118,30 @@ def record(path, quick=False):
     ps_ = gd.parametric_stability(gd.preset("mesh-3dof-rectangular"),
                                   np.linspace(0.5, 2.0, 5), [0.1, 0.3])
     snap["parametric/mesh3"] = _ds(ps_.to_xarray() if hasattr(ps_, "to_xarray")
-                                   else ps_.to_dataset())
+                                   else ps_.to_dataset(), "parametric")
     print(f"total {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     with open(path, "wb") as fh:
         pickle.dump(snap, fh)
 
 
-def _ds(ds):
+#: names issue 23 renamed, per snapshot kind (new name -> the name in a snapshot of the old
+#: code), so snapshots of either side of the rename compare leaf by leaf
+_RENAMED = {"basins": {"multiplier_abs": "multiplier_modulus"},
+            "parametric": {"multiplier": "k", "multiplier_angle": "multiplier_arg"}}
+#: variables issue 23 added to a dataset that had none (derived from recorded ones: the
+#: status of a basin cell is whether its label is -1; of a parametric point, whether its
+#: multipliers are finite)
+_ADDED = {"basins": ("status",), "parametric": ("status",)}
+
+
+def _ds(ds, kind=""):
     out = {}
     for k in list(ds.data_vars) + list(ds.coords):
+        if k in _ADDED.get(kind, ()):
+            continue
         v = ds[k].values
-        out[k] = v if v.dtype.kind != "O" else np.array([str(x) for x in v.ravel()])
+        name = _RENAMED.get(kind, {}).get(k, k)
+        out[name] = v if v.dtype.kind != "O" else np.array([str(x) for x in v.ravel()])
     return out
 
 

@@ -126,7 +126,7 @@ def test_continuation_in_a_system_parameter():
     assert br.parameter == "Fm" and br.values[-1] == pytest.approx(1.6, abs=1e-14)
     assert np.all(br.omega == 0.44)
     for i in (len(br) // 2, len(br) - 1):
-        ref = solve_hb(FIG4.replace(Fm=float(br.values[i])), 0.44, harmonics=9, x0=br.solution(i))
+        ref = solve_hb(FIG4.replace(Fm=float(br.values[i])), 0.44, harmonics=9, y0=br.solution(i))
         assert np.abs(ref.vector - br.states[i]).max() < 1e-9
         assert ref.amplitude("y_g2") == pytest.approx(br.measures["y_g2_a"][i], rel=1e-6)
     # the mean bearing deflection follows the mean balance kappa22 <f> = kappa23 Fm
@@ -137,7 +137,7 @@ def test_branch_results_xarray_and_plot(hb_branch, tmp_path):
     ds = hb_branch.to_xarray()
     assert ds.sizes["point"] == len(hb_branch) and ds.sizes["multiplier"] == 4
     assert list(ds["bifurcation_kind"].values) == ["fold", "fold"]
-    assert ds.attrs["system_bb2"] == "1.0" and ds.attrs["parameter"] == "omega"
+    assert ds.attrs["param_bb2"] == 1.0 and ds.attrs["parameter"] == "omega"
     ds.to_netcdf(tmp_path / "b.nc", engine="h5netcdf")
     fig = plot_branches([hb_branch], "y_g2_a")
     styles = {line.get_linestyle() for line in fig.axes[0].get_lines()}

@@ -208,7 +208,7 @@ def test_subharmonic_ansatz_period_two():
     assert orb.stable
     # coefficients of the period-2 orbit as the initial guess: FFT of one orbit
     h = solve_hb(s, 1.48, harmonics=40, subharmonic=2, y0=_coefficients_of(orb, 40))
-    assert h.period == pytest.approx(2 * 2 * np.pi / 1.48)
+    assert h.period == 2 and h.T == pytest.approx(2 * 2 * np.pi / 1.48)
     assert np.abs(h.y0 - orb.y0).max() < 1e-3 * np.abs(orb.y0).max()
     # the period-2 content is real: the harmonic at Omega/2 is not small
     assert h.amplitude("p", "first-harmonic") > 0 and np.abs(h.coefficients[2, 1:3]).max() > 1e-2

@@ -90,7 +90,7 @@ def test_shooting_continuation_in_the_stiffness_amplitude():
     (pd,) = [b for b in br.bifurcations if b.kind == "period-doubling"]
     assert 0.2 < pd.value < 0.4
     at = gd.shoot(s.replace(mesh_stiffness=MeshStiffness.rectangular(1.6, pd.value)), OMEGA,
-                  y0=pd.y0)  # fmt: skip
+                  y0=pd.state)  # fmt: skip
     assert np.min(np.abs(at.multipliers + 1.0)) <= 1e-5
     with pytest.raises(ParameterError, match="needs a system with a `mesh_stiffness`"):
         gd.continue_branch(gd.shoot(s.replace(mesh_stiffness=None), OMEGA, y0=orb.y0),

@@ -94,15 +94,21 @@ def _bifurcation():
                                   workers=1, progress=False)  # fmt: skip
 
 
+def _describing():
+    from geardyn.hb import describing_function
+
+    return describing_function(gd.preset("fig4"), [0.5, 1.0])
+
+
 MAKERS = {
     "Trajectory": _trajectory, "HBSolution": _hb, "PeriodicOrbit": _orbit, "Branch": _branch,
     "LyapunovResult": _lyapunov, "SteadyState": _steady, "Spectrum": _spectrum,
     "ParametricStability": _parametric, "LinearModes": _modes, "LinearResponse": _response,
     "Basins": _basins, "AttractorScan": _scan, "Sweep": _sweep, "RegimeMap": _map,
-    "BifurcationDiagram": _bifurcation,
+    "BifurcationDiagram": _bifurcation, "DescribingFunctionResult": _describing,
 }  # fmt: skip
 PER_POINT = {"ParametricStability", "Basins", "AttractorScan", "Sweep", "RegimeMap",
-             "BifurcationDiagram"}  # fmt: skip
+             "BifurcationDiagram", "DescribingFunctionResult"}  # fmt: skip
 _CACHE: dict = {}
 
 
@@ -136,6 +142,21 @@ def test_every_result_has_the_protocol(name, tmp_path):
     fig = r.plot()
     assert isinstance(fig, Figure)
     ds.to_netcdf(tmp_path / f"{name}.nc")  # the schema is NetCDF-safe
+
+
+def test_a_study_result_has_the_protocol_of_its_result(tmp_path):
+    text = (
+        'kind = "simulate"\nname = "demo"\n[system]\npreset = "fig17"\n[simulate]\n'
+        "omega = 1.58\n[solver]\ntransient = 50\nperiods = 8\nper_period = 16\n"
+    )
+    path = tmp_path / "demo.toml"
+    path.write_text(text)
+    res = gd.run_study(gd.load_study(path), out=tmp_path / "out", progress=False)
+    assert type(res).__name__ == "StudyResult"
+    assert res.status is Status.SUCCESS and res.ok and isinstance(res.stats, dict)
+    ds = res.to_xarray()
+    assert ds.attrs["result"] == "Trajectory" and ds.attrs["status"] == "SUCCESS"
+    assert isinstance(res.plot(), Figure)
 
 
 @pytest.mark.parametrize("name", sorted(PER_POINT - {"BifurcationDiagram"}))

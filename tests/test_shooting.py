@@ -56,7 +56,7 @@ def _check_pd(orb_branch_pd, n, delta=1e-6):
     s, w = preset("fig17"), pd.value
     mods = []
     for side in (-delta, delta):
-        o = shoot(s, w + side, period=n, y0=pd.y0)
+        o = shoot(s, w + side, period=n, y0=pd.state)
         k = np.argmin(np.abs(o.multipliers + 1))
         mods.append(abs(o.multipliers[k]))
     assert (mods[0] - 1) * (mods[1] - 1) < 0  # one side stable in that multiplier, other not

@@ -43,6 +43,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from .._enum import Status, status_flags
+from .._result import Result, new_axes, result_attrs
 from .._validate import ParameterError, check_array, check_int, check_omega, check_tol, limit
 from ..model.elements import DEADZONE
 from ..model.system import GearRotorSystem
@@ -175,8 +177,12 @@ class DFSolution:
 
 
 @dataclass
-class DescribingFunctionResult:
+class DescribingFunctionResult(Result):
     """All single-harmonic solutions at each frequency (several inside the jump region).
+
+    ``status`` is a :class:`geardyn.Status` code per frequency: ``SUCCESS`` where a
+    solution was found, ``DIVERGED`` where the root search found none; ``ok`` the boolean
+    array of ``SUCCESS``; ``stats`` counts the frequencies and solutions.
 
     See Also
     --------
@@ -204,6 +210,28 @@ class DescribingFunctionResult:
         return self.solutions[k]
 
     @property
+    def status(self) -> np.ndarray:
+        """Status code per frequency: SUCCESS where a solution was found, else DIVERGED."""
+        return np.where(self.n_solutions > 0, int(Status.SUCCESS),
+                        int(Status.DIVERGED)).astype(np.int64)  # fmt: skip
+
+    @property
+    def stats(self) -> dict:
+        """``points`` (frequencies) and ``solutions`` (all of them)."""
+        return {"points": len(self.omega), "solutions": int(self.n_solutions.sum())}
+
+    def plot(self, ax=None):
+        """Amplitudes y_g2a and p_a of every solution against Omega_h; the Figure."""
+        ax = new_axes(ax)
+        pts = self.points()
+        ax.plot(pts["omega"], pts["ya"], ".", ms=3, label=r"$y_{g2a}$")
+        ax.plot(pts["omega"], pts["pa"], ".", ms=3, label=r"$p_a$")
+        ax.set_xlabel(r"$\Omega_h$")
+        ax.set_ylabel("amplitude (describing function)")
+        ax.legend(fontsize=8)
+        return ax.figure
+
+    @property
     def n_solutions(self) -> np.ndarray:
         return np.array([len(s) for s in self.solutions])
 
@@ -224,7 +252,10 @@ class DescribingFunctionResult:
             {k: ("solution", v) for k, v in pts.items() if k != "omega"},
             coords={"omega": ("solution", pts["omega"])},
         )
-        ds.attrs.update({f"system_{k}": str(v) for k, v in self.system.parameters().items()})
+        ds["status"] = ("omega_point", self.status, status_flags("outcome per frequency"))
+        ds = ds.assign_coords(omega_point=("omega_point", np.asarray(self.omega, dtype=float)))
+        ds.attrs.update(result_attrs("DescribingFunctionResult", self.system, self.status,
+                                     extra=self.stats))
         ds.attrs["method"] = "describing-function harmonic balance (Kahraman & Singh 1991, 4.2)"
         from .._io import label_cf
 

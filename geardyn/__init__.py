@@ -12,6 +12,7 @@ from ._validate import GeardynWarning as GeardynWarning
 from ._validate import ParameterError as ParameterError
 from ._validate import UnsettledWarning as UnsettledWarning
 from ._validate import set_limits as set_limits
+from ._version import __version__ as __version__
 from .analysis import CLASSES as CLASSES
 from .analysis import MEASURE_NAMES as MEASURE_NAMES
 from .analysis import ContactRegime as ContactRegime
@@ -69,8 +70,6 @@ from .study import load_study as load_study
 from .study import regime_map as regime_map
 from .study import run_study as run_study
 from .study import sweep as sweep
-
-from ._version import __version__ as __version__
 
 __all__ = [
     "BALL", "CLASSES", "MEASURE_NAMES", "ROLLER", "Bifurcation", "BifurcationDiagram",

@@ -19,6 +19,8 @@ Shared quantities have one name: ``period`` is a count of forcing periods, ``T``
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ._enum import Status
@@ -53,12 +55,13 @@ class Result:
     (True, 'Finished successfully.')
     """
 
-    status: object
+    # (``status`` is each class's own field or property: not declared here, so a subclass
+    # may make it either)
 
     @property
-    def ok(self):
+    def ok(self) -> Any:
         """``status is Status.SUCCESS`` (a boolean array for a result of many points)."""
-        st = self.status
+        st: Any = self.status  # type: ignore[attr-defined]
         if np.ndim(st):
             return np.asarray(st) == int(Status.SUCCESS)
         return st == Status.SUCCESS
@@ -66,7 +69,7 @@ class Result:
     @property
     def message(self) -> str:
         """The status in words; for many points, how many points ended with each status."""
-        st = self.status
+        st: Any = self.status  # type: ignore[attr-defined]
         if np.ndim(st):
             return status_summary(st)
         return Status(int(st)).message
@@ -141,10 +144,12 @@ def multiplier_vars(mu, lead: tuple = ()) -> dict:
     the dimensions ``lead + ("multiplier",)``: the one name and dimension of |mu|."""
     mu = np.asarray(mu, dtype=complex)
     dims = (*lead, "multiplier")
-    return {"multiplier_abs": (dims, np.abs(mu), {"units": "1",
-                                                 "long_name": "modulus of the Floquet multipliers"}),
-            "multiplier_angle": (dims, np.angle(mu), {"units": "rad",
-                                                     "long_name": "argument of the Floquet multipliers"})}  # fmt: skip
+    return {
+        "multiplier_abs": (dims, np.abs(mu), {
+            "units": "1", "long_name": "modulus of the Floquet multipliers"}),
+        "multiplier_angle": (dims, np.angle(mu), {
+            "units": "rad", "long_name": "argument of the Floquet multipliers"}),
+    }  # fmt: skip
 
 
 def orbit_dataset(result: str, system, status, t, states, y0, multipliers, *, settings=None,

@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -89,7 +90,7 @@ class LyapunovResult(Result):
     @property
     def status(self) -> Status:
         """The status of the simulation behind it; ``SUCCESS`` for given Jacobians."""
-        tr = self.trajectory
+        tr: Any = self.trajectory
         return Status.SUCCESS if tr is None else Status(int(tr.status))
 
     @property

@@ -79,8 +79,8 @@ class Spectrum(Result):
         import xarray as xr
 
         ds = xr.Dataset(
-            {"amplitude": ("frequency", np.asarray(self.amplitude, dtype=float),
-                           {"units": "1", "long_name": f"amplitude spectrum of {self.observable}"})},
+            {"amplitude": ("frequency", np.asarray(self.amplitude, dtype=float), {
+                "units": "1", "long_name": f"amplitude spectrum of {self.observable}"})},
             coords={"frequency": ("frequency", np.asarray(self.frequency, dtype=float),
                                   {"units": "1", "long_name": "frequency / Omega_h"})},
         )  # fmt: skip

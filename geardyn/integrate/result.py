@@ -234,7 +234,8 @@ class Trajectory(Result):
                            extra=dict(omega=self.omega, omega_T=self.omega_T, T=self.T,
                                       t0=self.t0, method=self.method,
                                       elements=",".join(self.system.dofs),
-                                      title=f"geardyn trajectory of {self.system.name or 'a system'}"))
+                                      title="geardyn trajectory of "
+                                      f"{self.system.name or 'a system'}"))
         out["system"] = self.system.name
         out.update({k: clean_attr(v) for k, v in (attrs or {}).items()})
         ds.attrs.update(out)

@@ -80,7 +80,8 @@ class LinearModes(Result):
         from .._io import label_cf
 
         ds = xr.Dataset(
-            {"frequency": ("mode", self.frequencies), "damping_ratio": ("mode", self.damping_ratios),
+            {"frequency": ("mode", self.frequencies),
+             "damping_ratio": ("mode", self.damping_ratios),
              "shape": (("mode", "dof"), self.shapes.T)},
             coords={"mode": np.arange(1, self.frequencies.size + 1), "dof": list(self.dofs)},
         )  # fmt: skip

@@ -261,7 +261,7 @@ def _solve_hb(data):
             "tol": typical(1e-12, 1e-6), "max_iter": st.integers(1, 30),
             "aft": st.sampled_from(["auto", "exact", "sampled", "magic"]),
             "n_time": st.sampled_from([None, 256, 512]),
-            "x0": st.sampled_from([None, "abc", [[0.0]], np.zeros(3)])}  # fmt: skip
+            "y0": st.sampled_from([None, "abc", [[0.0]], np.zeros(3)])}  # fmt: skip
     kw = {"harmonics": 3}
     for n in data.draw(st.lists(st.sampled_from(sorted(pool)), max_size=3, unique=True)):
         kw[n] = data.draw(anything(pool[n]))

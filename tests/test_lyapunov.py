@@ -115,7 +115,7 @@ def test_linear_gear_system_exponent_is_the_least_damped_rate():
     N = 2000
     res = lyapunov(s, 1.2, periods=N, transient=0, spectrum=True, method="exact")
     T = 2 * math.pi / 1.2
-    assert res.period == pytest.approx(T)
+    assert res.T == pytest.approx(T)
     assert res.exponents.sum() == pytest.approx(np.trace(state_matrix(s)) * T, abs=1e-9)
     assert res.exponent < 0
     assert abs(res.per_time + linear_modes(s).least_damped_rate) * T < 3.0 / N

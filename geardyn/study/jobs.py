@@ -74,7 +74,7 @@ def _check_ok(result: TaskResult):
 # -- one steady state ----------------------------------------------------------------------
 #: array fields of a Trajectory stored as they are (None: absent)
 _TRAJ_ARRAYS = ("poincare", "t", "dense", "final_state", "events", "jacobians", "monodromy")
-_TRAJ_FLOATS = ("omega", "omega_T", "period", "t0")
+_TRAJ_FLOATS = ("omega", "omega_T", "T", "t0")
 
 
 def _plain(v):
@@ -99,6 +99,8 @@ def trajectory_from_arrays(system, a: dict):
     from ..integrate import Status, Trajectory
 
     kw = {k: a.get(f"tr_{k}") for k in _TRAJ_ARRAYS}
+    if "tr_T" not in a and "tr_period" in a:  # a store written before issue 23 (period -> T)
+        a = {**a, "tr_T": a["tr_period"]}
     kw.update({k: float(a[f"tr_{k}"]) for k in _TRAJ_FLOATS})
     return Trajectory(system=system, status=Status(int(a["tr_status"])),
                       method=str(a["tr_method"]), stats=json.loads(str(a["tr_stats"])),

@@ -176,9 +176,14 @@ def orbit_dataset(result: str, system, status, t, states, y0, multipliers, *, se
                          "multiplier": "multiplier index"})  # fmt: skip
 
 
-def plot_orbit(t, states, state_names, title: str, ax=None, coordinate: str = "p"):
-    """Time history and phase plane of ``coordinate`` over one period of an orbit; returns
-    the Figure (two panels, or one phase plane on ``ax``)."""
+def plot_orbit(t, states, state_names, title: str, ax=None, coordinate: str = "p",
+               start: str = "y0 (t = 0)"):  # fmt: skip
+    """Time history and phase plane of ``coordinate`` (one period of an orbit, or a kept
+    window); returns the Figure (two panels, or one phase plane on ``ax``).
+
+    The ``plot()`` of a result in a lower layer draws with this (and :func:`new_axes`), in
+    the bottom layer, rather than import :mod:`geardyn.plot` upwards (the layer rule); the
+    full figures of the paper are :mod:`geardyn.plot`'s."""
     j = list(state_names).index(coordinate)
     jd = list(state_names).index(f"{coordinate}_dot")
     if ax is None:
@@ -192,7 +197,7 @@ def plot_orbit(t, states, state_names, title: str, ax=None, coordinate: str = "p
     else:
         fig, a2 = ax.figure, ax
     a2.plot(states[:, j], states[:, jd], lw=1.0)
-    a2.plot(states[0, j], states[0, jd], "o", ms=4, label="y0 (t = 0)")
+    a2.plot(states[0, j], states[0, jd], "o", ms=4, label=start)
     a2.set_xlabel(coordinate)
     a2.set_ylabel(f"{coordinate}'")
     fig.suptitle(title, fontsize=9)

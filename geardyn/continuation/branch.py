@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._enum import Status
-from .._result import Result, result_attrs
+from .._result import Result, new_axes, result_attrs
 
 __all__ = ["Branch", "Bifurcation", "BIFURCATION_KINDS"]
 
@@ -129,12 +129,18 @@ class Branch(Result):
     def __len__(self):
         return len(self.values)
 
-    def plot(self, measure: str = "p_a", ax=None, **kwargs):
-        """The branch: stable segments solid, unstable dashed, bifurcations marked
-        (:func:`geardyn.plot.plot_branches`). Returns the Figure."""
-        from ..plot import plot_branches
-
-        return plot_branches(self, measure, ax=ax, **kwargs)
+    def plot(self, measure: str = "p_a", ax=None):
+        """``measure`` along the branch, stable segments solid, unstable dashed, bifurcations
+        as dotted lines; the Figure (:func:`geardyn.plot.plot_branches` overlays branches)."""
+        ax = new_axes(ax)
+        for x, y, stable in self.segments(measure):
+            ax.plot(x, y, "-" if stable else "--", color="tab:blue", lw=1.0)
+        for b in self.bifurcations:
+            ax.axvline(b.value, color="tab:red", ls=":", lw=0.8)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(measure)
+        ax.set_title(f"{self.kind} branch, period {self.period}", fontsize=9)
+        return ax.figure
 
     def of(self, kind: str) -> list:
         """The bifurcations of one kind, in branch order."""

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._enum import Status
 from .._io import clean_attr
-from .._result import Result, result_attrs
+from .._result import Result, plot_orbit, result_attrs
 from .._validate import GeardynError, check_bool, check_int, limit
 from ..model.system import GearRotorSystem
 
@@ -241,12 +241,14 @@ class Trajectory(Result):
         ds.attrs.update(out)
         return ds
 
-    def plot(self, steady=None, **kwargs):
-        """Time history, phase plane, Poincare map and spectrum of each observable
-        (:func:`geardyn.plot.plot_trajectory`; needs dense samples). Returns the Figure."""
-        from ..plot import plot_trajectory
-
-        return plot_trajectory(self, steady, **kwargs)
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over the kept window (needs dense
+        samples); the Figure. :func:`geardyn.plot.plot_trajectory` draws the full figure
+        (Poincare map, spectrum, class)."""
+        dense = self._dense_or_fail()
+        title = f"{self.system.name or 'system'}, omega = {self.omega:.6g}, {self.method}"
+        return plot_orbit(self.t, dense, self.state_names, title, ax, coordinate,
+                          start="start of the window")  # fmt: skip
 
     @property
     def state_names(self) -> tuple[str, ...]:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
-from .._result import Result
+from .._result import Result, new_axes
 from .._validate import ParameterError
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES, GearRotorSystem
@@ -82,11 +82,22 @@ class RegimeMap(Result):
         array of ``SUCCESS``."""
         return np.asarray(self.data["status"])
 
-    def plot(self, layer: str = "class", ax=None, **kwargs):
-        """The map coloured by ``layer`` (:func:`geardyn.plot.plot_regime_map`); the Figure."""
-        from ..plot import plot_regime_map
-
-        return plot_regime_map(self, layer, ax=ax, **kwargs)
+    def plot(self, layer: str = "class", ax=None):
+        """The map coloured by the class code or the Lyapunov exponent (``layer``), failed
+        cells blank; the Figure (:func:`geardyn.plot.plot_regime_map` adds the legend and
+        the impact regimes)."""
+        if layer not in ("class", "lyapunov"):
+            raise ParameterError(f"`layer` must be 'class' or 'lyapunov' (got {layer!r}).")
+        ax = new_axes(ax)
+        z = self.data["kind"] if layer == "class" else self.lyapunov
+        z = np.where(self.ok, z, np.nan)
+        (xn, xv), (yn, yv) = self.x, self.y
+        mesh = ax.pcolormesh(xv, yv, z, shading="auto")
+        ax.figure.colorbar(mesh, ax=ax, label="class code (CLASSES)" if layer == "class"
+                           else "largest Lyapunov exponent")  # fmt: skip
+        ax.set_xlabel(xn)
+        ax.set_ylabel(yn)
+        return ax.figure
 
     def regime(self, element: str = "p") -> np.ndarray:
         """Contact regime names of one element ("p", "y_g1", "y_g2"), "n/a" where none."""

@@ -107,9 +107,7 @@ class StudyResult(Result):
         return self.dataset if self.dataset is not None else self.result.to_xarray()
 
     def plot(self, **kwargs):
-        """The result's figure (its ``plot``); a simulate study adds its class."""
-        if self.study.kind == "simulate":
-            return self.result.plot(self.steady, **kwargs)
+        """The result's figure (its ``plot``)."""
         return self.result.plot(**kwargs)
 
     def status_counts(self) -> dict:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
-from .._result import Result
+from .._result import Result, new_axes
 from .._validate import ParameterError, check_choice
 from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
@@ -192,12 +192,18 @@ class Sweep(Result):
         boolean array of ``SUCCESS`` (points that finished)."""
         return np.asarray(self.data["status"])
 
-    def plot(self, measure: str = "p_a", ax=None, **kwargs):
-        """Frequency-response curve, one marker per class (:func:`geardyn.plot.plot_response`);
-        the Figure."""
-        from ..plot import plot_response
-
-        return plot_response(self, measure, ax=ax, **kwargs)
+    def plot(self, measure: str = "p_a", ax=None):
+        """``measure`` against the parameter, one line per direction, finished points only;
+        the Figure (:func:`geardyn.plot.plot_response` marks the classes and the linear
+        response)."""
+        ax = new_axes(ax)
+        for d, name in enumerate(self.directions):
+            y = np.where(self.ok[d], self.measure(measure, name), np.nan)
+            ax.plot(self.values, y, ".-", ms=3, lw=0.8, label=name)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(measure)
+        ax.legend(fontsize=8)
+        return ax.figure
 
     def counts(self) -> dict:
         """``{direction: {class: count}}``; failed points counted as ``"failed"``."""
@@ -572,12 +578,17 @@ class BifurcationDiagram(Result):
         """The sweep's counters."""
         return self.sweep.stats
 
-    def plot(self, ax=None, **kwargs):
-        """Poincare points against the parameter (:func:`geardyn.plot.plot_bifurcation`);
-        the Figure."""
-        from ..plot import plot_bifurcation
-
-        return plot_bifurcation(self, ax=ax, **kwargs)
+    def plot(self, ax=None):
+        """Poincare points of the observable against the parameter, per direction; the
+        Figure (:func:`geardyn.plot.plot_bifurcation` is the paper's style)."""
+        ax = new_axes(ax)
+        for name in self.sweep.directions:
+            x, y = self.points(name)
+            ax.plot(x, y, ".", ms=1.5, label=name)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(f"{self.observable} (Poincare)")
+        ax.legend(fontsize=8)
+        return ax.figure
 
     def points(self, direction: str | None = None):
         """``(x, y)`` flattened: every kept Poincare sample of every finished point."""

@@ -100,7 +100,8 @@ def result_attrs(result: str, system, status, *, settings: dict | None = None,
     ``param_<name>`` for every system parameter, ``scale_<field>`` for its physical scale
     (when it has one; :meth:`geardyn.PhysicalScale.from_attrs` rebuilds it),
     ``setting_<name>`` for the solver settings, then ``result`` (the class name),
-    ``status`` (its name, or :func:`status_summary` of a status array), ``system``,
+    ``status`` (its name; for a result of many points, a pointer to the CF-flagged
+    ``status`` variable, so a dataset and its slice keep identical attributes), ``system``,
     ``geardyn_version``, ``Conventions`` and ``reference``, and ``extra``.
 
     See Also
@@ -122,7 +123,8 @@ def result_attrs(result: str, system, status, *, settings: dict | None = None,
         if scale is not None:
             a.update({k: clean_attr(v) for k, v in scale.to_attrs().items()})
     a.update({f"setting_{k}": clean_attr(v) for k, v in (settings or {}).items()})
-    st = status_summary(status) if np.ndim(status) else Status(int(status)).name
+    # (many points: not a summary, which would differ between a dataset and its slice)
+    st = "per point: the status variable" if np.ndim(status) else Status(int(status)).name
     a.update(result=result, status=st,
              system=("" if system is None else (getattr(system, "name", "") or str(system))),
              geardyn_version=__version__, Conventions="CF-1.8", reference=REFERENCE)

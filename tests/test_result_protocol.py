@@ -162,6 +162,7 @@ def test_a_study_result_has_the_protocol_of_its_result(tmp_path):
 @pytest.mark.parametrize("name", sorted(PER_POINT - {"BifurcationDiagram"}))
 def test_status_arrays_are_cf_flagged(name):
     ds = result(name).to_xarray()
+    assert ds.attrs["status"] == "per point: the status variable"  # (a slice stays identical)
     a = ds["status"].attrs
     flags = status_flags()
     assert np.array_equal(a["flag_values"], flags["flag_values"])

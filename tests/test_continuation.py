@@ -68,7 +68,7 @@ def test_hb_and_shooting_branches_agree(hb_branch, shooting_branch):
         mid = br.stable[min(i0, i1) + 2 : max(i0, i1)]
         assert mid.size > 5 and not mid.any()
         assert br.stable[max(i0, i1) + 2 :].all()
-        assert br.status.name == "REACHED_STOP" and br.values[-1] == pytest.approx(0.44, abs=1e-14)
+        assert br.status.name == "SUCCESS" and br.values[-1] == pytest.approx(0.44, abs=1e-14)
     # a multiplier through +1 at the folds (shooting: exactly)
     for b in shooting_branch.folds:
         assert np.min(np.abs(b.multipliers - 1)) < 1e-5
@@ -115,7 +115,7 @@ def test_every_bifurcation_kind_is_located_exactly():
                      "period-doubling"]  # fmt: skip
     ref = [0.7, 0.5, 0.3, 0.5, 0.7]
     assert np.abs(np.array([b.value for b in br.bifurcations]) - ref).max() < 1e-10
-    assert br.status.name == "REACHED_STOP"
+    assert br.status.name == "SUCCESS"
     # stable only where all multipliers are inside: lam < 0.5 and the PD multiplier > -1
     assert np.array_equal(br.stable, (br.values < 0.5) & (br.values + 0.3 < 1))
 
@@ -126,7 +126,7 @@ def test_continuation_in_a_system_parameter():
     assert br.parameter == "Fm" and br.values[-1] == pytest.approx(1.6, abs=1e-14)
     assert np.all(br.omega == 0.44)
     for i in (len(br) // 2, len(br) - 1):
-        ref = solve_hb(FIG4.replace(Fm=float(br.values[i])), 0.44, harmonics=9, x0=br.solution(i))
+        ref = solve_hb(FIG4.replace(Fm=float(br.values[i])), 0.44, harmonics=9, y0=br.solution(i))
         assert np.abs(ref.vector - br.states[i]).max() < 1e-9
         assert ref.amplitude("y_g2") == pytest.approx(br.measures["y_g2_a"][i], rel=1e-6)
     # the mean bearing deflection follows the mean balance kappa22 <f> = kappa23 Fm
@@ -137,7 +137,7 @@ def test_branch_results_xarray_and_plot(hb_branch, tmp_path):
     ds = hb_branch.to_xarray()
     assert ds.sizes["point"] == len(hb_branch) and ds.sizes["multiplier"] == 4
     assert list(ds["bifurcation_kind"].values) == ["fold", "fold"]
-    assert ds.attrs["system_bb2"] == "1.0" and ds.attrs["parameter"] == "omega"
+    assert ds.attrs["param_bb2"] == 1.0 and ds.attrs["parameter"] == "omega"
     ds.to_netcdf(tmp_path / "b.nc", engine="h5netcdf")
     fig = plot_branches([hb_branch], "y_g2_a")
     styles = {line.get_linestyle() for line in fig.axes[0].get_lines()}

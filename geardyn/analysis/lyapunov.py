@@ -24,17 +24,20 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
 
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 from .._validate import GeardynError, ParameterError, check_int
 
 __all__ = ["LyapunovResult", "lyapunov", "lyapunov_from_jacobians"]
 
 
 @dataclass(frozen=True)
-class LyapunovResult:
+class LyapunovResult(Result):
     """Lyapunov exponents of the stroboscopic map.
 
     Attributes
@@ -44,8 +47,8 @@ class LyapunovResult:
     exponents : ndarray, shape (k,)
         The ``k`` leading exponents per forcing period, descending (k = 1 unless the spectrum
         was requested).
-    period : float
-        Forcing period T (dimensionless time); NaN for a map given without a period.
+    T : float
+        Forcing period (dimensionless time); NaN for a map given without a period.
     stderr : float
         Convergence estimate of ``exponent``: standard error of the mean over 10 consecutive
         blocks of the window (NaN for fewer than 10 renormalisations).
@@ -57,6 +60,10 @@ class LyapunovResult:
         Periods between re-orthonormalisations.
     trajectory : Trajectory or None
         The simulation behind it (from :func:`lyapunov`), for reuse by :func:`classify`.
+    status : Status
+        The simulation's status (``SUCCESS`` for exponents of given Jacobians).
+    stats : dict
+        ``periods``, ``renormalize``, ``renormalisations``.
 
     See Also
     --------
@@ -73,7 +80,7 @@ class LyapunovResult:
 
     exponent: float
     exponents: np.ndarray
-    period: float
+    T: float
     stderr: float
     running: np.ndarray
     periods: int
@@ -81,14 +88,64 @@ class LyapunovResult:
     trajectory: object = None
 
     @property
+    def status(self) -> Status:
+        """The status of the simulation behind it; ``SUCCESS`` for given Jacobians."""
+        tr: Any = self.trajectory
+        return Status.SUCCESS if tr is None else Status(int(tr.status))
+
+    @property
+    def stats(self) -> dict:
+        """``periods`` (map iterations), ``renormalize`` and ``renormalisations``."""
+        return {"periods": int(self.periods), "renormalize": int(self.renormalize),
+                "renormalisations": len(self.running)}  # fmt: skip
+
+    def to_xarray(self):
+        """``exponents`` (exponent) and the ``running`` estimate (renormalisation, with
+        coordinate ``iteration``), attributes ``exponent``, ``stderr``, ``T`` and the common
+        schema (:func:`geardyn._result.result_attrs`)."""
+        import xarray as xr
+
+        n = len(self.running)
+        it = np.minimum(np.arange(1, n + 1) * self.renormalize, self.periods)
+        ds = xr.Dataset(
+            {"exponents": ("exponent", np.asarray(self.exponents, dtype=float),
+                           {"units": "1 (per forcing period)",
+                            "long_name": "Lyapunov exponents of the stroboscopic map"}),
+             "running": ("renormalisation", np.asarray(self.running, dtype=float),
+                         {"units": "1 (per forcing period)",
+                          "long_name": "running estimate of the largest exponent"})},
+            coords={"exponent": np.arange(len(self.exponents)),
+                    "iteration": ("renormalisation", it, {"units": "1",
+                                  "long_name": "map iterations (forcing periods)"})},
+        )  # fmt: skip
+        system = None if self.trajectory is None else self.trajectory.system
+        ds.attrs.update(result_attrs("LyapunovResult", system, self.status, extra={
+            "exponent": self.exponent, "stderr": self.stderr, "T": self.T, **self.stats}))
+        return ds
+
+    def plot(self, ax=None):
+        """Running estimate of the largest exponent against the map iterations; the Figure."""
+        ax = new_axes(ax)
+        n = len(self.running)
+        it = np.minimum(np.arange(1, n + 1) * self.renormalize, self.periods)
+        ax.plot(it, self.running, lw=1.0)
+        ax.axhline(self.exponent, color="k", lw=0.7, ls="--",
+                   label=f"lambda = {self.exponent:+.4g} +- {self.stderr:.2g}")
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.set_xlabel("forcing periods")
+        ax.set_ylabel("largest exponent (per period)")
+        ax.legend(fontsize=8)
+        return ax.figure
+
+    @property
     def per_time(self) -> float:
-        """Largest exponent per unit of dimensionless time (``exponent / period``)."""
-        return self.exponent / self.period
+        """Largest exponent per unit of dimensionless time (``exponent / T``)."""
+        return self.exponent / self.T
 
     @property
     def exponents_per_time(self) -> np.ndarray:
         """All computed exponents per unit of dimensionless time."""
-        return self.exponents / self.period
+        return self.exponents / self.T
 
     @property
     def drift(self) -> float:
@@ -101,7 +158,7 @@ class LyapunovResult:
     def __repr__(self):
         return (
             f"LyapunovResult(exponent={self.exponent:.6g}/period "
-            f"({self.exponent / self.period:.6g}/time), stderr={self.stderr:.2g}, "
+            f"({self.exponent / self.T:.6g}/time), stderr={self.stderr:.2g}, "
             f"periods={self.periods})"
         )
 
@@ -163,7 +220,7 @@ def _benettin(jac, Q0, r, logs):
 def lyapunov_from_jacobians(
     jacobians,
     *,
-    period: float = math.nan,
+    T: float = math.nan,
     renormalize: int = 1,
     spectrum: bool = False,
     k: int | None = None,
@@ -176,7 +233,7 @@ def lyapunov_from_jacobians(
     jacobians : array_like, shape (N, d, d)
         Jacobians J_k of the map at the successive points of the orbit (for a flow sampled
         every forcing period: ``trajectory.jacobians``).
-    period : float
+    T : float
         Time per map iteration (the forcing period T), used only for the per-time values.
     renormalize : int
         Iterations between QR re-orthonormalisations (>= 1).
@@ -191,7 +248,7 @@ def lyapunov_from_jacobians(
     Returns
     -------
     LyapunovResult
-        Exponents per iteration; ``per_time`` divides by ``period``.
+        Exponents per iteration; ``per_time`` divides by ``T``.
 
     Raises
     ------
@@ -235,7 +292,7 @@ def lyapunov_from_jacobians(
     iters = np.minimum(np.arange(1, n_blocks + 1) * r, N)
     running = np.cumsum(logs[:, 0]) / iters
     return LyapunovResult(
-        exponent=float(exps[0]), exponents=exps, period=float(period),
+        exponent=float(exps[0]), exponents=exps, T=float(T),
         stderr=_block_stderr(logs[:, 0], iters), running=running, periods=N, renormalize=r,
     )  # fmt: skip
 
@@ -358,6 +415,6 @@ def lyapunov(
     if traj.jacobians is None or len(traj.jacobians) == 0:
         raise GeardynError("the simulation returned no Jacobians; cannot compute exponents.")
     res = lyapunov_from_jacobians(
-        traj.jacobians, period=traj.period, renormalize=renormalize, spectrum=spectrum
+        traj.jacobians, T=traj.T, renormalize=renormalize, spectrum=spectrum
     )
     return LyapunovResult(**{**res.__dict__, "trajectory": traj})

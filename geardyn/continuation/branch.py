@@ -6,31 +6,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status
+from .._result import Result, new_axes, result_attrs
 
-__all__ = ["Branch", "Bifurcation", "BranchStatus", "BIFURCATION_KINDS"]
+__all__ = ["Branch", "Bifurcation", "BIFURCATION_KINDS"]
 
 #: kinds of detected points; "branch-point" is a simple branch point (pitchfork, mu = +1
 #: without a fold), reported besides the three the issue names
 BIFURCATION_KINDS = ("fold", "period-doubling", "neimark-sacker", "branch-point")
-
-
-class BranchStatus(StatusCode):
-    """Why a continuation run stopped."""
-
-    REACHED_STOP = 0
-    MAX_POINTS = 1
-    STEP_TOO_SMALL = 2
-    START_FAILED = 3
-
-    @property
-    def message(self) -> str:
-        return {
-            0: "The branch reached the stop value of the parameter.",
-            1: "Stopped: `max_points` points computed before the stop value.",
-            2: "Stopped: the step size fell below `min_step` (the corrector failed repeatedly).",
-            3: "The start point did not converge.",
-        }[int(self)]
 
 
 @dataclass
@@ -88,7 +71,7 @@ class Bifurcation:
 
 
 @dataclass
-class Branch:
+class Branch(Result):
     """A continued branch of periodic solutions (harmonic balance or shooting).
 
     Attributes
@@ -110,7 +93,10 @@ class Branch:
     bifurcations : list of Bifurcation
     kind : str
         "hb" or "shooting"; ``period`` is nu (HB) or n (shooting), in forcing periods.
-    status : BranchStatus
+    status : Status
+        ``SUCCESS`` when the branch reached the stop value (``ok``), else why it stopped.
+    stats : dict
+        Counters of the run (points, corrector iterations, ...).
 
     See Also
     --------
@@ -136,16 +122,25 @@ class Branch:
     period: int
     system: object
     omega: np.ndarray
-    status: BranchStatus
+    status: Status
     stats: dict = field(default_factory=dict)
     problem: object = field(default=None, repr=False)
 
     def __len__(self):
         return len(self.values)
 
-    @property
-    def message(self) -> str:
-        return self.status.message
+    def plot(self, measure: str = "p_a", ax=None):
+        """``measure`` along the branch, stable segments solid, unstable dashed, bifurcations
+        as dotted lines; the Figure (:func:`geardyn.plot.plot_branches` overlays branches)."""
+        ax = new_axes(ax)
+        for x, y, stable in self.segments(measure):
+            ax.plot(x, y, "-" if stable else "--", color="tab:blue", lw=1.0)
+        for b in self.bifurcations:
+            ax.axvline(b.value, color="tab:red", ls=":", lw=0.8)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(measure)
+        ax.set_title(f"{self.kind} branch, period {self.period}", fontsize=9)
+        return ax.figure
 
     def of(self, kind: str) -> list:
         """The bifurcations of one kind, in branch order."""
@@ -181,8 +176,6 @@ class Branch:
         """``xarray.Dataset`` with dimensions ``point``, ``multiplier``, ``bifurcation``."""
         import xarray as xr
 
-        from .. import __version__
-
         data = {
             "stable": ("point", self.stable.astype(bool)),
             "omega": ("point", np.asarray(self.omega, dtype=float)),
@@ -202,12 +195,8 @@ class Branch:
                 data[k] = ("point", np.asarray(v, dtype=float))
         name = self.parameter if self.parameter != "omega" else "parameter_omega"
         ds = xr.Dataset(data, coords={name: ("point", self.values)})
-        attrs = {f"system_{k}": str(v) for k, v in self.system.parameters().items()}
-        attrs.update(
-            parameter=self.parameter, kind=self.kind, period=int(self.period),
-            status=self.status.name, geardyn_version=__version__,
-        )  # fmt: skip
-        ds.attrs.update(attrs)
+        ds.attrs.update(result_attrs("Branch", self.system, self.status, extra={
+            "parameter": self.parameter, "kind": self.kind, "period": int(self.period)}))
         from .._io import label_cf
 
         return label_cf(ds, {

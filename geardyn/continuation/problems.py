@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..hb.aft import HBModel, HBSolution, HBStatus
+from .._enum import Status
+from ..hb.aft import HBModel, HBSolution
 from ..hb.floquet import hb_monodromy
 from ..model.parameters import apply, lookup, value_of
 from .branch import with_sweep_names
@@ -122,7 +123,7 @@ class HBProblem(_Cached):
             system=m.system, omega=w, harmonics=self.H, subharmonic=self.nu,
             coefficients=np.asarray(u, dtype=float).reshape(m.n, m.m).copy(),
             residual_norm=float(np.linalg.norm(self.residual_only(u, lam))), iterations=0,
-            status=HBStatus.SUCCESS, omega_T=w * self.ratio_T,
+            status=Status.SUCCESS, omega_T=w * self.ratio_T,
             settings={"aft": m.aft, "n_time": m.n_time},
         )  # fmt: skip
         sol.multipliers = np.linalg.eigvals(self.monodromy(u, lam))

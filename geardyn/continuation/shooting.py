@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._enum import Status
+from .._result import Result, orbit_dataset, plot_orbit
 from .._validate import (
     ParameterError,
     check_array,
@@ -27,8 +29,8 @@ from .._validate import (
     check_omega,
     check_tol,
 )
-from ..hb.aft import HBError, HBSolution, HBStatus, newton
-from ..integrate import SaveAt, simulate
+from ..hb.aft import HBError, HBSolution, newton
+from ..integrate import SaveAt, forcing_period, simulate
 from ..integrate.map import StroboscopicMap
 from ..model.system import GearRotorSystem
 from .branch import with_sweep_names
@@ -40,7 +42,7 @@ _NOLOG = SaveAt(events=False)
 
 
 @dataclass
-class PeriodicOrbit:
+class PeriodicOrbit(Result):
     """A periodic orbit found by shooting.
 
     Attributes
@@ -49,7 +51,7 @@ class PeriodicOrbit:
     omega : float
     period : int
         n: the orbit repeats after n forcing periods (a period-n, "n t_p", response).
-    state : ndarray (2 n_dof,)
+    y0 : ndarray (2 n_dof,)
         x(0) at the Poincare phase (t = 0 mod T), ``system.state_names``.
     monodromy : ndarray (2 n_dof, 2 n_dof)
         Phi = d x(nT) / d x(0).
@@ -57,6 +59,10 @@ class PeriodicOrbit:
         Floquet multipliers (eigenvalues of Phi), sorted by decreasing modulus.
     residual_norm : float
         ||x(nT) - x(0)||.
+    T : float
+        The orbit's period as a dimensionless time, ``period`` forcing periods.
+    stats : dict
+        ``iterations`` and ``residual_norm`` of Newton.
 
     See Also
     --------
@@ -67,7 +73,7 @@ class PeriodicOrbit:
     --------
     >>> import geardyn as gd
     >>> orb = gd.shoot(gd.preset("fig17"), 1.58)
-    >>> orb.state.shape, orb.monodromy.shape
+    >>> orb.y0.shape, orb.monodromy.shape
     ((6,), (6, 6))
     >>> bool(abs(orb.multipliers).max() < 1)
     True
@@ -76,28 +82,56 @@ class PeriodicOrbit:
     system: GearRotorSystem
     omega: float
     period: int
-    state: np.ndarray
+    y0: np.ndarray
     monodromy: np.ndarray
     multipliers: np.ndarray
     residual_norm: float
     iterations: int
-    status: HBStatus
+    status: Status
     method: str = "auto"
     omega_T: float | None = None
     settings: dict = field(default_factory=dict)
 
     @property
-    def ok(self) -> bool:
-        return self.status == HBStatus.SUCCESS
+    def T(self) -> float:
+        """The orbit's period in dimensionless time (``period`` forcing periods)."""
+        wT = self.omega if self.omega_T is None else self.omega_T
+        return self.period * forcing_period(self.system, self.omega, wT)
+
+    @property
+    def stats(self) -> dict:
+        """Counters of the solve: Newton ``iterations`` and the final ``residual_norm``."""
+        return {"iterations": int(self.iterations), "residual_norm": float(self.residual_norm)}
+
+    def to_xarray(self, per_period: int = 64):
+        """The orbit as an :class:`xarray.Dataset`: ``orbit`` (time, state) over one period
+        (``per_period`` samples per forcing period), ``y0`` (state), ``monodromy`` (state,
+        state_in), ``multiplier_abs`` / ``multiplier_angle`` (multiplier), and the common
+        attributes (:func:`geardyn._result.result_attrs`)."""
+        tr = self.trajectory(per_period)
+        data = {"monodromy": (("state", "state_in"), np.asarray(self.monodromy, dtype=float),
+                              {"units": "1", "long_name": "monodromy d x(nT) / d x(0)"})}
+        ds = orbit_dataset("PeriodicOrbit", self.system, self.status, tr.t, tr.dense, self.y0,
+                           self.multipliers, settings=self.settings, data=data,
+                           extra={"omega": self.omega, "omega_T": self.omega_T or self.omega,
+                                  "method": self.method, "period": self.period, "T": self.T,
+                                  **self.stats})  # fmt: skip
+        return ds.assign_coords(state_in=list(self.system.state_names))
+
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over one period; the Figure."""
+        tr = self.trajectory(128)
+        return plot_orbit(tr.t, tr.dense, self.system.state_names, f"shooting, omega = "
+                          f"{self.omega:.6g}, period {self.period}", ax, coordinate)  # fmt: skip
 
     @property
     def stable(self) -> bool:
         return bool(np.max(np.abs(self.multipliers)) < 1.0)
 
     def trajectory(self, per_period: int = 128):
-        """One orbit (n forcing periods) simulated from ``state``, dense samples."""
+        """One orbit (n forcing periods) simulated from ``y0``, dense samples."""
         return simulate(
-            self.system, self.omega, periods=self.period, y0=self.state, method=self.method,
+            self.system, self.omega, periods=self.period, y0=self.y0, method=self.method,
             save=per_period, omega_T=self.omega_T, transient=0
         )  # fmt: skip
 
@@ -215,7 +249,7 @@ def shoot(
     throw = check_bool("throw", throw)
     ns = 2 * system.n_dof
     if isinstance(y0, (HBSolution, PeriodicOrbit)):
-        x0 = y0.state0 if isinstance(y0, HBSolution) else y0.state
+        x0 = y0.y0
         if np.shape(x0) != (ns,):
             raise ParameterError(
                 f"`y0` is a solution of a system with {np.size(x0)} states; this one has {ns}."
@@ -248,9 +282,9 @@ def _failed(system, omega, period, x, method, omega_T, throw, why):
         raise HBError(f"shooting: {why} (omega={omega:g}, period={period})")
     n = len(x)
     return PeriodicOrbit(
-        system=system, omega=omega, period=period, state=np.asarray(x, dtype=float).copy(),
+        system=system, omega=omega, period=period, y0=np.asarray(x, dtype=float).copy(),
         monodromy=np.full((n, n), np.nan), multipliers=np.full(n, np.nan + 0j),
-        residual_norm=math.inf, iterations=0, status=HBStatus.DIVERGED, method=method,
+        residual_norm=math.inf, iterations=0, status=Status.DIVERGED, method=method,
         omega_T=omega_T,
     )  # fmt: skip
 
@@ -261,7 +295,7 @@ class ShootingProblem(_Cached):
     kind = "shooting"
 
     def __init__(self, system, omega, period, parameter, *, method="auto", omega_T=None,
-                 x0=None):  # fmt: skip
+                 y0=None):  # fmt: skip
         super().__init__()
         self.parameter = check_parameter(parameter, system)
         self.base = system
@@ -269,14 +303,14 @@ class ShootingProblem(_Cached):
         self.period = int(period)
         self.method = method
         self.ratio_T = None if omega_T is None else float(omega_T) / float(omega)
-        self.u0 = None if x0 is None else np.asarray(x0, dtype=float).copy()
+        self.u0 = None if y0 is None else np.asarray(y0, dtype=float).copy()
         self.lam0 = parameter_value(system, parameter, self.omega0)
 
     @classmethod
     def from_orbit(cls, orbit: PeriodicOrbit, parameter: str, period: int | None = None):
         return cls(
             orbit.system, orbit.omega, period or orbit.period, parameter, method=orbit.method,
-            omega_T=orbit.omega_T, x0=orbit.state,
+            omega_T=orbit.omega_T, y0=orbit.y0,
         )  # fmt: skip
 
     def omega(self, lam):
@@ -328,11 +362,11 @@ class ShootingProblem(_Cached):
         xe, Phi = self.flow(u, lam)
         ok = xe is not None
         return PeriodicOrbit(
-            system=self.system(lam), omega=self.omega(lam), period=self.period, state=u.copy(),
+            system=self.system(lam), omega=self.omega(lam), period=self.period, y0=u.copy(),
             monodromy=Phi if ok else np.full((u.size, u.size), np.nan),
             multipliers=_sorted_eig(Phi) if ok else np.full(u.size, np.nan + 0j),
             residual_norm=float(np.linalg.norm(xe - u)) if ok else math.inf, iterations=0,
-            status=HBStatus.SUCCESS if ok else HBStatus.DIVERGED, method=self.method,
+            status=Status.SUCCESS if ok else Status.DIVERGED, method=self.method,
             omega_T=self._omega_T(lam),
         )  # fmt: skip
 

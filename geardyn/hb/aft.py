@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status
+from .._result import Result, orbit_dataset, plot_orbit
 from .._validate import (
     GeardynError,
     ParameterError,
@@ -60,42 +61,9 @@ from ._fourier import (
     weighted_hb,
 )
 
-__all__ = ["HBModel", "HBSolution", "HBStatus", "HBError", "solve_hb"]
+__all__ = ["HBModel", "HBSolution", "HBError", "solve_hb"]
 
 MEASURES = ("half-pp", "rms", "first-harmonic", "mean")
-
-
-class HBStatus(StatusCode):
-    """Outcome of a harmonic-balance solve.
-
-    See Also
-    --------
-    geardyn.HBSolution : carries it as ``status``.
-    HBError : raised for any other status when ``throw=True``.
-
-    Examples
-    --------
-    >>> import geardyn as gd
-    >>> from geardyn.hb import HBStatus
-    >>> [s.name for s in HBStatus]
-    ['SUCCESS', 'MAX_ITER', 'SINGULAR', 'DIVERGED']
-    >>> gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5).status is HBStatus.SUCCESS
-    True
-    """
-
-    SUCCESS = 0
-    MAX_ITER = 1
-    SINGULAR = 2
-    DIVERGED = 3
-
-    @property
-    def message(self) -> str:
-        return {
-            0: "Harmonic balance converged.",
-            1: "Harmonic balance: Newton did not converge within `max_iter` iterations.",
-            2: "Harmonic balance: singular Jacobian.",
-            3: "Harmonic balance: Newton diverged (non-finite residual).",
-        }[int(self)]
 
 
 class HBError(GeardynError, RuntimeError):
@@ -103,7 +71,7 @@ class HBError(GeardynError, RuntimeError):
 
     See Also
     --------
-    HBStatus : the outcomes of a solve.
+    Status : the outcomes of a solve.
     geardyn.solve_hb : raises it.
 
     Examples
@@ -354,11 +322,11 @@ def newton(fun, u0, *, tol=1e-10, max_iter=50):
     nr = float(np.linalg.norm(R))
     for it in range(1, max_iter + 1):
         if not np.isfinite(nr):
-            return u, nr, it, HBStatus.DIVERGED
+            return u, nr, it, Status.DIVERGED
         try:
             du = np.linalg.solve(J, -R)
         except np.linalg.LinAlgError:
-            return u, nr, it, HBStatus.SINGULAR
+            return u, nr, it, Status.SINGULAR
         lam = 1.0
         for _ in range(12):
             un = u + lam * du
@@ -369,14 +337,14 @@ def newton(fun, u0, *, tol=1e-10, max_iter=50):
             lam *= 0.5
         u, R, J, nr = un, Rn, Jn, nn
         if nr <= tol and lam * float(np.linalg.norm(du)) <= 1e-6 * (1 + np.linalg.norm(u)):
-            return u, nr, it, HBStatus.SUCCESS
+            return u, nr, it, Status.SUCCESS
         if nr <= tol * 1e-3:
-            return u, nr, it, HBStatus.SUCCESS
-    return u, nr, max_iter, HBStatus.SUCCESS if nr <= tol else HBStatus.MAX_ITER
+            return u, nr, it, Status.SUCCESS
+    return u, nr, max_iter, Status.SUCCESS if nr <= tol else Status.MAX_ITER
 
 
 @dataclass
-class HBSolution:
+class HBSolution(Result):
     """A harmonic-balance periodic solution of eq. (3a).
 
     Attributes
@@ -390,10 +358,16 @@ class HBSolution:
         Per coordinate: mean, then (cos, sin) of each harmonic k w, w = omega / nu.
     residual_norm : float
     iterations : int
-    status : HBStatus
+    status : Status
     multipliers : ndarray (2 n_dof,) complex or None
         Floquet multipliers of the linearisation along the HB orbit over its period
         (see :func:`geardyn.hb.floquet.hb_monodromy`).
+    period : int
+        Forcing periods per period of the orbit (nu); ``T`` is that period as a time.
+    y0 : ndarray (2 n_dof,)
+        The state at t = 0 (the Poincare phase).
+    stats : dict
+        ``iterations`` and ``residual_norm`` of Newton.
 
     See Also
     --------
@@ -415,21 +389,48 @@ class HBSolution:
     coefficients: np.ndarray
     residual_norm: float
     iterations: int
-    status: HBStatus
+    status: Status
     omega_T: float
     multipliers: np.ndarray | None = None
     settings: dict = field(default_factory=dict)
 
     @property
-    def ok(self) -> bool:
-        return self.status == HBStatus.SUCCESS
+    def stats(self) -> dict:
+        """Counters of the solve: Newton ``iterations`` and the final ``residual_norm``."""
+        return {"iterations": int(self.iterations), "residual_norm": float(self.residual_norm)}
+
+    def to_xarray(self, per_period: int = 64):
+        """The solution as an :class:`xarray.Dataset`: ``coefficients`` (dof, coefficient),
+        ``orbit`` (time, state) at ``per_period`` samples per forcing period over one period
+        of the orbit, ``y0`` (state), ``multiplier_abs`` / ``multiplier_angle``
+        (multiplier), and the common attributes (:func:`geardyn._result.result_attrs`)."""
+        t, x = self.samples(per_period)
+        data = {"coefficients": (("dof", "coefficient"), self.coefficients,
+                                 {"units": "1", "long_name": "Fourier coefficients (mean, "
+                                  "then cos, sin of each harmonic of omega / nu)"})}  # fmt: skip
+        ds = orbit_dataset("HBSolution", self.system, self.status, t, x, self.y0,
+                           self.multipliers, settings=self.settings, data=data,
+                           extra={"omega": self.omega, "omega_T": self.omega_T,
+                                  "harmonics": self.harmonics, "subharmonic": self.subharmonic,
+                                  "period": self.period, "T": self.T, **self.stats})  # fmt: skip
+        return ds.assign_coords(dof=list(self.system.dofs),
+                                coefficient=np.arange(self.coefficients.shape[1]))
+
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over one period; the Figure."""
+        t, x = self.samples(256)
+        return plot_orbit(t, x, self.system.state_names, f"harmonic balance, omega = "
+                          f"{self.omega:.6g}, H = {self.harmonics}, nu = {self.subharmonic}",
+                          ax, coordinate)  # fmt: skip
 
     @property
-    def message(self) -> str:
-        return self.status.message
+    def period(self) -> int:
+        """Forcing periods per period of the orbit (= ``subharmonic``)."""
+        return int(self.subharmonic)
 
     @property
-    def period(self) -> float:
+    def T(self) -> float:
+        """Period of the orbit in dimensionless time, 2 pi nu / omega."""
         return 2.0 * math.pi * self.subharmonic / self.omega
 
     @property
@@ -452,14 +453,14 @@ class HBSolution:
         return np.hstack([B @ self.coefficients.T, b.dmatrix(t) @ self.coefficients.T])
 
     @property
-    def state0(self) -> np.ndarray:
+    def y0(self) -> np.ndarray:
         """State at t = 0 (the Poincare phase of :func:`geardyn.simulate`)."""
         return self.evaluate([0.0])[0]
 
     def samples(self, per_period: int = 512) -> tuple[np.ndarray, np.ndarray]:
         """(t, states) at ``per_period`` points per forcing period over one HB period."""
         n = per_period * self.subharmonic
-        t = np.arange(n) * (self.period / n)
+        t = np.arange(n) * (self.T / n)
         return t, self.evaluate(t)
 
     def coordinate(self, name: str, t) -> np.ndarray:
@@ -513,7 +514,7 @@ class HBSolution:
             nu = self.subharmonic
             return float(math.hypot(Q[2 * nu - 1], Q[2 * nu]))
         n_t = per_period * self.subharmonic
-        t = np.arange(n_t) * (self.period / n_t)
+        t = np.arange(n_t) * (self.T / n_t)
         if measure == "half-pp":
             lo, hi = self.extremes(name)
             return 0.5 * (hi - lo)
@@ -533,27 +534,27 @@ class HBSolution:
         )
 
 
-def _initial(model, omega, x0):
-    if x0 is None:
+def _initial(model, omega, y0):
+    if y0 is None:
         return model.linear_guess(omega)
-    if isinstance(x0, HBSolution):
-        C = x0.coefficients
+    if isinstance(y0, HBSolution):
+        C = y0.coefficients
     else:
-        C = check_array("x0", x0).copy()  # (never the caller's array)
+        C = check_array("y0", y0).copy()  # (never the caller's array)
         if C.ndim not in (1, 2):
             raise ParameterError(
-                f"`x0` must have shape ({model.n}, 2H' + 1) or size {model.size} "
+                f"`y0` must have shape ({model.n}, 2H' + 1) or size {model.size} "
                 f"(got shape {C.shape})."
             )
         if C.ndim == 1:
             if C.size != model.size:
                 raise ParameterError(
-                    f"`x0` must have shape ({model.n}, {model.m}) or size {model.size} "
+                    f"`y0` must have shape ({model.n}, {model.m}) or size {model.size} "
                     f"(got shape {C.shape})."
                 )
             C = C.reshape(model.n, model.m)
     if C.shape[0] != model.n:
-        raise ParameterError(f"`x0` has {C.shape[0]} coordinates; the system has {model.n}.")
+        raise ParameterError(f"`y0` has {C.shape[0]} coordinates; the system has {model.n}.")
     out = np.zeros((model.n, model.m))
     k = min(out.shape[1], C.shape[1])
     out[:, :k] = C[:, :k]
@@ -566,7 +567,7 @@ def solve_hb(
     *,
     harmonics: int = 9,
     subharmonic: int = 1,
-    x0=None,
+    y0=None,
     omega_T: float | None = None,
     n_time: int | None = None,
     aft: str = "auto",
@@ -592,7 +593,7 @@ def solve_hb(
         (``tests/test_hb.py``, ``tests/test_continuation.py``).
     subharmonic : int
         nu: the ansatz has period nu 2 pi / omega (1 = period-one).
-    x0 : HBSolution or array_like (n_dof, 2H' + 1), optional
+    y0 : HBSolution or array_like (n_dof, 2H' + 1), optional
         Initial coefficients (truncated or padded to H); default the linear solution with
         its mean pushed beyond the clearances.
     omega_T : float, optional
@@ -624,7 +625,7 @@ def solve_hb(
     >>> import geardyn as gd
     >>> sol = gd.solve_hb(gd.preset("fig17"), 1.58, harmonics=5)
     >>> sol.status, sol.stable
-    (<HBStatus.SUCCESS: 0>, True)
+    (<Status.SUCCESS: 0>, True)
     >>> round(float(sol.amplitude("p")), 3)
     0.147
     """
@@ -634,7 +635,7 @@ def solve_hb(
     max_iter = check_int("max_iter", max_iter, minimum=1, cap="max_iter")
     stability, throw = check_bool("stability", stability), check_bool("throw", throw)
     model = HBModel(system, harmonics, subharmonic, ratio, n_time, aft)
-    u0 = _initial(model, omega, x0)
+    u0 = _initial(model, omega, y0)
     u, nr, it, status = newton(lambda v: model.residual(v, omega), u0, tol=tol, max_iter=max_iter)
     sol = HBSolution(
         system=system, omega=omega, harmonics=model.H, subharmonic=model.nu,

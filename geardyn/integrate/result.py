@@ -6,8 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._enum import StatusCode
+from .._enum import Status
 from .._io import clean_attr
+from .._result import Result, plot_orbit, result_attrs
 from .._validate import GeardynError, check_bool, check_int, limit
 from ..model.system import GearRotorSystem
 
@@ -35,51 +36,6 @@ _TRAJECTORY_CF = {
 }
 
 
-
-
-class Status(StatusCode):
-    """Outcome of a simulation; the value is the kernels' integer status code.
-
-    See Also
-    --------
-    Trajectory : carries it as ``status``.
-    SimulationError : raised for any other status when ``throw=True``.
-
-    Examples
-    --------
-    >>> import geardyn as gd
-    >>> gd.Status.SUCCESS.value, gd.Status(1).name
-    (0, 'MAX_EVENTS')
-    >>> tr = gd.simulate(gd.preset("fig17"), 1.58, periods=8, transient=50)
-    >>> tr.status is gd.Status.SUCCESS
-    True
-    """
-
-    SUCCESS = 0
-    MAX_EVENTS = 1  # more contact switches than `max_events`
-    CHATTER = 2  # switches accumulate (Zeno): too many events in one forcing period
-    RUNAWAY = 3  # the state left any physical range (|x| > 1e12 or NaN)
-    STEP_TOO_SMALL = 4  # adaptive step size underflow (RK)
-    MAX_STEPS = 5  # step budget exhausted (RK)
-    NUMERICAL_ERROR = 6  # a floating-point exception in a solver (set by simulate, not a kernel)
-
-    @property
-    def message(self) -> str:
-        return _MESSAGES[self]
-
-
-_MESSAGES = {
-    Status.SUCCESS: "The simulation finished.",
-    Status.MAX_EVENTS: "Stopped: the number of contact switches reached `max_events`.",
-    Status.CHATTER: "Stopped: contact switches accumulate (chatter) within one forcing period.",
-    Status.RUNAWAY: "Stopped: the state diverged (non-finite or larger than 1e12).",
-    Status.STEP_TOO_SMALL: "Stopped: the step size fell below round-off (RK).",
-    Status.MAX_STEPS: "Stopped: the step budget `max_steps` was exhausted (RK).",
-    Status.NUMERICAL_ERROR: (
-        "Stopped: a floating-point exception (division by zero or overflow) in the solver; "
-        "the parameters or the initial state are outside the range the solver handles."
-    ),
-}
 
 
 class SimulationError(GeardynError, RuntimeError):
@@ -158,7 +114,7 @@ class SaveAt:
 
 
 @dataclass
-class Trajectory:
+class Trajectory(Result):
     """Result of :func:`geardyn.simulate` over the kept window.
 
     Attributes
@@ -166,11 +122,11 @@ class Trajectory:
     system : GearRotorSystem
     omega, omega_T : float
         Internal and external excitation frequencies (dimensionless).
-    period : float
-        Forcing period T used for sampling (2 pi / omega, or 2 pi / omega_T with torque
-        excitation only).
+    T : float
+        Forcing period used for sampling (2 pi / omega, or 2 pi / omega_T with torque
+        excitation only), a dimensionless time.
     t0 : float
-        Time of the first kept sample, ``transient * period``.
+        Time of the first kept sample, ``transient * T``.
     poincare : ndarray, shape (periods, n_state)
         State once per forcing period at t = t0 + k T (phase 0 of the internal excitation),
         columns named by ``system.state_names``.
@@ -212,7 +168,7 @@ class Trajectory:
     system: GearRotorSystem
     omega: float
     omega_T: float
-    period: float
+    T: float
     t0: float
     poincare: np.ndarray
     t: np.ndarray
@@ -226,10 +182,6 @@ class Trajectory:
     monodromy: np.ndarray | None = None
     settings: dict = field(default_factory=dict)
 
-    @property
-    def ok(self) -> bool:
-        return self.status == Status.SUCCESS
-
     def to_xarray(self, attrs: dict | None = None):
         """The trajectory as an :class:`xarray.Dataset`: the one trajectory schema of
         geardyn (``geardyn simulate --out``, ``geardyn run``, ``geardyn paper``).
@@ -242,13 +194,12 @@ class Trajectory:
         event log ``event_time``, ``event_element``, ``event_from_zone``, ``event_to_zone``.
         Every variable and coordinate has CF ``units`` and ``long_name`` (dimensionless
         quantities: units "1", lengths in units of b_c, time in units of 1 / omega_n).
-        Attributes: every system parameter (``param_*``), its physical scale (``scale_*``),
-        the solver settings (``setting_*``), frequencies, status, method, the geardyn
-        version, and ``attrs``.
+        Attributes: the common schema of :func:`geardyn._result.result_attrs` (every system
+        parameter ``param_*``, its physical scale ``scale_*``, the solver settings
+        ``setting_*``, ``result``, ``status``, ``geardyn_version``, ...), the frequencies,
+        ``T``, ``t0``, the method, and ``attrs``.
         """
         import xarray as xr
-
-        from .. import __version__
 
         names = list(self.state_names)
         k = np.arange(self.n_periods)
@@ -258,7 +209,7 @@ class Trajectory:
             "static_te": (("time",), self.system.static_te(self.t, self.omega) if len(self.t)
                           else np.empty(0)),
             "poincare": (("period", "state"), self.poincare),
-            "poincare_time": (("period",), self.t0 + k * self.period),
+            "poincare_time": (("period",), self.t0 + k * self.T),
             "final_state": (("state",), np.asarray(self.final_state, dtype=float)),
             "event_time": (("event",), self.events["t"]),
             "event_element": (("event",), self.events["element"]),
@@ -279,24 +230,25 @@ class Trajectory:
             ds[v].attrs["flag_meanings"] = zones
         ds["event_element"].attrs["flag_values"] = np.arange(len(self.system.dofs))
         ds["event_element"].attrs["flag_meanings"] = " ".join(self.system.dofs)
-        out = {f"param_{k}": clean_attr(v) for k, v in self.system.parameters().items()}
-        if self.system.scale is not None:  # (PhysicalScale.from_attrs rebuilds it)
-            out.update({k: clean_attr(v) for k, v in self.system.scale.to_attrs().items()})
-        out.update({f"setting_{k}": clean_attr(v) for k, v in self.settings.items()})
-        out.update(
-            system=self.system.name, omega=self.omega, omega_T=self.omega_T,
-            forcing_period=self.period, t0=self.t0, method=self.method,
-            status=self.status.name, geardyn_version=__version__,
-            elements=",".join(self.system.dofs),
-            Conventions="CF-1.8", title=f"geardyn trajectory of {self.system.name or 'a system'}",
-        )  # fmt: skip
+        out = result_attrs("Trajectory", self.system, self.status, settings=self.settings,
+                           extra=dict(omega=self.omega, omega_T=self.omega_T, T=self.T,
+                                      t0=self.t0, method=self.method,
+                                      elements=",".join(self.system.dofs),
+                                      title="geardyn trajectory of "
+                                      f"{self.system.name or 'a system'}"))
+        out["system"] = self.system.name
         out.update({k: clean_attr(v) for k, v in (attrs or {}).items()})
         ds.attrs.update(out)
         return ds
 
-    @property
-    def message(self) -> str:
-        return self.status.message
+    def plot(self, ax=None, coordinate: str = "p"):
+        """Time history and phase plane of ``coordinate`` over the kept window (needs dense
+        samples); the Figure. :func:`geardyn.plot.plot_trajectory` draws the full figure
+        (Poincare map, spectrum, class)."""
+        dense = self._dense_or_fail()
+        title = f"{self.system.name or 'system'}, omega = {self.omega:.6g}, {self.method}"
+        return plot_orbit(self.t, dense, self.state_names, title, ax, coordinate,
+                          start="start of the window")  # fmt: skip
 
     @property
     def state_names(self) -> tuple[str, ...]:

@@ -358,7 +358,7 @@ def _assemble(system, job, method, chunk, run_s, rtol, atol) -> Trajectory:
     jac = chunk.jacobians
     mono = chunk.monodromy if job.tangent else None
     return Trajectory(
-        system=system, omega=job.omega_h, omega_T=job.omega_T, period=job.T, t0=t0,
+        system=system, omega=job.omega_h, omega_T=job.omega_T, T=job.T, t0=t0,
         poincare=chunk.poincare, t=t, dense=chunk.dense, final_state=chunk.final,
         events=chunk.events, stats=stats, status=chunk.status, method=method,
         jacobians=jac, monodromy=mono,

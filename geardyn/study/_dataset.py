@@ -1,7 +1,7 @@
 """Per-point study arrays -> labelled :class:`xarray.Dataset` (shared by sweeps and maps).
 
 Codes are CF-style: an integer variable with ``flag_values`` and ``flag_meanings``
-attributes (``class``: the analysis classes; ``status``: the simulation statuses, -1 ERROR;
+attributes (``class``: the analysis classes; ``status``: :class:`geardyn.Status` codes, -1 ERROR;
 ``regime_<element>``: the contact regimes, -1 for an element without clearance or a point
 without result). Text is the ``reason`` variable (why the class was chosen).
 """
@@ -12,11 +12,13 @@ import math
 
 import numpy as np
 
+from .._enum import status_flags
 from .._io import clean_attr
+from .._result import result_attrs
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.si import SI_UNITS
 from ..model.system import COORDINATES
-from ._task import STATE_NAMES, STATUS_NAMES
+from ._task import STATE_NAMES
 
 __all__ = ["point_dataset", "attrs_for", "clean_attr", "trajectory_dataset"]
 
@@ -37,7 +39,7 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
         v[name] = (d, data["measures"][..., j])
     v["class"] = (d, data["kind"], {**_flags(dict(enumerate(CLASSES))),
                                     "long_name": "steady-state class (section 5.1)"})  # fmt: skip
-    v["status"] = (d, data["status"], {**_flags(STATUS_NAMES), "long_name": "simulation status"})
+    v["status"] = (d, data["status"], status_flags("simulation status"))
     for name in ("period", "lyapunov", "lyapunov_stderr", "stable", "poincare_points",
                  "distortion", "broadband", "switches", "events", "settle_periods"):  # fmt: skip
         if name in data:
@@ -128,22 +130,11 @@ def scale_attrs(system) -> dict:
     return {} if scale is None else {k: clean_attr(v) for k, v in scale.to_attrs().items()}
 
 
-def attrs_for(system, settings, extra: dict) -> dict:
-    """Every system parameter, its physical scale (``scale_*``), the solver settings, the
-    package version, and ``extra``."""
-    from .. import __version__
-
-    a = {f"param_{k}": clean_attr(v) for k, v in system.parameters().items()}
-    a.update(scale_attrs(system))
-    a.update({f"setting_{k}": clean_attr(v) for k, v in settings.to_dict().items()})
-    a.update({k: clean_attr(v) for k, v in extra.items()})
-    a["system"] = system.name or str(system)
-    a["geardyn_version"] = __version__
-    a["reference"] = (
-        "A. Kahraman, R. Singh, Non-linear dynamics of a geared rotor-bearing "
-        "system with multiple clearances, J. Sound Vib. 144(3) (1991) 469-506"
-    )
-    return a
+def attrs_for(system, settings, extra: dict, *, result: str, status) -> dict:
+    """The common attribute schema (:func:`geardyn._result.result_attrs`: every system
+    parameter ``param_*``, its physical scale ``scale_*``, the solver settings ``setting_*``,
+    ``result``, ``status``, ``system``, the package version, ...) and ``extra``."""
+    return result_attrs(result, system, status, settings=settings.to_dict(), extra=extra)
 
 
 def trajectory_dataset(tr, steady=None, meas=None, extra: dict | None = None):

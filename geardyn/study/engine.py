@@ -16,8 +16,8 @@ works in a fresh interpreter whatever was imported before.
 
 This module is also the public face of what layers above the study engine (basins, paper,
 web, CLI) use of it: :class:`TaskResult`, :class:`Cancelled`, :func:`system_identity`, the
-dataset helpers :func:`attrs_for` and :func:`trajectory_dataset`, and the tables
-:data:`STATUS_NAMES` and :data:`STATE_NAMES`.
+dataset helpers :func:`attrs_for` and :func:`trajectory_dataset`, and the table
+:data:`STATE_NAMES` (a point's status is a :class:`geardyn.Status`).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from .._validate import GeardynError, ParameterError
 from ._dataset import attrs_for, trajectory_dataset
-from ._task import STATE_NAMES, STATUS_NAMES, Cancelled, TaskResult, system_identity
+from ._task import STATE_NAMES, Cancelled, TaskResult, system_identity
 from .executors import (
     EXECUTORS,
     SerialExecutor,
@@ -45,7 +45,7 @@ from .executors import (
 from .storage import Store, tasks_fingerprint
 
 __all__ = [
-    "STATE_NAMES", "STATUS_NAMES", "Cancelled", "Job", "StudyKind", "TaskResult",
+    "STATE_NAMES", "Cancelled", "Job", "StudyKind", "TaskResult",
     "attrs_for", "check_job", "execute", "progress_bar", "register_study_kind",
     "study_kinds", "study_runner", "system_identity", "trajectory_dataset",
 ]  # fmt: skip

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
+from .._result import Result, new_axes
 from .._validate import ParameterError
 from ..analysis import CLASSES, MEASURE_NAMES, REGIMES
 from ..model.system import COORDINATES, GearRotorSystem
@@ -35,7 +36,7 @@ __all__ = ["RegimeMap", "regime_map"]
 
 
 @dataclass
-class RegimeMap:
+class RegimeMap(Result):
     """Result of :func:`regime_map`; arrays have leading axes (y, x).
 
     Attributes
@@ -79,8 +80,27 @@ class RegimeMap:
         return self.data["lyapunov"]
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.data["status"] == 0
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code of every cell, shape (ny, nx); ``ok`` is the boolean
+        array of ``SUCCESS``."""
+        return np.asarray(self.data["status"])
+
+    def plot(self, layer: str = "class", ax=None):
+        """The map coloured by the class code or the Lyapunov exponent (``layer``), failed
+        cells blank; the Figure (:func:`geardyn.plot.plot_regime_map` adds the legend and
+        the impact regimes)."""
+        if layer not in ("class", "lyapunov"):
+            raise ParameterError(f"`layer` must be 'class' or 'lyapunov' (got {layer!r}).")
+        ax = new_axes(ax)
+        z = self.data["kind"] if layer == "class" else self.lyapunov
+        z = np.where(self.ok, z, np.nan)
+        (xn, xv), (yn, yv) = self.x, self.y
+        mesh = ax.pcolormesh(xv, yv, z, shading="auto")
+        ax.figure.colorbar(mesh, ax=ax, label="class code (CLASSES)" if layer == "class"
+                           else "largest Lyapunov exponent")  # fmt: skip
+        ax.set_xlabel(xn)
+        ax.set_ylabel(yn)
+        return ax.figure
 
     def regime(self, element: str = "p") -> np.ndarray:
         """Contact regime names of one element ("p", "y_g1", "y_g2"), "n/a" where none."""
@@ -108,7 +128,8 @@ class RegimeMap:
         ds = point_dataset(self.data, self.reason, (yn, xn), {yn: yv, xn: xv})
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "map", "x": xn, "y": yn, "warm_start": self.warm_start or "none",
-            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}, result="RegimeMap",
+            status=self.status))  # fmt: skip
         return ds
 
     def __repr__(self):

@@ -31,12 +31,13 @@ from typing import Any
 
 import numpy as np
 
+from .._enum import Status
 from .._io import write_netcdf
+from .._result import Result
 from .._validate import ParameterError
 from ..analysis import classify, measures
 from ..integrate import SaveAt, simulate
 from ._dataset import attrs_for, trajectory_dataset
-from ._task import STATUS_NAMES
 from .engine import study_runner
 from .maps import regime_map
 from .safety import STORE_DIR, check_results_dir, claim_results_dir, safe_output_path
@@ -48,8 +49,13 @@ __all__ = ["StudyResult", "run_study", "run_sweep", "run_bifurcation", "run_map"
 
 
 @dataclass
-class StudyResult:
+class StudyResult(Result):
     """What :func:`run_study` made: the result object, run statistics and files written.
+
+    ``status``, ``ok``, ``to_xarray()`` and ``plot()`` are those of ``result`` (a
+    :class:`~geardyn.Trajectory`, :class:`~geardyn.Sweep`, :class:`~geardyn.RegimeMap`,
+    :class:`~geardyn.BifurcationDiagram` or :class:`~geardyn.Basins`); ``stats`` the run's
+    counters.
 
     See Also
     --------
@@ -87,6 +93,19 @@ class StudyResult:
     steady: Any = None  # SteadyState of a "simulate" study
     dataset: Any = None  # the xarray Dataset written to the NetCDF file
 
+    @property
+    def status(self):
+        """The result's status (a :class:`geardyn.Status`, or an array of codes)."""
+        return self.result.status
+
+    def to_xarray(self):
+        """The dataset written to the NetCDF file (the result's :meth:`to_xarray`)."""
+        return self.dataset if self.dataset is not None else self.result.to_xarray()
+
+    def plot(self, **kwargs):
+        """The result's figure (its ``plot``)."""
+        return self.result.plot(**kwargs)
+
     def status_counts(self) -> dict:
         """``{status name: points}`` over every point (``SUCCESS``, ``CHATTER``, ``ERROR``,
         ...), most frequent first."""
@@ -96,7 +115,7 @@ class StudyResult:
             return self.result.status_counts()
         sw = self.result.sweep if hasattr(self.result, "sweep") else self.result
         codes, n = np.unique(np.asarray(sw.data["status"]).ravel(), return_counts=True)
-        counts = {STATUS_NAMES.get(int(c), f"status {int(c)}"): int(k) for c, k in zip(codes, n)}
+        counts = {Status(int(c)).name: int(k) for c, k in zip(codes, n)}
         return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
     @property
@@ -150,7 +169,8 @@ def _simulate(study: Study, progress):
 def _trajectory_dataset(tr, steady, settings):
     """A simulate study's dataset: the trajectory schema (:meth:`Trajectory.to_xarray`)
     with the class, the measures and the study's settings."""
-    extra = attrs_for(tr.system, settings, {"study_kind": "simulate"})
+    extra = attrs_for(tr.system, settings, {"study_kind": "simulate"}, result="Trajectory",
+                      status=tr.status)
     meas = measures(tr, check_settled=False) if tr.ok else None  # (steady says if it settled)
     return trajectory_dataset(tr, steady, meas, extra)
 

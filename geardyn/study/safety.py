@@ -54,6 +54,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .._validate import GeardynError, ParameterError
+from .._version import __version__
 
 try:  # POSIX; elsewhere the lock is advisory only (see DirLock)
     import fcntl
@@ -393,8 +394,6 @@ def read_marker(path) -> dict | None:
 
 def write_marker(path, role: str, fingerprint: str | None, **info) -> dict:
     """Write (atomically) the marker of directory ``path``; returns what was written."""
-    from .. import __version__
-
     doc = {"role": role, "fingerprint": fingerprint, "geardyn_version": __version__,
            "updated": _now(), **info}  # fmt: skip
     with writing(Path(path) / MARKER):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._defaults import STEADY_TRANSIENT, SWEEP_PERIODS
+from .._result import Result, new_axes
 from .._validate import ParameterError, check_choice
 from ..analysis import CLASSES, MEASURE_NAMES
 from ..model.system import GearRotorSystem
@@ -137,7 +138,7 @@ class Jump:
 
 
 @dataclass
-class Sweep:
+class Sweep(Result):
     """Result of :func:`sweep`: every point's measures, class, regimes and status per branch.
 
     Attributes
@@ -221,9 +222,23 @@ class Sweep:
         return pc[:, :, STATE_NAMES.index(observable)]
 
     @property
-    def ok(self) -> np.ndarray:
-        """Points that finished (status SUCCESS), shape (n_dir, n)."""
-        return self.data["status"] == 0
+    def status(self) -> np.ndarray:
+        """:class:`geardyn.Status` code of every point, shape (n_dir, n); ``ok`` is the
+        boolean array of ``SUCCESS`` (points that finished)."""
+        return np.asarray(self.data["status"])
+
+    def plot(self, measure: str = "p_a", ax=None):
+        """``measure`` against the parameter, one line per direction, finished points only;
+        the Figure (:func:`geardyn.plot.plot_response` marks the classes and the linear
+        response)."""
+        ax = new_axes(ax)
+        for d, name in enumerate(self.directions):
+            y = np.where(self.ok[d], self.measure(measure, name), np.nan)
+            ax.plot(self.values, y, ".-", ms=3, lw=0.8, label=name)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(measure)
+        ax.legend(fontsize=8)
+        return ax.figure
 
     def counts(self) -> dict:
         """``{direction: {class: count}}``; failed points counted as ``"failed"``."""
@@ -313,7 +328,8 @@ class Sweep:
             ds["omega"].attrs.update(units="1", long_name=_OMEGA_LONG)
         ds.attrs.update(attrs_for(self.system, self.settings, {
             "study_kind": "sweep", "swept": self.parameter, "warm_start": self.warm_start,
-            **{f"fixed_{k}": v for k, v in self.fixed.items()}}))  # fmt: skip
+            **{f"fixed_{k}": v for k, v in self.fixed.items()}}, result="Sweep",
+            status=self.status))  # fmt: skip
         return ds
 
     def __repr__(self):
@@ -554,7 +570,7 @@ def sweep(system: GearRotorSystem, omega=None, *, direction: str = "both",
 
 # -- bifurcation diagrams --------------------------------------------------------------------
 @dataclass
-class BifurcationDiagram:
+class BifurcationDiagram(Result):
     """Poincare points of one observable against a parameter, per direction.
 
     Attributes
@@ -562,6 +578,10 @@ class BifurcationDiagram:
     sweep : Sweep
         The underlying sweep (every point's class and measures).
     observable : str
+    status : ndarray of int
+        The sweep's status per point (``ok``: the boolean array of ``SUCCESS``).
+    stats : dict
+        The sweep's counters.
 
     See Also
     --------
@@ -584,6 +604,28 @@ class BifurcationDiagram:
     def parameter(self) -> str:
         return self.sweep.parameter
 
+    @property
+    def status(self) -> np.ndarray:
+        """The sweep's :class:`geardyn.Status` code per point, shape (n_dir, n)."""
+        return self.sweep.status
+
+    @property
+    def stats(self) -> dict:
+        """The sweep's counters."""
+        return self.sweep.stats
+
+    def plot(self, ax=None):
+        """Poincare points of the observable against the parameter, per direction; the
+        Figure (:func:`geardyn.plot.plot_bifurcation` is the paper's style)."""
+        ax = new_axes(ax)
+        for name in self.sweep.directions:
+            x, y = self.points(name)
+            ax.plot(x, y, ".", ms=1.5, label=name)
+        ax.set_xlabel(self.parameter)
+        ax.set_ylabel(f"{self.observable} (Poincare)")
+        ax.legend(fontsize=8)
+        return ax.figure
+
     def points(self, direction: str | None = None):
         """``(x, y)`` flattened: every kept Poincare sample of every finished point."""
         sw = self.sweep
@@ -600,7 +642,8 @@ class BifurcationDiagram:
                                    for d in self.sweep.directions]))  # fmt: skip
         ds["section"].attrs.update(long_name=f"Poincare samples of {self.observable}",
                                    units="1")  # fmt: skip
-        ds.attrs.update(study_kind="bifurcation", observable=self.observable)
+        ds.attrs.update(study_kind="bifurcation", observable=self.observable,
+                        result="BifurcationDiagram")
         return ds
 
 

@@ -38,13 +38,13 @@ def _dispatchers(group: str) -> list:
 
         return [rk._kernel]
     if group == "basin":
-        from .basins import _kernels
+        from .basins import _kernels as basin_kernels
 
-        return [_kernels.settle_chunks]
+        return [basin_kernels.settle_chunks]
     if group == "analysis":
-        from .analysis import _kernels
+        from .analysis import _kernels as analysis_kernels
 
-        return [_kernels.measure_stats, _kernels.recurrence]
+        return [analysis_kernels.measure_stats, analysis_kernels.recurrence]
     raise ValueError(f"unknown kernel group {group!r}; one of {', '.join(GROUPS)}")
 
 

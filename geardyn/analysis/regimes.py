@@ -147,9 +147,9 @@ def regimes_from_events(events, *, n_elements: int, t0: float, t1: float, zone0,
     # the wrong initial zone (each element starts from its first switch's from_zone)
     cols = [np.ascontiguousarray(ev[f] if len(ev) else (), dtype=np.int64)
             for f in ("element", "from_zone", "to_zone")]  # fmt: skip
-    spans, visited, impacts, back, count = regime_table(
+    spans, visited, impacts, back, count = regime_table(  # type: ignore[call-arg]
         t, *cols, n_elements, float(t0), float(t1), np.array(zone0, dtype=np.int64)[:n_elements],
-        np.array(drive, dtype=np.int64)[:n_elements])  # fmt: skip
+        np.array(drive, dtype=np.int64)[:n_elements])  # fmt: skip (numba's stub: no arguments)
     return [_regime(names[i], spans[i], visited[i], impacts[i], back[i], count[i], t1 - t0,
                     int(drive[i]), periods) for i in range(n_elements)]  # fmt: skip
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,7 @@ class Attractor:
     points: np.ndarray
     lyapunov: float
     fraction: float
-    orbit: object
+    orbit: Any
     amplitude: np.ndarray
     scale: np.ndarray = field(repr=False)
     state_names: tuple = field(repr=False, default=())
@@ -288,7 +289,7 @@ class Basins(Result):
         span = np.array([self.x[-1] - self.x[0], self.y[-1] - self.y[0]])
         jx, jy = self.system.state_names.index(self.x_name), self.system.state_names.index(
             self.y_name)  # fmt: skip
-        frac = []
+        fracs: list[float] = []
         for e in eps:
             bad = 0
             for a, b in zip(iy, ix):
@@ -299,8 +300,8 @@ class Basins(Result):
                     if any(m != own for m in moved):
                         bad += 1
                         break
-            frac.append(bad / samples)
-        frac = np.array(frac)
+            fracs.append(bad / samples)
+        frac = np.array(fracs)
         return UncertaintyExponent(fit_uncertainty(eps, frac), eps, frac, samples)
 
     def _cell_engine(self) -> CellEngine:

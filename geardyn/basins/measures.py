@@ -47,7 +47,7 @@ def basin_entropy(labels, box: int = 5) -> tuple[float, float]:
     if box > min(lab.shape):
         raise ParameterError(f"`box` = {box} must be <= the shorter grid side {min(lab.shape)}.")
     ny, nx = (lab.shape[0] // box) * box, (lab.shape[1] // box) * box
-    blocks = lab[:ny, :nx].reshape(ny // box, box, nx // box, box).swapaxes(1, 2)
+    blocks: np.ndarray = lab[:ny, :nx].reshape(ny // box, box, nx // box, box).swapaxes(1, 2)
     blocks = blocks.reshape(-1, box * box)
     S = np.empty(len(blocks))
     for i, b in enumerate(blocks):

@@ -46,7 +46,7 @@ def plot_basins(b, ax=None, *, points: bool = True):
                   rasterized=True)  # fmt: skip
     jx = b.system.state_names.index(b.x_name)
     jy = b.system.state_names.index(b.y_name)
-    handles = []
+    handles: list = []
     for a, c in zip(b.attractors, colors[1:]):
         handles.append(Patch(color=c, label=a.describe()))
         if points:

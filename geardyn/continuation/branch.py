@@ -170,7 +170,7 @@ class Branch(Result):
 
     def solution(self, i: int):
         """The HBSolution or PeriodicOrbit of point ``i``."""
-        return self.problem.solution(self.states[i], self.values[i])
+        return self.problem.solution(self.states[i], self.values[i])  # type: ignore[attr-defined]
 
     def to_xarray(self):
         """``xarray.Dataset`` with dimensions ``point``, ``multiplier``, ``bifurcation``."""

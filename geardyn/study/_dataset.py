@@ -34,7 +34,7 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
     import xarray as xr
 
     d = tuple(dims)
-    v = {}
+    v: dict[str, tuple] = {}
     for j, name in enumerate(MEASURE_NAMES):
         v[name] = (d, data["measures"][..., j])
     v["class"] = (d, data["kind"], {**_flags(dict(enumerate(CLASSES))),
@@ -54,7 +54,7 @@ def point_dataset(data: dict, reason: np.ndarray, dims: tuple, coords: dict):
     v["reason"] = (d, np.asarray(reason, dtype=str))
     ds = xr.Dataset(v, coords={**coords, "sample": np.arange(data["poincare"].shape[-2]),
                                "state": list(STATE_NAMES)})  # fmt: skip
-    for name in ds.variables:
+    for name in map(str, ds.variables):
         units, long_name = _cf(name, ds[name].dtype.kind)
         ds[name].attrs.setdefault("long_name", long_name)
         if units is not None:

@@ -231,7 +231,7 @@ def _empty(n: int, settings: Settings) -> dict:
     a["regime"] = np.full((n, len(COORDINATES)), -1, dtype=np.int64)
     a["impacts_per_period"] = np.full((n, len(COORDINATES)), math.nan)
     a["back_impacts_per_period"] = np.full((n, len(COORDINATES)), math.nan)
-    a["poincare"] = np.full((n, settings.n_keep, len(STATE_NAMES)), math.nan)
+    a["poincare"] = np.full((n, int(settings.n_keep or 0), len(STATE_NAMES)), math.nan)
     a["final_state"] = np.full((n, len(STATE_NAMES)), math.nan)
     return a
 

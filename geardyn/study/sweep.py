@@ -245,7 +245,7 @@ class Sweep(Result):
         out = {}
         for d, name in enumerate(self.directions):
             kinds = np.array(CLASSES)[self.data["kind"][d]]
-            c = {}
+            c: dict[str, int] = {}
             for k, ok in zip(kinds, self.ok[d]):
                 key = str(k) if ok else "failed"
                 c[key] = c.get(key, 0) + 1

@@ -395,6 +395,7 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
         if not request.url.path.startswith("/api"):
             return PlainTextResponse(exc.detail, status_code=exc.status_code,
                                      headers=exc.headers)  # fmt: skip
+        body: dict[str, str | None]
         if exc.status_code == 404:
             body = {"error": f"`path` {request.url.path!r} is not a route of the explorer's "
                     "API; GET /api lists them", "field": "path"}  # fmt: skip
@@ -410,8 +411,9 @@ def create_app(*, token: str | None = None, host: str = "127.0.0.1", workers: in
     middleware = [Middleware(_LoopbackHosts)] if host in LOOPBACK else []
     if token is not None:
         middleware.append(Middleware(_TokenGuard, token=token))
+    handlers: dict = {HTTPException: http_error}  # (Starlette types a handler of Exception)
     app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan,
-                    exception_handlers={HTTPException: http_error})  # fmt: skip
+                    exception_handlers=handlers)  # fmt: skip
     app.state.jobs = jobs
     app.state.token = token
     return app

@@ -104,6 +104,7 @@ E. Hairer, S. P. Norsett, G. Wanner, Solving Ordinary Differential Equations I (
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -173,7 +174,10 @@ def _o(n, k):
     return k * n * n if k < 2 else 2 * n * n + (k - 2) * n
 
 
-#: block of the scalars in Mo
+#: blocks of Mo (offsets by :func:`_o`): the matrices, the n-vectors of the model, the edge
+#: data of custom laws (two blocks each: at -gap, at +gap) and the scalars
+_CI, _KI, _F0, _FH, _FT, _GAP, _EXPO, _SCALE, _KIND, _NELEM = range(10)
+_EDGE_F, _EDGE_IN, _EDGE_OUT = 10, 12, 14  # f(+-gap), inner and outer slopes at +-gap
 _OS = 16
 # offsets within the scalar block
 _S_OMH, _S_OMT, _S_PH, _S_PT, _S_TH, _S_KTK, _S_LTE, _S_LK, _S_KLEV = range(9)
@@ -216,7 +220,7 @@ def _zone_of(kind, gap, u):
 def _custom(Mo, n, i, zone, u, cf, stiffness):
     """Custom law of element i: the user's function inside the current zone, its tangent at
     the zone's boundary beyond it."""
-    gap = Mo[_o(n, 5) + i]
+    gap = Mo[_o(n, _GAP) + i]
     if gap > 0.0:
         b = 0.0
         if zone == 0:
@@ -226,18 +230,18 @@ def _custom(Mo, n, i, zone, u, cf, stiffness):
                 b, j = -gap, 0
             else:
                 j = -1
-            k = 12
+            k = _EDGE_IN
         else:
             j = 1 if zone == 1 else 0
             b = gap if zone == 1 else -gap
             if zone * (u - b) >= 0.0:
                 j = -1
-            k = 14
+            k = _EDGE_OUT
         if j >= 0:
             slope = Mo[_o(n, k + j) + i]
             if stiffness:
                 return slope
-            return Mo[_o(n, 10 + j) + i] + slope * (u - b)
+            return Mo[_o(n, _EDGE_F + j) + i] + slope * (u - b)
     if stiffness:
         return cf[3 + i](u)
     return cf[i](u)
@@ -247,20 +251,20 @@ def _custom(Mo, n, i, zone, u, cf, stiffness):
 def _force(Mo, n, i, zone, u, hz, cf, stiffness):
     """Force (or its slope) of element i under its zone's own smooth law, extended beyond
     the zone."""
-    kind = int(Mo[_o(n, 8) + i])
+    kind = int(Mo[_o(n, _KIND) + i])
     if kind == DEADZONE:
         if zone == 0:
             return 0.0
-        return 1.0 if stiffness else u - zone * Mo[_o(n, 5) + i]
+        return 1.0 if stiffness else u - zone * Mo[_o(n, _GAP) + i]
     if cf is not None:
         if kind == CUSTOM:
             return _custom(Mo, n, i, zone, u, cf, stiffness)
     if kind != HERTZ or hz is None:
         return 1.0 if stiffness else u
-    gap = Mo[_o(n, 5) + i]
+    gap = Mo[_o(n, _GAP) + i]
     if gap > 0.0 and zone == 0:
         return 0.0
-    expo, scl, nel = Mo[_o(n, 6) + i], Mo[_o(n, 7) + i], int(Mo[_o(n, 9) + i])
+    expo, scl, nel = Mo[_o(n, _EXPO) + i], Mo[_o(n, _SCALE) + i], int(Mo[_o(n, _NELEM) + i])
     if stiffness:
         return element_stiffness(kind, gap, expo, scl, nel, u)
     return element_force(kind, gap, expo, scl, nel, u)
@@ -313,10 +317,11 @@ def _rhs(tau, W, src, dst, m, Mo, hz, cf):
     """W[dst] = dy/dtau (W[src]) at local time tau; y = (q, q', X row-major), m = 2n or
     2n + (2n)^2. Mo holds the model and the phases of the current period."""
     n = _n_of(Mo)
-    oci, oki, of0, ofh, oft, oph = _o(n, 0), _o(n, 1), _o(n, 2), _o(n, 3), _o(n, 4), _o(n, _OS)
-    wh = Mo[oph]
-    sh = wh * wh * math.sin(wh * tau + Mo[oph + 2])
-    sT = math.sin(Mo[oph + 1] * tau + Mo[oph + 3])
+    oci, oki, of0, ofh, oft = _o(n, _CI), _o(n, _KI), _o(n, _F0), _o(n, _FH), _o(n, _FT)
+    oph = _o(n, _OS)
+    wh = Mo[oph + _S_OMH]
+    sh = wh * wh * math.sin(wh * tau + Mo[oph + _S_PH])
+    sT = math.sin(Mo[oph + _S_OMT] * tau + Mo[oph + _S_PT])
     multi = Mo[oph + _S_LTE] > 1.0
     if multi:
         _te_forcing(Mo, n, tau, W)
@@ -479,6 +484,61 @@ def _rect_switch(Mo, n, m, which):
     return m + 1.0, 0
 
 
+# -- the kernel's tables -------------------------------------------------------------------
+class _Forcing(NamedTuple):
+    """The sampling period and the excitations' cycles per period and phases."""
+
+    T: float  # sampling (forcing) period
+    ch: float  # Omega_h cycles per period (an integer when it is one, see _cycles)
+    cT: float  # Omega_T cycles per period
+    phi_h: float  # phases of the excitations at t = 0
+    phi_T: float
+
+
+class _Control(NamedTuple):
+    """The job's counts, budgets and tolerances, as the kernel reads them."""
+
+    n_transient: int
+    n_periods: int
+    n_dense: int
+    max_events: int
+    max_log: int
+    chatter: int
+    tangent: bool
+    rtol: float
+    atol: float
+    h0: float  # initial step (0: SciPy's select_initial_step)
+    max_steps: int
+
+
+class _Tableau(NamedTuple):
+    """The DOP853 coefficients (SciPy's)."""
+
+    A: np.ndarray  # (16, 16) stages, the 3 extra dense-output stages included
+    B: np.ndarray  # (12,) weights of the 8th-order solution
+    C: np.ndarray  # (16,) nodes
+    E3: np.ndarray  # (13,) error estimators of order 3 and 5
+    E5: np.ndarray
+    D: np.ndarray  # (4, 16) dense-output coefficients
+
+
+_TABLEAU = _Tableau(A=_A, B=_B, C=_C, E3=_E3, E5=_E5, D=_D)
+
+
+class _Out(NamedTuple):
+    """Preallocated outputs the kernel writes (the fields of KernelOutput)."""
+
+    poincare: np.ndarray  # (n_periods, ns)
+    dense: np.ndarray  # (n_periods n_dense, ns)
+    final: np.ndarray  # (ns,)
+    ev_t: np.ndarray  # (max_log,)
+    ev_el: np.ndarray  # (max_log,) int64
+    ev_from: np.ndarray  # (max_log,) int64
+    ev_to: np.ndarray  # (max_log,) int64
+    counters: np.ndarray  # (5,) int64 steps, rejected, events, 0, events kept
+    jac: np.ndarray  # (n_periods or 0, ns, ns)
+
+
 # -- the kernel ----------------------------------------------------------------------------
 @njit(cache=True, nogil=True, error_model="numpy")
 def _error_norm(W, h, lo, hi, rtol, atol, E3, E5):
@@ -537,8 +597,8 @@ def _first_event(W, F, h, tau, Mo):
     to = 0
     tol = 4.0 * _EPS * (tau + h) / h
     for i in range(n):
-        gap = Mo[_o(n, 5) + i]
-        if not _switches(int(Mo[_o(n, 8) + i]), gap):
+        gap = Mo[_o(n, _GAP) + i]
+        if not _switches(int(Mo[_o(n, _KIND) + i]), gap):
             continue
         zi = int(W[_RZ, i])
         for side in range(2 if zi == 0 else 1):
@@ -582,8 +642,8 @@ def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
     """Phases of period kp (2 pi frac(k cycles) + phi), and X = I when the tangent starts."""
     n = ns // 2
     oph = _o(n, _OS)
-    Mo[oph + 2] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
-    Mo[oph + 3] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
+    Mo[oph + _S_PH] = _TWO_PI * ((kp * ch) % 1.0) + phi_h
+    Mo[oph + _S_PT] = _TWO_PI * ((kp * cT) % 1.0) + phi_T
     theta = _TWO_PI * ((kp * ch) % 1.0)
     Mo[oph + _S_TH] = theta
     lte = int(Mo[oph + _S_LTE])
@@ -603,59 +663,50 @@ def _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, tangent_on):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_dense,
-            max_events, max_log, chatter, tangent, rtol, atol, h0, max_steps,
-            A, B, C, E3, E5, D, poincare, dense, final, ev_t, ev_el, ev_from, ev_to,
-            counters, jac):  # fmt: skip
+def _kernel(Mo, hz, cf, frc, ctl, tb, out, x0):
+    """DOP853 with event location over ``n_transient + n_periods`` forcing periods.
+
+    Each iteration is one attempted step from tau, in named steps: its size
+    (:func:`_step_size`), the step and its error (:func:`_attempt`), rejected
+    (:func:`_shrunk_step`) or accepted (:func:`_next_step`); then the dense output, the
+    earliest boundary crossing and the truncation there (:func:`_truncate_at_event`), the
+    dense samples (:func:`_dense_samples`), the new state (:func:`_accept`), a switch
+    (:func:`_log_event`), and at the period end its Jacobian and the next period
+    (:func:`_begin_period`). The steps are inlined: one loop in machine code.
+    """
     n = _n_of(Mo)
     ns = 2 * n
-    mmax = ns + ns * ns if tangent else ns
-    n_total = n_transient + n_periods
-    nst = B.shape[0]
+    T = frc.T
+    mmax = ns + ns * ns if ctl.tangent else ns
+    n_total = ctl.n_transient + ctl.n_periods
+    nst = tb.B.shape[0]
     W = np.zeros((_NW, mmax))
     F = np.zeros((_NP + 1, mmax))
-    any_switch = False
-    for i in range(n):
-        W[_RY, i] = x0[i]
-        W[_RY, n + i] = x0[n + i]
-        kind, gap = int(Mo[_o(n, 8) + i]), Mo[_o(n, 5) + i]
-        W[_RZ, i] = _zone_of(kind, gap, x0[i])
-        any_switch = any_switch or _switches(kind, gap)
+    any_switch = _initial_zones(W, Mo, n, x0)
     status = SUCCESS
     kp = 0  # global period index
     tau = 0.0  # local time in the period
-    m = ns
     n_ev = 0
     n_ev_period = 0
     n_log = 0
     n_kept_ev = 0
     steps = 0
     rejected = 0
-    next_j = n_dense  # next dense sample of the current period (n_dense: none wanted)
     min_step = 10.0 * _EPS * T
     expo_err = -1.0 / (_ERR_ORDER + 1)
-    kept = n_transient == 0
-    if kept:
-        m = mmax
-        poincare[0, :] = W[_RY, :ns]
-        if n_dense > 0:
-            dense[0, :] = W[_RY, :ns]
-            next_j = 1
-    _start_period(W, Mo, 0, ch, cT, phi_h, phi_T, ns, kept and tangent)
     rect = int(Mo[_o(n, _OS) + _S_KTK]) == 2
-    sw_u0, sw_m, sw_w, tau_sw = 0.0, 0.0, 0, 2.0 * T
-    if rect:
-        sw_u0, sw_m, sw_w = _rect_start(Mo, n, 0, ch)
-        tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
-    _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
-    if h0 > 0.0:
-        h_abs = min(h0, T)
+    # m: components integrated (the tangent in the kept periods); next_j: next dense sample
+    # of the current period (n_dense: none wanted); the next rectangular stiffness switch
+    m, next_j, sw_u0, sw_m, sw_w, tau_sw = _begin_period(W, Mo, hz, cf, frc, ctl, out, 0,
+                                                         ns, ns, mmax, rect)  # fmt: skip
+    if ctl.h0 > 0.0:
+        h_abs = min(ctl.h0, T)
     else:
-        h_abs = _initial_step(W, m, ns, T, Mo, hz, cf, rtol, atol)
+        h_abs = _initial_step(W, m, ns, T, Mo, hz, cf, ctl.rtol, ctl.atol)
     rejected_last = False
     while kp < n_total:
         # ---- one attempted step from tau ----
-        if steps + rejected >= max_steps:
+        if steps + rejected >= ctl.max_steps:
             status = MAX_STEPS
             break
         if rect and tau_sw - tau <= min_step:
@@ -664,89 +715,27 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
             sw_m, sw_w = _rect_switch(Mo, n, sw_m, sw_w)
             tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
             _rhs(tau, W, _RY, _RF, m, Mo, hz, cf)
-        at_end = h_abs >= T - tau
-        h = T - tau if at_end else h_abs
-        at_sw = False
-        if rect and tau + h > tau_sw:  # a step ends on a stiffness switch, never past it
-            h = tau_sw - tau
-            at_end = False
-            at_sw = True
-        if not at_end and not h >= min_step:  # (a NaN step too: it would loop forever)
+        h, at_end, at_sw, long_enough = _step_size(tau, h_abs, T, rect, tau_sw, min_step)
+        if not long_enough:
             status = STEP_TOO_SMALL
             break
-        if not at_sw and tau + h >= T:  # rounding: a step reaching the period end ends it
-            at_end = True
-        for c in range(m):
-            W[0, c] = W[_RF, c]
-        _stages(W, tau, h, m, Mo, hz, cf, A, C, 1, nst)
-        for c in range(m):
-            acc = 0.0
-            for j in range(nst):
-                acc += B[j] * W[j, c]
-            W[_RYN, c] = W[_RY, c] + h * acc
         tau_end = T if at_end else (tau_sw if at_sw else tau + h)
-        _rhs(tau_end, W, _RYN, nst, m, Mo, hz, cf)
-        err = _error_norm(W, h, 0, ns, rtol, atol, E3, E5)
-        if m > ns:
-            err = max(err, _error_norm(W, h, ns, m, rtol, atol, E3, E5))
+        err = _attempt(W, tau, h, tau_end, m, ns, nst, Mo, hz, cf, ctl, tb)
         if not err < 1.0:
-            fac = MIN_FACTOR
-            if err == err:  # not NaN
-                fac = max(MIN_FACTOR, SAFETY * err**expo_err)
-            h_abs = h * fac
+            h_abs = _shrunk_step(h, err, expo_err)
             rejected += 1
             rejected_last = True
             continue
-        fac_raw = math.inf if err == 0.0 else SAFETY * err**expo_err
-        fac = min(MAX_FACTOR, fac_raw)
-        if rejected_last:
-            fac = min(1.0, fac)
-        if at_end or at_sw:
-            # a step cut short by the period end (or a stiffness switch): keep the proposal
-            # unless the error of the short step says it is too long (its growth factor is
-            # no guide)
-            h_abs = min(h_abs, h * fac_raw)
-        else:
-            h_abs = h * fac
+        h_abs = _next_step(h, h_abs, err, expo_err, rejected_last, at_end or at_sw)
         rejected_last = False
         steps += 1
-        # ---- dense output, needed for events and samples ----
-        if any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end):
-            _stages(W, tau, h, m, Mo, hz, cf, A, C, nst + 1, A.shape[0])
-            _dense_coeffs(W, F, h, m, nst, D)
-        # ---- events: earliest boundary crossing on the interpolant; truncate there ----
-        el = -1
-        to = 0
-        x_ev = 1.0
-        if any_switch:
-            x_ev, el, to = _first_event(W, F, h, tau, Mo)
-        if el >= 0:
-            # the interpolant at x_ev is past the boundary (g < 0 there, by the bracket), so
-            # the new zone's switching function starts >= 0: no spurious re-trigger
-            if x_ev < 1.0:
-                tau_end = tau + x_ev * h
-                at_sw = False
-                at_end = tau_end >= T
-                if at_end:
-                    tau_end = T
-            for c in range(m):
-                W[_RYN, c] = _interp1(F, c, x_ev)
-        # ---- dense samples in (tau, tau_end] ----
-        while next_j < n_dense:
-            tj = next_j * T / n_dense
-            if tj > tau_end:
-                break
-            row = (kp - n_transient) * n_dense + next_j
-            for c in range(ns):
-                dense[row, c] = _interp1(F, c, (tj - tau) / h)
-            next_j += 1
-        # ---- accept ----
-        bad = False
-        for c in range(ns):
-            if not (abs(W[_RYN, c]) <= RUNAWAY_LIMIT):
-                bad = True
-        for c in range(m):
-            W[_RY, c] = W[_RYN, c]
+        # ---- dense output, needed for events and samples; the earliest crossing ----
+        el, to, tau_end, at_end, at_sw = _truncate_at_event(
+            W, F, tau, h, tau_end, at_end, at_sw, m, nst, next_j, any_switch, Mo, hz, cf,
+            frc, ctl, tb)  # fmt: skip
+        next_j = _dense_samples(F, out.dense, next_j, ctl.n_dense, T, tau, tau_end, h,
+                                (kp - ctl.n_transient) * ctl.n_dense, ns)  # fmt: skip
+        bad = _accept(W, m, ns)
         tau = tau_end
         if bad:
             status = RUNAWAY
@@ -757,19 +746,14 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
         if el >= 0:
             n_ev += 1
             n_ev_period += 1
-            if kp >= n_transient:
+            if kp >= ctl.n_transient:
                 n_kept_ev += 1
-                if n_log < max_log:
-                    ev_t[n_log] = kp * T + tau
-                    ev_el[n_log] = el
-                    ev_from[n_log] = int(W[_RZ, el])
-                    ev_to[n_log] = to
-                    n_log += 1
+                n_log = _log_event(W, out, ctl, el, to, kp * T + tau, n_log)
             W[_RZ, el] = to
-            if n_ev >= max_events:
+            if n_ev >= ctl.max_events:
                 status = MAX_EVENTS
                 break
-            if n_ev_period > chatter:
+            if n_ev_period > ctl.chatter:
                 status = CHATTER
                 break
             if not at_end:
@@ -782,35 +766,208 @@ def _kernel(Mo, hz, cf, T, ch, cT, phi_h, phi_T, x0, n_transient, n_periods, n_d
         if not at_end:
             continue
         # ---- end of period kp ----
-        k = kp - n_transient
-        if k >= 0 and tangent:
-            for r in range(ns):
-                for c in range(ns):
-                    jac[k, r, c] = W[_RY, ns + r * ns + c]
+        if ctl.tangent:
+            _store_jacobian(W, out.jac, kp - ctl.n_transient, ns)
         kp += 1
         tau = 0.0
         n_ev_period = 0
         if kp == n_total:
             break
-        k = kp - n_transient
-        if k >= 0:
-            m = mmax
-            poincare[k, :] = W[_RY, :ns]
-            if n_dense > 0:
-                dense[k * n_dense, :] = W[_RY, :ns]
-                next_j = 1
-        _start_period(W, Mo, kp, ch, cT, phi_h, phi_T, ns, k >= 0 and tangent)
-        if rect:
-            sw_u0, sw_m, sw_w = _rect_start(Mo, n, kp, ch)
-            tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, T)
-        _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
-    final[:] = W[_RY, :ns]
+        m, next_j, sw_u0, sw_m, sw_w, tau_sw = _begin_period(W, Mo, hz, cf, frc, ctl, out, kp,
+                                                             ns, m, mmax, rect)  # fmt: skip
+    out.final[:] = W[_RY, :ns]
+    counters = out.counters
     counters[0] = steps
     counters[1] = rejected
     counters[2] = n_ev
     counters[3] = 0
     counters[4] = n_kept_ev
-    return status, max(0, kp - n_transient), n_log
+    return status, max(0, kp - ctl.n_transient), n_log
+
+
+# -- the kernel's steps (inlined) ------------------------------------------------------------
+_step = njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+@_step
+def _initial_zones(W, Mo, n, x0):
+    """W[_RY] = x0 and the zones there; whether any element switches."""
+    any_switch = False
+    for i in range(n):
+        W[_RY, i] = x0[i]
+        W[_RY, n + i] = x0[n + i]
+        kind, gap = int(Mo[_o(n, _KIND) + i]), Mo[_o(n, _GAP) + i]
+        W[_RZ, i] = _zone_of(kind, gap, x0[i])
+        any_switch = any_switch or _switches(kind, gap)
+    return any_switch
+
+
+@_step
+def _begin_period(W, Mo, hz, cf, frc, ctl, out, kp, ns, m, mmax, rect):
+    """Start period kp: the Poincare sample and dense sample 0 of a kept period (whose
+    tangent is integrated: m = mmax), its phases, its first stiffness switch and f(0, y).
+
+    Returns (m, next_j, sw_u0, sw_m, sw_w, tau_sw) (the switch (sw_m, sw_w) of phase sw_u0
+    at tau_sw, 2T when none)."""
+    n_dense = ctl.n_dense
+    next_j = n_dense
+    k = kp - ctl.n_transient
+    if k >= 0:
+        m = mmax
+        out.poincare[k, :] = W[_RY, :ns]
+        if n_dense > 0:
+            out.dense[k * n_dense, :] = W[_RY, :ns]
+            next_j = 1
+    _start_period(W, Mo, kp, frc.ch, frc.cT, frc.phi_h, frc.phi_T, ns, k >= 0 and ctl.tangent)
+    sw_u0, sw_m, sw_w, tau_sw = 0.0, 0.0, 0, 2.0 * frc.T
+    if rect:
+        n = ns // 2
+        sw_u0, sw_m, sw_w = _rect_start(Mo, n, kp, frc.ch)
+        tau_sw = _rect_time(Mo, n, sw_u0, sw_m, sw_w, frc.T)
+    _rhs(0.0, W, _RY, _RF, m, Mo, hz, cf)
+    return m, next_j, sw_u0, sw_m, sw_w, tau_sw
+
+
+@_step
+def _step_size(tau, h_abs, T, rect, tau_sw, min_step):
+    """(h, at_end, at_sw, long_enough): the step from tau, clamped to the period end and,
+    never past it, to the next stiffness switch; long_enough is False for a step below
+    min_step that does not end the period (or a NaN step: it would loop forever)."""
+    at_end = h_abs >= T - tau
+    h = T - tau if at_end else h_abs
+    at_sw = False
+    if rect and tau + h > tau_sw:  # a step ends on a stiffness switch, never past it
+        h = tau_sw - tau
+        at_end = False
+        at_sw = True
+    long_enough = at_end or h >= min_step
+    if not at_sw and tau + h >= T:  # rounding: a step reaching the period end ends it
+        at_end = True
+    return h, at_end, at_sw, long_enough
+
+
+@_step
+def _attempt(W, tau, h, tau_end, m, ns, nst, Mo, hz, cf, ctl, tb):
+    """One DOP853 step of size h from W[_RY] (f there in W[_RF]): its stages, the new state
+    W[_RYN], f there (stage nst) and the error norm (the larger of the state's and the
+    tangent's)."""
+    for c in range(m):
+        W[0, c] = W[_RF, c]
+    _stages(W, tau, h, m, Mo, hz, cf, tb.A, tb.C, 1, nst)
+    for c in range(m):
+        acc = 0.0
+        for j in range(nst):
+            acc += tb.B[j] * W[j, c]
+        W[_RYN, c] = W[_RY, c] + h * acc
+    _rhs(tau_end, W, _RYN, nst, m, Mo, hz, cf)
+    err = _error_norm(W, h, 0, ns, ctl.rtol, ctl.atol, tb.E3, tb.E5)
+    if m > ns:
+        err = max(err, _error_norm(W, h, ns, m, ctl.rtol, ctl.atol, tb.E3, tb.E5))
+    return err
+
+
+@_step
+def _shrunk_step(h, err, expo_err):
+    """The next try after a rejected step (by 0.2 when the error is not finite)."""
+    fac = MIN_FACTOR
+    if err == err:  # not NaN
+        fac = max(MIN_FACTOR, SAFETY * err**expo_err)
+    return h * fac
+
+
+@_step
+def _next_step(h, h_abs, err, expo_err, rejected_last, cut):
+    """The step proposed after an accepted step of size h (SciPy's controller).
+
+    A step ``cut`` short by the period end (or a stiffness switch) keeps the proposal
+    ``h_abs`` unless the error of the short step says it is too long (its growth factor is
+    no guide)."""
+    fac_raw = math.inf if err == 0.0 else SAFETY * err**expo_err
+    fac = min(MAX_FACTOR, fac_raw)
+    if rejected_last:
+        fac = min(1.0, fac)
+    if cut:
+        return min(h_abs, h * fac_raw)
+    return h * fac
+
+
+@_step
+def _truncate_at_event(W, F, tau, h, tau_end, at_end, at_sw, m, nst, next_j, any_switch, Mo,
+                       hz, cf, frc, ctl, tb):  # fmt: skip
+    """The dense output of the accepted step (when events or samples need it), and the
+    earliest boundary crossing on it: (element or -1, zone after, tau_end, at_end, at_sw),
+    the step truncated there and W[_RYN] the interpolant at the crossing.
+
+    The interpolant there is past the boundary (g < 0, by the bracket), so the new zone's
+    switching function starts >= 0: no spurious re-trigger."""
+    T = frc.T
+    n_dense = ctl.n_dense
+    if any_switch or (next_j < n_dense and next_j * T / n_dense <= tau_end):
+        _stages(W, tau, h, m, Mo, hz, cf, tb.A, tb.C, nst + 1, tb.A.shape[0])
+        _dense_coeffs(W, F, h, m, nst, tb.D)
+    el = -1
+    to = 0
+    x_ev = 1.0
+    if any_switch:
+        x_ev, el, to = _first_event(W, F, h, tau, Mo)
+    if el >= 0:
+        if x_ev < 1.0:
+            tau_end = tau + x_ev * h
+            at_sw = False
+            at_end = tau_end >= T
+            if at_end:
+                tau_end = T
+        for c in range(m):
+            W[_RYN, c] = _interp1(F, c, x_ev)
+    return el, to, tau_end, at_end, at_sw
+
+
+@_step
+def _dense_samples(F, dense, next_j, n_dense, T, tau, tau_end, h, row0, ns):
+    """The dense samples j T / n_dense in (tau, tau_end] of the step (rows row0 + j);
+    returns the next sample."""
+    while next_j < n_dense:
+        tj = next_j * T / n_dense
+        if tj > tau_end:
+            break
+        row = row0 + next_j
+        for c in range(ns):
+            dense[row, c] = _interp1(F, c, (tj - tau) / h)
+        next_j += 1
+    return next_j
+
+
+@_step
+def _accept(W, m, ns):
+    """W[_RY] = W[_RYN]; True when the new state is a runaway (or not finite)."""
+    bad = False
+    for c in range(ns):
+        if not (abs(W[_RYN, c]) <= RUNAWAY_LIMIT):
+            bad = True
+    for c in range(m):
+        W[_RY, c] = W[_RYN, c]
+    return bad
+
+
+@_step
+def _log_event(W, out, ctl, el, to, t, n_log):
+    """Log the switch of element el to zone ``to`` at time t (while the log has room)."""
+    if n_log < ctl.max_log:
+        out.ev_t[n_log] = t
+        out.ev_el[n_log] = el
+        out.ev_from[n_log] = int(W[_RZ, el])
+        out.ev_to[n_log] = to
+        n_log += 1
+    return n_log
+
+
+@_step
+def _store_jacobian(W, jac, k, ns):
+    """jac[k] = the tangent X at the end of kept period k (none in the transient)."""
+    if k >= 0:
+        for r in range(ns):
+            for c in range(ns):
+                jac[k, r, c] = W[_RY, ns + r * ns + c]
 
 
 # -- Python wrapper ------------------------------------------------------------------------
@@ -904,14 +1061,17 @@ def run(core: CoreArrays, job: Job) -> KernelOutput:
     Mo = _pack(core, job)
     hz = np.zeros(1) if np.any(np.asarray(core.kind) == HERTZ) else None
     cf = _functions(core)
-    args = (
-        Mo, hz, cf, T, _cycles(job.omega_h, T), _cycles(job.omega_T, T),
-        float(core.phi_h), float(core.phi_T), np.ascontiguousarray(job.x0, dtype=np.float64),
-        int(job.n_transient), npk, int(job.n_dense), int(job.max_events), nlog,
-        int(job.chatter), bool(job.tangent), float(job.rtol), float(job.atol),
-        float(job.h0), int(job.max_steps), _A, _B, _C, _E3, _E5, _D,
-        poincare, dense, final, ev_t, ev_el, ev_from, ev_to, counters, jac,
+    frc = _Forcing(T=T, ch=_cycles(job.omega_h, T), cT=_cycles(job.omega_T, T),
+                   phi_h=float(core.phi_h), phi_T=float(core.phi_T))  # fmt: skip
+    ctl = _Control(
+        n_transient=int(job.n_transient), n_periods=npk, n_dense=int(job.n_dense),
+        max_events=int(job.max_events), max_log=nlog, chatter=int(job.chatter),
+        tangent=bool(job.tangent), rtol=float(job.rtol), atol=float(job.atol),
+        h0=float(job.h0), max_steps=int(job.max_steps),
     )  # fmt: skip
+    out = _Out(poincare=poincare, dense=dense, final=final, ev_t=ev_t, ev_el=ev_el,
+               ev_from=ev_from, ev_to=ev_to, counters=counters, jac=jac)  # fmt: skip
+    args = (Mo, hz, cf, frc, ctl, _TABLEAU, out, np.ascontiguousarray(job.x0, dtype=np.float64))
     if cf is None:
         status, done, n_log = _kernel(*args)
     else:

@@ -1,13 +1,13 @@
 """Compiled builders of the exact solver's per-frequency tables (GIL released).
 
 A sweep point or map cell has its own excitation frequency, so the tables the exact kernel
-reads (:func:`geardyn.integrate.exact._kernel_tables`: particular-solution amplitudes,
+reads (:func:`geardyn.integrate.exact.tables._kernel_tables`: particular-solution amplitudes,
 range bounds, exponentials at the bracketing grid and at the dense sample times) are built
 once per point. Written with NumPy calls over all 3^n regimes, that was ~60 small array
 operations per point, a third of the point's Python time, with the GIL held, so study
 threads queued behind it. These loops do the same arithmetic over the regimes that exist
 (the others keep the neutral values the kernel never reads: zeros, and exponentials 1),
-with the GIL released. The layout of every array is documented in :mod:`.exact`.
+with the GIL released. The layout of every array is documented in :mod:`.exact.tables`.
 
 The two helpers at the end serve :func:`geardyn.simulate` for both solvers: the monodromy
 product of the per-period Jacobians and the dense sample times.
@@ -24,7 +24,7 @@ __all__ = ["forced_amplitudes", "exp_table", "phasor_table", "period_tables", "c
            "sample_times"]
 
 # rows of the modal table Mt[r, q, k] and the bounds Bt[r, q, i] the exact kernel reads (their
-# meaning is documented in .exact): per mode k, lambda, the constant of the particular
+# meaning is documented in .exact.tables): per mode k, lambda, the constant of the particular
 # solution, the sinusoid amplitudes b+-h, b+-T and the zero-mode flag; per element i, the
 # physical amplitudes of the particular solution in u_i, u_i', u_i'' for Omega_h and Omega_T
 _LAM, _CM, _BPH, _BMH, _BPT, _BMT, _ZERO, _PUH, _PVH, _PAH, _PUT, _PVT, _PAT = range(13)

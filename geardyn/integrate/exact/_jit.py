@@ -4,9 +4,11 @@ Every compiled function of the solver runs without Numba's reference counting
 (``_nrt=False``): nothing in them creates an array (the work arrays are allocated once, by
 :func:`~.loop._kernel`), and every array a compiled call with reference counting touches
 costs a pair of atomic updates, which measured half the kernel's time with one array per
-quantity. ``compiled`` is a separate cached function (the root finders and the closed form,
-called from several places), ``inlined`` a step of the main loop, inlined at Numba IR level
-(``inline="always"``), so the loop is one function in machine code.
+quantity. ``compiled`` is a separate cached function (the root finders, the jet), and
+``compiled_inline`` one that LLVM inlines into its callers (the small evaluations of the
+closed form); ``inlined`` is a step of the main loop, inlined at Numba IR level
+(``inline="always"``), so the loop is one function in machine code. (``forceinline`` is set
+either way: Numba lets a callee inherit it from its first caller otherwise.)
 """
 
 from __future__ import annotations
@@ -27,6 +29,9 @@ def _no_nrt(**options: Any) -> Callable[[_F], _F]:
 
 
 #: a cached compiled function without reference counting
-compiled = _no_nrt(cache=True)
+compiled = _no_nrt(cache=True, forceinline=False)
+#: the same, inlined by LLVM into every caller (a small evaluation of the closed form: a
+#: Segment is some 50 machine words, which a call would copy)
+compiled_inline = _no_nrt(cache=True, forceinline=True)
 #: a step of the main loop, inlined into it (Numba IR), without reference counting
 inlined = _no_nrt(inline="always")

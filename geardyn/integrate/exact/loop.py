@@ -209,8 +209,9 @@ def _integrate(tab, ctl, out, wk):
                 # no boundary reachable in this regime: jump to the end of the period, or to
                 # the next stiffness switch (the bound holds for this segment only)
                 t_end = min(t_k, T)
-                nd = _dense_until(seg, t_end, nd, n_dense, T, kept, tab.Bt, tab.Ld, tab.Pd, eph,
-                                  epT, tab.grid_ok, wk.xt, out.dense)  # fmt: skip
+                if nd < n_dense:  # (no call in the transient: a Segment is ~50 words)
+                    nd = _dense_until(seg, t_end, nd, n_dense, T, kept, tab.Bt, tab.Ld, tab.Pd,
+                                      eph, epT, tab.grid_ok, wk.xt, out.dense)  # fmt: skip
                 counters[0] += 1
                 if t_k >= T:
                     break

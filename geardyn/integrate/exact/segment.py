@@ -47,7 +47,7 @@ from .._tables import (
     _XPV,
     _ZERO,
 )
-from ._jit import compiled, inlined
+from ._jit import compiled, compiled_inline, inlined
 from .tables import _EPH, _ETA, _EXPK, _HOM, _HOMG, _JET, _JT
 
 
@@ -81,14 +81,14 @@ def _at(seg, r, m, tau_s):
                    seg.psi_T, seg.xh)  # fmt: skip
 
 
-@compiled
+@compiled_inline
 def _phasors(seg, tau):
     """exp(i(Omega_h tau + psi_h)) and exp(i(Omega_T tau + psi_T))."""
     return (cmath.exp(1j * (seg.om_h * tau + seg.psi_h)),
             cmath.exp(1j * (seg.om_T * tau + seg.psi_T)))  # fmt: skip
 
 
-@compiled
+@compiled_inline
 def _particular(seg, tau, Eh, ET, row):
     """Z[row] = modal particular solution P(tau) of regime r; Eh = exp(i(Om_h tau + psi_h))."""
     r, m, Mt, Z, xh = seg.r, seg.m, seg.Mt, seg.Z, seg.xh
@@ -123,7 +123,7 @@ def _extra_uva(seg, i, t):
     return du, dv, da
 
 
-@compiled
+@compiled_inline
 def _to_state(seg, row, x):
     """x = Re(V_r Z[row]): modal to physical state."""
     r, m, VW, Z = seg.r, seg.m, seg.VW, seg.Z
@@ -325,7 +325,7 @@ def _jet(seg, tau):
                 Z[_JET + q, k] += a + b
 
 
-@compiled
+@compiled_inline
 def _jet_row(seg, i, q):
     """d^q u_i / dtau^q at the jet's time: Re sum_k V_ik Z[_JET + q, k] (u_i = row i)."""
     r, m, VW, Z = seg.r, seg.m, seg.VW, seg.Z

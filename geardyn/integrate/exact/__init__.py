@@ -72,17 +72,21 @@ Package layout, by numerical concern:
 
 Every compiled function is cached on disk by Numba, each under its own file; a kernel's
 entry holds the code of the helpers it calls from the other files, and Numba invalidates an
-entry only when the file of the function itself changes. After editing one module, clear
-the cache (``NUMBA_CACHE_DIR``) or touch :mod:`.loop`; an installed version is consistent.
+entry only when the file of the function itself changes, so :func:`_guard_cache` flushes the
+entries of the whole package when the source of any of its modules changed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from typing import Any
 
 import numpy as np
+from numba.core.dispatcher import Dispatcher
 
 from .._common import CoreArrays, Job, KernelOutput
+from . import _jit, events, loop, roots, segment, tables
 from .loop import Control, Outputs, kernel
 from .loop import _kernel as _kernel
 from .tables import _Control, _mirror_invariant, _Out, applicable, prepare, regimes
@@ -140,3 +144,40 @@ def run(core: CoreArrays, job: Job, tables: tuple[Any, str] | None = None) -> Ke
         ev_t=ev_t[:n_logged], ev_el=ev_i[:n_logged, 0], ev_from=ev_i[:n_logged, 1],
         ev_to=ev_i[:n_logged, 2], counters=counters, jac=jac, periods_done=done,
     )  # fmt: skip
+
+
+def _guard_cache(modules: tuple = (_jit, tables, segment, events, roots, loop)) -> None:
+    """Flush the on-disk cache of every compiled function of the package when the source of
+    any of its modules changed since the entries were written (a digest of the sources, kept
+    beside the kernel's entry). The kernel compiles the helpers of the other files into
+    itself, and Numba checks only the file of the function itself."""
+    # (Numba's cache object is private, outside its stubs: read it with getattr)
+    path = getattr(getattr(_kernel, "_cache", None), "_cache_path", None)
+    if path is None:  # (no cache, or another Numba layout): nothing to guard
+        return
+    digest = hashlib.sha256()
+    for m in modules:
+        with open(m.__file__, "rb") as f:
+            digest.update(f.read())
+    stamp = os.path.join(path, "exact-package.deps")
+    try:
+        with open(stamp) as f:
+            if f.read() == digest.hexdigest():
+                return
+    except OSError:
+        pass
+    try:
+        for m in modules:
+            for obj in vars(m).values():
+                if isinstance(obj, Dispatcher) and obj.py_func.__module__ == m.__name__:
+                    cache = getattr(obj, "_cache", None)
+                    if cache is not None:
+                        cache.flush()
+        os.makedirs(path, exist_ok=True)
+        with open(stamp, "w") as f:
+            f.write(digest.hexdigest())
+    except (OSError, AttributeError):
+        pass
+
+
+_guard_cache()

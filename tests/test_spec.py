@@ -99,7 +99,7 @@ def test_k_hat_is_one_name_for_sweep_regime_map_and_continue_branch():
     end = gd.shoot(FIG17.replace(kappa11=br.values[-1] * FIG17.kappa13,
                                  kappa22=br.values[-1] * FIG17.kappa23), 1.58,
                    y0=br.states[-1])  # fmt: skip
-    assert np.abs(end.state - br.states[-1]).max() <= 1e-7
+    assert np.abs(end.y0 - br.states[-1]).max() <= 1e-7
 
 
 def test_k_hat_is_one_name_for_toml_json_set_and_preset():

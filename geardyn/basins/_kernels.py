@@ -15,14 +15,13 @@ is one call, with the GIL released.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 import types
 
 import numpy as np
 from numba import njit
 
+from .._jitcache import guard_cache
 from ..analysis._kernels import recurrence as periodicity
 from ..integrate.map import advance_exact, advance_into
 
@@ -203,38 +202,13 @@ settle_chunks_py = types.FunctionType(
 )
 
 
-def _guard_cache(dispatcher, modules) -> None:
-    """Flush ``dispatcher``'s on-disk cache when the source of a module it calls into has
-    changed: Numba invalidates a cached function only when its own file changes, and
-    :func:`settle_chunks` compiles the exact kernel of another file into itself."""
-    try:
-        path = dispatcher._cache._cache_path
-    except AttributeError:  # (no cache, or another Numba layout): nothing to guard
-        return
-    digest = hashlib.sha256()
-    for m in modules:
-        with open(m.__file__, "rb") as f:
-            digest.update(f.read())
-    stamp = os.path.join(path, f"{dispatcher.__name__}.deps")
-    try:
-        with open(stamp) as f:
-            if f.read() == digest.hexdigest():
-                return
-    except OSError:
-        pass
-    try:
-        dispatcher._cache.flush()
-        with open(stamp, "w") as f:
-            f.write(digest.hexdigest())
-    except (OSError, AttributeError):
-        pass
-
-
-def _dependencies():
+def _dependencies() -> tuple:
+    """The modules settle_chunks compiles into itself: the exact package (every file), the
+    stroboscopic map and the analysis kernels."""
     from ..analysis import _kernels as analysis_kernels
     from ..integrate import exact, map
 
-    return (exact, map, analysis_kernels)
+    return (exact, *exact.MODULES, map, analysis_kernels)
 
 
-_guard_cache(settle_chunks, _dependencies())
+guard_cache([settle_chunks], _dependencies(), f"{settle_chunks.__name__}.deps")

@@ -78,13 +78,11 @@ entries of the whole package when the source of any of its modules changed.
 
 from __future__ import annotations
 
-import hashlib
-import os
 from typing import Any
 
 import numpy as np
-from numba.core.dispatcher import Dispatcher
 
+from ..._jitcache import guard_cache, package_dispatchers
 from .._common import CoreArrays, Job, KernelOutput
 from . import _jit, events, loop, roots, segment, tables
 from .loop import Control, Outputs, kernel
@@ -146,38 +144,17 @@ def run(core: CoreArrays, job: Job, tables: tuple[Any, str] | None = None) -> Ke
     )  # fmt: skip
 
 
-def _guard_cache(modules: tuple = (_jit, tables, segment, events, roots, loop)) -> None:
+#: the modules of the package: the kernel compiles their helpers into itself
+MODULES = (_jit, tables, segment, events, roots, loop)
+
+
+def _guard_cache() -> None:
     """Flush the on-disk cache of every compiled function of the package when the source of
-    any of its modules changed since the entries were written (a digest of the sources, kept
-    beside the kernel's entry). The kernel compiles the helpers of the other files into
-    itself, and Numba checks only the file of the function itself."""
-    # (Numba's cache object is private, outside its stubs: read it with getattr)
-    path = getattr(getattr(_kernel, "_cache", None), "_cache_path", None)
-    if path is None:  # (no cache, or another Numba layout): nothing to guard
-        return
-    digest = hashlib.sha256()
-    for m in modules:
-        with open(m.__file__, "rb") as f:
-            digest.update(f.read())
-    stamp = os.path.join(path, "exact-package.deps")
-    try:
-        with open(stamp) as f:
-            if f.read() == digest.hexdigest():
-                return
-    except OSError:
-        pass
-    try:
-        for m in modules:
-            for obj in vars(m).values():
-                if isinstance(obj, Dispatcher) and obj.py_func.__module__ == m.__name__:
-                    cache = getattr(obj, "_cache", None)
-                    if cache is not None:
-                        cache.flush()
-        os.makedirs(path, exist_ok=True)
-        with open(stamp, "w") as f:
-            f.write(digest.hexdigest())
-    except (OSError, AttributeError):
-        pass
+    any of its modules changed since the entries were written (:func:`geardyn._jitcache.
+    guard_cache`; a digest beside the kernel's entry)."""
+    dispatchers = package_dispatchers(MODULES)
+    dispatchers.sort(key=lambda d: d is not _kernel)  # (the kernel's cache path first)
+    guard_cache(dispatchers, MODULES, "exact-package.deps")
 
 
 _guard_cache()

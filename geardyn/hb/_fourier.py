@@ -93,46 +93,23 @@ class Basis:
 
     # -- crossings -------------------------------------------------------------------------
     def crossings(self, Q, level: float) -> np.ndarray:
-        """Sorted times in [0, T) where q(t) = phi(t).Q crosses ``level``."""
-        g = self.E @ Q - level
-        gd = self.Ed @ Q
-        t = self.t_grid
-        ta = t
-        tb = np.append(t[1:], self.T)
-        ga, gb = g, np.roll(g, -1)
-        da, db = gd, np.roll(gd, -1)
-        lo, hi = [], []
-        sc = ga * gb < 0
-        lo.append(ta[sc])
-        hi.append(tb[sc])
-        # exact zeros on the grid
-        z = ga == 0
-        # cells without a sign change but with an extremum: a double crossing may hide there
-        ext = (~sc) & (da * db < 0)
-        if np.any(ext):
-            te = self._solve(Q, ta[ext], tb[ext], deriv=True, level=0.0)
-            ge = self.matrix(te) @ Q - level
-            two = ge * ga[ext] < 0
-            if np.any(two):
-                lo += [ta[ext][two], te[two]]
-                hi += [te[two], tb[ext][two]]
-        lo, hi = np.concatenate(lo), np.concatenate(hi)
-        roots = self._solve(Q, lo, hi, deriv=False, level=level) if lo.size else lo
-        roots = np.concatenate([roots, t[z]])
-        return np.sort(np.mod(roots, self.T))
+        """Sorted times in [0, T) where q(t) = phi(t).Q crosses ``level``.
 
-    def _solve(self, Q, lo, hi, deriv, level):
-        """Safeguarded Newton-bisection for q(t) = level (or q'(t) = 0) in each bracket."""
-        return _refine(
-            np.ascontiguousarray(Q, dtype=np.float64),
-            self.k,
-            self.typ,
-            self.w,
-            lo.astype(np.float64),
-            hi.astype(np.float64),
-            float(level),
-            bool(deriv),
-        )
+        Brackets are the sign changes of q - level on the grid, plus the cells without one
+        whose extremum (q' = 0 located inside) reaches past the level: a double crossing
+        inside one cell (a near-grazing contact) is not missed. Roots by safeguarded Newton.
+        """
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        return _crossings(Q, self.E @ Q, self.Ed @ Q, self.T, self.k, self.typ, self.w,
+                          float(level))  # fmt: skip
+
+    def switch_times(self, Q, gap: float) -> np.ndarray:
+        """Sorted times in [0, T) where q(t) crosses +gap or -gap (both crossing sets)."""
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        q, qd = self.E @ Q, self.Ed @ Q
+        a = _crossings(Q, q, qd, self.T, self.k, self.typ, self.w, float(gap))
+        b = _crossings(Q, q, qd, self.T, self.k, self.typ, self.w, -float(gap))
+        return np.sort(np.concatenate((a, b)))
 
 
 def _phase_tables(H, n_grid):
@@ -206,6 +183,55 @@ def _refine(Q, k, typ, w, lo, hi, level, deriv):
     return out
 
 
+@njit(cache=True, nogil=True)
+def _crossings(Q, q, qd, T, k, typ, w, level):
+    """Compiled body of :meth:`Basis.crossings`: q = E Q and qd = E_d Q on the grid."""
+    n = q.size
+    dt = T / n
+    lo = np.empty(2 * n)
+    hi = np.empty(2 * n)
+    grid_roots = np.empty(n)
+    nb = 0
+    nz = 0
+    te1 = np.empty(1)
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        ta = i * dt
+        tb = (i + 1) * dt if i + 1 < n else T
+        ga = q[i] - level
+        gb = q[j] - level
+        if ga == 0.0:
+            grid_roots[nz] = ta
+            nz += 1
+        if ga * gb < 0:
+            lo[nb] = ta
+            hi[nb] = tb
+            nb += 1
+        elif qd[i] * qd[j] < 0:  # an extremum inside: a double crossing may hide there
+            te1[0] = ta
+            te_hi = np.empty(1)
+            te_hi[0] = tb
+            te = _refine(Q, k, typ, w, te1, te_hi, 0.0, True)[0]
+            ge = -level
+            for m in range(Q.size):
+                a = te * (k[m] * w)
+                ge += Q[m] * (math.cos(a) if typ[m] == 0 else math.sin(a))
+            if ge * ga < 0:
+                lo[nb] = ta
+                hi[nb] = te
+                lo[nb + 1] = te
+                hi[nb + 1] = tb
+                nb += 2
+    roots = _refine(Q, k, typ, w, lo[:nb], hi[:nb], level, False)
+    out = np.empty(nb + nz)
+    for r in range(nb):
+        out[r] = roots[r] % T
+    for r in range(nz):
+        out[nb + r] = grid_roots[r] % T
+    out.sort()
+    return out
+
+
 def deadzone_hb(basis: Basis, Q, gap: float):
     """Exact Fourier coefficients and Jacobian of a dead zone of half width ``gap``.
 
@@ -216,7 +242,7 @@ def deadzone_hb(basis: Basis, Q, gap: float):
     times : ndarray   the crossing times (switches), sorted
     """
     T = basis.T
-    times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+    times = basis.switch_times(Q, gap)
     edges = np.concatenate([[0.0], times, [T]])
     t1, t2 = edges[:-1], edges[1:]
     keep = t2 > t1
@@ -240,7 +266,7 @@ def weighted_hb(basis: Basis, Q, gap: float, cuts, weight):
     """
     T = basis.T
     if gap > 0:
-        times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+        times = basis.switch_times(Q, gap)
     else:
         times = np.empty(0)
     edges = np.unique(np.concatenate([[0.0], times, np.asarray(cuts, dtype=float), [T]]))

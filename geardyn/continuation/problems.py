@@ -9,6 +9,8 @@ The parameter is "omega" or any dimensionless parameter of :class:`GearRotorSyst
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._validate import ParameterError
@@ -139,6 +141,8 @@ class HBProblem(_Cached):
         return self.model(lam).residual(u, self.omega(lam), jacobian=False)[0]
 
     def dlam(self, u, lam):
+        if self.parameter == "omega":  # exact: the element terms do not depend on omega
+            return self.model(lam).domega(u, lam)
         h = 1e-6 * max(1.0, abs(lam))
         return (self.residual_only(u, lam + h) - self.residual_only(u, lam - h)) / (2 * h)
 
@@ -165,7 +169,12 @@ class HBProblem(_Cached):
     def measures(self, u, lam) -> dict:
         m = self.model(lam)
         sol = self.solution(u, lam)
-        t, X = sol.samples(256)
+        # the coordinates at 256 points per forcing period (HBSolution.samples' grid; the
+        # velocities it also evaluates are not needed here)
+        w = self.omega(lam)
+        n_t = 256 * self.nu
+        t = np.arange(n_t) * ((2.0 * math.pi * self.nu / w) / n_t)
+        X = m.basis(w).matrix(t) @ sol.coefficients.T
         out = {}
         for i, name in enumerate(m.system.dofs):
             x = X[:, i]

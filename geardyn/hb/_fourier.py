@@ -60,8 +60,12 @@ class Basis:
     def matrix(self, t) -> np.ndarray:
         """phi(t) for each t: shape (len(t), 2H + 1)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        ang = np.outer(t, self.k * self.w)
-        return np.where(self.typ[None, :] == 0, np.cos(ang), np.sin(ang))
+        ang = np.outer(t, self.k[2::2] * self.w)  # k w t, k = 1..H (shared by cos and sin)
+        out = np.empty((t.size, self.m))
+        out[:, 0] = 1.0
+        out[:, 1::2] = np.cos(ang)
+        out[:, 2::2] = np.sin(ang)
+        return out
 
     def dmatrix(self, t) -> np.ndarray:
         """phi'(t): shape (len(t), 2H + 1)."""

@@ -212,6 +212,8 @@ class HBModel:
         self.elements = system.elements
         self._basis_cache = {}
         self._kt_cache = {}
+        self._terms = None  # the last element_terms: ((w, U bytes), (F, J, times))
+        self._forcing = (system.has_internal, system.multi_harmonic, system.has_external)
 
     def basis(self, omega: float) -> Basis:
         w = omega / self.nu
@@ -223,20 +225,25 @@ class HBModel:
             self._basis_cache = {w: b}
         return b
 
-    def excitation(self, omega: float) -> np.ndarray:
-        """Fext of shape (n, 2H+1)."""
+    def excitation(self, omega: float, derivative: bool = False) -> np.ndarray:
+        """Fext of shape (n, 2H+1); ``derivative``: dFext/domega instead."""
         c = self.core
+        internal, multi, external = self._forcing
         F = np.zeros((self.n, self.m))
-        F[:, 0] = c.F0i
-        if self.system.has_internal and self.system.multi_harmonic:
+        if not derivative:
+            F[:, 0] = c.F0i
+        if internal and multi:
             for r, ell in enumerate(c.te_l):
                 j = int(ell) * self.nu
-                F[:, 2 * j - 1] += c.Fhl[r] * (ell * omega) ** 2 * math.sin(c.phi_hl[r])
-                F[:, 2 * j] += c.Fhl[r] * (ell * omega) ** 2 * math.cos(c.phi_hl[r])
-        elif self.system.has_internal:
-            F[:, 2 * self.nu - 1] += c.Fhi * omega**2 * math.sin(c.phi_h)
-            F[:, 2 * self.nu] += c.Fhi * omega**2 * math.cos(c.phi_h)
-        if self.system.has_external:
+                # (l omega)^2, or its rate 2 l^2 omega
+                a = ell * (2.0 * (ell * omega)) if derivative else (ell * omega) ** 2
+                F[:, 2 * j - 1] += c.Fhl[r] * a * math.sin(c.phi_hl[r])
+                F[:, 2 * j] += c.Fhl[r] * a * math.cos(c.phi_hl[r])
+        elif internal:
+            a = 2.0 * omega if derivative else omega**2
+            F[:, 2 * self.nu - 1] += c.Fhi * a * math.sin(c.phi_h)
+            F[:, 2 * self.nu] += c.Fhi * a * math.cos(c.phi_h)
+        if external and not derivative:
             F[:, 2 * self.mT - 1] += c.FTi * math.sin(c.phi_T)
             F[:, 2 * self.mT] += c.FTi * math.cos(c.phi_T)
         return F
@@ -291,7 +298,14 @@ class HBModel:
         return P @ Fx, P @ Jx[:, : self.m], ti
 
     def element_terms(self, U, basis):
-        """Fhat (n, 2H+1), dFhat/dQ (n, 2H+1, 2H+1) and the switch times of each element."""
+        """Fhat (n, 2H+1), dFhat/dQ (n, 2H+1, 2H+1) and the switch times of each element.
+
+        The last evaluation is kept: the residual, the Floquet step and the measures of one
+        continuation point ask for the same coefficients (the arrays are shared, read-only).
+        """
+        key = (basis.w, U.tobytes())
+        if self._terms is not None and self._terms[0] == key:
+            return self._terms[1]
         F = np.empty_like(U)
         J = np.empty((self.n, self.m, self.m))
         times = []
@@ -306,11 +320,10 @@ class HBModel:
                 F[i], J[i] = sampled_hb(basis, U[i], el, basis.Es, basis.Eps)
                 ti = np.empty(0)
                 if el.gap > 0:  # zone boundaries |q| = gap
-                    ti = np.concatenate(
-                        [basis.crossings(U[i], el.gap), basis.crossings(U[i], -el.gap)]
-                    )
-                ti = np.sort(ti)
+                    ti = basis.switch_times(U[i], el.gap)
             times.append(ti)
+        F.flags.writeable = J.flags.writeable = False
+        self._terms = (key, (F, J, times))
         return F, J, times
 
     def residual(self, u, omega: float, jacobian: bool = True):
@@ -325,12 +338,26 @@ class HBModel:
         if not jacobian:
             return R.reshape(-1), None
         n, m = self.n, self.m
-        Jac = np.kron(np.eye(n), D2) + np.kron(c.Ci, D)
+        # I (x) D^2 + Ci (x) D, block by block (the entries of np.kron's sum)
+        Jac = (c.Ci[:, None, :, None] * D[None, :, None, :]).reshape(n * m, n * m)
         for i in range(n):
+            Jac[i * m : (i + 1) * m, i * m : (i + 1) * m] += D2
             for j in range(n):
                 if c.Ki[i, j] != 0.0:
                     Jac[i * m : (i + 1) * m, j * m : (j + 1) * m] += c.Ki[i, j] * Jh[j]
         return R.reshape(-1), Jac
+
+    def domega(self, u, omega: float) -> np.ndarray:
+        """dR/domega (size n(2H+1)), exact: the element coefficients Fhat(Q) are functions
+        of the phase w t only (the switch times scale with the period), so only the
+        derivative operators and the excitation depend on omega."""
+        b = self.basis(omega)
+        U = np.asarray(u, dtype=float).reshape(self.n, self.m)
+        D1 = b.D1 / self.nu  # dD/domega
+        D21 = (2.0 * b.w / self.nu) * (b.D1 @ b.D1)  # d(D^2)/domega
+        c = self.core
+        dR = U @ D21.T + c.Ci @ (U @ D1.T) - self.excitation(omega, derivative=True)
+        return dR.reshape(-1)
 
     # -- initial guess ---------------------------------------------------------------------
     def linear_guess(self, omega: float) -> np.ndarray:

@@ -107,7 +107,9 @@ def hb_monodromy(model, u, omega: float, substeps: int = 256) -> np.ndarray:
         for k in range(len(t1)):
             Phi = E[k] @ Phi
         return Phi
-    prop = _Propagators()
+    prop = getattr(model, "_propagators", None)  # the regimes of a model recur point to point
+    if prop is None:
+        prop = model._propagators = _Propagators()
     for k in range(len(t1)):
         A[n:, :n] = -c.Ki * kmat[k][None, :]
         d = t2[k] - t1[k]

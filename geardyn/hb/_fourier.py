@@ -45,11 +45,9 @@ class Basis:
             self.D1,
             self.E,
             self.Ed1,
-            self._mp,
-            self._mm,
-            self._sg,
-            self._tj,
-            self._tl,
+            self._ga,
+            self._gb,
+            self._gc,
         ) = Basis._phase_cache[key]
         self.W = np.full(self.m, 2.0 / self.T)
         self.W[0] = 1.0 / self.T
@@ -88,12 +86,11 @@ class Basis:
     def gram(self, t1, t2) -> np.ndarray:
         """G[j, l] = sum over intervals of int phi_j phi_l dt, shape (2H+1, 2H+1)."""
         Ic, Is = self._trig_integrals(np.asarray(t1), np.asarray(t2))
-        mp, mm, sg, tj, tl = self._mp, self._mm, self._sg, self._tj, self._tl
-        cc = 0.5 * (Ic[mm] + Ic[mp])
-        ss = 0.5 * (Ic[mm] - Ic[mp])
-        sc = 0.5 * (Is[mp] + sg * Is[mm])  # phi_j = sin, phi_l = cos
-        cs = 0.5 * (Is[mp] - sg * Is[mm])  # phi_j = cos, phi_l = sin
-        return np.where(tj == 0, np.where(tl == 0, cc, cs), np.where(tl == 0, sc, ss))
+        # product formulas, entry by entry one of (k_j, k_l: harmonics, s = sign(k_j - k_l))
+        #   cos cos: (Ic[|k_j - k_l|] + Ic[k_j + k_l]) / 2   sin sin: (Ic[|.|] - Ic[+]) / 2
+        #   sin cos: (Is[k_j + k_l] + s Is[|.|]) / 2         cos sin: (Is[+] - s Is[|.|]) / 2
+        V = np.concatenate((Ic, Is))
+        return 0.5 * (V[self._ga] + self._gc * V[self._gb])
 
     # -- crossings -------------------------------------------------------------------------
     def crossings(self, Q, level: float) -> np.ndarray:
@@ -133,7 +130,13 @@ def _phase_tables(H, n_grid):
     E = np.where(typ[None, :] == 0, np.cos(ang), np.sin(ang))
     kj, kl = np.meshgrid(k, k, indexing="ij")
     tj, tl = np.meshgrid(typ, typ, indexing="ij")
-    return (k, typ, D1, E, E @ D1, kj + kl, np.abs(kj - kl), np.sign(kj - kl), tj, tl)
+    mp, mm, sg = kj + kl, np.abs(kj - kl), np.sign(kj - kl).astype(float)
+    # Basis.gram's gather tables into (Ic, Is): G = (V[ga] + gc V[gb]) / 2
+    cos_j, cos_l = tj == 0, tl == 0
+    ga = np.where(cos_j & cos_l | ~cos_j & ~cos_l, mm, m + mp)
+    gb = np.where(cos_j & cos_l | ~cos_j & ~cos_l, mp, m + mm)
+    gc = np.where(cos_j, np.where(cos_l, 1.0, -sg), np.where(cos_l, sg, -1.0))
+    return (k, typ, D1, E, E @ D1, ga, gb, gc)
 
 
 @njit(cache=True, nogil=True)

@@ -44,6 +44,7 @@ import argparse  # noqa: E402
 import logging  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -113,14 +114,19 @@ def half_pp(Q, H, w):
     return 0.5 * (x.max() - x.min())
 
 
-def amplitude_difference(system, H, X):
-    """Largest |A_geardyn - A_pyHarm| over pyHarm's points (geardyn re-solved at each W)."""
-    worst = 0.0
+def amplitude_difference(system, H, X, folds, margin=0.01):
+    """Largest |A_geardyn - A_pyHarm| over pyHarm's points (geardyn re-solved at each W):
+    over all points, and over those farther than ``margin`` in W from geardyn's folds (at a
+    fold a fixed-W re-solve turns pyHarm's residual error into a sqrt-large shift)."""
+    worst, away = 0.0, 0.0
     for row in X:
         w, Q = float(row[-1]), row[:-1]
         g = geardyn.solve_hb(system, w, harmonics=H, x0=Q[None, :], stability=False)
-        worst = max(worst, abs(half_pp(g.coefficients[0], H, w) - half_pp(Q, H, w)))
-    return worst
+        d = abs(half_pp(g.coefficients[0], H, w) - half_pp(Q, H, w))
+        worst = max(worst, d)
+        if all(abs(w - f) > margin for f in folds):
+            away = max(away, d)
+    return worst, away
 
 
 def load():
@@ -133,7 +139,7 @@ def compare(harmonics, repeat, with_pyharm):
     print(f"({load()}; {os.cpu_count()} CPUs; OPENBLAS_NUM_THREADS="
           f"{os.environ.get('OPENBLAS_NUM_THREADS')})\n")  # fmt: skip
     print("| H | geardyn ms/pt | points | folds | pyHarm ms/pt | points | folds | ratio "
-          "| max amplitude diff |")
+          "| max amplitude diff (away from folds) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for H in harmonics:
         run_geardyn(s, H, **SDOF)  # warm: Numba caches, first-call set-up
@@ -147,14 +153,15 @@ def compare(harmonics, repeat, with_pyharm):
                 dt, X, pf = run_pyharm(H)
                 tp = min(tp, dt)
         ng = len(br.values)
-        gf = ", ".join(f"{b.value:.7f}" for b in br.bifurcations if b.kind == "fold")
+        folds = [b.value for b in br.bifurcations if b.kind == "fold"]
+        gf = ", ".join(f"{f:.7f}" for f in folds)
         row = f"| {H} | {1e3 * tg / ng:.2f} | {ng} | {gf} |"
         if with_pyharm:
             npts = len(X)
-            diff = amplitude_difference(s, H, X)
+            diff, away = amplitude_difference(s, H, X, folds)
             pfs = ", ".join(f"{f:.5f}" for f in pf)
             row += (f" {1e3 * tp / npts:.2f} | {npts} | {pfs} | "
-                    f"{(tg / ng) / (tp / npts):.2f} | {diff:.1e} |")  # fmt: skip
+                    f"{(tg / ng) / (tp / npts):.2f} | {diff:.1e} ({away:.1e}) |")  # fmt: skip
         else:
             row += " - | - | - | - | - |"
         print(row, flush=True)
@@ -201,6 +208,8 @@ def main():
             print("pyHarm is not installed (pip install 'geardyn[bench]'): geardyn only.")
             with_pyharm = False
         logging.disable(logging.WARNING)  # pyHarm's banner and fold messages
+        warnings.filterwarnings("ignore", module="numba")  # pyHarm's NumbaPerformanceWarning
+        warnings.filterwarnings("ignore", message=".*contiguous arrays.*")
     compare(args.harmonics, args.repeat, with_pyharm)
     if not args.no_scaling:
         scaling(args.repeat)

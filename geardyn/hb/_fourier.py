@@ -101,8 +101,8 @@ class Basis:
         inside one cell (a near-grazing contact) is not missed. Roots by safeguarded Newton.
         """
         Q = np.ascontiguousarray(Q, dtype=np.float64)
-        return _crossings(Q, self.E @ Q, self.Ed @ Q, self.T, self.k, self.typ, self.w,
-                          float(level))  # fmt: skip
+        return np.sort(_crossings(Q, self.E @ Q, self.Ed @ Q, self.T, self.k, self.typ, self.w,
+                                  float(level)))  # fmt: skip
 
     def switch_times(self, Q, gap: float) -> np.ndarray:
         """Sorted times in [0, T) where q(t) crosses +gap or -gap (both crossing sets)."""
@@ -161,82 +161,71 @@ def _trig(Q, k, typ, w, t, order):
 
 
 @njit(cache=True, nogil=True)
-def _refine(Q, k, typ, w, lo, hi, level, deriv):
+def _root(Q, k, typ, w, a, b, level, slope):
+    """Safeguarded Newton-bisection for q(t) = level (``slope`` = 1.0: q'(t) = 0) in the
+    bracket [a, b]. (``slope`` is a float: Numba would compile a bool literal twice.)"""
+    deriv = slope != 0.0
     order = 1 if deriv else 0
-    out = np.empty(lo.size)
-    for r in range(lo.size):
-        a, b = lo[r], hi[r]
-        fa, _ = _trig(Q, k, typ, w, a, order)
-        fa -= 0.0 if deriv else level
-        x = 0.5 * (a + b)
-        for _ in range(100):
-            f, d = _trig(Q, k, typ, w, x, order)
-            if not deriv:
-                f -= level
-            if f == 0.0:
-                break
-            if (f > 0) == (fa > 0):
-                a, fa = x, f
-            else:
-                b = x
-            xn = x - f / d if d != 0.0 else 0.5 * (a + b)
-            if not (a < xn < b):
-                xn = 0.5 * (a + b)
-            if abs(xn - x) <= 1e-15 * (1.0 + abs(x)) or b - a <= 1e-15 * (1.0 + abs(x)):
-                x = xn
-                break
+    fa, _ = _trig(Q, k, typ, w, a, order)
+    fa -= 0.0 if deriv else level
+    x = 0.5 * (a + b)
+    for _ in range(100):
+        f, d = _trig(Q, k, typ, w, x, order)
+        if not deriv:
+            f -= level
+        if f == 0.0:
+            break
+        if (f > 0) == (fa > 0):
+            a, fa = x, f
+        else:
+            b = x
+        xn = x - f / d if d != 0.0 else 0.5 * (a + b)
+        if not (a < xn < b):
+            xn = 0.5 * (a + b)
+        if abs(xn - x) <= 1e-15 * (1.0 + abs(x)) or b - a <= 1e-15 * (1.0 + abs(x)):
             x = xn
-        out[r] = x
-    return out
+            break
+        x = xn
+    return x
+
+
+@njit(cache=True, nogil=True)
+def _wrap(x, T):
+    """np.mod(x, T) for x in [0, T] (a root stays inside its bracket)."""
+    return x - T if x >= T else x
 
 
 @njit(cache=True, nogil=True)
 def _crossings(Q, q, qd, T, k, typ, w, level):
-    """Compiled body of :meth:`Basis.crossings`: q = E Q and qd = E_d Q on the grid."""
+    """Compiled body of :meth:`Basis.crossings` (q = E Q and qd = E_d Q on the grid):
+    the crossing times in [0, T), unsorted."""
     n = q.size
     dt = T / n
-    lo = np.empty(2 * n)
-    hi = np.empty(2 * n)
-    grid_roots = np.empty(n)
-    nb = 0
-    nz = 0
-    te1 = np.empty(1)
+    out = np.empty(2 * n)
+    nr = 0
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
         ta = i * dt
         tb = (i + 1) * dt if i + 1 < n else T
         ga = q[i] - level
         gb = q[j] - level
-        if ga == 0.0:
-            grid_roots[nz] = ta
-            nz += 1
+        if ga == 0.0:  # a zero on the grid
+            out[nr] = ta
+            nr += 1
         if ga * gb < 0:
-            lo[nb] = ta
-            hi[nb] = tb
-            nb += 1
+            out[nr] = _wrap(_root(Q, k, typ, w, ta, tb, level, 0.0), T)
+            nr += 1
         elif qd[i] * qd[j] < 0:  # an extremum inside: a double crossing may hide there
-            te1[0] = ta
-            te_hi = np.empty(1)
-            te_hi[0] = tb
-            te = _refine(Q, k, typ, w, te1, te_hi, 0.0, True)[0]
+            te = _root(Q, k, typ, w, ta, tb, 0.0, 1.0)
             ge = -level
             for m in range(Q.size):
                 a = te * (k[m] * w)
                 ge += Q[m] * (math.cos(a) if typ[m] == 0 else math.sin(a))
             if ge * ga < 0:
-                lo[nb] = ta
-                hi[nb] = te
-                lo[nb + 1] = te
-                hi[nb + 1] = tb
-                nb += 2
-    roots = _refine(Q, k, typ, w, lo[:nb], hi[:nb], level, False)
-    out = np.empty(nb + nz)
-    for r in range(nb):
-        out[r] = roots[r] % T
-    for r in range(nz):
-        out[nb + r] = grid_roots[r] % T
-    out.sort()
-    return out
+                out[nr] = _wrap(_root(Q, k, typ, w, ta, te, level, 0.0), T)
+                out[nr + 1] = _wrap(_root(Q, k, typ, w, te, tb, level, 0.0), T)
+                nr += 2
+    return out[:nr].copy()  # NumPy sorts (a compiled sort would double the compile time)
 
 
 def deadzone_hb(basis: Basis, Q, gap: float):

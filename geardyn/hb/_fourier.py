@@ -203,6 +203,15 @@ def _crossings(Q, q, qd, T, k, typ, w, level):
     dt = T / n
     out = np.empty(2 * n)
     nr = 0
+    # q moves by at most max|q''| dt^2 / 2 between a cell's end and an extremum inside it:
+    # farther than that (and than round-off) from the level, the cell cannot cross twice
+    # and its extremum need not be located (the decision below would be the same)
+    m2 = 0.0
+    mag = abs(level)
+    for m in range(Q.size):
+        m2 += (k[m] * w) ** 2 * abs(Q[m])
+        mag += abs(Q[m])
+    reach = 0.5 * m2 * dt * dt + 1e-12 * mag
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
         ta = i * dt
@@ -215,7 +224,7 @@ def _crossings(Q, q, qd, T, k, typ, w, level):
         if ga * gb < 0:
             out[nr] = _wrap(_root(Q, k, typ, w, ta, tb, level, 0.0), T)
             nr += 1
-        elif qd[i] * qd[j] < 0:  # an extremum inside: a double crossing may hide there
+        elif qd[i] * qd[j] < 0 and abs(ga) <= reach:  # an extremum: a double crossing?
             te = _root(Q, k, typ, w, ta, tb, 0.0, 1.0)
             ge = -level
             for m in range(Q.size):

@@ -24,7 +24,7 @@ folded part) and the half peak-to-peak amplitudes of both Fourier series are com
 both by the exact extremes (roots of q').
 
 Then geardyn alone: its cost per point against H and against the number of coordinates
-(the 2-DOF Fig. 4 branch 0.34 -> 0.44 and the 3-DOF Fig. 17 branch 1.58 -> 1.45).
+(the 2-DOF Fig. 4 branch 0.34 -> 0.44 and the 3-DOF Fig. 17 branch 1.6 -> 1.3).
 
 Run from the repository root::
 
@@ -172,7 +172,7 @@ def scaling(repeat):
     cases = [
         ("SDOF gear pair (1 coordinate)", sdof(), 0.6, 1.6),
         ("Fig. 4 (2 coordinates)", geardyn.preset("fig4"), 0.34, 0.44),
-        ("Fig. 17 (3 coordinates)", geardyn.preset("fig17"), 1.58, 1.45),
+        ("Fig. 17 (3 coordinates)", geardyn.preset("fig17"), 1.6, 1.3),
     ]
     Hs = (5, 10, 15, 20, 30)
     print(f"\n## geardyn: ms per point against H and coordinates (ds 0.01, best of {repeat})")

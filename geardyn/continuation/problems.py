@@ -112,7 +112,7 @@ class HBProblem(_Cached):
         self.n_time = start.settings.get("n_time")
         self.aft = start.settings.get("aft", "auto")
         self.period = self.nu
-        self._models = {}
+        self._models: dict[float | None, HBModel] = {}
         self.u0 = start.vector.copy()
         self.lam0 = parameter_value(start.system, parameter, start.omega)
 

@@ -30,6 +30,9 @@ class Basis:
     """Real trigonometric basis with H harmonics of the fundamental ``w``."""
 
     _phase_cache: dict = {}
+    #: sampled AFT only: the time matrix and its discrete inverse (set by HBModel.basis)
+    Es: np.ndarray
+    Eps: np.ndarray
 
     def __init__(self, H: int, w: float, n_grid: int | None = None):
         self.H, self.w = int(H), float(w)

@@ -30,6 +30,9 @@ class Basis:
     """Real trigonometric basis with H harmonics of the fundamental ``w``."""
 
     _phase_cache: dict = {}
+    #: sampled AFT only: the time matrix and its discrete inverse (set by HBModel.basis)
+    Es: np.ndarray
+    Eps: np.ndarray
 
     def __init__(self, H: int, w: float, n_grid: int | None = None):
         self.H, self.w = int(H), float(w)
@@ -45,11 +48,9 @@ class Basis:
             self.D1,
             self.E,
             self.Ed1,
-            self._mp,
-            self._mm,
-            self._sg,
-            self._tj,
-            self._tl,
+            self._ga,
+            self._gb,
+            self._gc,
         ) = Basis._phase_cache[key]
         self.W = np.full(self.m, 2.0 / self.T)
         self.W[0] = 1.0 / self.T
@@ -60,8 +61,12 @@ class Basis:
     def matrix(self, t) -> np.ndarray:
         """phi(t) for each t: shape (len(t), 2H + 1)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        ang = np.outer(t, self.k * self.w)
-        return np.where(self.typ[None, :] == 0, np.cos(ang), np.sin(ang))
+        ang = np.outer(t, self.k[2::2] * self.w)  # k w t, k = 1..H (shared by cos and sin)
+        out = np.empty((t.size, self.m))
+        out[:, 0] = 1.0
+        out[:, 1::2] = np.cos(ang)
+        out[:, 2::2] = np.sin(ang)
+        return out
 
     def dmatrix(self, t) -> np.ndarray:
         """phi'(t): shape (len(t), 2H + 1)."""
@@ -84,55 +89,31 @@ class Basis:
     def gram(self, t1, t2) -> np.ndarray:
         """G[j, l] = sum over intervals of int phi_j phi_l dt, shape (2H+1, 2H+1)."""
         Ic, Is = self._trig_integrals(np.asarray(t1), np.asarray(t2))
-        mp, mm, sg, tj, tl = self._mp, self._mm, self._sg, self._tj, self._tl
-        cc = 0.5 * (Ic[mm] + Ic[mp])
-        ss = 0.5 * (Ic[mm] - Ic[mp])
-        sc = 0.5 * (Is[mp] + sg * Is[mm])  # phi_j = sin, phi_l = cos
-        cs = 0.5 * (Is[mp] - sg * Is[mm])  # phi_j = cos, phi_l = sin
-        return np.where(tj == 0, np.where(tl == 0, cc, cs), np.where(tl == 0, sc, ss))
+        # product formulas, entry by entry one of (k_j, k_l: harmonics, s = sign(k_j - k_l))
+        #   cos cos: (Ic[|k_j - k_l|] + Ic[k_j + k_l]) / 2   sin sin: (Ic[|.|] - Ic[+]) / 2
+        #   sin cos: (Is[k_j + k_l] + s Is[|.|]) / 2         cos sin: (Is[+] - s Is[|.|]) / 2
+        V = np.concatenate((Ic, Is))
+        return 0.5 * (V[self._ga] + self._gc * V[self._gb])
 
     # -- crossings -------------------------------------------------------------------------
     def crossings(self, Q, level: float) -> np.ndarray:
-        """Sorted times in [0, T) where q(t) = phi(t).Q crosses ``level``."""
-        g = self.E @ Q - level
-        gd = self.Ed @ Q
-        t = self.t_grid
-        ta = t
-        tb = np.append(t[1:], self.T)
-        ga, gb = g, np.roll(g, -1)
-        da, db = gd, np.roll(gd, -1)
-        lo, hi = [], []
-        sc = ga * gb < 0
-        lo.append(ta[sc])
-        hi.append(tb[sc])
-        # exact zeros on the grid
-        z = ga == 0
-        # cells without a sign change but with an extremum: a double crossing may hide there
-        ext = (~sc) & (da * db < 0)
-        if np.any(ext):
-            te = self._solve(Q, ta[ext], tb[ext], deriv=True, level=0.0)
-            ge = self.matrix(te) @ Q - level
-            two = ge * ga[ext] < 0
-            if np.any(two):
-                lo += [ta[ext][two], te[two]]
-                hi += [te[two], tb[ext][two]]
-        lo, hi = np.concatenate(lo), np.concatenate(hi)
-        roots = self._solve(Q, lo, hi, deriv=False, level=level) if lo.size else lo
-        roots = np.concatenate([roots, t[z]])
-        return np.sort(np.mod(roots, self.T))
+        """Sorted times in [0, T) where q(t) = phi(t).Q crosses ``level``.
 
-    def _solve(self, Q, lo, hi, deriv, level):
-        """Safeguarded Newton-bisection for q(t) = level (or q'(t) = 0) in each bracket."""
-        return _refine(
-            np.ascontiguousarray(Q, dtype=np.float64),
-            self.k,
-            self.typ,
-            self.w,
-            lo.astype(np.float64),
-            hi.astype(np.float64),
-            float(level),
-            bool(deriv),
-        )
+        Brackets are the sign changes of q - level on the grid, plus the cells without one
+        whose extremum (q' = 0 located inside) reaches past the level: a double crossing
+        inside one cell (a near-grazing contact) is not missed. Roots by safeguarded Newton.
+        """
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        return np.sort(_crossings(Q, self.E @ Q, self.Ed @ Q, self.T, self.k, self.typ, self.w,
+                                  float(level)))  # fmt: skip
+
+    def switch_times(self, Q, gap: float) -> np.ndarray:
+        """Sorted times in [0, T) where q(t) crosses +gap or -gap (both crossing sets)."""
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        q, qd = self.E @ Q, self.Ed @ Q
+        a = _crossings(Q, q, qd, self.T, self.k, self.typ, self.w, float(gap))
+        b = _crossings(Q, q, qd, self.T, self.k, self.typ, self.w, -float(gap))
+        return np.sort(np.concatenate((a, b)))
 
 
 def _phase_tables(H, n_grid):
@@ -152,7 +133,13 @@ def _phase_tables(H, n_grid):
     E = np.where(typ[None, :] == 0, np.cos(ang), np.sin(ang))
     kj, kl = np.meshgrid(k, k, indexing="ij")
     tj, tl = np.meshgrid(typ, typ, indexing="ij")
-    return (k, typ, D1, E, E @ D1, kj + kl, np.abs(kj - kl), np.sign(kj - kl), tj, tl)
+    mp, mm, sg = kj + kl, np.abs(kj - kl), np.sign(kj - kl).astype(float)
+    # Basis.gram's gather tables into (Ic, Is): G = (V[ga] + gc V[gb]) / 2
+    cos_j, cos_l = tj == 0, tl == 0
+    ga = np.where(cos_j & cos_l | ~cos_j & ~cos_l, mm, m + mp)
+    gb = np.where(cos_j & cos_l | ~cos_j & ~cos_l, mp, m + mm)
+    gc = np.where(cos_j, np.where(cos_l, 1.0, -sg), np.where(cos_l, sg, -1.0))
+    return (k, typ, D1, E, E @ D1, ga, gb, gc)
 
 
 @njit(cache=True, nogil=True)
@@ -177,33 +164,80 @@ def _trig(Q, k, typ, w, t, order):
 
 
 @njit(cache=True, nogil=True)
-def _refine(Q, k, typ, w, lo, hi, level, deriv):
+def _root(Q, k, typ, w, a, b, level, slope):
+    """Safeguarded Newton-bisection for q(t) = level (``slope`` = 1.0: q'(t) = 0) in the
+    bracket [a, b]. (``slope`` is a float: Numba would compile a bool literal twice.)"""
+    deriv = slope != 0.0
     order = 1 if deriv else 0
-    out = np.empty(lo.size)
-    for r in range(lo.size):
-        a, b = lo[r], hi[r]
-        fa, _ = _trig(Q, k, typ, w, a, order)
-        fa -= 0.0 if deriv else level
-        x = 0.5 * (a + b)
-        for _ in range(100):
-            f, d = _trig(Q, k, typ, w, x, order)
-            if not deriv:
-                f -= level
-            if f == 0.0:
-                break
-            if (f > 0) == (fa > 0):
-                a, fa = x, f
-            else:
-                b = x
-            xn = x - f / d if d != 0.0 else 0.5 * (a + b)
-            if not (a < xn < b):
-                xn = 0.5 * (a + b)
-            if abs(xn - x) <= 1e-15 * (1.0 + abs(x)) or b - a <= 1e-15 * (1.0 + abs(x)):
-                x = xn
-                break
+    fa, _ = _trig(Q, k, typ, w, a, order)
+    fa -= 0.0 if deriv else level
+    x = 0.5 * (a + b)
+    for _ in range(100):
+        f, d = _trig(Q, k, typ, w, x, order)
+        if not deriv:
+            f -= level
+        if f == 0.0:
+            break
+        if (f > 0) == (fa > 0):
+            a, fa = x, f
+        else:
+            b = x
+        xn = x - f / d if d != 0.0 else 0.5 * (a + b)
+        if not (a < xn < b):
+            xn = 0.5 * (a + b)
+        if abs(xn - x) <= 1e-15 * (1.0 + abs(x)) or b - a <= 1e-15 * (1.0 + abs(x)):
             x = xn
-        out[r] = x
-    return out
+            break
+        x = xn
+    return x
+
+
+@njit(cache=True, nogil=True)
+def _wrap(x, T):
+    """np.mod(x, T) for x in [0, T] (a root stays inside its bracket)."""
+    return x - T if x >= T else x
+
+
+@njit(cache=True, nogil=True)
+def _crossings(Q, q, qd, T, k, typ, w, level):
+    """Compiled body of :meth:`Basis.crossings` (q = E Q and qd = E_d Q on the grid):
+    the crossing times in [0, T), unsorted."""
+    n = q.size
+    dt = T / n
+    out = np.empty(2 * n)
+    nr = 0
+    # q moves by at most max|q''| dt^2 / 2 between a cell's end and an extremum inside it:
+    # farther than that (and than round-off) from the level, the cell cannot cross twice
+    # and its extremum need not be located (the decision below would be the same)
+    m2 = 0.0
+    mag = abs(level)
+    for m in range(Q.size):
+        m2 += (k[m] * w) ** 2 * abs(Q[m])
+        mag += abs(Q[m])
+    reach = 0.5 * m2 * dt * dt + 1e-12 * mag
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        ta = i * dt
+        tb = (i + 1) * dt if i + 1 < n else T
+        ga = q[i] - level
+        gb = q[j] - level
+        if ga == 0.0:  # a zero on the grid
+            out[nr] = ta
+            nr += 1
+        if ga * gb < 0:
+            out[nr] = _wrap(_root(Q, k, typ, w, ta, tb, level, 0.0), T)
+            nr += 1
+        elif qd[i] * qd[j] < 0 and abs(ga) <= reach:  # an extremum: a double crossing?
+            te = _root(Q, k, typ, w, ta, tb, 0.0, 1.0)
+            ge = -level
+            for m in range(Q.size):
+                a = te * (k[m] * w)
+                ge += Q[m] * (math.cos(a) if typ[m] == 0 else math.sin(a))
+            if ge * ga < 0:
+                out[nr] = _wrap(_root(Q, k, typ, w, ta, te, level, 0.0), T)
+                out[nr + 1] = _wrap(_root(Q, k, typ, w, te, tb, level, 0.0), T)
+                nr += 2
+    return out[:nr].copy()  # NumPy sorts (a compiled sort would double the compile time)
 
 
 def deadzone_hb(basis: Basis, Q, gap: float):
@@ -216,7 +250,7 @@ def deadzone_hb(basis: Basis, Q, gap: float):
     times : ndarray   the crossing times (switches), sorted
     """
     T = basis.T
-    times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+    times = basis.switch_times(Q, gap)
     edges = np.concatenate([[0.0], times, [T]])
     t1, t2 = edges[:-1], edges[1:]
     keep = t2 > t1
@@ -240,7 +274,7 @@ def weighted_hb(basis: Basis, Q, gap: float, cuts, weight):
     """
     T = basis.T
     if gap > 0:
-        times = np.sort(np.concatenate([basis.crossings(Q, gap), basis.crossings(Q, -gap)]))
+        times = basis.switch_times(Q, gap)
     else:
         times = np.empty(0)
     edges = np.unique(np.concatenate([[0.0], times, np.asarray(cuts, dtype=float), [T]]))

@@ -211,4 +211,4 @@ def _dependencies() -> tuple:
     return (exact, *exact.MODULES, map, analysis_kernels)
 
 
-guard_cache([settle_chunks], _dependencies(), f"{settle_chunks.__name__}.deps")
+guard_cache([settle_chunks], _dependencies(), "settle_chunks.deps")

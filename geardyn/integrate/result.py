@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -113,6 +114,31 @@ class SaveAt:
         object.__setattr__(self, "max_log", log)
 
 
+#: the fields of a Trajectory that simulate's defaults compute on first access
+DEFERRED = ("t", "dense", "jacobians", "monodromy")
+_FILL_LOCK = threading.RLock()
+
+
+class _Deferred:
+    """A Trajectory field that may be filled on first access: a data descriptor put on the
+    class after the dataclass is made (its ``__init__`` then stores through ``__set__``);
+    the value lives in the instance's ``_<name>``."""
+
+    def __init__(self, name: str):
+        self.key = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        d = obj.__dict__
+        if self.key not in d:
+            obj._fill_deferred()
+        return d[self.key]
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.key] = value
+
+
 @dataclass
 class Trajectory(Result):
     """Result of :func:`geardyn.simulate` over the kept window.
@@ -146,6 +172,10 @@ class Trajectory(Result):
         Product of ``jacobians``: d x(t_end) / d x(t0).
     method : str
         ``"exact"`` or ``"rk"``.
+    deferred : bool
+        True while ``t``, ``dense``, ``jacobians`` and ``monodromy`` of a default
+        :func:`simulate` call on the exact solver are still to be computed (on first access;
+        see its ``tangent``).
 
     See Also
     --------
@@ -181,6 +211,36 @@ class Trajectory(Result):
     jacobians: np.ndarray | None = None
     monodromy: np.ndarray | None = None
     settings: dict = field(default_factory=dict)
+
+    # -- deferred dense samples and Jacobians (simulate's save="auto", tangent="auto") --
+    def _defer(self, fill) -> None:
+        """Leave :data:`DEFERRED` to ``fill()`` (a dict of them), called on first access.
+
+        :func:`geardyn.simulate` does this for its defaults on the exact solver, whose kept
+        window it re-runs from the same start with dense samples and the tangent: the same
+        arithmetic, so the samples are the ones an eager run gives, bit for bit."""
+        for name in DEFERRED:
+            self.__dict__.pop("_" + name, None)
+        self.__dict__["_fill"] = fill
+
+    def _fill_deferred(self) -> None:
+        with _FILL_LOCK:
+            fill = self.__dict__.pop("_fill", None)
+            if fill is not None:
+                self.__dict__.update({"_" + k: v for k, v in fill().items()})
+
+    def __getstate__(self):
+        self._fill_deferred()  # (a pickle carries the samples, not the recipe)
+        return self.__dict__
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    @property
+    def deferred(self) -> bool:
+        """Whether the dense samples and Jacobians are still to be computed (on first access
+        of ``t``, ``dense``, ``jacobians`` or ``monodromy``)."""
+        return "_fill" in self.__dict__
 
     def to_xarray(self, attrs: dict | None = None):
         """The trajectory as an :class:`xarray.Dataset`: the one trajectory schema of
@@ -366,3 +426,7 @@ class Trajectory(Result):
             f"Trajectory({self.system}, omega={self.omega:g}, periods={self.n_periods}, "
             f"method={self.method!r}, status={self.status.name}, events={self.stats.get('events')})"
         )
+
+
+for _name in DEFERRED:  # (after the dataclass: its __init__ and defaults are made)
+    setattr(Trajectory, _name, _Deferred(_name))

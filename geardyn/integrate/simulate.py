@@ -110,6 +110,14 @@ def simulate(
         ``periods`` <= ``AUTO_PERIODS`` and every element law has a slope; False otherwise.
         With the RK solver the tangent part takes part in the step control, so its steps
         (not its accuracy) differ with and without it.
+
+        With both defaults (``save="auto"``, ``tangent="auto"``) on the exact solver, the call
+        costs what the lean call (``save=None, tangent=False``) costs: the dense samples
+        and Jacobians are computed on first access of ``t``, ``dense``, ``jacobians`` or
+        ``monodromy`` (``Trajectory.deferred`` says whether they still are), by the same
+        kernel from the same start, so they equal an eager run's bit for bit (the exact
+        kernel's states and events do not depend on them); a pickle carries them. RK
+        computes them in the call.
     max_events : int
         Budget of contact switches over the whole run.
     chatter : int
@@ -157,6 +165,7 @@ def simulate(
     >>> tr.dense.shape
     (64, 6)
     """
+    defaults = _is_auto(save) and _is_auto(tangent)
     job, method, save = _validate(
         system, omega, periods, transient, y0, omega_T, method, save, tangent, max_events,
         chatter, rtol, atol, max_steps,
@@ -166,15 +175,36 @@ def simulate(
     t_start = time.perf_counter()
     smap = StroboscopicMap._checked(system, job.omega_h, job.omega_T, method, max_events,
                                     chatter, rtol, atol)  # fmt: skip
-    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent, dense=job.n_dense,
-                         skip=job.n_transient, events=job.max_log, max_steps=job.max_steps)
+    # The defaults on the exact solver: the kept window without dense samples and tangent
+    # now, and with them on first access (the exact kernel's states, events and Poincare
+    # samples do not depend on either, so the deferred run repeats them bit for bit; RK's
+    # step sequence does, so RK computes everything now)
+    defer = defaults and smap.method == "exact" and (job.n_dense > 0 or job.tangent)
+    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent and not defer,
+                         dense=0 if defer else job.n_dense, skip=job.n_transient,
+                         events=job.max_log, max_steps=job.max_steps)  # fmt: skip
     run_s = time.perf_counter() - t_start
-    traj = _assemble(system, job, smap.method, chunk, run_s, rtol, atol)
+    traj = _assemble(system, job, smap.method, chunk, run_s, rtol, atol, lean=defer)
     if chunk.error is not None:
         traj.stats["error"] = chunk.error
+    if defer:  # (a failed run too: its re-run stops where it stopped, with its samples)
+        traj._defer(lambda: _deferred(system, smap, job, rtol, atol))
     if throw and not traj.ok:
         raise SimulationError(traj)
     return traj
+
+
+def _is_auto(value) -> bool:
+    return isinstance(value, str) and value == "auto"
+
+
+def _deferred(system, smap, job, rtol, atol) -> dict:
+    """The dense samples and Jacobians of a deferred run (see :func:`simulate`)."""
+    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent, dense=job.n_dense,
+                         skip=job.n_transient, events=job.max_log, max_steps=job.max_steps)
+    full = _assemble(system, job, smap.method, chunk, 0.0, rtol, atol)
+    return {"t": full.t, "dense": full.dense, "jacobians": full.jacobians,
+            "monodromy": full.monodromy}  # fmt: skip
 
 
 _WARM: set = set()  # back ends already called in this process
@@ -345,9 +375,11 @@ def _exact_takes(system) -> bool:
     return True
 
 
-def _assemble(system, job, method, chunk, run_s, rtol, atol) -> Trajectory:
+def _assemble(system, job, method, chunk, run_s, rtol, atol, lean=False) -> Trajectory:
+    """The Trajectory of a chunk; ``lean``: of a run without its dense samples and tangent
+    (a deferred one, whose fields are filled later)."""
     k = chunk.periods
-    n = job.n_dense
+    n = 0 if lean else job.n_dense
     t0 = job.n_transient * job.T
     t = sample_times(float(t0), float(job.T), int(k), int(n))
     c = chunk.counters
@@ -355,8 +387,8 @@ def _assemble(system, job, method, chunk, run_s, rtol, atol) -> Trajectory:
         "steps": int(c[0]), "rejected": int(c[1]), "events": int(c[2]),
         "grazings": int(c[3]), "events_kept": int(c[4]), "run_s": run_s,
     }  # fmt: skip
-    jac = chunk.jacobians
-    mono = chunk.monodromy if job.tangent else None
+    jac = None if lean else chunk.jacobians
+    mono = chunk.monodromy if job.tangent and not lean else None
     return Trajectory(
         system=system, omega=job.omega_h, omega_T=job.omega_T, T=job.T, t0=t0,
         poincare=chunk.poincare, t=t, dense=chunk.dense, final_state=chunk.final,

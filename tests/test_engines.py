@@ -25,12 +25,13 @@ OMEGA = 1.4
 
 def test_the_old_import_paths_still_work():
     """Names other modules (simulate, basins, warm-up, tests) import from the two back ends."""
-    for name in ("prepare", "run", "applicable", "regimes", "compiled_inputs", "kernel",
+    for name in ("prepare", "applicable", "regimes", "compiled_inputs", "kernel",
                  "Control", "Outputs", "_kernel", "_kernel_tables", "_eigen_tables",
                  "_core_key"):  # fmt: skip
         assert hasattr(exact, name), name
     assert exact.kernel is exact._kernel
-    assert exact.run.__module__ == "geardyn.integrate.exact"  # (the compile notice's name)
+    # the stroboscopic map is the one caller of the kernel: the old driver is gone
+    assert not hasattr(exact, "run")
     assert callable(rk.run) and hasattr(rk, "_kernel")
 
 

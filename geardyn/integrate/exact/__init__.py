@@ -68,7 +68,8 @@ Package layout, by numerical concern:
   grid skip, earliest crossing; root finders and the rigorous Taylor bounds;
 * :mod:`.loop` -- the kernel's main loop (:func:`kernel`) and its steps (switches, period
   end, stiffness events);
-* here -- the Python entries :func:`run` and :func:`compiled_inputs`.
+* here -- the Python entry :func:`compiled_inputs`, which the stroboscopic map
+  (:class:`geardyn.integrate.StroboscopicMap`, the one caller of the kernel) runs it with.
 
 Every compiled function is cached on disk by Numba, each under its own file; a kernel's
 entry holds the code of the helpers it calls from the other files, and Numba invalidates an
@@ -83,16 +84,16 @@ from typing import Any
 import numpy as np
 
 from ..._jitcache import guard_cache, package_dispatchers
-from .._common import CoreArrays, Job, KernelOutput
+from .._common import CoreArrays, Job
 from . import _jit, events, loop, roots, segment, tables
 from .loop import Control, Outputs, kernel
 from .loop import _kernel as _kernel
-from .tables import _Control, _mirror_invariant, _Out, applicable, prepare, regimes
 from .tables import _core_key as _core_key
 from .tables import _eigen_tables as _eigen_tables
 from .tables import _kernel_tables as _kernel_tables
+from .tables import _mirror_invariant, applicable, prepare, regimes
 
-__all__ = ["run", "prepare", "applicable", "regimes", "compiled_inputs", "kernel", "Control",
+__all__ = ["prepare", "applicable", "regimes", "compiled_inputs", "kernel", "Control",
            "Outputs"]  # fmt: skip
 
 
@@ -100,48 +101,14 @@ def compiled_inputs(core: CoreArrays, job: Job, tables: tuple[Any, str]) -> tupl
     """(per-period tables, mirror symmetric) for a caller that runs the compiled kernel from
     its own compiled loop (the basin engine's early-stop driver) as
     ``kernel(tables, Control(...), Outputs(...), x0) -> (status, periods done, events
-    logged)``, with the fields :func:`run` fills. ``Control.mirror`` is the second value and
-    a start on the invariant subspace y_g1 = -y_g2 (see :func:`_mirror_invariant`)."""
+    logged)``, with the fields the stroboscopic map fills. ``Control.mirror`` is the second
+    value and a start on the invariant subspace y_g1 = -y_g2 (see
+    :func:`_mirror_invariant`)."""
     tab, problem = tables
     if problem:
         raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
     sym = bool(core.n == 3 and _mirror_invariant(core, np.zeros(6)))
     return _kernel_tables(core, job, tab), sym
-
-
-def run(core: CoreArrays, job: Job, tables: tuple[Any, str] | None = None) -> KernelOutput:
-    """Integrate ``job`` with the closed-form event-driven kernel.
-
-    ``tables`` is the result of :func:`regimes` for this core and frequency, if the
-    caller has it already (``simulate`` checks applicability with it).
-    """
-    tab, problem = tables if tables is not None else regimes(core, job.omega_h, job.omega_T)
-    if problem:
-        raise ValueError(f"the exact solver does not apply: {problem}; use method='rk'.")
-    ns = 2 * core.n
-    n_log = job.max_log
-    poincare = np.zeros((job.n_periods, ns))
-    dense = np.zeros((job.n_periods * job.n_dense, ns))
-    final = np.zeros(ns)
-    ev_t = np.empty(n_log)  # (only the entries the kernel writes are read)
-    ev_i = np.empty((n_log, 3), np.int64)
-    counters = np.zeros(5, np.int64)
-    jac = np.zeros((job.n_periods if job.tangent else 0, ns, ns))
-    tabs = _kernel_tables(core, job, tab)
-    ctl = _Control(
-        n_transient=int(job.n_transient), n_periods=int(job.n_periods),
-        n_dense=int(job.n_dense), max_events=int(job.max_events), chatter=int(job.chatter),
-        tangent=bool(job.tangent), mirror=_mirror_invariant(core, job.x0),
-    )  # fmt: skip
-    out = _Out(poincare=poincare, dense=dense, final=final, ev_t=ev_t, ev_i=ev_i,
-               counters=counters, jac=jac)  # fmt: skip
-    x0 = np.ascontiguousarray(job.x0, dtype=np.float64)
-    status, done, n_logged = _kernel(tabs, ctl, out, x0)
-    return KernelOutput(
-        status=status, poincare=poincare, dense=dense, final=final,
-        ev_t=ev_t[:n_logged], ev_el=ev_i[:n_logged, 0], ev_from=ev_i[:n_logged, 1],
-        ev_to=ev_i[:n_logged, 2], counters=counters, jac=jac, periods_done=done,
-    )  # fmt: skip
 
 
 #: the modules of the package: the kernel compiles their helpers into itself

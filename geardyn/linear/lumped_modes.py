@@ -49,7 +49,7 @@ class LumpedModes:
     contact : tuple of bool
         Per element: True in contact, False open.
     rigid : ndarray of bool, shape (n,)
-        The rigid-body modes (omega^2 <= RIGID_TOL max |omega^2|).
+        The rigid-body modes (``omega^2 <= RIGID_TOL max |omega^2|``).
     dofs : tuple of str
     units : {"dimensionless", "SI"}
         The system's units: frequencies in units of its time scale (omega_n for the

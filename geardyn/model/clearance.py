@@ -171,7 +171,7 @@ def _te(value) -> tuple:
 
 @dataclass(frozen=True)
 class Clearance:
-    """One element of a :class:`LumpedSystem`: the force ``k(t) d f(b . q - e(t))``.
+    """One element of a :class:`LumpedSystem`: the force ``k(t) d f(b @ q - e(t))``.
 
     Parameters
     ----------

@@ -180,9 +180,7 @@ def simulate(
     # samples do not depend on either, so the deferred run repeats them bit for bit; RK's
     # step sequence does, so RK computes everything now)
     defer = defaults and smap.method == "exact" and (job.n_dense > 0 or job.tangent)
-    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent and not defer,
-                         dense=0 if defer else job.n_dense, skip=job.n_transient,
-                         events=job.max_log, max_steps=job.max_steps)  # fmt: skip
+    chunk = _advance(smap, job, lean=defer)
     run_s = time.perf_counter() - t_start
     traj = _assemble(system, job, smap.method, chunk, run_s, rtol, atol, lean=defer)
     if chunk.error is not None:
@@ -198,11 +196,16 @@ def _is_auto(value) -> bool:
     return isinstance(value, str) and value == "auto"
 
 
+def _advance(smap, job, lean=False):
+    """The chunk of ``job`` on ``smap``; ``lean``: without its dense samples and tangent."""
+    return smap.advance(job.x0, job.n_periods, tangent=job.tangent and not lean,
+                        dense=0 if lean else job.n_dense, skip=job.n_transient,
+                        events=job.max_log, max_steps=job.max_steps)  # fmt: skip
+
+
 def _deferred(system, smap, job, rtol, atol) -> dict:
     """The dense samples and Jacobians of a deferred run (see :func:`simulate`)."""
-    chunk = smap.advance(job.x0, job.n_periods, tangent=job.tangent, dense=job.n_dense,
-                         skip=job.n_transient, events=job.max_log, max_steps=job.max_steps)
-    full = _assemble(system, job, smap.method, chunk, 0.0, rtol, atol)
+    full = _assemble(system, job, smap.method, _advance(smap, job), 0.0, rtol, atol)
     return {"t": full.t, "dense": full.dense, "jacobians": full.jacobians,
             "monodromy": full.monodromy}  # fmt: skip
 

@@ -205,9 +205,10 @@ def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = 
 
     (xn, xv), (yn, yv) = rmap.x, rmap.y
     fig, ax = _axes(ax, (6.8, 4.6))
-    si_axes = _map_si_axes(rmap) if si_axis else []
-    # the colour bar or the legend go right of a right-hand rpm / Hz axis
-    right = 0.16 if any(axis == "y" for _, axis in si_axes) else 0.0
+    # the twin axes first: the colour bar or the legend go right of a right-hand one
+    twins = [(axis, si_frequency_axis(ax, [rmap.system], name, axis=axis))
+             for name, axis in (_map_si_axes(rmap) if si_axis else [])]  # fmt: skip
+    right = 0.16 if any(axis == "y" and sec is not None for axis, sec in twins) else 0.0
     X, Y = _edges(xv), _edges(yv)
     if layer == "lyapunov":
         lam = np.where(rmap.ok, rmap.lyapunov, np.nan)
@@ -239,8 +240,6 @@ def plot_regime_map(rmap, layer: str = "class", *, ax=None, title: str | None = 
                              f"'regime_y_g1' or 'regime_y_g2' (got {layer!r}).")  # fmt: skip
     ax.set_xlabel(axis_label(xn))
     ax.set_ylabel(axis_label(yn))
-    for name, axis in si_axes:
-        si_frequency_axis(ax, [rmap.system], name, axis=axis)
     ax.set_title(title or f"{rmap.system.name or 'system'}: {layer}", fontsize=9)
     fig.tight_layout()
     return fig
@@ -254,14 +253,11 @@ _SCALE_KEEPING = ("T_mean", "T_alt", "F_b1", "F_b2", "backlash", "clearance1", "
 
 
 def _map_si_axes(rmap) -> list:
-    """[(parameter, "x" or "y")]: the frequency axes of a regime map that get an rpm / Hz (or
-    Omega_h) twin; none without a scale (checked by si_frequency_axis) or when the other
-    axis changes the scale's omega_n."""
+    """[(parameter, "x" or "y")]: the frequency axes of a regime map that may get an rpm / Hz
+    (or Omega_h) twin: not when the other axis changes the scale's omega_n (whether the
+    system has a scale at all is si_frequency_axis's test)."""
     from ..model.si import SI_UNITS
 
-    sc = getattr(rmap.system, "scale", None)
-    if sc is None or sc.omega_n is None:
-        return []
     (xn, _), (yn, _) = rmap.x, rmap.y
     out = []
     for name, other, axis in ((xn, yn, "x"), (yn, xn, "y")):

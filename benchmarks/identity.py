@@ -17,27 +17,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import pickle
 import sys
 import time
 import warnings
 
 import numpy as np
-
-
-def _arrays_of(obj, prefix=""):
-    """Flatten a result into {name: ndarray or scalar or str}."""
-    out = {}
-    if obj is None:
-        return out
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            out.update(_arrays_of(v, f"{prefix}{k}."))
-        return out
-    if isinstance(obj, (np.ndarray, float, int, str, bool, np.floating, np.integer)):
-        out[prefix.rstrip(".")] = np.array(obj) if not isinstance(obj, str) else obj
-        return out
-    return {prefix.rstrip("."): repr(obj)}
 
 
 def _traj(gd, system, omega, method, tangent=True):
@@ -68,6 +54,8 @@ def _traj(gd, system, omega, method, tangent=True):
 
 
 def record(path, quick=False):
+    if os.path.lexists(path):  # (checked before the work; the write below is exclusive too)
+        sys.exit(f"identity.py: {path} exists; record into a new path")
     import geardyn as gd
 
     t0 = time.perf_counter()
@@ -121,8 +109,11 @@ def record(path, quick=False):
     snap["parametric/mesh3"] = _ds(ps_.to_xarray() if hasattr(ps_, "to_xarray")
                                    else ps_.to_dataset(), "parametric")
     print(f"total {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    with open(path, "wb") as fh:
-        pickle.dump(snap, fh)
+    try:  # (never over an existing file: a snapshot is only ever written new)
+        with open(path, "xb") as fh:
+            pickle.dump(snap, fh)
+    except FileExistsError:
+        sys.exit(f"identity.py: {path} exists; record into a new path")
 
 
 #: names issue 23 renamed, per snapshot kind (new name -> the name in a snapshot of the old
